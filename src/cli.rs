@@ -1,0 +1,259 @@
+//! Command-line interface: one function per subcommand, each a thin layer over the library.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use raystep::imageio::{self, write_png_atomic};
+use raystep::render::{self, MAX_SIDE, RenderSettings};
+use raystep::scene::Scene;
+use raystep::summary::summarize;
+use raystep::trace::{EpsilonPolicy, TraceOptions};
+use raystep::tree;
+use raystep::world::World;
+
+/// raystep: render, inspect and step through Whitted ray tracing of SBT-raytracer `.ray` scenes.
+///
+/// Without a subcommand, opens the terminal stepper on the built-in Whitted scene.
+#[derive(Parser, Debug)]
+#[command(name = "raystep", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a scene to a PNG, like the course's `ray [-r depth] [-w width] in.ray out.png`.
+    Render(RenderArgs),
+    /// Validate a scene and summarise it: objects, triangles, lights, materials, effects.
+    Check {
+        /// The `.ray` file (or `@whitted` for the built-in scene).
+        scene: String,
+    },
+    /// Compare two images like the course's compare tool; exit status 1 when they differ.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Write an amplified difference image here.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
+    /// Dump the ray tree of one pixel (text, JSON or Graphviz DOT).
+    Tree(TreeArgs),
+}
+
+/// Options shared by everything that traces.
+#[derive(Args, Debug, Clone)]
+struct TraceArgs {
+    /// Image width in pixels (the height follows from the camera's aspect ratio).
+    #[arg(short = 'w', long = "width", default_value_t = 300)]
+    width: u32,
+    /// Maximum recursion depth (0: local shading only; 3: the course's reference renders).
+    #[arg(short = 'r', long = "depth", default_value_t = 3)]
+    depth: u32,
+    /// Epsilon policy for spawned rays: `course` (t > 1e-5, the default), `zero`, `auto`, or a number.
+    #[arg(long, default_value = "course", value_parser = parse_epsilon)]
+    epsilon: EpsilonPolicy,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    /// The `.ray` file (or `@whitted` for the built-in scene).
+    scene: String,
+    /// The PNG to write (written to a temporary file, then renamed).
+    out: PathBuf,
+    #[command(flatten)]
+    trace: TraceArgs,
+    /// Worker threads (default: all cores). The image is the same for any number.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print rays cast by kind, time and rays per second.
+    #[arg(long)]
+    stats: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum TreeFormat {
+    Text,
+    Json,
+    Dot,
+}
+
+#[derive(Args, Debug)]
+struct TreeArgs {
+    /// The `.ray` file (or `@whitted` for the built-in scene).
+    scene: String,
+    /// The pixel, as PNG coordinates X,Y (x right, y down from the top-left pixel).
+    #[arg(long, value_parser = parse_pixel)]
+    pixel: (u32, u32),
+    #[command(flatten)]
+    trace: TraceArgs,
+    #[arg(long, value_enum, default_value_t = TreeFormat::Text)]
+    format: TreeFormat,
+}
+
+fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
+    match s {
+        "course" => Ok(EpsilonPolicy::Course),
+        "zero" => Ok(EpsilonPolicy::Zero),
+        "auto" => Ok(EpsilonPolicy::Auto),
+        v => match v.parse::<f64>() {
+            Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
+            _ => Err(format!("'{v}' is not course, zero, auto or a non-negative number")),
+        },
+    }
+}
+
+fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
+    let (x, y) = s.split_once(',').ok_or_else(|| format!("'{s}' is not X,Y"))?;
+    let p = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not X,Y with non-negative integers"));
+    Ok((p(x)?, p(y)?))
+}
+
+/// Loads a scene file, or the built-in scene for `@whitted`.
+pub fn load(scene: &str) -> Result<Scene> {
+    if scene == "@whitted" {
+        return Ok(raystep::builtin::whitted()?);
+    }
+    Ok(raystep::parse::load_scene(Path::new(scene))?)
+}
+
+fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
+    if t.width == 0 || t.width > MAX_SIDE {
+        bail!("width {} is out of range (1 to {MAX_SIDE})", t.width);
+    }
+    if t.depth > 64 {
+        bail!("depth {} is out of range (0 to 64)", t.depth);
+    }
+    let opts = TraceOptions { max_depth: t.depth, epsilon: t.epsilon, ..TraceOptions::default() };
+    let s = RenderSettings::for_width(world, t.width, opts);
+    if s.height == 0 || s.height > MAX_SIDE {
+        bail!("image height {} (from width {} and aspect ratio {}) is out of range", s.height, t.width, world.scene.camera.aspect);
+    }
+    Ok(s)
+}
+
+pub fn run() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        None => {
+            eprintln!("raystep: the terminal stepper is not built yet; try `raystep render @whitted out.png` or `raystep --help`");
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Render(a)) => cmd_render(a),
+        Some(Command::Check { scene }) => cmd_check(&scene),
+        Some(Command::Diff { a, b, output }) => cmd_diff(&a, &b, output.as_deref()),
+        Some(Command::Tree(a)) => cmd_tree(a),
+    }
+}
+
+fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
+    let world = World::new(load(&a.scene)?);
+    let s = settings(&world, &a.trace)?;
+    if let Some(parent) = a.out.parent() {
+        if !parent.as_os_str().is_empty() && !parent.is_dir() {
+            bail!("cannot write '{}': directory '{}' does not exist", a.out.display(), parent.display());
+        }
+    }
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        if n == 0 || n > 1024 {
+            bail!("--threads {n} is out of range (1 to 1024)");
+        }
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start worker threads")?;
+    let threads = pool.current_num_threads();
+    let progress = AtomicU64::new(0);
+    let show_bar = std::io::stderr().is_terminal();
+    let result = std::thread::scope(|scope| {
+        let job = scope.spawn(|| pool.install(|| render::render(&world, &s, Some(&progress))));
+        let start = Instant::now();
+        let mut bar: Option<indicatif::ProgressBar> = None;
+        while !job.is_finished() {
+            std::thread::sleep(Duration::from_millis(50));
+            if bar.is_none() && show_bar && start.elapsed() > Duration::from_millis(400) {
+                let b = indicatif::ProgressBar::new(s.height as u64);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template("{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left")
+                        .expect("valid template")
+                        .progress_chars("=> "),
+                );
+                bar = Some(b);
+            }
+            if let Some(b) = &bar {
+                b.set_position(progress.load(Ordering::Relaxed));
+            }
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        job.join()
+    });
+    let r = match result {
+        Ok(r) => r,
+        Err(_) => bail!("internal error: the render thread panicked"),
+    };
+    write_png_atomic(&a.out, &r.image)?;
+    if a.stats {
+        let c = &r.counts;
+        let secs = r.elapsed.as_secs_f64();
+        println!("image        {}x{}, depth {}, epsilon {}, {} thread(s)", s.width, s.height, s.opts.max_depth, s.opts.epsilon.name(), threads);
+        println!("primary      {}", c.primary);
+        println!("shadow       {}", c.shadow);
+        println!("reflected    {}", c.reflected);
+        println!("refracted    {}", c.refracted);
+        println!("total rays   {}", c.total());
+        println!("non-finite   {}", c.non_finite);
+        println!("time         {:.3} s", secs);
+        println!("rays/s       {:.0}", c.total() as f64 / secs.max(1e-9));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_check(scene: &str) -> Result<ExitCode> {
+    let sc = load(scene)?;
+    let s = summarize(&sc);
+    let objs: Vec<String> = s.objects.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("scene       {}", sc.name);
+    println!("objects     {}{}", s.object_count, if objs.is_empty() { String::new() } else { format!(" ({})", objs.join(", ")) });
+    println!("triangles   {}", s.triangles);
+    println!("lights      {} ({} point, {} directional){}", s.point_lights + s.directional_lights, s.point_lights, s.directional_lights, if s.has_ambient { ", plus ambient" } else { "" });
+    println!("materials   {}", s.materials);
+    let e = s.effects.names();
+    println!("effects     {}", if e.is_empty() { "none (local shading only)".to_string() } else { e.join(", ") });
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
+    let ia = imageio::read_png(a)?;
+    let ib = imageio::read_png(b)?;
+    let (stats, img) = imageio::diff(&ia, &ib)?;
+    print!("{}", imageio::format_diff_report(&stats));
+    if let Some(o) = out {
+        write_png_atomic(o, &img)?;
+    }
+    Ok(if stats.identical == stats.pixels { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
+    let world = World::new(load(&a.scene)?);
+    let s = settings(&world, &a.trace)?;
+    let (x, y) = a.pixel;
+    if x >= s.width || y >= s.height {
+        bail!("pixel {x},{y} is outside the {}x{} image", s.width, s.height);
+    }
+    let t = tree::record_pixel(&world, &s, x, y);
+    match a.format {
+        TreeFormat::Text => print!("{}", tree::to_text(&world, &t)),
+        TreeFormat::Json => println!("{}", serde_json::to_string_pretty(&tree::to_json(&world, &t))?),
+        TreeFormat::Dot => print!("{}", tree::to_dot(&world, &t)),
+    }
+    Ok(ExitCode::SUCCESS)
+}

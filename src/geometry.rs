@@ -1,0 +1,550 @@
+//! Rays, bounding boxes and the ray-primitive intersection routines, each in its primitive's local
+//! frame.
+//!
+//! Conventions, chosen to reproduce the course's sample solution:
+//! - A routine receives a local ray with a **unit** direction and a lower bound `t_min` on the ray
+//!   parameter. The course's `RAY_EPSILON = 1e-5` is applied here, in local units, exactly where the
+//!   sample solution applies it; other epsilon policies pass a different `t_min` (see `trace`).
+//! - A routine returns the nearest hit with `t > t_min`, the **outward** geometric normal (not
+//!   necessarily unit length), and texture coordinates. Deciding which side was hit, and flipping the
+//!   normal to face the ray, happens once, in the tracer. The exceptions are the course's two-sided
+//!   surfaces: the square and the body of an uncapped cylinder or cone return the normal facing the
+//!   ray, as the sample solution does.
+//! - Quadratics are solved in the stable form (`q = -(b + sign(b) sqrt(disc)) / 2`), so a ray starting
+//!   on a surface finds its own surface at `t ~ 0`, not at a cancelled large number.
+
+use glam::{DVec2, DVec3};
+
+/// The course's `RAY_EPSILON`.
+pub const COURSE_EPSILON: f64 = 1e-5;
+
+/// A ray `P + t d`. `dir` is unit length for every ray the tracer spawns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    pub origin: DVec3,
+    pub dir: DVec3,
+}
+
+impl Ray {
+    pub fn new(origin: DVec3, dir: DVec3) -> Ray {
+        Ray { origin, dir }
+    }
+
+    #[inline]
+    pub fn at(&self, t: f64) -> DVec3 {
+        self.origin + t * self.dir
+    }
+}
+
+/// An axis-aligned bounding box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl Aabb {
+    pub const EMPTY: Aabb = Aabb {
+        min: DVec3::splat(f64::INFINITY),
+        max: DVec3::splat(f64::NEG_INFINITY),
+    };
+
+    pub fn new(min: DVec3, max: DVec3) -> Aabb {
+        Aabb { min, max }
+    }
+
+    #[inline]
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb::new(self.min.min(o.min), self.max.max(o.max))
+    }
+
+    #[inline]
+    pub fn grow(self, p: DVec3) -> Aabb {
+        Aabb::new(self.min.min(p), self.max.max(p))
+    }
+
+    pub fn centroid(&self) -> DVec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x || self.min.y > self.max.y || self.min.z > self.max.z
+    }
+
+    /// Half the surface area (the constant factor does not matter to the SAH).
+    pub fn half_area(&self) -> f64 {
+        if self.is_empty() {
+            return 0.0;
+        }
+        let e = self.max - self.min;
+        e.x * e.y + e.y * e.z + e.z * e.x
+    }
+
+    /// The eight corners.
+    pub fn corners(&self) -> [DVec3; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            DVec3::new(a.x, a.y, a.z),
+            DVec3::new(b.x, a.y, a.z),
+            DVec3::new(a.x, b.y, a.z),
+            DVec3::new(b.x, b.y, a.z),
+            DVec3::new(a.x, a.y, b.z),
+            DVec3::new(b.x, a.y, b.z),
+            DVec3::new(a.x, b.y, b.z),
+            DVec3::new(b.x, b.y, b.z),
+        ]
+    }
+
+    /// Slab test: the entry distance if the ray meets the box within `[0, t_max]`.
+    #[inline]
+    pub fn hit(&self, origin: DVec3, inv_dir: DVec3, t_max: f64) -> Option<f64> {
+        let t0 = (self.min - origin) * inv_dir;
+        let t1 = (self.max - origin) * inv_dir;
+        // min/max of glam ignore NaN the way we want for 0 * inf only on one side; guard explicitly.
+        let tmin = t0.min(t1);
+        let tmax = t0.max(t1);
+        let enter = tmin.x.max(tmin.y).max(tmin.z).max(0.0);
+        let exit = tmax.x.min(tmax.y).min(tmax.z).min(t_max);
+        // A little slack so that flat boxes (a square's, a planar mesh's) are never culled by rounding.
+        (enter <= exit * (1.0 + 4.0 * f64::EPSILON)).then_some(enter)
+    }
+}
+
+/// What a local intersection routine reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalHit {
+    /// Ray parameter in the local frame (unit local direction).
+    pub t: f64,
+    /// Geometric normal, local frame, not necessarily unit.
+    pub normal: DVec3,
+    /// Texture coordinates (zero where the primitive defines none).
+    pub uv: DVec2,
+}
+
+/// The part of a hit a mesh adds: which triangle and the barycentric weights of its vertices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangleHit {
+    pub triangle: u32,
+    /// Weights of vertices a, b, c (alpha, beta, gamma), summing to 1.
+    pub bary: [f64; 3],
+}
+
+/// Roots of `a t^2 + b t + c = 0` in ascending order, by the numerically stable formula.
+#[inline]
+pub fn solve_quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
+    if a == 0.0 {
+        if b == 0.0 {
+            return None;
+        }
+        let t = -c / b;
+        return Some((t, t));
+    }
+    let disc = b * b - 4.0 * a * c;
+    if !(disc >= 0.0) {
+        return None;
+    }
+    let s = disc.sqrt();
+    let q = -0.5 * (b + s.copysign(b));
+    let (t0, t1) = if q == 0.0 {
+        // b == 0 and disc == 0 (c == 0): double root at 0.
+        (0.0, 0.0)
+    } else {
+        (q / a, c / q)
+    };
+    Some(if t0 <= t1 { (t0, t1) } else { (t1, t0) })
+}
+
+/// Unit sphere at the origin. The normal is the hit point.
+pub fn intersect_sphere(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+    let (t0, t1) = solve_quadratic(d.length_squared(), 2.0 * o.dot(d), o.length_squared() - 1.0)?;
+    let t = if t0 > t_min {
+        t0
+    } else if t1 > t_min {
+        t1
+    } else {
+        return None;
+    };
+    let p = o + t * d;
+    Some(LocalHit { t, normal: p, uv: sphere_uv(p) })
+}
+
+/// Longitude/latitude texture coordinates on the unit sphere (z up); u = 0 at -x.
+fn sphere_uv(p: DVec3) -> DVec2 {
+    let u = 0.5 + p.y.atan2(-p.x) / std::f64::consts::TAU;
+    let v = 0.5 + p.z.clamp(-1.0, 1.0).asin() / std::f64::consts::PI;
+    DVec2::new(u, v)
+}
+
+/// Axis-aligned cube `[-0.5, 0.5]^3`, by slabs. The normal is the axis of the slab that was entered
+/// (or left, for a ray starting inside).
+pub fn intersect_box(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+    let mut t_near = f64::NEG_INFINITY;
+    let mut t_far = f64::INFINITY;
+    let mut near_axis = 0usize;
+    let mut far_axis = 0usize;
+    for axis in 0..3 {
+        let (oa, da) = (o[axis], d[axis]);
+        if da == 0.0 {
+            if !(-0.5..=0.5).contains(&oa) {
+                return None;
+            }
+            continue;
+        }
+        let mut t0 = (-0.5 - oa) / da;
+        let mut t1 = (0.5 - oa) / da;
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+        }
+        if t0 > t_near {
+            t_near = t0;
+            near_axis = axis;
+        }
+        if t1 < t_far {
+            t_far = t1;
+            far_axis = axis;
+        }
+    }
+    if t_near > t_far {
+        return None;
+    }
+    let (t, axis) = if t_near > t_min {
+        (t_near, near_axis)
+    } else if t_far > t_min {
+        (t_far, far_axis)
+    } else {
+        return None;
+    };
+    let p = o + t * d;
+    let mut normal = DVec3::ZERO;
+    normal[axis] = if p[axis] > 0.0 { 1.0 } else { -1.0 };
+    Some(LocalHit { t, normal, uv: box_uv(p, axis) })
+}
+
+/// Per-face coordinates: the face is projected onto the two other axes, in `[0, 1]`.
+fn box_uv(p: DVec3, axis: usize) -> DVec2 {
+    let (a, b) = match axis {
+        0 => (p.y, p.z),
+        1 => (p.x, p.z),
+        _ => (p.x, p.y),
+    };
+    DVec2::new(a + 0.5, b + 0.5)
+}
+
+/// The square `z = 0`, `|x|, |y| <= 0.5`; the normal faces the ray (a two-sided surface).
+pub fn intersect_square(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+    if d.z == 0.0 {
+        return None;
+    }
+    let t = -o.z / d.z;
+    if !(t > t_min) {
+        return None;
+    }
+    let p = o + t * d;
+    if p.x.abs() > 0.5 || p.y.abs() > 0.5 {
+        return None;
+    }
+    let normal = if d.z > 0.0 { DVec3::NEG_Z } else { DVec3::Z };
+    Some(LocalHit { t, normal, uv: DVec2::new(p.x + 0.5, p.y + 0.5) })
+}
+
+/// Keeps the nearest candidate with `t > t_min`.
+#[inline]
+fn nearer(best: &mut Option<LocalHit>, cand: LocalHit, t_min: f64) {
+    if cand.t > t_min && best.is_none_or(|b| cand.t < b.t) {
+        *best = Some(cand);
+    }
+}
+
+/// The caps of a z-axis cylinder or cone: disc of `radius` at height `z`, outward normal `sign * z`.
+#[inline]
+fn cap(o: DVec3, d: DVec3, z: f64, radius: f64, sign: f64) -> Option<LocalHit> {
+    if d.z == 0.0 {
+        return None;
+    }
+    let t = (z - o.z) / d.z;
+    let p = o + t * d;
+    (p.x * p.x + p.y * p.y <= radius * radius).then(|| LocalHit {
+        t,
+        normal: DVec3::new(0.0, 0.0, sign),
+        uv: DVec2::new(p.x * 0.5 / radius + 0.5, p.y * 0.5 / radius + 0.5),
+    })
+}
+
+/// Radius-1 cylinder about z, `z in [0, 1]`, optionally capped.
+pub fn intersect_cylinder(o: DVec3, d: DVec3, t_min: f64, capped: bool) -> Option<LocalHit> {
+    let mut best = None;
+    let a = d.x * d.x + d.y * d.y;
+    if a > 0.0 {
+        if let Some((t0, t1)) =
+            solve_quadratic(a, 2.0 * (o.x * d.x + o.y * d.y), o.x * o.x + o.y * o.y - 1.0)
+        {
+            for t in [t0, t1] {
+                let p = o + t * d;
+                if t > t_min && (0.0..=1.0).contains(&p.z) {
+                    let mut normal = DVec3::new(p.x, p.y, 0.0);
+                    if !capped && normal.dot(d) > 0.0 {
+                        normal = -normal;
+                    }
+                    let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
+                    nearer(&mut best, LocalHit { t, normal, uv: DVec2::new(u, p.z) }, t_min);
+                    break;
+                }
+            }
+        }
+    }
+    if capped {
+        for (z, sign) in [(0.0, -1.0), (1.0, 1.0)] {
+            if let Some(h) = cap(o, d, z, 1.0, sign) {
+                nearer(&mut best, h, t_min);
+            }
+        }
+    }
+    best
+}
+
+/// Cone along z: radius `r0` at z = 0 and `r1` at z = `h`. The side satisfies
+/// `x^2 + y^2 = (r0 + k z)^2` with `k = (r1 - r0) / h`.
+pub fn intersect_cone(
+    o: DVec3,
+    d: DVec3,
+    t_min: f64,
+    h: f64,
+    r0: f64,
+    r1: f64,
+    capped: bool,
+) -> Option<LocalHit> {
+    let k = (r1 - r0) / h;
+    let ro = r0 + k * o.z;
+    let a = d.x * d.x + d.y * d.y - k * k * d.z * d.z;
+    let b = 2.0 * (o.x * d.x + o.y * d.y - k * ro * d.z);
+    let c = o.x * o.x + o.y * o.y - ro * ro;
+    let mut best = None;
+    if let Some((t0, t1)) = solve_quadratic(a, b, c) {
+        for t in [t0, t1] {
+            let p = o + t * d;
+            if t > t_min && (0.0..=h).contains(&p.z) {
+                let r = r0 + k * p.z;
+                let mut normal = DVec3::new(p.x, p.y, -k * r);
+                if !capped && normal.dot(d) > 0.0 {
+                    normal = -normal;
+                }
+                let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
+                nearer(&mut best, LocalHit { t, normal, uv: DVec2::new(u, p.z / h) }, t_min);
+                break;
+            }
+        }
+    }
+    if capped {
+        for (z, r, sign) in [(0.0, r0, -1.0), (h, r1, 1.0)] {
+            if let Some(hit) = cap(o, d, z, r, sign) {
+                nearer(&mut best, hit, t_min);
+            }
+        }
+    }
+    best
+}
+
+/// Möller-Trumbore ray-triangle intersection. Returns `(t, beta, gamma)` with the hit point
+/// `a + beta (b - a) + gamma (c - a)`; edges and vertices count as inside, so a ray through a
+/// shared edge hits at least one of the two triangles.
+#[inline]
+pub fn intersect_triangle(
+    o: DVec3,
+    d: DVec3,
+    a: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+    t_min: f64,
+    t_max: f64,
+) -> Option<(f64, f64, f64)> {
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let beta = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&beta) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let gamma = d.dot(q) * inv;
+    if gamma < 0.0 || beta + gamma > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > t_min && t < t_max).then_some((t, beta, gamma))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const E: f64 = 1e-12;
+
+    fn close(a: DVec3, b: DVec3) -> bool {
+        (a - b).abs().max_element() < 1e-9
+    }
+
+    #[test]
+    fn quadratic_roots_are_ordered_and_exact() {
+        // (t - 1)(t - 3) = t^2 - 4t + 3
+        assert_eq!(solve_quadratic(1.0, -4.0, 3.0), Some((1.0, 3.0)));
+        // No real roots.
+        assert_eq!(solve_quadratic(1.0, 0.0, 1.0), None);
+        // Cancellation case: roots 1e-9 and 1e9 are both recovered to full relative precision.
+        let (t0, t1) = solve_quadratic(1.0, -(1e9 + 1e-9), 1.0).unwrap();
+        assert!((t0 - 1e-9).abs() < 1e-24, "{t0}");
+        assert!((t1 - 1e9).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sphere_front_hit_from_outside() {
+        let h = intersect_sphere(DVec3::new(0.0, 0.0, 5.0), DVec3::NEG_Z, COURSE_EPSILON).unwrap();
+        assert!((h.t - 4.0).abs() < E);
+        assert!(close(h.normal, DVec3::Z));
+    }
+
+    #[test]
+    fn sphere_from_inside_hits_far_side() {
+        let h = intersect_sphere(DVec3::ZERO, DVec3::X, COURSE_EPSILON).unwrap();
+        assert!((h.t - 1.0).abs() < E);
+        assert!(close(h.normal, DVec3::X)); // outward; the tracer flips it
+    }
+
+    #[test]
+    fn sphere_miss_and_behind() {
+        assert!(intersect_sphere(DVec3::new(0.0, 2.0, 5.0), DVec3::NEG_Z, 0.0).is_none());
+        assert!(intersect_sphere(DVec3::new(0.0, 0.0, 5.0), DVec3::Z, 0.0).is_none());
+    }
+
+    #[test]
+    fn sphere_offset_ray_hits_at_analytic_t() {
+        // Ray at height y = 0.6 along -z from z = 3: hits z = sqrt(1 - 0.36) = 0.8, t = 2.2.
+        let h = intersect_sphere(DVec3::new(0.0, 0.6, 3.0), DVec3::NEG_Z, 0.0).unwrap();
+        assert!((h.t - 2.2).abs() < E);
+        assert!(close(h.normal, DVec3::new(0.0, 0.6, 0.8)));
+    }
+
+    #[test]
+    fn ray_leaving_sphere_surface_ignores_its_origin() {
+        // Start on the surface going inwards: the next hit is the far side at t = 2.
+        let h = intersect_sphere(DVec3::Z, DVec3::NEG_Z, COURSE_EPSILON).unwrap();
+        assert!((h.t - 2.0).abs() < E);
+    }
+
+    #[test]
+    fn box_faces_and_inside() {
+        let h = intersect_box(DVec3::new(3.0, 0.1, 0.2), DVec3::NEG_X, COURSE_EPSILON).unwrap();
+        assert!((h.t - 2.5).abs() < E);
+        assert_eq!(h.normal, DVec3::X);
+        let h = intersect_box(DVec3::ZERO, DVec3::NEG_Y, COURSE_EPSILON).unwrap();
+        assert!((h.t - 0.5).abs() < E);
+        assert_eq!(h.normal, DVec3::NEG_Y);
+        assert!(intersect_box(DVec3::new(3.0, 0.6, 0.0), DVec3::NEG_X, 0.0).is_none());
+        // Parallel to a slab but outside it.
+        assert!(intersect_box(DVec3::new(0.0, 0.7, 3.0), DVec3::NEG_Z, 0.0).is_none());
+    }
+
+    #[test]
+    fn box_diagonal_hit_point() {
+        let d = DVec3::new(-1.0, -1.0, 0.0).normalize();
+        let h = intersect_box(DVec3::new(2.0, 1.5, 0.0), d, 0.0).unwrap();
+        // Enters x = 0.5 at y = 0.0 (after travelling 1.5 in x and 1.5 in y): t = 1.5 * sqrt 2.
+        assert!((h.t - 1.5 * 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(h.normal, DVec3::X);
+    }
+
+    #[test]
+    fn square_two_sided() {
+        let h = intersect_square(DVec3::new(0.1, 0.2, 2.0), DVec3::NEG_Z, 0.0).unwrap();
+        assert!((h.t - 2.0).abs() < E);
+        assert_eq!(h.normal, DVec3::Z);
+        assert!(close(h.uv.extend(0.0), DVec3::new(0.6, 0.7, 0.0)));
+        let h = intersect_square(DVec3::new(0.1, 0.2, -2.0), DVec3::Z, 0.0).unwrap();
+        assert_eq!(h.normal, DVec3::NEG_Z);
+        assert!(intersect_square(DVec3::new(0.6, 0.0, 1.0), DVec3::NEG_Z, 0.0).is_none());
+        assert!(intersect_square(DVec3::new(0.0, 0.0, 1.0), DVec3::X, 0.0).is_none());
+    }
+
+    #[test]
+    fn cylinder_body_and_caps() {
+        let h = intersect_cylinder(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, true).unwrap();
+        assert!((h.t - 2.0).abs() < E);
+        assert!(close(h.normal, DVec3::X));
+        let h = intersect_cylinder(DVec3::new(0.2, 0.0, 3.0), DVec3::NEG_Z, 0.0, true).unwrap();
+        assert!((h.t - 2.0).abs() < E);
+        assert_eq!(h.normal, DVec3::Z);
+        // Uncapped: the same ray passes the top and hits nothing (the body is vertical).
+        assert!(intersect_cylinder(DVec3::new(0.2, 0.0, 3.0), DVec3::NEG_Z, 0.0, false).is_none());
+        // Above the top, going sideways: miss.
+        assert!(intersect_cylinder(DVec3::new(3.0, 0.0, 1.5), DVec3::NEG_X, 0.0, true).is_none());
+    }
+
+    #[test]
+    fn uncapped_cylinder_inner_wall_faces_the_ray() {
+        let d = DVec3::new(-1.0, 0.0, -1.0).normalize();
+        // From above the open top into the tube: the first hit is the inner wall at x = -1.
+        let h = intersect_cylinder(DVec3::new(0.5, 0.0, 2.0), d, 0.0, false).unwrap();
+        let p = DVec3::new(0.5, 0.0, 2.0) + h.t * d;
+        assert!((p.x + 1.0).abs() < 1e-12);
+        assert!(h.normal.dot(d) < 0.0);
+    }
+
+    #[test]
+    fn cone_side_and_caps() {
+        // Default cone: r0 = 1 at z = 0, r1 = 0 at z = 1. At z = 0.5 the radius is 0.5.
+        let h = intersect_cone(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, 1.0, 1.0, 0.0, true)
+            .unwrap();
+        assert!((h.t - 2.5).abs() < E);
+        // Normal of x^2 + y^2 = (1 - z)^2 at (0.5, 0, 0.5): (x, y, (1 - z)) ~ (1, 0, 1).
+        assert!(close(h.normal.normalize(), DVec3::new(1.0, 0.0, 1.0).normalize()));
+        let h = intersect_cone(DVec3::new(0.2, 0.0, -3.0), DVec3::Z, 0.0, 1.0, 1.0, 0.0, true)
+            .unwrap();
+        assert!((h.t - 3.0).abs() < E);
+        assert_eq!(h.normal, DVec3::NEG_Z);
+        // A cylinder-shaped cone (r0 == r1) behaves like the cylinder.
+        let h = intersect_cone(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, 1.0, 1.0, 1.0, true)
+            .unwrap();
+        assert!((h.t - 2.0).abs() < E);
+    }
+
+    #[test]
+    fn triangle_barycentrics() {
+        let a = DVec3::ZERO;
+        let b = DVec3::X;
+        let c = DVec3::Y;
+        let (t, beta, gamma) =
+            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 10.0)
+                .unwrap();
+        assert!((t - 1.0).abs() < E);
+        assert!((beta - 0.25).abs() < E && (gamma - 0.5).abs() < E);
+        assert!(
+            intersect_triangle(DVec3::new(0.6, 0.6, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 10.0)
+                .is_none()
+        );
+        // Parallel ray.
+        assert!(intersect_triangle(DVec3::new(0.1, 0.1, 1.0), DVec3::X, a, b - a, c - a, 0.0, 10.0)
+            .is_none());
+        // t_max bounds.
+        assert!(
+            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 0.5)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn aabb_slab() {
+        let b = Aabb::new(DVec3::splat(-1.0), DVec3::splat(1.0));
+        let d = DVec3::NEG_Z;
+        assert_eq!(b.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0), Some(4.0));
+        assert_eq!(b.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 3.0), None);
+        assert_eq!(b.hit(DVec3::new(2.0, 0.0, 5.0), d.recip(), 100.0), None);
+        // Inside: entry clamps to 0.
+        assert_eq!(b.hit(DVec3::ZERO, d.recip(), 100.0), Some(0.0));
+        // A flat box is still hit.
+        let flat = Aabb::new(DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0));
+        assert!(flat.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0).is_some());
+    }
+}

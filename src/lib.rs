@@ -1,0 +1,22 @@
+//! raystep: a Whitted ray tracer for the SBT-raytracer 1.0 `.ray` format of the UW CSE 457/557
+//! "Trace" project, built to show *why* a pixel has its colour.
+//!
+//! The library owns everything that can be tested without a terminal: the scene reader
+//! ([`parse`]), geometry ([`geometry`], [`mesh`], [`bvh`]), the one recursion ([`trace`]) with its
+//! recorder parameter, the ray-tree record ([`tree`]), whole-image rendering ([`render`]) and image
+//! files ([`imageio`]). The binary adds the command line and the terminal stepper.
+#![forbid(unsafe_code)]
+
+pub mod builtin;
+pub mod bvh;
+pub mod geometry;
+pub mod imageio;
+pub mod material;
+pub mod mesh;
+pub mod parse;
+pub mod render;
+pub mod scene;
+pub mod summary;
+pub mod trace;
+pub mod world;
+pub mod tree;

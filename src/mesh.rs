@@ -1,0 +1,44 @@
+//! Triangle meshes (`trimesh` / `polymesh`): vertex data, triangles, and the course's `gennormals`.
+
+use glam::{DVec2, DVec3};
+
+use crate::material::Material;
+
+/// A triangle mesh in its object's local frame. Polygons of the file are already split into fans.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    pub positions: Vec<DVec3>,
+    /// Per-vertex normals (given or generated), object-local; `None` means flat (face) normals.
+    pub normals: Option<Vec<DVec3>>,
+    /// Per-vertex materials, interpolated barycentrically at hits.
+    pub materials: Option<Vec<Material>>,
+    /// Per-vertex texture coordinates.
+    pub uvs: Option<Vec<DVec2>>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// The course's `gennormals`: each vertex normal is the average of the unit face normals
+    /// `(b - a) x (c - a)` of its faces, divided by the count and **not** renormalized (the tracer
+    /// normalizes after interpolation). Degenerate faces contribute nothing.
+    pub fn generate_normals(&mut self) {
+        let mut sum = vec![DVec3::ZERO; self.positions.len()];
+        let mut count = vec![0u32; self.positions.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            let Some(n) = n.try_normalize() else { continue };
+            for &i in t {
+                sum[i as usize] += n;
+                count[i as usize] += 1;
+            }
+        }
+        self.normals = Some(
+            sum.iter()
+                .zip(&count)
+                .map(|(s, &c)| if c > 0 { *s / c as f64 } else { DVec3::ZERO })
+                .collect(),
+        );
+    }
+}

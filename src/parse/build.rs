@@ -1,0 +1,431 @@
+//! Phase 2: description tree to a validated [`Scene`].
+//!
+//! * transforms compose as `child = parent * local` (so `translate(rotate(scale(obj)))` is T·R·S);
+//! * materials inherit from the current default, `reflective` defaults to `specular` (§1.8);
+//! * named materials are defined and looked up in file order;
+//! * meshes: faces are checked and fan-triangulated, per-vertex counts are checked, `gennormals`
+//!   uses [`Mesh::generate_normals`];
+//! * textures are read with the `image` crate relative to the scene's directory, bottom row first,
+//!   and shared between uses of the same file;
+//! * the camera is built per §1.9, lights per §1.10; absurd values are errors.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{DMat4, DQuat, DVec2, DVec3};
+
+use super::Located;
+use super::desc::*;
+use crate::material::{ColorParam, Material, ScalarParam};
+use crate::mesh::Mesh;
+use crate::scene::{Camera, Light, Object, Scene, Shape, Span, Texture, Transform};
+
+type BResult<T> = Result<T, Located>;
+
+/// Largest mesh accepted (points, and triangles after fan triangulation).
+pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
+
+fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
+    Err(Located { span, message: message.into() })
+}
+
+struct Builder<'a> {
+    base_dir: Option<&'a Path>,
+    named: HashMap<String, Material>,
+    textures: HashMap<PathBuf, Arc<Texture>>,
+    scene: Scene,
+}
+
+pub fn build(desc: &SceneDesc, file_name: &str, base_dir: Option<&Path>) -> BResult<Scene> {
+    let mut b = Builder {
+        base_dir,
+        named: HashMap::new(),
+        textures: HashMap::new(),
+        scene: Scene { name: file_name.to_string(), ..Scene::default() },
+    };
+    let mut default = Material::default();
+    for item in &desc.items {
+        match item {
+            TopItem::Camera(c) => b.scene.camera = camera(c)?,
+            TopItem::PointLight(l) => b.scene.lights.push(point_light(l)?),
+            TopItem::DirectionalLight(l) => b.scene.lights.push(directional_light(l)?),
+            TopItem::AmbientLight(l) => {
+                let Some(c) = &l.color else {
+                    return err(l.span, "ambient_light needs 'color'");
+                };
+                b.scene.ambient += c.value.value;
+            }
+            TopItem::DefaultMaterial(m) => default = b.material(m, &default)?,
+            TopItem::Node(n) => b.node(n, DMat4::IDENTITY, &default)?,
+        }
+    }
+    Ok(b.scene)
+}
+
+// ----- camera and lights -----------------------------------------------------------------------
+
+fn camera(c: &CameraDesc) -> BResult<Camera> {
+    let eye = c.position.as_ref().map_or(DVec3::ZERO, |a| a.value.value);
+    let aspect = match &c.aspectratio {
+        Some(a) if a.value.value <= 0.0 => {
+            return err(a.value.span, format!("aspectratio must be positive, found {}", a.value.value));
+        }
+        Some(a) => a.value.value,
+        None => 1.0,
+    };
+    let normalized_height = match &c.fov {
+        Some(f) if !(f.value.value > 0.0 && f.value.value < 180.0) => {
+            return err(
+                f.value.span,
+                format!("fov must be between 0 and 180 degrees, found {}", f.value.value),
+            );
+        }
+        Some(f) => 2.0 * (f.value.value.to_radians() / 2.0).tan(),
+        None => 1.0,
+    };
+    let (look, up, at) = match (&c.viewdir, &c.updir, &c.look_at) {
+        (Some(_), _, Some(l)) => {
+            return err(l.key, "camera has both 'look_at' and 'viewdir'; use one of them");
+        }
+        (Some(v), Some(u), None) => (v.value.value, u.value.value, v.key),
+        (Some(v), None, None) => return err(v.key, "camera 'viewdir' needs 'updir' too"),
+        (None, Some(u), None) => return err(u.key, "camera 'updir' needs 'viewdir' (or 'look_at') too"),
+        (None, up, Some(l)) => {
+            let dir = l.value.value - eye;
+            if dir.length_squared() == 0.0 || !dir.is_finite() {
+                return err(l.key, "camera cannot look at its own position");
+            }
+            let up = match up {
+                Some(u) => u.value.value,
+                None if dir.normalize().cross(DVec3::Y).length() < 1e-12 => DVec3::X,
+                None => DVec3::Y,
+            };
+            (dir, up, l.key)
+        }
+        (None, None, None) => match &c.quaternian {
+            Some(q) => {
+                let v = q.value.value; // (r, i, j, k) = (w, x, y, z)
+                let quat = DQuat::from_xyzw(v.y, v.z, v.w, v.x);
+                let len = quat.length();
+                if !(len > 0.0 && len.is_finite()) {
+                    return err(q.value.span, "camera quaternian is zero");
+                }
+                let r = quat / len;
+                (r * DVec3::NEG_Z, r * DVec3::Y, q.key)
+            }
+            None => (DVec3::NEG_Z, DVec3::Y, c.span),
+        },
+    };
+    Camera::new(eye, look, up, aspect, normalized_height)
+        .filter(|cam| cam.u.is_finite() && cam.v.is_finite() && cam.look.is_finite())
+        .ok_or_else(|| Located {
+            span: at,
+            message: "camera view direction and up direction are zero or parallel".into(),
+        })
+}
+
+fn need<'d, T>(a: &'d Option<Attr<T>>, span: Span, light: &str, key: &str) -> BResult<&'d T> {
+    match a {
+        Some(a) => Ok(&a.value.value),
+        None => err(span, format!("{light} needs '{key}'")),
+    }
+}
+
+fn point_light(l: &PointLightDesc) -> BResult<Light> {
+    let scalar = |a: &Option<Attr<f64>>, d: f64| a.as_ref().map_or(d, |a| a.value.value);
+    Ok(Light::Point {
+        position: *need(&l.position, l.span, "point_light", "position")?,
+        color: *need(&l.color, l.span, "point_light", "color")?,
+        constant: scalar(&l.constant, 0.0),
+        linear: scalar(&l.linear, 0.0),
+        quadratic: scalar(&l.quadratic, 1.0),
+    })
+}
+
+fn directional_light(l: &DirectionalLightDesc) -> BResult<Light> {
+    let d = *need(&l.direction, l.span, "directional_light", "direction")?;
+    let color = *need(&l.color, l.span, "directional_light", "color")?;
+    let Some(direction) = d.try_normalize() else {
+        let span = l.direction.as_ref().map_or(l.span, |a| a.value.span);
+        return err(span, "directional_light direction is zero");
+    };
+    Ok(Light::Directional { direction, color })
+}
+
+// ----- materials and textures -----------------------------------------------------------------
+
+impl Builder<'_> {
+    fn material(&mut self, m: &MaterialRef, parent: &Material) -> BResult<Material> {
+        let block = match m {
+            MaterialRef::Named(n) => {
+                return self
+                    .named
+                    .get(&n.value)
+                    .cloned()
+                    .ok_or_else(|| Located {
+                        span: n.span,
+                        message: format!("unknown material '{}'", super::lexer::clip(&n.value)),
+                    });
+            }
+            MaterialRef::Block(b) => b,
+        };
+        let mut mat = parent.clone();
+        let mut reflective_set = false;
+        for p in &block.params {
+            let span = p.value.span;
+            if p.key.is_scalar() {
+                let v = match &p.value.value {
+                    MaterialValue::Scalar(s) => ScalarParam::Const(*s),
+                    MaterialValue::Map(f) => ScalarParam::Map(self.texture(f, span)?),
+                    MaterialValue::Color(_) => {
+                        return err(span, format!("'{}' takes a number", p.key.keyword()));
+                    }
+                };
+                match p.key {
+                    MaterialKey::Shininess => mat.shininess = v,
+                    _ => mat.index = v,
+                }
+                continue;
+            }
+            let v = match &p.value.value {
+                MaterialValue::Color(c) => ColorParam::Const(*c),
+                MaterialValue::Map(f) => ColorParam::Map(self.texture(f, span)?),
+                MaterialValue::Scalar(_) => {
+                    return err(span, format!("'{}' takes a colour (r, g, b)", p.key.keyword()));
+                }
+            };
+            match p.key {
+                MaterialKey::Emissive => mat.emissive = v,
+                MaterialKey::Ambient => mat.ambient = v,
+                MaterialKey::Diffuse => mat.diffuse = v,
+                MaterialKey::Transmissive => mat.transmissive = v,
+                MaterialKey::Reflective => {
+                    mat.reflective = v;
+                    reflective_set = true;
+                }
+                _ => {
+                    // `reflective` defaults to `specular` unless set earlier in this block.
+                    if !reflective_set {
+                        mat.reflective = v.clone();
+                    }
+                    mat.specular = v;
+                }
+            }
+        }
+        if let Some(name) = &block.name {
+            // `name = "";` (common in exported files) names nothing.
+            if !name.value.is_empty() {
+                if self.named.contains_key(&name.value) {
+                    return err(
+                        name.span,
+                        format!("redefinition of material '{}'", super::lexer::clip(&name.value)),
+                    );
+                }
+                self.named.insert(name.value.clone(), mat.clone());
+            }
+        }
+        Ok(mat)
+    }
+
+    fn texture(&mut self, file: &str, span: Span) -> BResult<Arc<Texture>> {
+        let shown = super::lexer::clip(file);
+        let Some(base) = self.base_dir else {
+            return err(span, format!("cannot load texture '{shown}': textures need a scene file on disk"));
+        };
+        let path = base.join(file);
+        if let Some(t) = self.textures.get(&path) {
+            return Ok(t.clone());
+        }
+        let fail = |reason: String| Located {
+            span,
+            message: format!("cannot load texture '{shown}': {reason}"),
+        };
+        let img = image::ImageReader::open(&path)
+            .map_err(|e| fail(e.to_string()))?
+            .with_guessed_format()
+            .map_err(|e| fail(e.to_string()))?
+            .decode()
+            .map_err(|e| fail(e.to_string()))?;
+        let rgb = img.to_rgb8();
+        let (width, height) = rgb.dimensions();
+        if width == 0 || height == 0 {
+            return Err(fail("the image is empty".into()));
+        }
+        let mut texels = Vec::with_capacity(width as usize * height as usize);
+        for row in (0..height).rev() {
+            for x in 0..width {
+                let p = rgb.get_pixel(x, row).0;
+                texels.push(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / 255.0);
+            }
+        }
+        let t = Arc::new(Texture { name: file.to_string(), width, height, texels });
+        self.textures.insert(path, t.clone());
+        Ok(t)
+    }
+
+    // ----- geometry ---------------------------------------------------------------------------
+
+    fn node(&mut self, n: &Node, parent: DMat4, default: &Material) -> BResult<()> {
+        match n {
+            Node::Primitive(p) => self.primitive(p, parent, default),
+            Node::Transform(t) => {
+                let local = match &t.kind {
+                    TransformKind::Translate(v) => DMat4::from_translation(*v),
+                    TransformKind::Rotate { axis, angle } => {
+                        let Some(a) = axis.try_normalize() else {
+                            return err(t.span, "rotation axis is zero");
+                        };
+                        DMat4::from_axis_angle(a, *angle)
+                    }
+                    TransformKind::ScaleUniform(s) => DMat4::from_scale(DVec3::splat(*s)),
+                    TransformKind::Scale(v) => DMat4::from_scale(*v),
+                    TransformKind::Matrix(rows) => {
+                        DMat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose()
+                    }
+                };
+                let world = parent * local;
+                if Transform::new(world).is_none() {
+                    return err(t.span, "transform is singular");
+                }
+                self.node(&t.child, world, default)
+            }
+            Node::Group(g) => {
+                let mut d = default.clone();
+                for item in &g.items {
+                    match item {
+                        GroupItem::DefaultMaterial(m) => d = self.material(m, &d)?,
+                        GroupItem::Node(n) => self.node(n, parent, &d)?,
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn primitive(&mut self, p: &PrimitiveDesc, world: DMat4, default: &Material) -> BResult<()> {
+        let Some(transform) = Transform::new(world) else {
+            return err(p.span, "transform is singular");
+        };
+        let mut resolved = Vec::with_capacity(p.materials.len());
+        for m in &p.materials {
+            resolved.push(self.material(&m.value.value, default)?);
+        }
+        let material = resolved.last().cloned().unwrap_or_else(|| default.clone());
+        let shape = match &p.shape {
+            ShapeDesc::Sphere => Shape::Sphere,
+            ShapeDesc::Box => Shape::Box,
+            ShapeDesc::Square => Shape::Square,
+            ShapeDesc::Cylinder { capped } => Shape::Cylinder { capped: flag(capped, true) },
+            ShapeDesc::Cone { height, bottom_radius, top_radius, capped } => {
+                let h = height.as_ref().map_or(1.0, |a| a.value.value);
+                if h <= 0.0 {
+                    let span = height.as_ref().map_or(p.span, |a| a.value.span);
+                    return err(span, format!("cone height must be positive, found {h}"));
+                }
+                let radius = |a: &Option<Attr<f64>>, d: f64| a.as_ref().map_or(d, |a| a.value.value).abs().max(1e-4);
+                Shape::Cone {
+                    height: h,
+                    bottom_radius: radius(bottom_radius, 1.0),
+                    top_radius: radius(top_radius, 0.0),
+                    capped: flag(capped, true),
+                }
+            }
+            ShapeDesc::Trimesh(m) => {
+                let parent = match m.materials.as_ref().and_then(|v| v.parent) {
+                    Some(i) => resolved.get(i).unwrap_or(default).clone(),
+                    None => default.clone(),
+                };
+                Shape::Mesh(Arc::new(self.mesh(m, p.span, &parent)?))
+            }
+        };
+        self.scene.objects.push(Object { shape, transform, material, span: p.span });
+        Ok(())
+    }
+
+    fn mesh(&mut self, m: &TrimeshDesc, span: Span, parent: &Material) -> BResult<Mesh> {
+        let positions = m.points.as_ref().map_or_else(Vec::new, |a| a.value.value.clone());
+        let n = positions.len();
+        if n > MAX_MESH_ELEMENTS {
+            let at = m.points.as_ref().map_or(span, |a| a.key);
+            return err(at, format!("trimesh has too many points ({n}; at most {MAX_MESH_ELEMENTS})"));
+        }
+        let count_check = |key: Span, what: &str, count: usize| -> BResult<()> {
+            if count != n {
+                return err(key, format!("bad trimesh: wrong number of {what}: {count} for {n} points"));
+            }
+            Ok(())
+        };
+        let mut triangles = Vec::new();
+        if let Some(faces) = &m.faces {
+            for face in &faces.value.value {
+                let idx = &face.value;
+                let shown = || {
+                    let list: Vec<String> = idx.iter().take(8).map(|v| v.to_string()).collect();
+                    let more = if idx.len() > 8 { ", ..." } else { "" };
+                    format!("({}{more})", list.join(", "))
+                };
+                if idx.len() < 3 {
+                    return err(
+                        face.span,
+                        format!("faces must have at least 3 vertices, found {} in {}", idx.len(), shown()),
+                    );
+                }
+                let mut ints = Vec::with_capacity(idx.len());
+                for &v in idx {
+                    let i = v.trunc();
+                    if i < 0.0 {
+                        return err(face.span, format!("bad face in trimesh: {}: negative index {v}", shown()));
+                    }
+                    if i >= n as f64 {
+                        return err(
+                            face.span,
+                            format!("bad face in trimesh: {}: index {v} is out of range for {n} points", shown()),
+                        );
+                    }
+                    ints.push(i as u32);
+                }
+                for k in 1..ints.len() - 1 {
+                    triangles.push([ints[0], ints[k], ints[k + 1]]);
+                }
+                if triangles.len() > MAX_MESH_ELEMENTS {
+                    return err(face.span, format!("trimesh has too many triangles (at most {MAX_MESH_ELEMENTS})"));
+                }
+            }
+        }
+        let normals = match &m.normals {
+            Some(a) => {
+                count_check(a.key, "normals", a.value.value.len())?;
+                Some(a.value.value.clone())
+            }
+            None => None,
+        };
+        let uvs: Option<Vec<DVec2>> = match &m.texture_uv {
+            Some(a) => {
+                count_check(a.key, "texture_uv entries", a.value.value.len())?;
+                Some(a.value.value.clone())
+            }
+            None => None,
+        };
+        let materials = match &m.materials {
+            Some(v) => {
+                count_check(v.key, "materials", v.list.value.len())?;
+                let mut out = Vec::with_capacity(v.list.value.len());
+                for r in &v.list.value {
+                    out.push(self.material(r, parent)?);
+                }
+                Some(out)
+            }
+            None => None,
+        };
+        let mut mesh = Mesh { positions, normals, materials, uvs, triangles };
+        if m.gennormals.is_some() {
+            mesh.generate_normals();
+        }
+        Ok(mesh)
+    }
+}
+
+fn flag(a: &Option<Attr<bool>>, default: bool) -> bool {
+    a.as_ref().map_or(default, |a| a.value.value)
+}

@@ -1,0 +1,251 @@
+//! Phase 1 output: the scene file as written, as a tree, with the position of every keyword and
+//! value. Nothing is validated or resolved here beyond the grammar: transforms are not composed,
+//! materials are not inherited, names are not looked up, mesh indices are not checked, files are
+//! not read. [`super::build`] turns this into a [`crate::scene::Scene`].
+
+use glam::{DVec2, DVec3, DVec4};
+
+use crate::scene::Span;
+
+/// A value with the position of its first token.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spanned<T> {
+    pub span: Span,
+    pub value: T,
+}
+
+/// `key = value`: where the key keyword is, and the value with its own position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Attr<T> {
+    pub key: Span,
+    pub value: Spanned<T>,
+}
+
+/// A whole file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneDesc {
+    /// The number after `SBT-raytracer`.
+    pub version: Spanned<f64>,
+    pub items: Vec<TopItem>,
+}
+
+/// One top-level item, in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TopItem {
+    Camera(CameraDesc),
+    PointLight(PointLightDesc),
+    DirectionalLight(DirectionalLightDesc),
+    AmbientLight(AmbientLightDesc),
+    /// `material = ...` / `material { ... }`: sets the current default material.
+    DefaultMaterial(MaterialRef),
+    Node(Node),
+}
+
+/// Something that can be transformed: a primitive, a transform of one child, or a group.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Node {
+    Primitive(Box<PrimitiveDesc>),
+    Transform(Box<TransformDesc>),
+    Group(GroupDesc),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransformDesc {
+    /// The transform keyword.
+    pub span: Span,
+    pub kind: TransformKind,
+    pub child: Node,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum TransformKind {
+    Translate(DVec3),
+    /// Axis (not yet normalized) and angle in radians.
+    Rotate { axis: DVec3, angle: f64 },
+    /// `scale(s, X)`.
+    ScaleUniform(f64),
+    /// `scale(sx, sy, sz, X)`.
+    Scale(DVec3),
+    /// `transform(r0, r1, r2, r3, X)`: the four rows of the matrix.
+    Matrix([DVec4; 4]),
+}
+
+/// `{ ... }`: shares the parent transform. `material` inside a group sets the default material for
+/// the rest of the group (a raystep extension of the 2014 grammar, where it was a parser bug).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupDesc {
+    /// The `{`.
+    pub span: Span,
+    pub items: Vec<GroupItem>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum GroupItem {
+    DefaultMaterial(MaterialRef),
+    Node(Node),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveDesc {
+    /// The primitive keyword (`sphere`, `trimesh`, ...).
+    pub span: Span,
+    pub shape: ShapeDesc,
+    /// `name = ...`: parsed and otherwise ignored, as in the course.
+    pub name: Option<Attr<String>>,
+    /// Every `material = ...` attribute, in order; the last one is the object's material. Each is
+    /// resolved against the default material handed down to the primitive.
+    pub materials: Vec<Attr<MaterialRef>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShapeDesc {
+    Sphere,
+    Box,
+    Square,
+    Cylinder {
+        capped: Option<Attr<bool>>,
+    },
+    Cone {
+        height: Option<Attr<f64>>,
+        bottom_radius: Option<Attr<f64>>,
+        top_radius: Option<Attr<f64>>,
+        capped: Option<Attr<bool>>,
+    },
+    Trimesh(TrimeshDesc),
+}
+
+/// `trimesh` / `polymesh` attributes (the last of each kind wins).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TrimeshDesc {
+    pub points: Option<Attr<Vec<DVec3>>>,
+    pub normals: Option<Attr<Vec<DVec3>>>,
+    /// Each face is a list of scalar indices (validated later), with the position of its `(`.
+    pub faces: Option<Attr<Vec<Spanned<Vec<f64>>>>>,
+    pub materials: Option<VertexMaterials>,
+    pub texture_uv: Option<Attr<Vec<DVec2>>>,
+    /// The `gennormals` keyword.
+    pub gennormals: Option<Span>,
+}
+
+/// `materials = ( m0, m1, ... )`: per-vertex materials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VertexMaterials {
+    /// The `materials` keyword and the `(` of the list.
+    pub key: Span,
+    pub list: Spanned<Vec<MaterialRef>>,
+    /// Which of [`PrimitiveDesc::materials`] was in effect when this list was read (each vertex
+    /// material inherits from it); `None` = the default material.
+    pub parent: Option<usize>,
+}
+
+/// A material value: a block or a reference to a named material.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaterialRef {
+    Block(MaterialDesc),
+    Named(Spanned<String>),
+}
+
+/// `{ param; param; ... }`, parameters kept in file order (order matters for `reflective`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialDesc {
+    /// The `{`.
+    pub span: Span,
+    /// `name foo;` or `name = "foo";`: defines a named material.
+    pub name: Option<Spanned<String>>,
+    pub params: Vec<MaterialParam>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MaterialKey {
+    Emissive,
+    Ambient,
+    Specular,
+    Diffuse,
+    Reflective,
+    Transmissive,
+    Shininess,
+    Index,
+}
+
+impl MaterialKey {
+    pub const ALL: [MaterialKey; 8] = [
+        MaterialKey::Emissive,
+        MaterialKey::Ambient,
+        MaterialKey::Specular,
+        MaterialKey::Diffuse,
+        MaterialKey::Reflective,
+        MaterialKey::Transmissive,
+        MaterialKey::Shininess,
+        MaterialKey::Index,
+    ];
+
+    pub fn keyword(self) -> &'static str {
+        match self {
+            MaterialKey::Emissive => "emissive",
+            MaterialKey::Ambient => "ambient",
+            MaterialKey::Specular => "specular",
+            MaterialKey::Diffuse => "diffuse",
+            MaterialKey::Reflective => "reflective",
+            MaterialKey::Transmissive => "transmissive",
+            MaterialKey::Shininess => "shininess",
+            MaterialKey::Index => "index",
+        }
+    }
+
+    /// `shininess` and `index` take scalars; the others take colours.
+    pub fn is_scalar(self) -> bool {
+        matches!(self, MaterialKey::Shininess | MaterialKey::Index)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialParam {
+    pub key: MaterialKey,
+    pub key_span: Span,
+    pub value: Spanned<MaterialValue>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum MaterialValue {
+    Color(DVec3),
+    Scalar(f64),
+    /// `map("file")`: the span of the `Spanned` is the `map` keyword.
+    Map(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraDesc {
+    /// The `camera` keyword.
+    pub span: Span,
+    pub position: Option<Attr<DVec3>>,
+    pub viewdir: Option<Attr<DVec3>>,
+    pub updir: Option<Attr<DVec3>>,
+    pub look_at: Option<Attr<DVec3>>,
+    pub fov: Option<Attr<f64>>,
+    pub aspectratio: Option<Attr<f64>>,
+    /// `(r, i, j, k)` = `(w, x, y, z)`, not normalized yet.
+    pub quaternian: Option<Attr<DVec4>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLightDesc {
+    pub span: Span,
+    pub position: Option<Attr<DVec3>>,
+    pub color: Option<Attr<DVec3>>,
+    pub constant: Option<Attr<f64>>,
+    pub linear: Option<Attr<f64>>,
+    pub quadratic: Option<Attr<f64>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirectionalLightDesc {
+    pub span: Span,
+    pub direction: Option<Attr<DVec3>>,
+    pub color: Option<Attr<DVec3>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct AmbientLightDesc {
+    pub span: Span,
+    pub color: Option<Attr<DVec3>>,
+}

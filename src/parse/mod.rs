@@ -1,0 +1,113 @@
+//! The scene reader: `.ray` files (SBT-raytracer 1.0, spec `trace-format.md` §1) to a validated
+//! [`Scene`].
+//!
+//! Two phases:
+//! 1. [`parse_description`]: text → tokens ([`lexer`]) → a description tree ([`desc::SceneDesc`])
+//!    that keeps the position of every keyword and value ([`parser`]);
+//! 2. [`parse_scene`] / [`load_scene`]: the description → a [`Scene`] ([`build`]): transforms
+//!    composed, materials inherited and looked up, meshes checked and triangulated, textures read,
+//!    camera and lights built.
+//!
+//! Every error is a [`SceneError`] whose `Display` is one line, `FILE:LINE:COL: message`. The
+//! reader never panics on any input.
+//!
+//! The grammar is the union of the course's dialects (see [`parser`]). Words of other courses'
+//! extensions (`spot_light`, `area_light`, `csg`, ...; the table is [`keywords::EXTENSIONS`]) are
+//! reported as unsupported extensions.
+
+pub mod build;
+pub mod desc;
+pub mod keywords;
+pub mod lexer;
+pub mod parser;
+
+use std::path::Path;
+
+use crate::scene::{Scene, Span};
+
+/// A scene-file error with its location (1-based line and column; 0:0 when there is no position,
+/// e.g. the file cannot be read).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct SceneError {
+    pub file: String,
+    pub line: u32,
+    pub col: u32,
+    pub message: String,
+}
+
+/// One line, whatever the parts contain.
+fn one_line(s: &str) -> String {
+    if s.contains(['\n', '\r']) {
+        s.split(['\n', '\r']).filter(|p| !p.is_empty()).collect::<Vec<_>>().join(" ")
+    } else {
+        s.to_string()
+    }
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let file = one_line(&self.file);
+        let message = one_line(&self.message);
+        if self.line == 0 {
+            write!(f, "{file}: {message}")
+        } else {
+            write!(f, "{file}:{}:{}: {message}", self.line, self.col)
+        }
+    }
+}
+
+/// An error inside the reader, before the file name is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Located {
+    pub span: Span,
+    pub message: String,
+}
+
+impl Located {
+    fn in_file(self, file: &str) -> SceneError {
+        SceneError {
+            file: file.to_string(),
+            line: self.span.line,
+            col: self.span.col,
+            message: self.message,
+        }
+    }
+}
+
+/// Reads and builds the scene file at `path`. Textures are read relative to the file's directory.
+/// The scene's name and error locations use `path` as given.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| SceneError {
+        file: file.clone(),
+        line: 0,
+        col: 0,
+        message: format!("cannot read: {e}"),
+    })?;
+    let src = String::from_utf8(bytes).unwrap_or_else(|e| {
+        // Old scene files may carry Latin-1 bytes in comments; keep going with replacements.
+        String::from_utf8_lossy(e.as_bytes()).into_owned()
+    });
+    let base = path.parent().unwrap_or(Path::new(""));
+    parse_scene(&src, &file, Some(base))
+}
+
+/// Builds a scene from text. `file_name` is used in messages and as [`Scene::name`]; textures are
+/// read relative to `base_dir`, and with `base_dir = None` any `map(...)` is an error.
+pub fn parse_scene(
+    src: &str,
+    file_name: &str,
+    base_dir: Option<&Path>,
+) -> Result<Scene, SceneError> {
+    let desc = parse_description(src, file_name)?;
+    build::build(&desc, file_name, base_dir).map_err(|e| e.in_file(file_name))
+}
+
+/// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
+pub fn parse_description(src: &str, file_name: &str) -> Result<desc::SceneDesc, SceneError> {
+    let toks = lexer::tokenize(src).map_err(|e| e.in_file(file_name))?;
+    parser::Parser::new(src, toks).parse_file().map_err(|e| e.in_file(file_name))
+}
+
+#[cfg(test)]
+mod tests;

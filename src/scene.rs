@@ -1,0 +1,277 @@
+//! The validated scene: what the parser produces and the tracer reads.
+//!
+//! Everything here is in `f64` (glam's `DVec3`/`DMat4`): the course's sample solution computes in
+//! double precision, and pixel parity at 8 bits depends on it near silhouettes and shadow terminators.
+//!
+//! Objects keep their local geometry (unit sphere, unit box, ...) plus a [`Transform`]; rays enter an
+//! object through its inverse matrix, as the lecture says, and normals leave it by the inverse transpose.
+
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+use crate::material::Material;
+use crate::mesh::Mesh;
+
+/// Where something came from in a scene file: 1-based line and column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Span {
+    pub line: u32,
+    pub col: u32,
+}
+
+/// An affine object-to-world transform with its inverse and normal matrix cached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// Maps object-local points to world points (column vectors, translation in the 4th column).
+    pub world_from_object: DMat4,
+    /// The inverse: maps world points into object space. Rays enter objects through this.
+    pub object_from_world: DMat4,
+    /// `(M3x3)^-T`: maps object-space normals to world-space normals (then normalize).
+    pub normal_to_world: DMat3,
+    /// True when `world_from_object` is the identity (lets the tracer skip two matrix products).
+    pub is_identity: bool,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Transform {
+    pub const IDENTITY: Transform = Transform {
+        world_from_object: DMat4::IDENTITY,
+        object_from_world: DMat4::IDENTITY,
+        normal_to_world: DMat3::IDENTITY,
+        is_identity: true,
+    };
+
+    /// Builds a transform from an object-to-world matrix. Returns `None` when the matrix cannot be
+    /// inverted reliably (zero or near-zero determinant, or non-finite entries).
+    pub fn new(world_from_object: DMat4) -> Option<Transform> {
+        if !world_from_object.is_finite() {
+            return None;
+        }
+        let m3 = DMat3::from_mat4(world_from_object);
+        let det = m3.determinant();
+        // Relative test: the determinant is compared with the product of the column lengths, so a
+        // uniformly tiny scale (1e-6) is fine while a collapsed axis is not.
+        let scale = m3.x_axis.length() * m3.y_axis.length() * m3.z_axis.length();
+        if !(det.is_finite() && scale > 0.0 && det.abs() > 1e-12 * scale) {
+            return None;
+        }
+        let object_from_world = world_from_object.inverse();
+        if !object_from_world.is_finite() {
+            return None;
+        }
+        let normal_to_world = m3.inverse().transpose();
+        Some(Transform {
+            world_from_object,
+            object_from_world,
+            normal_to_world,
+            is_identity: world_from_object == DMat4::IDENTITY,
+        })
+    }
+
+    /// World point to object space.
+    #[inline]
+    pub fn point_to_object(&self, p: DVec3) -> DVec3 {
+        self.object_from_world.transform_point3(p)
+    }
+
+    /// World direction to object space (not normalized).
+    #[inline]
+    pub fn vector_to_object(&self, v: DVec3) -> DVec3 {
+        self.object_from_world.transform_vector3(v)
+    }
+
+    /// Object point to world space.
+    #[inline]
+    pub fn point_to_world(&self, p: DVec3) -> DVec3 {
+        self.world_from_object.transform_point3(p)
+    }
+
+    /// Object-space normal to a unit world-space normal (by `M^-T`).
+    #[inline]
+    pub fn normal_to_world(&self, n: DVec3) -> DVec3 {
+        (self.normal_to_world * n).normalize()
+    }
+}
+
+/// The closed set of primitives of the format, in their local frames (see the spec, §1.6).
+#[derive(Debug, Clone)]
+pub enum Shape {
+    /// Unit sphere at the origin.
+    Sphere,
+    /// Axis-aligned cube `[-0.5, 0.5]^3`.
+    Box,
+    /// The square `z = 0`, `x, y in [-0.5, 0.5]`.
+    Square,
+    /// Radius 1 about the z axis, `z in [0, 1]`.
+    Cylinder { capped: bool },
+    /// Along z, `z in [0, height]`, radius `bottom_radius` at z = 0 and `top_radius` at `z = height`.
+    Cone {
+        height: f64,
+        bottom_radius: f64,
+        top_radius: f64,
+        capped: bool,
+    },
+    /// A triangle mesh (shared so that the acceleration structure can reference it).
+    Mesh(Arc<Mesh>),
+}
+
+impl Shape {
+    /// A short lower-case name, as the format spells it.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Shape::Sphere => "sphere",
+            Shape::Box => "box",
+            Shape::Square => "square",
+            Shape::Cylinder { .. } => "cylinder",
+            Shape::Cone { .. } => "cone",
+            Shape::Mesh(_) => "trimesh",
+        }
+    }
+}
+
+/// One placed primitive.
+#[derive(Debug, Clone)]
+pub struct Object {
+    pub shape: Shape,
+    pub transform: Transform,
+    pub material: Material,
+    /// Where the primitive's keyword is in the scene file.
+    pub span: Span,
+}
+
+/// The lights of the format. Ambient light is not a light here: all ambient lights add up into
+/// [`Scene::ambient`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Light {
+    /// `f(d) = min(1, 1 / (a + b d + c d^2))`; defaults a = 0, b = 0, c = 1.
+    Point {
+        position: DVec3,
+        color: DVec3,
+        constant: f64,
+        linear: f64,
+        quadratic: f64,
+    },
+    /// Light arriving along `direction` (unit, pointing away from the light); no attenuation.
+    Directional { direction: DVec3, color: DVec3 },
+}
+
+impl Light {
+    pub fn color(&self) -> DVec3 {
+        match self {
+            Light::Point { color, .. } | Light::Directional { color, .. } => *color,
+        }
+    }
+
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Light::Point { .. } => "point",
+            Light::Directional { .. } => "directional",
+        }
+    }
+}
+
+/// The pinhole camera of the format, already orthonormalized (spec §1.9: the sample solution's
+/// renders match an orthonormal basis, not the raw 2014 `setLook`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// The centre of projection.
+    pub eye: DVec3,
+    /// Unit viewing direction.
+    pub look: DVec3,
+    /// Image-plane vector spanning the full width: `x_axis * normalized_height * aspect`.
+    pub u: DVec3,
+    /// Image-plane vector spanning the full height: `y_axis * normalized_height`.
+    pub v: DVec3,
+    /// Width / height.
+    pub aspect: f64,
+    /// `2 tan(fov / 2)`; 1.0 by default (a vertical fov of about 53.13 degrees).
+    pub normalized_height: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera::new(
+            DVec3::ZERO,
+            DVec3::NEG_Z,
+            DVec3::Y,
+            1.0,
+            1.0,
+        )
+        .expect("default camera basis is valid")
+    }
+}
+
+impl Camera {
+    /// Builds the orthonormal camera from a view direction and an up vector. `None` if they are
+    /// parallel or zero.
+    pub fn new(
+        eye: DVec3,
+        viewdir: DVec3,
+        updir: DVec3,
+        aspect: f64,
+        normalized_height: f64,
+    ) -> Option<Camera> {
+        let z = (-viewdir).try_normalize()?;
+        let x = updir.cross(z).try_normalize()?;
+        let y = z.cross(x).normalize();
+        Some(Camera {
+            eye,
+            look: -z,
+            u: x * normalized_height * aspect,
+            v: y * normalized_height,
+            aspect,
+            normalized_height,
+        })
+    }
+
+    /// Unit direction through the image-plane point `(x, y)` in `[0, 1]^2`, with y = 0 at the bottom.
+    #[inline]
+    pub fn direction(&self, x: f64, y: f64) -> DVec3 {
+        (self.look + (x - 0.5) * self.u + (y - 0.5) * self.v).normalize()
+    }
+
+    /// Output height for a given width: `(int)(w / aspect + 0.5)`, as the course does.
+    pub fn height_for_width(&self, width: u32) -> u32 {
+        ((width as f64 / self.aspect + 0.5) as u32).max(1)
+    }
+}
+
+/// A texture image. Texels are stored bottom row first, so `(u, v) = (0, 0)` is the image's
+/// bottom-left corner, as the course's image loader does.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// Linear `[0, 1]` RGB, `width * height` texels, row 0 = bottom.
+    pub texels: Vec<DVec3>,
+}
+
+impl Texture {
+    /// Colour at texture coordinates `(u, v)`, nearest texel, clamped to the edges.
+    pub fn sample(&self, uv: DVec2) -> DVec3 {
+        let x = (uv.x * self.width as f64).floor();
+        let y = (uv.y * self.height as f64).floor();
+        let xi = (x.max(0.0) as u64).min(self.width as u64 - 1) as usize;
+        let yi = (y.max(0.0) as u64).min(self.height as u64 - 1) as usize;
+        self.texels[yi * self.width as usize + xi]
+    }
+}
+
+/// A whole validated scene.
+#[derive(Debug, Clone, Default)]
+pub struct Scene {
+    pub camera: Camera,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+    /// The sum of all `ambient_light` colours (`I_a`).
+    pub ambient: DVec3,
+    /// Display name of the scene (file name, or `<built-in>`).
+    pub name: String,
+}

@@ -1,0 +1,584 @@
+//! The Whitted recursion: one trace path for the renderer, the stepper and the ray-tree dump.
+//!
+//! `trace_ray` reads like the lecture's pseudocode:
+//!
+//! ```text
+//! traceRay(scene, P, d):
+//!     (t, N, mtrl) <- scene.intersect(P, d)
+//!     Q <- ray(P, d) evaluated at t
+//!     I <- shade(scene, mtrl, Q, N, -d)
+//!     R <- reflectDirection(N, -d);       I <- I + mtrl.kr * traceRay(scene, Q, R)
+//!     if ray is entering: n_i = 1, n_t = mtrl.index  else: n_i = mtrl.index, n_t = 1
+//!     if notTIR(): T <- refractDirection(); I <- I + mtrl.kt * traceRay(scene, Q, T)
+//! ```
+//!
+//! Conventions (each reproduces the course's sample solution; see `spec/trace-format.md` §1.12):
+//! - **Normals face the ray.** Whether a ray enters or leaves is decided once, from the sign of
+//!   `d . N`; a leaving ray's normal is negated before shading, reflection and refraction.
+//! - **Depth.** The primary ray has depth 0 and a ray spawns children while `depth < max_depth`:
+//!   depth 3 means up to three bounces, depth 0 local shading only.
+//! - **Epsilon policy.** The course starts secondary rays exactly at the hit point and accepts hits
+//!   with `t > 1e-5` in the object's local units ([`EpsilonPolicy::Course`]). `Zero` drops the
+//!   epsilon (shadow acne appears); `Auto` offsets the origin along the normal by an amount relative
+//!   to the hit point's magnitude, so a scene scaled by 1e-6 or 1e8 gives the same picture.
+//! - **Only the effects a scene calls for.** No reflected ray where `kr = 0`, no refracted ray where
+//!   `kt = 0`, no shadow ray to a light behind the surface (its diffuse and specular terms are zero
+//!   anyway, see [`shade_light`]).
+//!
+//! Recording is a parameter: every step reports to a [`Recorder`]. [`NoRecord`] is zero-sized and
+//! its `ENABLED = false` removes every recording branch at compile time.
+
+use glam::DVec3;
+
+use crate::geometry::{COURSE_EPSILON, Ray};
+use crate::material::Shading;
+use crate::scene::Light;
+use crate::world::{Hit, World};
+
+/// How spawned rays avoid finding their own surface again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EpsilonPolicy {
+    /// The course's fixed `t > 1e-5` (local units), origin exactly at the hit point.
+    Course,
+    /// `t > 0`: no protection, to show shadow acne.
+    Zero,
+    /// A fixed `t > value` (local units).
+    Fixed(f64),
+    /// Origin offset along the normal by `AUTO_OFFSET * max(|Q|_inf, 1e-300)`, then `t > 0`.
+    Auto,
+}
+
+/// Relative offset of the `Auto` policy: far above the rounding error of a hit point (a few ulps,
+/// ~1e-15 relative), far below any feature size a scene is drawn at.
+pub const AUTO_OFFSET: f64 = 1e-9;
+
+impl EpsilonPolicy {
+    /// The lower bound on `t` for rays spawned under this policy.
+    #[inline]
+    pub fn t_min(self) -> f64 {
+        match self {
+            EpsilonPolicy::Course => COURSE_EPSILON,
+            EpsilonPolicy::Zero | EpsilonPolicy::Auto => 0.0,
+            EpsilonPolicy::Fixed(v) => v,
+        }
+    }
+
+    pub fn name(self) -> String {
+        match self {
+            EpsilonPolicy::Course => "course".into(),
+            EpsilonPolicy::Zero => "zero".into(),
+            EpsilonPolicy::Auto => "auto".into(),
+            EpsilonPolicy::Fixed(v) => format!("{v}"),
+        }
+    }
+}
+
+/// What the tracer simulates. The default reproduces the course's sample solution at depth 3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceOptions {
+    pub max_depth: u32,
+    pub shadows: bool,
+    pub transparent_shadows: bool,
+    pub reflections: bool,
+    pub refractions: bool,
+    pub epsilon: EpsilonPolicy,
+    /// Adaptive termination: a secondary ray is not traced when the largest component of its
+    /// accumulated weight (product of kr/kt along the path) is below this. 0 disables it.
+    pub threshold: f64,
+}
+
+impl Default for TraceOptions {
+    fn default() -> Self {
+        TraceOptions {
+            max_depth: 3,
+            shadows: true,
+            transparent_shadows: true,
+            reflections: true,
+            refractions: true,
+            epsilon: EpsilonPolicy::Course,
+            threshold: 0.0,
+        }
+    }
+}
+
+/// The kinds of rays of the Whitted algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RayKind {
+    Primary,
+    Shadow,
+    Reflected,
+    Refracted,
+}
+
+impl RayKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            RayKind::Primary => "primary",
+            RayKind::Shadow => "shadow",
+            RayKind::Reflected => "reflected",
+            RayKind::Refracted => "refracted",
+        }
+    }
+}
+
+/// Why a ray's recursion ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndReason {
+    /// Nothing hit: the background (black).
+    Miss,
+    /// The material reflects or transmits, but the depth limit stops the recursion here.
+    DepthLimit,
+    /// The material neither reflects nor transmits: nothing more to trace.
+    NothingToTrace,
+    /// Children were traced (reflection and/or refraction).
+    Traced,
+    /// The path's weight fell below the adaptive threshold.
+    Threshold,
+    /// A shadow ray reached its light (possibly attenuated).
+    ReachedLight,
+    /// A shadow ray met an opaque object.
+    Blocked,
+}
+
+impl EndReason {
+    pub fn name(self) -> &'static str {
+        match self {
+            EndReason::Miss => "miss",
+            EndReason::DepthLimit => "depth limit",
+            EndReason::NothingToTrace => "nothing to trace (no kr, no kt)",
+            EndReason::Traced => "traced",
+            EndReason::Threshold => "below threshold",
+            EndReason::ReachedLight => "reached light",
+            EndReason::Blocked => "blocked",
+        }
+    }
+}
+
+/// A ray about to be traced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayStart {
+    pub kind: RayKind,
+    /// For shadow rays: the light's index.
+    pub light: Option<usize>,
+    pub depth: u32,
+    /// The point the ray was spawned from (the hit point, or the eye).
+    pub origin: DVec3,
+    /// The origin actually used, if the policy moved it.
+    pub offset_origin: Option<DVec3>,
+    /// The `t_min` the ray was traced with.
+    pub t_min: f64,
+    pub dir: DVec3,
+}
+
+/// A ray's closest hit, as the tracer sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HitRecord {
+    pub hit: Hit,
+    /// True when the ray leaves the object (d . N > 0): the normal was negated.
+    pub leaving: bool,
+    /// The shading normal after flipping to face the ray.
+    pub normal: DVec3,
+    pub material: Shading,
+}
+
+/// One light's contribution at a hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightTerm {
+    pub light: usize,
+    /// Unit direction to the light.
+    pub l: DVec3,
+    pub n_dot_l: f64,
+    pub h: DVec3,
+    pub n_dot_h: f64,
+    /// Distance to a point light.
+    pub distance: Option<f64>,
+    pub distance_attenuation: f64,
+    pub shadow_attenuation: DVec3,
+    /// `kd max(N.L, 0)`.
+    pub diffuse: DVec3,
+    /// `ks max(N.H, 0)^n`.
+    pub specular: DVec3,
+    /// `I_L * f_dist * S_L * (diffuse + specular)`.
+    pub contribution: DVec3,
+    /// True when the light is behind the surface, so no shadow ray was cast.
+    pub behind: bool,
+}
+
+/// One surface a shadow ray crossed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    pub object: u32,
+    pub t: f64,
+    pub point: DVec3,
+    pub kt: DVec3,
+}
+
+/// The reflection step at a hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReflectStep {
+    pub kr: DVec3,
+    pub r: DVec3,
+}
+
+/// The refraction step at a hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefractStep {
+    pub kt: DVec3,
+    pub n_i: f64,
+    pub n_t: f64,
+    pub cos_i: f64,
+    pub sin2_t: f64,
+    /// `None` on total internal reflection.
+    pub t: Option<DVec3>,
+}
+
+/// Receives every step of the recursion, in evaluation order. All methods default to nothing.
+pub trait Recorder {
+    /// When false, the tracer skips building the event values altogether.
+    const ENABLED: bool;
+    fn begin(&mut self, _ray: &RayStart) {}
+    fn hit(&mut self, _hit: &HitRecord) {}
+    /// The local terms: emissive `ke` and ambient `ka * I_a` (times kt when inside).
+    fn local(&mut self, _emissive: DVec3, _ambient: DVec3) {}
+    fn crossing(&mut self, _c: &Crossing) {}
+    fn light(&mut self, _term: &LightTerm) {}
+    fn reflect(&mut self, _step: &ReflectStep) {}
+    fn refract(&mut self, _step: &RefractStep) {}
+    fn end(&mut self, _color: DVec3, _reason: EndReason) {}
+}
+
+/// The recorder of bulk renders: records nothing, costs nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoRecord;
+
+impl Recorder for NoRecord {
+    const ENABLED: bool = false;
+}
+
+/// Rays cast, by kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    pub primary: u64,
+    pub shadow: u64,
+    pub reflected: u64,
+    pub refracted: u64,
+    /// Samples whose colour was NaN or infinite (replaced by black).
+    pub non_finite: u64,
+}
+
+impl RayCounts {
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.reflected + self.refracted
+    }
+
+    pub fn add(&mut self, o: &RayCounts) {
+        self.primary += o.primary;
+        self.shadow += o.shadow;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+        self.non_finite += o.non_finite;
+    }
+
+    fn count(&mut self, kind: RayKind) {
+        match kind {
+            RayKind::Primary => self.primary += 1,
+            RayKind::Shadow => self.shadow += 1,
+            RayKind::Reflected => self.reflected += 1,
+            RayKind::Refracted => self.refracted += 1,
+        }
+    }
+}
+
+/// `x^n` for the specular exponent: `powi` when `n` is a small integer (exact repeated products,
+/// the same on every platform), `powf` otherwise.
+#[inline]
+pub fn spec_pow(x: f64, n: f64) -> f64 {
+    if n.fract() == 0.0 && n.abs() <= 1024.0 {
+        x.powi(n as i32)
+    } else {
+        x.powf(n)
+    }
+}
+
+/// Mirror reflection of `d` about the unit normal `n`: `R = d - 2 (d . N) N`.
+#[inline]
+pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// Snell's law. `n` faces the incoming ray (`d . n <= 0`), `eta = n_i / n_t`. Returns
+/// `(cos_i, sin2_t, T)` with `T = None` on total internal reflection (`sin2_t > 1`).
+#[inline]
+pub fn refract(d: DVec3, n: DVec3, eta: f64) -> (f64, f64, Option<DVec3>) {
+    let cos_i = (-d.dot(n)).min(1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t > 1.0 {
+        return (cos_i, sin2_t, None);
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let t = eta * d + (eta * cos_i - cos_t) * n;
+    (cos_i, sin2_t, Some(t.normalize()))
+}
+
+/// Distance attenuation of a point light: `min(1, 1 / (a + b d + c d^2))`.
+#[inline]
+pub fn distance_attenuation(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let denom = a + b * d + c * d * d;
+    if denom <= 0.0 { 1.0 } else { (1.0 / denom).min(1.0) }
+}
+
+/// The Blinn-Phong terms of one light (before attenuation): `(N.L, H, N.H, diffuse, specular)`.
+/// The course clamps each dot product at zero and computes `H = normalize(L + V)`.
+#[inline]
+pub fn shade_light(m: &Shading, n: DVec3, l: DVec3, v: DVec3) -> (f64, DVec3, f64, DVec3, DVec3) {
+    let n_dot_l = n.dot(l);
+    let h = (l + v).try_normalize().unwrap_or(n);
+    let n_dot_h = n.dot(h);
+    let diffuse = m.kd * n_dot_l.max(0.0);
+    let specular = m.ks * spec_pow(n_dot_h.max(0.0), m.shininess);
+    (n_dot_l, h, n_dot_h, diffuse, specular)
+}
+
+/// Tracing state of one thread: the world, the options, counters and the recorder.
+pub struct Tracer<'w, R: Recorder> {
+    pub world: &'w World,
+    pub opts: TraceOptions,
+    pub counts: RayCounts,
+    pub rec: R,
+}
+
+impl<'w, R: Recorder> Tracer<'w, R> {
+    pub fn new(world: &'w World, opts: TraceOptions, rec: R) -> Self {
+        Tracer { world, opts, counts: RayCounts::default(), rec }
+    }
+
+    /// The colour seen along a primary ray from the camera.
+    pub fn trace_primary(&mut self, dir: DVec3) -> DVec3 {
+        let eye = self.world.scene.camera.eye;
+        let c = self.trace_ray(RayKind::Primary, eye, None, dir, 0, DVec3::ONE);
+        if c.is_finite() {
+            c
+        } else {
+            self.counts.non_finite += 1;
+            DVec3::ZERO
+        }
+    }
+
+    /// Where a ray spawned at `q` with normal `n` on the side `side` (+1: the side `n` points to)
+    /// starts, under the epsilon policy.
+    #[inline]
+    fn spawn_origin(&self, q: DVec3, n: DVec3, side: f64) -> Option<DVec3> {
+        match self.opts.epsilon {
+            EpsilonPolicy::Auto => {
+                let scale = q.abs().max_element().max(1e-300);
+                Some(q + side * AUTO_OFFSET * scale * n)
+            }
+            _ => None,
+        }
+    }
+
+    /// Traces one ray and returns the intensity seen along it (unclamped).
+    pub fn trace_ray(
+        &mut self,
+        kind: RayKind,
+        from: DVec3,
+        offset: Option<DVec3>,
+        d: DVec3,
+        depth: u32,
+        weight: DVec3,
+    ) -> DVec3 {
+        self.counts.count(kind);
+        let t_min = self.opts.epsilon.t_min();
+        let ray = Ray::new(offset.unwrap_or(from), d);
+        if R::ENABLED {
+            self.rec.begin(&RayStart { kind, light: None, depth, origin: from, offset_origin: offset, t_min, dir: d });
+        }
+
+        // (t, N, mtrl) <- scene.intersect(P, d)
+        let Some(hit) = self.world.intersect(&ray, t_min, f64::INFINITY) else {
+            if R::ENABLED {
+                self.rec.end(DVec3::ZERO, EndReason::Miss);
+            }
+            return DVec3::ZERO;
+        };
+        let m = self.world.shading(&hit);
+        // Normals face the ray: a ray leaving the object sees the negated normal.
+        let leaving = d.dot(hit.normal) > 0.0;
+        let n = if leaving { -hit.normal } else { hit.normal };
+        let q = hit.point;
+        if R::ENABLED {
+            self.rec.hit(&HitRecord { hit, leaving, normal: n, material: m });
+        }
+
+        // I <- shade(scene, mtrl, Q, N, -d)
+        let mut color = self.shade(&m, q, n, -d, leaving);
+
+        // Recursion: reflection and refraction, while depth < max depth.
+        let reflects = self.opts.reflections && m.is_reflective();
+        let transmits = self.opts.refractions && m.is_transmissive();
+        let reason = if !reflects && !transmits {
+            EndReason::NothingToTrace
+        } else if depth >= self.opts.max_depth {
+            EndReason::DepthLimit
+        } else {
+            let mut reason = EndReason::Traced;
+            // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
+            if reflects {
+                let w = weight * m.kr;
+                let r = reflect(d, n);
+                if R::ENABLED {
+                    self.rec.reflect(&ReflectStep { kr: m.kr, r });
+                }
+                if w.max_element() >= self.opts.threshold {
+                    let off = self.spawn_origin(q, n, 1.0);
+                    color += m.kr * self.trace_ray(RayKind::Reflected, q, off, r, depth + 1, w);
+                } else {
+                    reason = EndReason::Threshold;
+                }
+            }
+            // Refraction by Snell's law, unless total internal reflection.
+            if transmits {
+                let (n_i, n_t) = if leaving { (m.index, 1.0) } else { (1.0, m.index) };
+                let (cos_i, sin2_t, t) = refract(d, n, n_i / n_t);
+                if R::ENABLED {
+                    self.rec.refract(&RefractStep { kt: m.kt, n_i, n_t, cos_i, sin2_t, t });
+                }
+                if let Some(t) = t {
+                    let w = weight * m.kt;
+                    if w.max_element() >= self.opts.threshold {
+                        let off = self.spawn_origin(q, n, -1.0);
+                        color += m.kt * self.trace_ray(RayKind::Refracted, q, off, t, depth + 1, w);
+                    } else {
+                        reason = EndReason::Threshold;
+                    }
+                }
+            }
+            reason
+        };
+        if R::ENABLED {
+            self.rec.end(color, reason);
+        }
+        color
+    }
+
+    /// The Trace shading equation at `q`:
+    /// `ke + ka I_a + sum_j S_j f_j I_j [kd (N.L_j)+ + ks (N.H_j)+^n]`, with `ka I_a` multiplied
+    /// by kt when the point is seen from inside the object (that light crossed the object).
+    fn shade(&mut self, m: &Shading, q: DVec3, n: DVec3, v: DVec3, inside: bool) -> DVec3 {
+        let mut ambient = m.ka * self.world.scene.ambient;
+        if inside {
+            ambient *= m.kt;
+        }
+        let mut color = m.ke + ambient;
+        if R::ENABLED {
+            self.rec.local(m.ke, ambient);
+        }
+        for (j, light) in self.world.scene.lights.iter().enumerate() {
+            let (l, distance, dist_atten) = match *light {
+                Light::Point { position, constant, linear, quadratic, .. } => {
+                    let to = position - q;
+                    let dist = to.length();
+                    let l = if dist > 0.0 { to / dist } else { n };
+                    (l, Some(dist), distance_attenuation(constant, linear, quadratic, dist))
+                }
+                Light::Directional { direction, .. } => (-direction, None, 1.0),
+            };
+            let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(m, n, l, v);
+            // A light behind the surface adds no diffuse term; it adds a specular term only in
+            // the rare case N.H > 0 with N.L <= 0, which the course's solution keeps. The shadow
+            // ray is skipped only when the whole term is zero.
+            let behind = diffuse == DVec3::ZERO && specular == DVec3::ZERO;
+            let shadow = if behind || !self.opts.shadows {
+                DVec3::ONE
+            } else {
+                self.shadow_attenuation(j, q, n, l, distance.unwrap_or(f64::INFINITY))
+            };
+            let contribution = light.color() * dist_atten * shadow * (diffuse + specular);
+            color += contribution;
+            if R::ENABLED {
+                self.rec.light(&LightTerm {
+                    light: j,
+                    l,
+                    n_dot_l,
+                    h,
+                    n_dot_h,
+                    distance,
+                    distance_attenuation: dist_atten,
+                    shadow_attenuation: shadow,
+                    diffuse,
+                    specular,
+                    contribution,
+                    behind,
+                });
+            }
+        }
+        color
+    }
+
+    /// Colour-filtered shadow attenuation toward light `j`: the product of kt over every surface
+    /// the shadow ray crosses before the light (entering and leaving both count); 0 at the first
+    /// opaque one.
+    fn shadow_attenuation(&mut self, j: usize, q: DVec3, n: DVec3, l: DVec3, dist: f64) -> DVec3 {
+        self.counts.count(RayKind::Shadow);
+        let t_min = self.opts.epsilon.t_min();
+        let offset = self.spawn_origin(q, n, 1.0);
+        if R::ENABLED {
+            self.rec.begin(&RayStart {
+                kind: RayKind::Shadow,
+                light: Some(j),
+                depth: 0,
+                origin: q,
+                offset_origin: offset,
+                t_min,
+                dir: l,
+            });
+        }
+        let mut ray = Ray::new(offset.unwrap_or(q), l);
+        let mut remaining = dist;
+        let mut travelled = 0.0;
+        // Without transparency anywhere, one any-hit query decides (same result, less work).
+        if !self.world.has_transmissive || !self.opts.transparent_shadows {
+            let blocker = if R::ENABLED {
+                self.world.intersect(&ray, t_min, remaining).map(|h| (h.object, h.t, h.point))
+            } else {
+                self.world.occluded(&ray, t_min, remaining).map(|o| (o, 0.0, q))
+            };
+            let atten = if let Some((object, t, point)) = blocker {
+                if R::ENABLED {
+                    self.rec.crossing(&Crossing { object, t, point, kt: DVec3::ZERO });
+                }
+                DVec3::ZERO
+            } else {
+                DVec3::ONE
+            };
+            if R::ENABLED {
+                self.rec.end(atten, if atten == DVec3::ZERO { EndReason::Blocked } else { EndReason::ReachedLight });
+            }
+            return atten;
+        }
+        let mut atten = DVec3::ONE;
+        let mut steps = 0;
+        while let Some(hit) = self.world.intersect(&ray, t_min, remaining) {
+            let kt = self.world.shading(&hit).kt;
+            atten *= kt;
+            if R::ENABLED {
+                self.rec.crossing(&Crossing { object: hit.object, t: travelled + hit.t, point: hit.point, kt });
+            }
+            steps += 1;
+            if atten == DVec3::ZERO || steps > 1000 {
+                atten = DVec3::ZERO;
+                break;
+            }
+            // Continue from the crossing toward the light.
+            remaining -= hit.t;
+            travelled += hit.t;
+            let side = if l.dot(hit.normal) > 0.0 { 1.0 } else { -1.0 };
+            let off = self.spawn_origin(hit.point, hit.normal, side);
+            ray = Ray::new(off.unwrap_or(hit.point), l);
+        }
+        if R::ENABLED {
+            self.rec.end(atten, if atten == DVec3::ZERO { EndReason::Blocked } else { EndReason::ReachedLight });
+        }
+        atten
+    }
+}

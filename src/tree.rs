@@ -1,0 +1,431 @@
+//! The ray tree of one pixel: a [`Recorder`] that keeps every step of the recursion, and its dumps.
+//!
+//! Node ids are stable paths: the primary ray is `0`; its shadow ray toward light j (1-based) is
+//! `0.L<j>`, its reflected ray `0.R`, its refracted ray `0.T`, then `0.T.R`, `0.T.T.L1`, ... Nodes
+//! are stored in evaluation order (the order the recursion started them).
+//!
+//! The text format (`raytree v1`) is line-oriented for snapshot tests: a header, one line per
+//! node in evaluation order, the final colour last; fixed decimals, `-0` printed as `0`, no timings
+//! and no file paths. The JSON format carries the same content (schema `raystep-raytree/1`, see
+//! `docs/raytree.md`).
+
+use std::fmt::Write as _;
+
+use glam::DVec3;
+use serde_json::{Value, json};
+
+use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
+use crate::trace::{
+    Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder, ReflectStep, RefractStep,
+};
+use crate::world::World;
+
+/// One ray of the tree with everything the recursion computed for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    pub id: String,
+    pub start: RayStart,
+    pub hit: Option<HitRecord>,
+    /// `(ke, ka I_a [times kt inside])`.
+    pub local: Option<(DVec3, DVec3)>,
+    /// Per light, in light order; `shadow_node` is the index of its shadow ray, if one was cast.
+    pub lights: Vec<(LightTerm, Option<usize>)>,
+    /// Surfaces a shadow ray crossed.
+    pub crossings: Vec<Crossing>,
+    pub reflect: Option<ReflectStep>,
+    pub refract: Option<RefractStep>,
+    pub color: DVec3,
+    pub end: Option<EndReason>,
+    pub parent: Option<usize>,
+    pub children: Vec<usize>,
+}
+
+/// Records a whole tree.
+#[derive(Debug, Clone, Default)]
+pub struct TreeRecorder {
+    pub nodes: Vec<Node>,
+    stack: Vec<usize>,
+    /// The shadow node most recently ended, waiting for its light term.
+    last_shadow: Option<usize>,
+}
+
+impl Recorder for TreeRecorder {
+    const ENABLED: bool = true;
+
+    fn begin(&mut self, ray: &RayStart) {
+        let parent = self.stack.last().copied();
+        let id = match parent {
+            None => "0".to_string(),
+            Some(p) => {
+                let pid = &self.nodes[p].id;
+                match ray.kind {
+                    RayKind::Shadow => format!("{pid}.L{}", ray.light.map_or(0, |l| l + 1)),
+                    RayKind::Reflected => format!("{pid}.R"),
+                    RayKind::Refracted => format!("{pid}.T"),
+                    RayKind::Primary => format!("{pid}.P"),
+                }
+            }
+        };
+        let index = self.nodes.len();
+        self.nodes.push(Node {
+            id,
+            start: *ray,
+            hit: None,
+            local: None,
+            lights: Vec::new(),
+            crossings: Vec::new(),
+            reflect: None,
+            refract: None,
+            color: DVec3::ZERO,
+            end: None,
+            parent,
+            children: Vec::new(),
+        });
+        if let Some(p) = parent {
+            self.nodes[p].children.push(index);
+        }
+        self.stack.push(index);
+    }
+
+    fn hit(&mut self, hit: &HitRecord) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].hit = Some(*hit);
+        }
+    }
+
+    fn local(&mut self, emissive: DVec3, ambient: DVec3) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].local = Some((emissive, ambient));
+        }
+    }
+
+    fn crossing(&mut self, c: &Crossing) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].crossings.push(*c);
+        }
+    }
+
+    fn light(&mut self, term: &LightTerm) {
+        let shadow = self.last_shadow.take();
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].lights.push((*term, shadow));
+        }
+    }
+
+    fn reflect(&mut self, step: &ReflectStep) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].reflect = Some(*step);
+        }
+    }
+
+    fn refract(&mut self, step: &RefractStep) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].refract = Some(*step);
+        }
+    }
+
+    fn end(&mut self, color: DVec3, reason: EndReason) {
+        if let Some(i) = self.stack.pop() {
+            self.nodes[i].color = color;
+            self.nodes[i].end = Some(reason);
+            self.last_shadow = (self.nodes[i].start.kind == RayKind::Shadow).then_some(i);
+        }
+    }
+}
+
+/// A recorded pixel: the tree plus what it is the tree of.
+#[derive(Debug, Clone)]
+pub struct PixelTree {
+    pub scene: String,
+    pub x: u32,
+    pub y: u32,
+    pub settings: RenderSettings,
+    pub nodes: Vec<Node>,
+    /// The primary ray's colour (after the non-finite guard).
+    pub color: DVec3,
+}
+
+impl PixelTree {
+    pub fn rgb8(&self) -> [u8; 3] {
+        to_rgb8(self.color)
+    }
+
+    pub fn node(&self, id: &str) -> Option<&Node> {
+        self.nodes.iter().find(|n| n.id == id)
+    }
+
+    /// True if any refraction in the tree was total internal reflection.
+    pub fn has_tir(&self) -> bool {
+        self.nodes.iter().any(|n| n.refract.is_some_and(|r| r.t.is_none()))
+    }
+}
+
+/// Traces PNG pixel `(x, y)` and records its tree through the renderer's own recursion.
+pub fn record_pixel(world: &World, settings: &RenderSettings, x: u32, y: u32) -> PixelTree {
+    let (color, tracer) = trace_pixel(world, settings, x, y, TreeRecorder::default());
+    PixelTree {
+        scene: world.scene.name.clone(),
+        x,
+        y,
+        settings: *settings,
+        nodes: tracer.rec.nodes,
+        color,
+    }
+}
+
+/// A number with fixed decimals; `-0` prints as `0`.
+pub fn num(x: f64) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    let s = format!("{x:.6}");
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { s.trim_start_matches('-').to_string() } else { s }
+}
+
+fn v3(v: DVec3) -> String {
+    format!("({} {} {})", num(v.x), num(v.y), num(v.z))
+}
+
+fn object_label(world: &World, i: u32) -> String {
+    let kind = world.scene.objects.get(i as usize).map_or("?", |o| o.shape.kind_name());
+    format!("{kind}#{i}")
+}
+
+/// The `raytree v1` text dump.
+pub fn to_text(world: &World, tree: &PixelTree) -> String {
+    let s = &tree.settings;
+    let (i, j) = course_coords(s.height, tree.x, tree.y);
+    let mut out = String::new();
+    let _ = writeln!(out, "raytree v1");
+    let _ = writeln!(
+        out,
+        "scene {} | pixel {},{} (course i,j {},{}) | image {}x{} | depth {} | epsilon {}",
+        tree.scene,
+        tree.x,
+        tree.y,
+        i,
+        j,
+        s.width,
+        s.height,
+        s.opts.max_depth,
+        s.opts.epsilon.name()
+    );
+    for n in &tree.nodes {
+        let _ = writeln!(out, "{}", node_line(world, n));
+    }
+    let c = tree.color;
+    let b = tree.rgb8();
+    let _ = writeln!(out, "color linear {} rgb8 ({} {} {})", v3(c), b[0], b[1], b[2]);
+    out
+}
+
+fn node_line(world: &World, n: &Node) -> String {
+    let st = &n.start;
+    let mut l = String::new();
+    let _ = write!(l, "{} {}", n.id, st.kind.name());
+    if let Some(j) = st.light {
+        let _ = write!(l, " light={}", j + 1);
+    }
+    let _ = write!(l, " depth={} o={}", st.depth, v3(st.origin));
+    if let Some(o) = st.offset_origin {
+        let _ = write!(l, " offset_o={}", v3(o));
+    }
+    let _ = write!(l, " eps={} d={}", num(st.t_min), v3(st.dir));
+    for c in &n.crossings {
+        let _ = write!(l, " | crosses {} t={} p={} kt={}", object_label(world, c.object), num(c.t), v3(c.point), v3(c.kt));
+    }
+    if let Some(h) = &n.hit {
+        let _ = write!(
+            l,
+            " | hit {} t={} p={} ng={} ns={} {}",
+            object_label(world, h.hit.object),
+            num(h.hit.t),
+            v3(h.hit.point),
+            v3(h.hit.geometric_normal),
+            v3(h.normal),
+            if h.leaving { "leaving (normal flipped)" } else { "entering" }
+        );
+        if let Some(t) = h.hit.triangle {
+            let _ = write!(l, " tri={} bary=({} {} {})", t.triangle, num(t.bary[0]), num(t.bary[1]), num(t.bary[2]));
+        }
+        let m = &h.material;
+        let _ = write!(
+            l,
+            " | mat ke={} ka={} kd={} ks={} kr={} kt={} n={} index={}",
+            v3(m.ke),
+            v3(m.ka),
+            v3(m.kd),
+            v3(m.ks),
+            v3(m.kr),
+            v3(m.kt),
+            num(m.shininess),
+            num(m.index)
+        );
+    }
+    if let Some((ke, amb)) = n.local {
+        let _ = write!(l, " | emissive={} ambient={}", v3(ke), v3(amb));
+    }
+    for (t, _) in &n.lights {
+        let _ = write!(l, " | L{} L={} N.L={} H={} N.H={}", t.light + 1, v3(t.l), num(t.n_dot_l), v3(t.h), num(t.n_dot_h));
+        if let Some(d) = t.distance {
+            let _ = write!(l, " dist={}", num(d));
+        }
+        let _ = write!(
+            l,
+            " fdist={} shadow={} diffuse={} specular={} adds={}",
+            num(t.distance_attenuation),
+            v3(t.shadow_attenuation),
+            v3(t.diffuse),
+            v3(t.specular),
+            v3(t.contribution)
+        );
+        if t.behind {
+            let _ = write!(l, " (behind surface: no shadow ray)");
+        }
+    }
+    if let Some(r) = &n.reflect {
+        let _ = write!(l, " | reflect kr={} R={}", v3(r.kr), v3(r.r));
+    }
+    if let Some(r) = &n.refract {
+        let _ = write!(
+            l,
+            " | refract kt={} n_i={} n_t={} cos_i={} sin2_t={}",
+            v3(r.kt),
+            num(r.n_i),
+            num(r.n_t),
+            num(r.cos_i),
+            num(r.sin2_t)
+        );
+        match r.t {
+            Some(t) => {
+                let _ = write!(l, " T={}", v3(t));
+            }
+            None => {
+                let _ = write!(l, " TIR");
+            }
+        }
+    }
+    let end = n.end.map_or("unfinished", |e| e.name());
+    let what = if st.kind == RayKind::Shadow { "atten" } else { "color" };
+    let _ = write!(l, " | {what}={} end={end}", v3(n.color));
+    l
+}
+
+fn jv(v: DVec3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+/// The JSON dump (schema `raystep-raytree/1`).
+pub fn to_json(world: &World, tree: &PixelTree) -> Value {
+    fn node(world: &World, tree: &PixelTree, i: usize) -> Value {
+        let n = &tree.nodes[i];
+        let st = &n.start;
+        let mut o = json!({
+            "id": n.id,
+            "kind": st.kind.name(),
+            "depth": st.depth,
+            "origin": jv(st.origin),
+            "offset_origin": st.offset_origin.map(jv),
+            "epsilon": st.t_min,
+            "direction": jv(st.dir),
+            "color": jv(n.color),
+            "end": n.end.map(|e| e.name()),
+            "children": n.children.iter().map(|&c| node(world, tree, c)).collect::<Vec<_>>(),
+        });
+        if let Some(j) = st.light {
+            o["light"] = json!(j + 1);
+        }
+        if !n.crossings.is_empty() {
+            o["crossings"] = n
+                .crossings
+                .iter()
+                .map(|c| json!({"object": c.object, "object_kind": object_label(world, c.object), "t": c.t, "point": jv(c.point), "kt": jv(c.kt)}))
+                .collect();
+        }
+        if let Some(h) = &n.hit {
+            let m = &h.material;
+            o["hit"] = json!({
+                "t": h.hit.t,
+                "object": h.hit.object,
+                "object_kind": world.scene.objects.get(h.hit.object as usize).map(|o| o.shape.kind_name()),
+                "point": jv(h.hit.point),
+                "geometric_normal": jv(h.hit.geometric_normal),
+                "shading_normal": jv(h.normal),
+                "leaving": h.leaving,
+                "uv": [h.hit.uv.x, h.hit.uv.y],
+                "triangle": h.hit.triangle.map(|t| json!({"index": t.triangle, "bary": t.bary})),
+                "material": {
+                    "ke": jv(m.ke), "ka": jv(m.ka), "kd": jv(m.kd), "ks": jv(m.ks),
+                    "kr": jv(m.kr), "kt": jv(m.kt), "shininess": m.shininess, "index": m.index,
+                },
+            });
+        }
+        if let Some((ke, amb)) = n.local {
+            o["emissive"] = jv(ke);
+            o["ambient"] = jv(amb);
+        }
+        if !n.lights.is_empty() {
+            o["lights"] = n
+                .lights
+                .iter()
+                .map(|(t, s)| {
+                    json!({
+                        "light": t.light + 1, "L": jv(t.l), "N_dot_L": t.n_dot_l, "H": jv(t.h), "N_dot_H": t.n_dot_h,
+                        "distance": t.distance, "distance_attenuation": t.distance_attenuation,
+                        "shadow_attenuation": jv(t.shadow_attenuation), "diffuse": jv(t.diffuse),
+                        "specular": jv(t.specular), "contribution": jv(t.contribution), "behind": t.behind,
+                        "shadow_ray": s.map(|i| tree.nodes[i].id.clone()),
+                    })
+                })
+                .collect();
+        }
+        if let Some(r) = &n.reflect {
+            o["reflect"] = json!({"kr": jv(r.kr), "R": jv(r.r)});
+        }
+        if let Some(r) = &n.refract {
+            o["refract"] = json!({"kt": jv(r.kt), "n_i": r.n_i, "n_t": r.n_t, "cos_i": r.cos_i, "sin2_t": r.sin2_t, "tir": r.t.is_none(), "T": r.t.map(jv)});
+        }
+        o
+    }
+    let s = &tree.settings;
+    let (i, j) = course_coords(s.height, tree.x, tree.y);
+    json!({
+        "schema": "raystep-raytree/1",
+        "scene": tree.scene,
+        "pixel": [tree.x, tree.y],
+        "course_ij": [i, j],
+        "image": [s.width, s.height],
+        "depth": s.opts.max_depth,
+        "epsilon": s.opts.epsilon.name(),
+        "color": jv(tree.color),
+        "rgb8": tree.rgb8(),
+        "root": if tree.nodes.is_empty() { Value::Null } else { node(world, tree, 0) },
+    })
+}
+
+/// A Graphviz DOT rendering of the tree.
+pub fn to_dot(world: &World, tree: &PixelTree) -> String {
+    let mut out = String::from("digraph raytree {\n  node [shape=box, fontname=\"monospace\"];\n");
+    for n in &tree.nodes {
+        let what = match &n.hit {
+            Some(h) => format!("hit {} t={}", object_label(world, h.hit.object), num(h.hit.t)),
+            None if n.start.kind == RayKind::Shadow => format!("atten {}", v3(n.color)),
+            None => "miss".into(),
+        };
+        let _ = writeln!(
+            out,
+            "  \"{}\" [label=\"{} {}\\n{}\\ncolor {}\\n{}\"];",
+            n.id,
+            n.id,
+            n.start.kind.name(),
+            what,
+            v3(n.color),
+            n.end.map_or("", |e| e.name())
+        );
+        if let Some(p) = n.parent {
+            let _ = writeln!(out, "  \"{}\" -> \"{}\";", tree.nodes[p].id, n.id);
+        }
+    }
+    out.push_str("}\n");
+    out
+}
