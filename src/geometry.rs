@@ -304,6 +304,10 @@ pub fn intersect_cylinder(o: DVec3, d: DVec3, t_min: f64, capped: bool) -> Optio
 
 /// Cone along z: radius `r0` at z = 0 and `r1` at z = `h`. The side satisfies
 /// `x^2 + y^2 = (r0 + k z)^2` with `k = (r1 - r0) / h`.
+///
+/// Course quirk, kept for parity: the sample solution's cone forces a slope of at least 0.001
+/// (`|k| < 0.001` becomes `k = +0.001`), so a cone with equal radii widens very slightly toward its
+/// top (`r0 + 0.001 h`) while its top cap keeps radius `r1`. The turtle scene's legs show it.
 pub fn intersect_cone(
     o: DVec3,
     d: DVec3,
@@ -314,6 +318,7 @@ pub fn intersect_cone(
     capped: bool,
 ) -> Option<LocalHit> {
     let k = (r1 - r0) / h;
+    let k = if k.abs() < MIN_CONE_SLOPE { MIN_CONE_SLOPE } else { k };
     let ro = r0 + k * o.z;
     let a = d.x * d.x + d.y * d.y - k * k * d.z * d.z;
     let b = 2.0 * (o.x * d.x + o.y * d.y - k * ro * d.z);
@@ -343,6 +348,9 @@ pub fn intersect_cone(
     }
     best
 }
+
+/// The smallest cone slope the course's cone accepts (see [`intersect_cone`]).
+pub const MIN_CONE_SLOPE: f64 = 0.001;
 
 /// Möller-Trumbore ray-triangle intersection. Returns `(t, beta, gamma)` with the hit point
 /// `a + beta (b - a) + gamma (c - a)`; edges and vertices count as inside, so a ray through a
@@ -504,10 +512,11 @@ mod tests {
             .unwrap();
         assert!((h.t - 3.0).abs() < E);
         assert_eq!(h.normal, DVec3::NEG_Z);
-        // A cylinder-shaped cone (r0 == r1) behaves like the cylinder.
+        // A cylinder-shaped cone (r0 == r1) gets the course's minimum slope: radius 1.0005 at
+        // z = 0.5, so the hit is 0.0005 earlier than the cylinder's.
         let h = intersect_cone(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, 1.0, 1.0, 1.0, true)
             .unwrap();
-        assert!((h.t - 2.0).abs() < E);
+        assert!((h.t - (2.0 - 0.0005)).abs() < E, "{}", h.t);
     }
 
     #[test]

@@ -19,25 +19,26 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// The course's `gennormals`: each vertex normal is the average of the unit face normals
-    /// `(b - a) x (c - a)` of its faces, divided by the count and **not** renormalized (the tracer
-    /// normalizes after interpolation). Degenerate faces contribute nothing.
+    /// The course's `gennormals`: each vertex normal is the normalized sum of the unit face normals
+    /// `(b - a) x (c - a)` of its faces. Degenerate faces contribute nothing; a vertex of no face
+    /// gets a zero normal (the tracer then falls back to the face normal).
+    ///
+    /// The spec reads the 2014 skeleton as dividing by the count without renormalizing; the sample
+    /// solution's dragon render says otherwise (99.5 % identical pixels renormalized, 91.7 % not),
+    /// because unequal vertex-normal lengths skew the barycentric interpolation.
     pub fn generate_normals(&mut self) {
         let mut sum = vec![DVec3::ZERO; self.positions.len()];
-        let mut count = vec![0u32; self.positions.len()];
         for t in &self.triangles {
             let [a, b, c] = t.map(|i| self.positions[i as usize]);
             let n = (b - a).cross(c - a);
             let Some(n) = n.try_normalize() else { continue };
             for &i in t {
                 sum[i as usize] += n;
-                count[i as usize] += 1;
             }
         }
         self.normals = Some(
             sum.iter()
-                .zip(&count)
-                .map(|(s, &c)| if c > 0 { *s / c as f64 } else { DVec3::ZERO })
+                .map(|s| s.normalize_or_zero())
                 .collect(),
         );
     }

@@ -254,13 +254,63 @@ pub struct Texture {
 }
 
 impl Texture {
-    /// Colour at texture coordinates `(u, v)`, nearest texel, clamped to the edges.
+    /// Colour at texture coordinates `(u, v)`: bilinear between texel `floor(u W), floor(v H)` and
+    /// its +1 neighbours, with the texel grid at `(u W, v H)` (no half-texel shift) and clamped at
+    /// the edges. This is the lookup that reproduces the course's textured reference renders pixel
+    /// for pixel (nearest-texel lookups match only 82-89 % of their pixels).
     pub fn sample(&self, uv: DVec2) -> DVec3 {
-        let x = (uv.x * self.width as f64).floor();
-        let y = (uv.y * self.height as f64).floor();
-        let xi = (x.max(0.0) as u64).min(self.width as u64 - 1) as usize;
-        let yi = (y.max(0.0) as u64).min(self.height as u64 - 1) as usize;
-        self.texels[yi * self.width as usize + xi]
+        let (w, h) = (self.width as usize, self.height as usize);
+        let fx = if uv.x.is_finite() { (uv.x * w as f64).clamp(0.0, (w - 1) as f64) } else { 0.0 };
+        let fy = if uv.y.is_finite() { (uv.y * h as f64).clamp(0.0, (h - 1) as f64) } else { 0.0 };
+        let (x0, y0) = (fx as usize, fy as usize);
+        let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+        let (ax, ay) = (fx - x0 as f64, fy - y0 as f64);
+        let t = |x: usize, y: usize| self.texels[y * w + x];
+        let bottom = t(x0, y0) * (1.0 - ax) + t(x1, y0) * ax;
+        let top = t(x0, y1) * (1.0 - ax) + t(x1, y1) * ax;
+        bottom * (1.0 - ay) + top * ay
+    }
+}
+
+#[cfg(test)]
+mod texture_tests {
+    use super::*;
+
+    fn tex() -> Texture {
+        // 2 x 2: bottom row black, white; top row red, blue.
+        Texture {
+            name: "t".into(),
+            width: 2,
+            height: 2,
+            texels: vec![DVec3::ZERO, DVec3::ONE, DVec3::X, DVec3::Z],
+        }
+    }
+
+    #[test]
+    fn texel_corners_are_exact() {
+        let t = tex();
+        assert_eq!(t.sample(DVec2::new(0.0, 0.0)), DVec3::ZERO);
+        assert_eq!(t.sample(DVec2::new(0.5, 0.0)), DVec3::ONE);
+        assert_eq!(t.sample(DVec2::new(0.0, 0.5)), DVec3::X);
+        // u = 1 clamps to the last texel.
+        assert_eq!(t.sample(DVec2::new(1.0, 1.0)), DVec3::Z);
+    }
+
+    #[test]
+    fn bilinear_between_texels() {
+        let t = tex();
+        // u W = 0.5, v H = 0.5: the mean of all four.
+        let c = t.sample(DVec2::new(0.25, 0.25));
+        assert!((c - (DVec3::ZERO + DVec3::ONE + DVec3::X + DVec3::Z) / 4.0).length() < 1e-15);
+        // Halfway along the bottom row only.
+        assert_eq!(t.sample(DVec2::new(0.25, 0.0)), DVec3::splat(0.5));
+    }
+
+    #[test]
+    fn out_of_range_and_nan_coordinates_clamp() {
+        let t = tex();
+        assert_eq!(t.sample(DVec2::new(-3.0, -1.0)), DVec3::ZERO);
+        assert_eq!(t.sample(DVec2::new(f64::NAN, 0.0)), DVec3::ZERO);
     }
 }
 

@@ -22,8 +22,8 @@
 //!   epsilon (shadow acne appears); `Auto` offsets the origin along the normal by an amount relative
 //!   to the hit point's magnitude, so a scene scaled by 1e-6 or 1e8 gives the same picture.
 //! - **Only the effects a scene calls for.** No reflected ray where `kr = 0`, no refracted ray where
-//!   `kt = 0`, no shadow ray to a light behind the surface (its diffuse and specular terms are zero
-//!   anyway, see [`shade_light`]).
+//!   `kt = 0`, no shadow ray to a light behind the surface (`N.L <= 0`: the course adds neither
+//!   diffuse nor specular light from it, see [`shade_light`]).
 //!
 //! Recording is a parameter: every step reports to a [`Recorder`]. [`NoRecord`] is zero-sized and
 //! its `ENABLED = false` removes every recording branch at compile time.
@@ -328,13 +328,19 @@ pub fn distance_attenuation(a: f64, b: f64, c: f64, d: f64) -> f64 {
 }
 
 /// The Blinn-Phong terms of one light (before attenuation): `(N.L, H, N.H, diffuse, specular)`.
-/// The course clamps each dot product at zero and computes `H = normalize(L + V)`.
+/// `H = normalize(L + V)`. A light behind the surface (`N.L <= 0`) contributes nothing, neither
+/// diffuse nor specular: the sample solution's renders show no highlight there (a Blinn-Phong
+/// `N.H` can still be positive when `N.L < 0`; keeping that term costs 0.5 % of the dragon's
+/// pixels), and it is what lets the tracer skip the shadow ray.
 #[inline]
 pub fn shade_light(m: &Shading, n: DVec3, l: DVec3, v: DVec3) -> (f64, DVec3, f64, DVec3, DVec3) {
     let n_dot_l = n.dot(l);
     let h = (l + v).try_normalize().unwrap_or(n);
     let n_dot_h = n.dot(h);
-    let diffuse = m.kd * n_dot_l.max(0.0);
+    if n_dot_l <= 0.0 {
+        return (n_dot_l, h, n_dot_h, DVec3::ZERO, DVec3::ZERO);
+    }
+    let diffuse = m.kd * n_dot_l;
     let specular = m.ks * spec_pow(n_dot_h.max(0.0), m.shininess);
     (n_dot_l, h, n_dot_h, diffuse, specular)
 }
@@ -484,10 +490,8 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                 Light::Directional { direction, .. } => (-direction, None, 1.0),
             };
             let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(m, n, l, v);
-            // A light behind the surface adds no diffuse term; it adds a specular term only in
-            // the rare case N.H > 0 with N.L <= 0, which the course's solution keeps. The shadow
-            // ray is skipped only when the whole term is zero.
-            let behind = diffuse == DVec3::ZERO && specular == DVec3::ZERO;
+            // No shadow ray to a light behind the surface: it contributes nothing anyway.
+            let behind = n_dot_l <= 0.0;
             let shadow = if behind || !self.opts.shadows {
                 DVec3::ONE
             } else {

@@ -27,7 +27,10 @@ type BResult<T> = Result<T, Located>;
 pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
 
 fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
-    Err(Located { span, message: message.into() })
+    Err(Located {
+        span,
+        message: message.into(),
+    })
 }
 
 struct Builder<'a> {
@@ -42,7 +45,10 @@ pub fn build(desc: &SceneDesc, file_name: &str, base_dir: Option<&Path>) -> BRes
         base_dir,
         named: HashMap::new(),
         textures: HashMap::new(),
-        scene: Scene { name: file_name.to_string(), ..Scene::default() },
+        scene: Scene {
+            name: file_name.to_string(),
+            ..Scene::default()
+        },
     };
     let mut default = Material::default();
     for item in &desc.items {
@@ -69,7 +75,10 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
     let eye = c.position.as_ref().map_or(DVec3::ZERO, |a| a.value.value);
     let aspect = match &c.aspectratio {
         Some(a) if a.value.value <= 0.0 => {
-            return err(a.value.span, format!("aspectratio must be positive, found {}", a.value.value));
+            return err(
+                a.value.span,
+                format!("aspectratio must be positive, found {}", a.value.value),
+            );
         }
         Some(a) => a.value.value,
         None => 1.0,
@@ -78,7 +87,10 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
         Some(f) if !(f.value.value > 0.0 && f.value.value < 180.0) => {
             return err(
                 f.value.span,
-                format!("fov must be between 0 and 180 degrees, found {}", f.value.value),
+                format!(
+                    "fov must be between 0 and 180 degrees, found {}",
+                    f.value.value
+                ),
             );
         }
         Some(f) => 2.0 * (f.value.value.to_radians() / 2.0).tan(),
@@ -86,11 +98,16 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
     };
     let (look, up, at) = match (&c.viewdir, &c.updir, &c.look_at) {
         (Some(_), _, Some(l)) => {
-            return err(l.key, "camera has both 'look_at' and 'viewdir'; use one of them");
+            return err(
+                l.key,
+                "camera has both 'look_at' and 'viewdir'; use one of them",
+            );
         }
         (Some(v), Some(u), None) => (v.value.value, u.value.value, v.key),
         (Some(v), None, None) => return err(v.key, "camera 'viewdir' needs 'updir' too"),
-        (None, Some(u), None) => return err(u.key, "camera 'updir' needs 'viewdir' (or 'look_at') too"),
+        (None, Some(u), None) => {
+            return err(u.key, "camera 'updir' needs 'viewdir' (or 'look_at') too");
+        }
         (None, up, Some(l)) => {
             let dir = l.value.value - eye;
             if dir.length_squared() == 0.0 || !dir.is_finite() {
@@ -159,14 +176,10 @@ impl Builder<'_> {
     fn material(&mut self, m: &MaterialRef, parent: &Material) -> BResult<Material> {
         let block = match m {
             MaterialRef::Named(n) => {
-                return self
-                    .named
-                    .get(&n.value)
-                    .cloned()
-                    .ok_or_else(|| Located {
-                        span: n.span,
-                        message: format!("unknown material '{}'", super::lexer::clip(&n.value)),
-                    });
+                return self.named.get(&n.value).cloned().ok_or_else(|| Located {
+                    span: n.span,
+                    message: format!("unknown material '{}'", super::lexer::clip(&n.value)),
+                });
             }
             MaterialRef::Block(b) => b,
         };
@@ -192,7 +205,10 @@ impl Builder<'_> {
                 MaterialValue::Color(c) => ColorParam::Const(*c),
                 MaterialValue::Map(f) => ColorParam::Map(self.texture(f, span)?),
                 MaterialValue::Scalar(_) => {
-                    return err(span, format!("'{}' takes a colour (r, g, b)", p.key.keyword()));
+                    return err(
+                        span,
+                        format!("'{}' takes a colour (r, g, b)", p.key.keyword()),
+                    );
                 }
             };
             match p.key {
@@ -219,7 +235,10 @@ impl Builder<'_> {
                 if self.named.contains_key(&name.value) {
                     return err(
                         name.span,
-                        format!("redefinition of material '{}'", super::lexer::clip(&name.value)),
+                        format!(
+                            "redefinition of material '{}'",
+                            super::lexer::clip(&name.value)
+                        ),
                     );
                 }
                 self.named.insert(name.value.clone(), mat.clone());
@@ -231,7 +250,10 @@ impl Builder<'_> {
     fn texture(&mut self, file: &str, span: Span) -> BResult<Arc<Texture>> {
         let shown = super::lexer::clip(file);
         let Some(base) = self.base_dir else {
-            return err(span, format!("cannot load texture '{shown}': textures need a scene file on disk"));
+            return err(
+                span,
+                format!("cannot load texture '{shown}': textures need a scene file on disk"),
+            );
         };
         let path = base.join(file);
         if let Some(t) = self.textures.get(&path) {
@@ -259,7 +281,12 @@ impl Builder<'_> {
                 texels.push(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / 255.0);
             }
         }
-        let t = Arc::new(Texture { name: file.to_string(), width, height, texels });
+        let t = Arc::new(Texture {
+            name: file.to_string(),
+            width,
+            height,
+            texels,
+        });
         self.textures.insert(path, t.clone());
         Ok(t)
     }
@@ -316,14 +343,23 @@ impl Builder<'_> {
             ShapeDesc::Sphere => Shape::Sphere,
             ShapeDesc::Box => Shape::Box,
             ShapeDesc::Square => Shape::Square,
-            ShapeDesc::Cylinder { capped } => Shape::Cylinder { capped: flag(capped, true) },
-            ShapeDesc::Cone { height, bottom_radius, top_radius, capped } => {
+            ShapeDesc::Cylinder { capped } => Shape::Cylinder {
+                capped: flag(capped, true),
+            },
+            ShapeDesc::Cone {
+                height,
+                bottom_radius,
+                top_radius,
+                capped,
+            } => {
                 let h = height.as_ref().map_or(1.0, |a| a.value.value);
                 if h <= 0.0 {
                     let span = height.as_ref().map_or(p.span, |a| a.value.span);
                     return err(span, format!("cone height must be positive, found {h}"));
                 }
-                let radius = |a: &Option<Attr<f64>>, d: f64| a.as_ref().map_or(d, |a| a.value.value).abs().max(1e-4);
+                let radius = |a: &Option<Attr<f64>>, d: f64| {
+                    a.as_ref().map_or(d, |a| a.value.value).abs().max(1e-4)
+                };
                 Shape::Cone {
                     height: h,
                     bottom_radius: radius(bottom_radius, 1.0),
@@ -339,20 +375,34 @@ impl Builder<'_> {
                 Shape::Mesh(Arc::new(self.mesh(m, p.span, &parent)?))
             }
         };
-        self.scene.objects.push(Object { shape, transform, material, span: p.span });
+        self.scene.objects.push(Object {
+            shape,
+            transform,
+            material,
+            span: p.span,
+        });
         Ok(())
     }
 
     fn mesh(&mut self, m: &TrimeshDesc, span: Span, parent: &Material) -> BResult<Mesh> {
-        let positions = m.points.as_ref().map_or_else(Vec::new, |a| a.value.value.clone());
+        let positions = m
+            .points
+            .as_ref()
+            .map_or_else(Vec::new, |a| a.value.value.clone());
         let n = positions.len();
         if n > MAX_MESH_ELEMENTS {
             let at = m.points.as_ref().map_or(span, |a| a.key);
-            return err(at, format!("trimesh has too many points ({n}; at most {MAX_MESH_ELEMENTS})"));
+            return err(
+                at,
+                format!("trimesh has too many points ({n}; at most {MAX_MESH_ELEMENTS})"),
+            );
         }
         let count_check = |key: Span, what: &str, count: usize| -> BResult<()> {
             if count != n {
-                return err(key, format!("bad trimesh: wrong number of {what}: {count} for {n} points"));
+                return err(
+                    key,
+                    format!("bad trimesh: wrong number of {what}: {count} for {n} points"),
+                );
             }
             Ok(())
         };
@@ -368,19 +418,29 @@ impl Builder<'_> {
                 if idx.len() < 3 {
                     return err(
                         face.span,
-                        format!("faces must have at least 3 vertices, found {} in {}", idx.len(), shown()),
+                        format!(
+                            "faces must have at least 3 vertices, found {} in {}",
+                            idx.len(),
+                            shown()
+                        ),
                     );
                 }
                 let mut ints = Vec::with_capacity(idx.len());
                 for &v in idx {
                     let i = v.trunc();
                     if i < 0.0 {
-                        return err(face.span, format!("bad face in trimesh: {}: negative index {v}", shown()));
+                        return err(
+                            face.span,
+                            format!("bad face in trimesh: {}: negative index {v}", shown()),
+                        );
                     }
                     if i >= n as f64 {
                         return err(
                             face.span,
-                            format!("bad face in trimesh: {}: index {v} is out of range for {n} points", shown()),
+                            format!(
+                                "bad face in trimesh: {}: index {v} is out of range for {n} points",
+                                shown()
+                            ),
                         );
                     }
                     ints.push(i as u32);
@@ -389,7 +449,10 @@ impl Builder<'_> {
                     triangles.push([ints[0], ints[k], ints[k + 1]]);
                 }
                 if triangles.len() > MAX_MESH_ELEMENTS {
-                    return err(face.span, format!("trimesh has too many triangles (at most {MAX_MESH_ELEMENTS})"));
+                    return err(
+                        face.span,
+                        format!("trimesh has too many triangles (at most {MAX_MESH_ELEMENTS})"),
+                    );
                 }
             }
         }
@@ -418,7 +481,13 @@ impl Builder<'_> {
             }
             None => None,
         };
-        let mut mesh = Mesh { positions, normals, materials, uvs, triangles };
+        let mut mesh = Mesh {
+            positions,
+            normals,
+            materials,
+            uvs,
+            triangles,
+        };
         if m.gennormals.is_some() {
             mesh.generate_normals();
         }

@@ -61,7 +61,10 @@ pub struct TransformDesc {
 pub enum TransformKind {
     Translate(DVec3),
     /// Axis (not yet normalized) and angle in radians.
-    Rotate { axis: DVec3, angle: f64 },
+    Rotate {
+        axis: DVec3,
+        angle: f64,
+    },
     /// `scale(s, X)`.
     ScaleUniform(f64),
     /// `scale(sx, sy, sz, X)`.

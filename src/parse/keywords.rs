@@ -92,7 +92,9 @@ pub const EXTENSIONS: &[&str] = &[
 
 /// Is `word` the name of another course's extension?
 pub fn is_extension(word: &str) -> bool {
-    EXTENSIONS.iter().any(|e| *e == word || e.eq_ignore_ascii_case(word))
+    EXTENSIONS
+        .iter()
+        .any(|e| *e == word || e.eq_ignore_ascii_case(word))
 }
 
 /// The message for an extension word.

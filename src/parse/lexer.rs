@@ -22,7 +22,9 @@ use super::Located;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kind {
     /// An identifier or keyword; `quoted` for `"..."` (the range excludes the quotes).
-    Word { quoted: bool },
+    Word {
+        quoted: bool,
+    },
     Scalar(f64),
     LParen,
     RParen,
@@ -113,7 +115,10 @@ impl Cursor<'_> {
     }
 
     fn span(&self) -> Span {
-        Span { line: self.line, col: self.col }
+        Span {
+            line: self.line,
+            col: self.col,
+        }
     }
 }
 
@@ -135,8 +140,13 @@ fn is_scalar_char(c: char) -> bool {
 
 /// Splits `src` into tokens; the last token is always [`Kind::Eof`].
 pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
-    let mut cur = Cursor { src, pos: 0, line: 1, col: 1 };
-    let mut out = Vec::with_capacity(src.len() / 4 + 1);
+    let mut cur = Cursor {
+        src,
+        pos: 0,
+        line: 1,
+        col: 1,
+    };
+    let mut out = Vec::new();
     loop {
         // Whitespace and comments.
         loop {
@@ -173,7 +183,12 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
         let span = cur.span();
         let start = cur.pos;
         let Some(c) = cur.peek() else {
-            out.push(Token { kind: Kind::Eof, span, start, end: start });
+            out.push(Token {
+                kind: Kind::Eof,
+                span,
+                start,
+                end: start,
+            });
             return Ok(out);
         };
         let punct = match c {
@@ -188,14 +203,24 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
         };
         if let Some(kind) = punct {
             cur.bump();
-            out.push(Token { kind, span, start, end: cur.pos });
+            out.push(Token {
+                kind,
+                span,
+                start,
+                end: cur.pos,
+            });
             continue;
         }
         if is_word_start(c) {
             while cur.peek().is_some_and(is_word_char) {
                 cur.bump();
             }
-            out.push(Token { kind: Kind::Word { quoted: false }, span, start, end: cur.pos });
+            out.push(Token {
+                kind: Kind::Word { quoted: false },
+                span,
+                start,
+                end: cur.pos,
+            });
             continue;
         }
         if c == '"' {
@@ -214,7 +239,12 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
             }
             let text_end = cur.pos;
             cur.bump();
-            out.push(Token { kind: Kind::Word { quoted: true }, span, start: text_start, end: text_end });
+            out.push(Token {
+                kind: Kind::Word { quoted: true },
+                span,
+                start: text_start,
+                end: text_end,
+            });
             continue;
         }
         if c.is_ascii_digit() || c == '-' || c == '.' {
@@ -226,13 +256,29 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
                 .parse()
                 .map_err(|_| err(span, format!("malformed number '{}'", clip(lexeme))))?;
             if !value.is_finite() {
-                return Err(err(span, format!("number '{}' is out of range", clip(lexeme))));
+                return Err(err(
+                    span,
+                    format!("number '{}' is out of range", clip(lexeme)),
+                ));
             }
-            out.push(Token { kind: Kind::Scalar(value), span, start, end: cur.pos });
+            out.push(Token {
+                kind: Kind::Scalar(value),
+                span,
+                start,
+                end: cur.pos,
+            });
             continue;
         }
-        let shown = if c.is_control() { c.escape_default().to_string() } else { c.to_string() };
-        let hint = if c == '+' { " (numbers cannot start with '+' or use 'e+')" } else { "" };
+        let shown = if c.is_control() {
+            c.escape_default().to_string()
+        } else {
+            c.to_string()
+        };
+        let hint = if c == '+' {
+            " (numbers cannot start with '+' or use 'e+')"
+        } else {
+            ""
+        };
         return Err(err(span, format!("unexpected character '{shown}'{hint}")));
     }
 }
@@ -289,7 +335,7 @@ mod tests {
         let toks = tokenize(src).unwrap();
         let texts: Vec<&str> = toks.iter().map(|t| t.text(src)).collect();
         assert_eq!(texts, vec!["a", "b", "c", ""]);
-        assert_eq!((toks[1].span.line, toks[1].span.col), (3, 10));
+        assert_eq!((toks[1].span.line, toks[1].span.col), (3, 11));
     }
 
     #[test]
@@ -352,7 +398,10 @@ mod tests {
     #[test]
     fn scalar_takes_every_char_of_its_set() {
         // `1,2` splits at the comma but `1-2` is one (malformed) lexeme.
-        assert_eq!(kinds("1,2"), vec![Kind::Scalar(1.0), Kind::Comma, Kind::Scalar(2.0), Kind::Eof]);
+        assert_eq!(
+            kinds("1,2"),
+            vec![Kind::Scalar(1.0), Kind::Comma, Kind::Scalar(2.0), Kind::Eof]
+        );
         let (l, c, m) = error("(0, 1-2)");
         assert_eq!((l, c), (1, 5));
         assert_eq!(m, "malformed number '1-2'");

@@ -14,6 +14,30 @@
 //! The grammar is the union of the course's dialects (see [`parser`]). Words of other courses'
 //! extensions (`spot_light`, `area_light`, `csg`, ...; the table is [`keywords::EXTENSIONS`]) are
 //! reported as unsupported extensions.
+//!
+//! # Where raystep differs from the 2014 reader, and why
+//!
+//! * **Malformed numbers are errors.** A scalar lexeme that `f64::from_str` rejects (`1-2`, `-`,
+//!   `1e`) is `malformed number '1-2'` instead of C `atof`'s silent prefix; one that overflows
+//!   (`1e999`) is `number '1e999' is out of range`. A typo should not move an object.
+//! * **Named materials work**: `material = foo;` consumes the name (2014 forgot to), an unknown
+//!   name is an error, both `name foo;` and `name = "foo";` define, and `name = "";` (common in
+//!   exported files) defines nothing rather than colliding with the next `""`.
+//! * **`material` inside a `{ group }`** sets the default for the rest of that group only (2014:
+//!   always an error, from a missing `break`).
+//! * **`;` is optional everywhere**, including after trimesh lists and `gennormals` (2014 required
+//!   it there), and stray `;` are skipped inside blocks and groups and before a transform's `)`.
+//! * **Texture paths** of `shininess`/`index` maps are relative to the scene's directory like the
+//!   colour maps (2014 forgot to prefix the base path for them).
+//! * **Camera:** `look_at` without `position` aims from the default eye (2014 used `look_at −
+//!   (1,0,0)`); `look_at` together with `viewdir` is an error (ambiguous); each `camera` block
+//!   starts from the defaults and the last block wins.
+//! * **`gennormals`** replaces given `normals` (their count is still checked).
+//! * **Validation the course left undefined is an error with a location:** negative face indices,
+//!   singular or non-finite transforms, zero rotation axes, zero light directions and
+//!   quaternions, `fov` outside (0, 180), `aspectratio <= 0`, cone `height <= 0`, nesting deeper
+//!   than [`parser::MAX_DEPTH`], meshes larger than [`build::MAX_MESH_ELEMENTS`].
+//! * The version message says "only able to parse v1.1 and below" (2014: "parser").
 
 pub mod build;
 pub mod desc;
@@ -38,7 +62,10 @@ pub struct SceneError {
 /// One line, whatever the parts contain.
 fn one_line(s: &str) -> String {
     if s.contains(['\n', '\r']) {
-        s.split(['\n', '\r']).filter(|p| !p.is_empty()).collect::<Vec<_>>().join(" ")
+        s.split(['\n', '\r'])
+            .filter(|p| !p.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ")
     } else {
         s.to_string()
     }
@@ -106,7 +133,9 @@ pub fn parse_scene(
 /// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
 pub fn parse_description(src: &str, file_name: &str) -> Result<desc::SceneDesc, SceneError> {
     let toks = lexer::tokenize(src).map_err(|e| e.in_file(file_name))?;
-    parser::Parser::new(src, toks).parse_file().map_err(|e| e.in_file(file_name))
+    parser::Parser::new(src, toks)
+        .parse_file()
+        .map_err(|e| e.in_file(file_name))
 }
 
 #[cfg(test)]

@@ -24,8 +24,9 @@ pub const MAX_DEPTH: usize = 256;
 
 type PResult<T> = Result<T, Located>;
 
-const PRIMITIVES: &[&str] =
-    &["sphere", "box", "square", "cylinder", "cone", "trimesh", "polymesh"];
+const PRIMITIVES: &[&str] = &[
+    "sphere", "box", "square", "cylinder", "cone", "trimesh", "polymesh",
+];
 const TRANSFORMS: &[&str] = &["translate", "rotate", "scale", "transform"];
 const TOP_WORDS: &[&str] = &[
     "camera",
@@ -70,8 +71,15 @@ const MATERIAL_WORDS: &[&str] = &[
     "index",
     "name",
 ];
-const CAMERA_WORDS: &[&str] =
-    &["position", "viewdir", "updir", "look_at", "fov", "aspectratio", "quaternian"];
+const CAMERA_WORDS: &[&str] = &[
+    "position",
+    "viewdir",
+    "updir",
+    "look_at",
+    "fov",
+    "aspectratio",
+    "quaternian",
+];
 const POINT_LIGHT_WORDS: &[&str] = &[
     "position",
     "color",
@@ -84,8 +92,14 @@ const DIRECTIONAL_LIGHT_WORDS: &[&str] = &["direction", "color", "colour"];
 const AMBIENT_LIGHT_WORDS: &[&str] = &["color", "colour"];
 const SIMPLE_WORDS: &[&str] = &["material", "name"];
 const CYLINDER_WORDS: &[&str] = &["material", "name", "capped"];
-const CONE_WORDS: &[&str] =
-    &["material", "name", "capped", "height", "bottom_radius", "top_radius"];
+const CONE_WORDS: &[&str] = &[
+    "material",
+    "name",
+    "capped",
+    "height",
+    "bottom_radius",
+    "top_radius",
+];
 const TRIMESH_WORDS: &[&str] = &[
     "material",
     "name",
@@ -109,10 +123,20 @@ impl<'s> Parser<'s> {
     pub fn new(src: &'s str, toks: Vec<Token>) -> Self {
         let mut toks = toks;
         if toks.last().is_none_or(|t| t.kind != Kind::Eof) {
-            let end = Token { kind: Kind::Eof, span: Span::default(), start: 0, end: 0 };
+            let end = Token {
+                kind: Kind::Eof,
+                span: Span::default(),
+                start: 0,
+                end: 0,
+            };
             toks.push(end);
         }
-        Parser { src, toks, pos: 0, depth: 0 }
+        Parser {
+            src,
+            toks,
+            pos: 0,
+            depth: 0,
+        }
     }
 
     // ----- token helpers -------------------------------------------------------------------
@@ -139,14 +163,24 @@ impl<'s> Parser<'s> {
     }
 
     fn error<T>(&self, t: Token, message: String) -> PResult<T> {
-        Err(Located { span: t.span, message })
+        Err(Located {
+            span: t.span,
+            message,
+        })
     }
 
     /// `expected WHAT CONTEXT, found TOKEN` at the current token.
     fn expected<T>(&self, what: &str, context: &str) -> PResult<T> {
         let t = self.peek();
-        let context = if context.is_empty() { String::new() } else { format!(" {context}") };
-        self.error(t, format!("expected {what}{context}, found {}", self.describe(t)))
+        let context = if context.is_empty() {
+            String::new()
+        } else {
+            format!(" {context}")
+        };
+        self.error(
+            t,
+            format!("expected {what}{context}, found {}", self.describe(t)),
+        )
     }
 
     fn expect(&mut self, kind: Kind, what: &str, context: &str) -> PResult<Token> {
@@ -178,7 +212,10 @@ impl<'s> Parser<'s> {
     fn unknown_word<T>(&self, t: Token, allowed: &[&str], place: &str) -> PResult<T> {
         let word = self.text(t);
         if !self.is_word(t) {
-            return self.error(t, format!("expected a keyword {place}, found {}", self.describe(t)));
+            return self.error(
+                t,
+                format!("expected a keyword {place}, found {}", self.describe(t)),
+            );
         }
         if is_extension(word) {
             return self.error(t, extension_message(word));
@@ -204,7 +241,10 @@ impl<'s> Parser<'s> {
         match t.kind {
             Kind::Scalar(v) => {
                 self.next();
-                Ok(Spanned { span: t.span, value: v })
+                Ok(Spanned {
+                    span: t.span,
+                    value: v,
+                })
             }
             _ => self.expected("a number", context),
         }
@@ -220,23 +260,39 @@ impl<'s> Parser<'s> {
             }
             *slot = self.scalar(&format!("in {what}"))?.value;
         }
-        self.expect(Kind::RParen, "')'", &format!("to close {what} ({N} numbers)"))?;
-        Ok(Spanned { span: open.span, value: out })
+        self.expect(
+            Kind::RParen,
+            "')'",
+            &format!("to close {what} ({N} numbers)"),
+        )?;
+        Ok(Spanned {
+            span: open.span,
+            value: out,
+        })
     }
 
     fn vec3(&mut self, what: &str) -> PResult<Spanned<DVec3>> {
         let s = self.tuple::<3>(what)?;
-        Ok(Spanned { span: s.span, value: DVec3::from_array(s.value) })
+        Ok(Spanned {
+            span: s.span,
+            value: DVec3::from_array(s.value),
+        })
     }
 
     fn vec4(&mut self, what: &str) -> PResult<Spanned<DVec4>> {
         let s = self.tuple::<4>(what)?;
-        Ok(Spanned { span: s.span, value: DVec4::from_array(s.value) })
+        Ok(Spanned {
+            span: s.span,
+            value: DVec4::from_array(s.value),
+        })
     }
 
     fn vec2(&mut self, what: &str) -> PResult<Spanned<DVec2>> {
         let s = self.tuple::<2>(what)?;
-        Ok(Spanned { span: s.span, value: DVec2::from_array(s.value) })
+        Ok(Spanned {
+            span: s.span,
+            value: DVec2::from_array(s.value),
+        })
     }
 
     fn boolean(&mut self, key: &str) -> PResult<Spanned<bool>> {
@@ -249,7 +305,10 @@ impl<'s> Parser<'s> {
             return self.expected("'true' or 'false'", &format!("after '{key} ='"));
         };
         self.next();
-        Ok(Spanned { span: t.span, value })
+        Ok(Spanned {
+            span: t.span,
+            value,
+        })
     }
 
     /// Consumes `key =` (the key is the current token); returns the key's span.
@@ -262,22 +321,34 @@ impl<'s> Parser<'s> {
 
     fn attr_vec3(&mut self) -> PResult<Attr<DVec3>> {
         let (key, word) = self.key_equals()?;
-        Ok(Attr { key, value: self.vec3(&format!("'{word}'"))? })
+        Ok(Attr {
+            key,
+            value: self.vec3(&format!("'{word}'"))?,
+        })
     }
 
     fn attr_vec4(&mut self) -> PResult<Attr<DVec4>> {
         let (key, word) = self.key_equals()?;
-        Ok(Attr { key, value: self.vec4(&format!("'{word}'"))? })
+        Ok(Attr {
+            key,
+            value: self.vec4(&format!("'{word}'"))?,
+        })
     }
 
     fn attr_scalar(&mut self) -> PResult<Attr<f64>> {
         let (key, word) = self.key_equals()?;
-        Ok(Attr { key, value: self.scalar(&format!("after '{word} ='"))? })
+        Ok(Attr {
+            key,
+            value: self.scalar(&format!("after '{word} ='"))?,
+        })
     }
 
     fn attr_bool(&mut self) -> PResult<Attr<bool>> {
         let (key, word) = self.key_equals()?;
-        Ok(Attr { key, value: self.boolean(word)? })
+        Ok(Attr {
+            key,
+            value: self.boolean(word)?,
+        })
     }
 
     /// A name: a quoted string or a bare word.
@@ -286,7 +357,10 @@ impl<'s> Parser<'s> {
         match t.kind {
             Kind::Word { .. } => {
                 self.next();
-                Ok(Spanned { span: t.span, value: self.text(t).to_string() })
+                Ok(Spanned {
+                    span: t.span,
+                    value: self.text(t).to_string(),
+                })
             }
             _ => self.expected("a name", context),
         }
@@ -301,7 +375,10 @@ impl<'s> Parser<'s> {
         let open = self.expect(Kind::LParen, "'('", &format!("to start the {what} list"))?;
         let mut out = Vec::new();
         if self.eat(Kind::RParen) {
-            return Ok(Spanned { span: open.span, value: out });
+            return Ok(Spanned {
+                span: open.span,
+                value: out,
+            });
         }
         loop {
             out.push(item(self)?);
@@ -310,7 +387,10 @@ impl<'s> Parser<'s> {
             }
             self.expect(Kind::Comma, "',' or ')'", &format!("in the {what} list"))?;
         }
-        Ok(Spanned { span: open.span, value: out })
+        Ok(Spanned {
+            span: open.span,
+            value: out,
+        })
     }
 
     fn close_block(&mut self, open: Token, what: &str) -> PResult<()> {
@@ -369,7 +449,9 @@ impl<'s> Parser<'s> {
                     };
                     items.push(item);
                 }
-                Kind::Word { quoted: true } => return self.unknown_word(t, TOP_WORDS, "at top level"),
+                Kind::Word { quoted: true } => {
+                    return self.unknown_word(t, TOP_WORDS, "at top level");
+                }
                 _ => {
                     return self.expected(
                         "a camera, light, material, geometry or transform",
@@ -417,7 +499,11 @@ impl<'s> Parser<'s> {
         if PRIMITIVES.contains(&word) {
             return self.primitive(word).map(|p| Node::Primitive(Box::new(p)));
         }
-        let place = if context.is_empty() { "here".to_string() } else { context };
+        let place = if context.is_empty() {
+            "here".to_string()
+        } else {
+            context
+        };
         self.unknown_word(t, &GROUP_WORDS[1..], &place)
     }
 
@@ -438,7 +524,9 @@ impl<'s> Parser<'s> {
                 Kind::Word { quoted: false } if self.text(t) == "material" => {
                     self.next();
                     self.eat(Kind::Equals);
-                    items.push(GroupItem::DefaultMaterial(self.material_value("after 'material'")?));
+                    items.push(GroupItem::DefaultMaterial(
+                        self.material_value("after 'material'")?,
+                    ));
                 }
                 Kind::Word { quoted: false } | Kind::LBrace => {
                     let w = self.text(t);
@@ -452,16 +540,21 @@ impl<'s> Parser<'s> {
                 Kind::Word { quoted: true } => {
                     return self.unknown_word(t, GROUP_WORDS, "inside a group");
                 }
-                _ => return self.expected("geometry, a transform, 'material' or '}'", "in a group"),
+                _ => {
+                    return self.expected("geometry, a transform, 'material' or '}'", "in a group");
+                }
             }
         }
-        Ok(GroupDesc { span: open.span, items })
+        Ok(GroupDesc {
+            span: open.span,
+            items,
+        })
     }
 
     fn transform(&mut self, word: &'s str) -> PResult<TransformDesc> {
         let kw = self.next();
         self.expect(Kind::LParen, "'('", &format!("after '{word}'"))?;
-        let mut num = |p: &mut Self| -> PResult<f64> {
+        let num = |p: &mut Self| -> PResult<f64> {
             let v = p.scalar(&format!("in '{word}'"))?.value;
             p.expect(Kind::Comma, "','", &format!("after a number in '{word}'"))?;
             Ok(v)
@@ -473,7 +566,10 @@ impl<'s> Parser<'s> {
             }
             "rotate" => {
                 let (x, y, z, a) = (num(self)?, num(self)?, num(self)?, num(self)?);
-                TransformKind::Rotate { axis: DVec3::new(x, y, z), angle: a }
+                TransformKind::Rotate {
+                    axis: DVec3::new(x, y, z),
+                    angle: a,
+                }
             }
             "scale" => {
                 let s = num(self)?;
@@ -488,15 +584,27 @@ impl<'s> Parser<'s> {
                 let mut rows = [DVec4::ZERO; 4];
                 for (i, row) in rows.iter_mut().enumerate() {
                     *row = self.vec4(&format!("row {} of 'transform'", i + 1))?.value;
-                    self.expect(Kind::Comma, "','", &format!("after row {} of 'transform'", i + 1))?;
+                    self.expect(
+                        Kind::Comma,
+                        "','",
+                        &format!("after row {} of 'transform'", i + 1),
+                    )?;
                 }
                 TransformKind::Matrix(rows)
             }
         };
         let child = self.transformable(word)?;
         self.skip_semicolons();
-        self.expect(Kind::RParen, "')'", &format!("to close '{word}' (it wraps exactly one item)"))?;
-        Ok(TransformDesc { span: kw.span, kind, child })
+        self.expect(
+            Kind::RParen,
+            "')'",
+            &format!("to close '{word}' (it wraps exactly one item)"),
+        )?;
+        Ok(TransformDesc {
+            span: kw.span,
+            kind,
+            child,
+        })
     }
 
     fn primitive(&mut self, word: &'s str) -> PResult<PrimitiveDesc> {
@@ -508,12 +616,22 @@ impl<'s> Parser<'s> {
             "square" => (ShapeDesc::Square, SIMPLE_WORDS),
             "cylinder" => (ShapeDesc::Cylinder { capped: None }, CYLINDER_WORDS),
             "cone" => (
-                ShapeDesc::Cone { height: None, bottom_radius: None, top_radius: None, capped: None },
+                ShapeDesc::Cone {
+                    height: None,
+                    bottom_radius: None,
+                    top_radius: None,
+                    capped: None,
+                },
                 CONE_WORDS,
             ),
             _ => (ShapeDesc::Trimesh(TrimeshDesc::default()), TRIMESH_WORDS),
         };
-        let mut prim = PrimitiveDesc { span: kw.span, shape: ShapeDesc::Sphere, name: None, materials: vec![] };
+        let mut prim = PrimitiveDesc {
+            span: kw.span,
+            shape: ShapeDesc::Sphere,
+            name: None,
+            materials: vec![],
+        };
         let place = format!("in a {word}");
         loop {
             self.close_block(open, word)?;
@@ -543,7 +661,10 @@ impl<'s> Parser<'s> {
                         MaterialRef::Block(b) => b.span,
                         MaterialRef::Named(n) => n.span,
                     };
-                    prim.materials.push(Attr { key: t.span, value: Spanned { span, value } });
+                    prim.materials.push(Attr {
+                        key: t.span,
+                        value: Spanned { span, value },
+                    });
                 }
                 "name" => {
                     self.next();
@@ -562,7 +683,12 @@ impl<'s> Parser<'s> {
     fn shape_attr(&mut self, shape: &mut ShapeDesc, key: &str, n_materials: usize) -> PResult<()> {
         match shape {
             ShapeDesc::Cylinder { capped } => *capped = Some(self.attr_bool()?),
-            ShapeDesc::Cone { height, bottom_radius, top_radius, capped } => match key {
+            ShapeDesc::Cone {
+                height,
+                bottom_radius,
+                top_radius,
+                capped,
+            } => match key {
                 "capped" => *capped = Some(self.attr_bool()?),
                 "height" => *height = Some(self.attr_scalar()?),
                 "bottom_radius" => *bottom_radius = Some(self.attr_scalar()?),
@@ -572,8 +698,12 @@ impl<'s> Parser<'s> {
                 "gennormals" => m.gennormals = Some(self.next().span),
                 "points" | "normals" => {
                     let (k, _) = self.key_equals()?;
-                    let list = self.list(key, |p| Ok(p.vec3(&format!("a vertex of '{key}'"))?.value))?;
-                    let attr = Some(Attr { key: k, value: list });
+                    let list =
+                        self.list(key, |p| Ok(p.vec3(&format!("a vertex of '{key}'"))?.value))?;
+                    let attr = Some(Attr {
+                        key: k,
+                        value: list,
+                    });
                     if key == "points" {
                         m.points = attr;
                     } else {
@@ -583,21 +713,32 @@ impl<'s> Parser<'s> {
                 "texture_uv" => {
                     let (k, _) = self.key_equals()?;
                     let list = self.list(key, |p| Ok(p.vec2("an entry of 'texture_uv'")?.value))?;
-                    m.texture_uv = Some(Attr { key: k, value: list });
+                    m.texture_uv = Some(Attr {
+                        key: k,
+                        value: list,
+                    });
                 }
                 "faces" => {
                     let (k, _) = self.key_equals()?;
                     let list = self.list("faces", |p| {
-                        let face = p.list("face index", |q| Ok(q.scalar("as a face index")?.value))?;
+                        let face =
+                            p.list("face index", |q| Ok(q.scalar("as a face index")?.value))?;
                         Ok(face)
                     })?;
-                    m.faces = Some(Attr { key: k, value: list });
+                    m.faces = Some(Attr {
+                        key: k,
+                        value: list,
+                    });
                 }
                 _ => {
                     let (k, _) = self.key_equals()?;
                     let list = self.list("materials", |p| p.material_value("in 'materials'"))?;
                     let parent = n_materials.checked_sub(1);
-                    m.materials = Some(VertexMaterials { key: k, list, parent });
+                    m.materials = Some(VertexMaterials {
+                        key: k,
+                        list,
+                        parent,
+                    });
                 }
             },
             // Simple shapes only allow `material` and `name`, handled by the caller.
@@ -615,7 +756,10 @@ impl<'s> Parser<'s> {
             Kind::LBrace => Ok(MaterialRef::Block(self.material_block()?)),
             Kind::Word { .. } => {
                 self.next();
-                Ok(MaterialRef::Named(Spanned { span: t.span, value: self.text(t).to_string() }))
+                Ok(MaterialRef::Named(Spanned {
+                    span: t.span,
+                    value: self.text(t).to_string(),
+                }))
             }
             _ => self.expected("'{' or a material name", context),
         }
@@ -623,7 +767,11 @@ impl<'s> Parser<'s> {
 
     fn material_block(&mut self) -> PResult<MaterialDesc> {
         let open = self.next();
-        let mut desc = MaterialDesc { span: open.span, name: None, params: Vec::new() };
+        let mut desc = MaterialDesc {
+            span: open.span,
+            name: None,
+            params: Vec::new(),
+        };
         loop {
             self.close_block(open, "material")?;
             let t = self.peek();
@@ -657,21 +805,34 @@ impl<'s> Parser<'s> {
                 self.expect(Kind::LParen, "'('", "after 'map'")?;
                 let file = self.name_value("in 'map(...)'")?;
                 self.expect(Kind::RParen, "')'", "to close 'map(...)'")?;
-                Spanned { span: v.span, value: MaterialValue::Map(file.value) }
+                Spanned {
+                    span: v.span,
+                    value: MaterialValue::Map(file.value),
+                }
             } else if key.is_scalar() {
                 if v.kind == Kind::LParen {
                     return self.expected("a number or 'map(...)'", &format!("after '{word} ='"));
                 }
                 let s = self.scalar(&format!("or 'map(...)' after '{word} ='"))?;
-                Spanned { span: s.span, value: MaterialValue::Scalar(s.value) }
+                Spanned {
+                    span: s.span,
+                    value: MaterialValue::Scalar(s.value),
+                }
             } else {
                 if v.kind != Kind::LParen {
                     return self.expected("'(' or 'map(...)'", &format!("after '{word} ='"));
                 }
                 let c = self.vec3(&format!("'{word}'"))?;
-                Spanned { span: c.span, value: MaterialValue::Color(c.value) }
+                Spanned {
+                    span: c.span,
+                    value: MaterialValue::Color(c.value),
+                }
             };
-            desc.params.push(MaterialParam { key, key_span: t.span, value });
+            desc.params.push(MaterialParam {
+                key,
+                key_span: t.span,
+                value,
+            });
         }
         Ok(desc)
     }
@@ -771,7 +932,11 @@ impl<'s> Parser<'s> {
     }
 
     fn directional_light(&mut self) -> PResult<DirectionalLightDesc> {
-        let mut l = DirectionalLightDesc { span: self.peek().span, direction: None, color: None };
+        let mut l = DirectionalLightDesc {
+            span: self.peek().span,
+            direction: None,
+            color: None,
+        };
         self.block("directional_light", DIRECTIONAL_LIGHT_WORDS, |p, t, key| {
             if key == "direction" {
                 p.once(&l.direction, t)?;
@@ -786,7 +951,10 @@ impl<'s> Parser<'s> {
     }
 
     fn ambient_light(&mut self) -> PResult<AmbientLightDesc> {
-        let mut l = AmbientLightDesc { span: self.peek().span, color: None };
+        let mut l = AmbientLightDesc {
+            span: self.peek().span,
+            color: None,
+        };
         self.block("ambient_light", AMBIENT_LIGHT_WORDS, |p, t, _| {
             p.once(&l.color, t)?;
             l.color = Some(p.attr_vec3()?);
