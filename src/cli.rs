@@ -46,11 +46,27 @@ enum Command {
     },
     /// Dump the ray tree of one pixel (text, JSON or Graphviz DOT).
     Tree(TreeArgs),
+    /// Open the terminal stepper: preview the scene, pick a pixel, step through its ray tree.
+    Step(StepArgs),
+}
+
+#[derive(Args, Debug)]
+struct StepArgs {
+    /// The `.ray` file (default: the built-in Whitted scene).
+    scene: Option<String>,
+    /// Select this pixel at start, as PNG coordinates X,Y at the chosen width.
+    #[arg(long, value_parser = parse_pixel)]
+    pixel: Option<(u32, u32)>,
+    #[command(flatten)]
+    trace: TraceArgs,
+    /// Colour mode of the preview; `auto` looks at NO_COLOR, COLORTERM and TERM.
+    #[arg(long, value_enum, default_value_t = crate::tui::ColorChoice::Auto)]
+    color: crate::tui::ColorChoice,
 }
 
 /// Options shared by everything that traces.
 #[derive(Args, Debug, Clone)]
-struct TraceArgs {
+pub struct TraceArgs {
     /// Image width in pixels (the height follows from the camera's aspect ratio).
     #[arg(short = 'w', long = "width", default_value_t = 300)]
     width: u32,
@@ -142,10 +158,13 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
 pub fn run() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
-        None => {
-            eprintln!("raystep: the terminal stepper is not built yet; try `raystep render @whitted out.png` or `raystep --help`");
-            Ok(ExitCode::SUCCESS)
-        }
+        None => cmd_step(StepArgs {
+            scene: None,
+            pixel: None,
+            trace: TraceArgs { width: 300, depth: 3, epsilon: EpsilonPolicy::Course },
+            color: crate::tui::ColorChoice::Auto,
+        }),
+        Some(Command::Step(a)) => cmd_step(a),
         Some(Command::Render(a)) => cmd_render(a),
         Some(Command::Check { scene }) => cmd_check(&scene),
         Some(Command::Diff { a, b, output }) => cmd_diff(&a, &b, output.as_deref()),
@@ -255,5 +274,26 @@ fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
         TreeFormat::Json => println!("{}", serde_json::to_string_pretty(&tree::to_json(&world, &t))?),
         TreeFormat::Dot => print!("{}", tree::to_dot(&world, &t)),
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_step(a: StepArgs) -> Result<ExitCode> {
+    let scene_name = a.scene.clone().unwrap_or_else(|| "@whitted".to_string());
+    let world = World::new(load(&scene_name)?);
+    let s = settings(&world, &a.trace)?;
+    if let Some((x, y)) = a.pixel {
+        if x >= s.width || y >= s.height {
+            bail!("pixel {x},{y} is outside the {}x{} image", s.width, s.height);
+        }
+    }
+    let scene_label = world.scene.name.clone();
+    crate::tui::run(crate::tui::StepConfig {
+        world,
+        scene_label,
+        pixel: a.pixel,
+        width: s.width,
+        opts: s.opts,
+        color: a.color,
+    })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! stderr and exit status 2 here, in one place.
 
 mod cli;
+mod tui;
 
 use std::process::ExitCode;
 
