@@ -586,3 +586,107 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         atten
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: DVec3, b: DVec3) -> bool {
+        (a - b).abs().max_element() < 1e-12
+    }
+
+    #[test]
+    fn distance_attenuation_is_clamped_at_one() {
+        // Default coefficients (0, 0, 1): 1/d^2, clamped below d = 1.
+        assert_eq!(distance_attenuation(0.0, 0.0, 1.0, 2.0), 0.25);
+        assert_eq!(distance_attenuation(0.0, 0.0, 1.0, 0.5), 1.0);
+        // 1 / (0.25 + 0.5 * 2 + 0.125 * 4) = 1 / 1.75
+        assert!((distance_attenuation(0.25, 0.5, 0.125, 2.0) - 1.0 / 1.75).abs() < 1e-15);
+        // A zero denominator means no attenuation rather than infinity.
+        assert_eq!(distance_attenuation(0.0, 0.0, 0.0, 3.0), 1.0);
+    }
+
+    #[test]
+    fn blinn_phong_terms_by_hand() {
+        let m = Shading { kd: DVec3::new(0.5, 0.25, 1.0), ks: DVec3::splat(0.8), shininess: 2.0, ..Default::default() };
+        let n = DVec3::Z;
+        // Light at 60 degrees from the normal in the x-z plane, viewer along the normal.
+        let l = DVec3::new(3f64.sqrt() / 2.0, 0.0, 0.5);
+        let v = DVec3::Z;
+        let (ndl, h, ndh, diffuse, specular) = shade_light(&m, n, l, v);
+        assert!((ndl - 0.5).abs() < 1e-15);
+        // H = normalize(L + V) bisects: 30 degrees from N, so N.H = cos 30.
+        assert!((ndh - 3f64.sqrt() / 2.0).abs() < 1e-15);
+        assert!(close(h, DVec3::new(0.5, 0.0, 3f64.sqrt() / 2.0)));
+        assert!(close(diffuse, m.kd * 0.5));
+        // ks (N.H)^2 = 0.8 * 0.75
+        assert!(close(specular, DVec3::splat(0.6)));
+    }
+
+    #[test]
+    fn light_behind_the_surface_contributes_nothing() {
+        let m = Shading { kd: DVec3::ONE, ks: DVec3::ONE, shininess: 1.0, ..Default::default() };
+        // N.L < 0 but N.H > 0 (viewer along N, light slightly below the horizon).
+        let l = DVec3::new(1.0, 0.0, -0.1).normalize();
+        let (ndl, _, ndh, d, s) = shade_light(&m, DVec3::Z, l, DVec3::Z);
+        assert!(ndl < 0.0 && ndh > 0.0);
+        assert_eq!(d, DVec3::ZERO);
+        assert_eq!(s, DVec3::ZERO);
+    }
+
+    #[test]
+    fn specular_power_of_zero_is_one() {
+        // Shininess 0 (the default material) makes the specular term ks everywhere N.L > 0.
+        assert_eq!(spec_pow(0.3, 0.0), 1.0);
+        assert_eq!(spec_pow(0.5, 3.0), 0.125);
+        assert!((spec_pow(0.5, 0.5) - 0.5f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reflection_mirrors_about_the_normal() {
+        let d = DVec3::new(1.0, -1.0, 0.0).normalize();
+        assert!(close(reflect(d, DVec3::Y), DVec3::new(1.0, 1.0, 0.0).normalize()));
+    }
+
+    #[test]
+    fn refraction_obeys_snell_and_detects_tir() {
+        // 45 degrees into glass (1 -> 1.5): sin t = sin 45 / 1.5.
+        let d = DVec3::new(1.0, -1.0, 0.0).normalize();
+        let (cos_i, sin2_t, t) = refract(d, DVec3::Y, 1.0 / 1.5);
+        let t = t.unwrap();
+        assert!((cos_i - 0.5f64.sqrt()).abs() < 1e-15);
+        let sin_t = (0.5f64.sqrt()) / 1.5;
+        assert!((sin2_t - sin_t * sin_t).abs() < 1e-15);
+        assert!((t.x - sin_t).abs() < 1e-15, "{t}");
+        assert!((t.length() - 1.0).abs() < 1e-15);
+        // T stays in the plane of incidence.
+        assert_eq!(t.z, 0.0);
+        // From glass to air beyond the critical angle (41.8 degrees): TIR.
+        let (_, sin2_t, t) = refract(d, DVec3::Y, 1.5);
+        assert!(sin2_t > 1.0);
+        assert!(t.is_none());
+        // Normal incidence passes straight through.
+        let (_, _, t) = refract(DVec3::NEG_Y, DVec3::Y, 1.0 / 1.5);
+        assert!(close(t.unwrap(), DVec3::NEG_Y));
+    }
+
+    #[test]
+    fn critical_angle_boundary() {
+        // sin(theta_c) = 1 / 1.5. A hair inside transmits, a hair beyond is TIR.
+        let theta_c = (1.0f64 / 1.5).asin();
+        for (delta, tir) in [(-1e-9, false), (1e-9, true)] {
+            let th = theta_c + delta;
+            let d = DVec3::new(th.sin(), -th.cos(), 0.0);
+            let (_, _, t) = refract(d, DVec3::Y, 1.5);
+            assert_eq!(t.is_none(), tir, "delta {delta}");
+        }
+    }
+
+    #[test]
+    fn epsilon_policies() {
+        assert_eq!(EpsilonPolicy::Course.t_min(), 1e-5);
+        assert_eq!(EpsilonPolicy::Zero.t_min(), 0.0);
+        assert_eq!(EpsilonPolicy::Fixed(0.5).t_min(), 0.5);
+        assert_eq!(EpsilonPolicy::Auto.t_min(), 0.0);
+    }
+}

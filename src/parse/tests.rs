@@ -591,17 +591,30 @@ fn fan_triangulation_and_faces_before_points() {
 }
 
 #[test]
-fn gennormals_averages_unit_face_normals() {
+fn gennormals_uses_the_unit_face_normals_of_adjacent_faces() {
     // Face (0,1,2) has normal +z, face (0,3,1) has normal +y; vertices 0 and 1 share both.
     let s = scene(
         "trimesh { gennormals; points = ((0,0,0),(1,0,0),(0,1,0),(0,0,1)) \
          faces = ((0,1,2),(0,3,1)) }",
     );
-    let n = mesh_of(only_object(&s)).normals.clone().unwrap();
-    assert_close(n[0], DVec3::new(0.0, 0.5, 0.5));
-    assert_close(n[1], DVec3::new(0.0, 0.5, 0.5));
-    assert_close(n[2], DVec3::new(0.0, 0.0, 1.0));
-    assert_close(n[3], DVec3::new(0.0, 1.0, 0.0));
+    let m = mesh_of(only_object(&s));
+    let n = m.normals.clone().unwrap();
+    // Directions by hand (whether `Mesh::generate_normals` renormalizes is the mesh module's call;
+    // the 2014 skeleton's average would be (0, 0.5, 0.5) for vertex 0).
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    assert_close(n[0].normalize(), DVec3::new(0.0, h, h));
+    assert_close(n[1].normalize(), DVec3::new(0.0, h, h));
+    assert_close(n[2].normalize(), DVec3::Z);
+    assert_close(n[3].normalize(), DVec3::Y);
+    // And exactly what the mesh module computes for the same triangles.
+    let mut expected = crate::mesh::Mesh {
+        positions: m.positions.clone(),
+        triangles: vec![[0, 1, 2], [0, 3, 1]],
+        ..Default::default()
+    };
+    expected.generate_normals();
+    assert_eq!(m.normals, expected.normals);
+    assert_eq!(m.triangles, expected.triangles);
 }
 
 #[test]

@@ -1,0 +1,163 @@
+//! The numbers of one node, as labelled lines: the same values and formatting as the `raytree v1`
+//! dump ([`raystep::tree::num`]), one quantity per line, only the sections the node has.
+
+use glam::DVec3;
+use ratatui::text::{Line, Span};
+use raystep::render::to_rgb8;
+use raystep::trace::RayKind;
+use raystep::tree::{Node, PixelTree, num};
+use raystep::world::World;
+
+use super::theme::Theme;
+
+pub fn v3(v: DVec3) -> String {
+    format!("({} {} {})", num(v.x), num(v.y), num(v.z))
+}
+
+pub fn object_label(world: &World, i: u32) -> String {
+    let kind = world.scene.objects.get(i as usize).map_or("?", |o| o.shape.kind_name());
+    format!("{kind}#{i}")
+}
+
+/// How deep node `i` sits in the tree (the primary ray is 0; a shadow ray is one below its hit).
+pub fn tree_depth(nodes: &[Node], i: usize) -> usize {
+    let mut d = 0;
+    let mut at = nodes[i].parent;
+    while let Some(p) = at {
+        d += 1;
+        at = nodes[p].parent;
+    }
+    d
+}
+
+/// A one-line summary of a node, for the tree pane.
+pub fn summary(world: &World, n: &Node) -> String {
+    match (&n.hit, n.start.kind) {
+        (_, RayKind::Shadow) => {
+            let what = n.end.map_or("", |e| e.name());
+            match n.crossings.first() {
+                Some(c) if c.kt == DVec3::ZERO => format!("{what} by {}", object_label(world, c.object)),
+                Some(_) => format!("{what}, {} crossing(s)", n.crossings.len()),
+                None => what.to_string(),
+            }
+        }
+        (Some(h), _) => format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)),
+        (None, _) => "miss".to_string(),
+    }
+}
+
+struct Out<'t> {
+    lines: Vec<Line<'static>>,
+    theme: &'t Theme,
+}
+
+impl Out<'_> {
+    fn heading(&mut self, s: impl Into<String>) {
+        self.lines.push(Line::from(Span::styled(s.into(), self.theme.heading())));
+    }
+    fn kv(&mut self, k: &str, v: impl Into<String>) {
+        self.lines.push(Line::from(vec![Span::styled(format!("{k:<9}"), self.theme.label()), Span::raw(v.into())]));
+    }
+    fn warn(&mut self, s: impl Into<String>) {
+        self.lines.push(Line::from(Span::styled(s.into(), self.theme.warn())));
+    }
+}
+
+/// The detail lines of node `i`.
+pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Line<'static>> {
+    let n = &tree.nodes[i];
+    let st = &n.start;
+    let mut o = Out { lines: Vec::new(), theme };
+    o.heading(format!("{} {} · step {}/{} · depth {}", n.id, st.kind.name(), i + 1, tree.nodes.len(), st.depth));
+    if let Some(j) = st.light {
+        let kind = world.scene.lights.get(j).map_or("?", |l| l.kind_name());
+        o.kv("light", format!("L{} ({kind})", j + 1));
+    }
+    o.kv("origin", v3(st.origin));
+    if let Some(off) = st.offset_origin {
+        o.kv("offset o", v3(off));
+    }
+    o.kv("epsilon", format!("t > {}", num(st.t_min)));
+    o.kv("dir", v3(st.dir));
+    for c in &n.crossings {
+        o.kv("crosses", format!("{} t={}", object_label(world, c.object), num(c.t)));
+        o.kv("  kt", v3(c.kt));
+    }
+    if let Some(h) = &n.hit {
+        o.heading("hit");
+        o.kv("object", format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)));
+        o.kv("point", v3(h.hit.point));
+        o.kv("N geom", v3(h.hit.geometric_normal));
+        o.kv("N shade", v3(h.normal));
+        if h.leaving {
+            o.warn("leaving the object: normal flipped");
+        } else {
+            o.kv("side", "entering (outside)");
+        }
+        if let Some(t) = h.hit.triangle {
+            o.kv("triangle", format!("{} bary ({} {} {})", t.triangle, num(t.bary[0]), num(t.bary[1]), num(t.bary[2])));
+        }
+        let m = &h.material;
+        o.heading("material");
+        o.kv("ke", v3(m.ke));
+        o.kv("ka", v3(m.ka));
+        o.kv("kd", v3(m.kd));
+        o.kv("ks", v3(m.ks));
+        o.kv("kr", v3(m.kr));
+        o.kv("kt", v3(m.kt));
+        o.kv("n, index", format!("{}  {}", num(m.shininess), num(m.index)));
+    }
+    if let Some((ke, amb)) = n.local {
+        o.heading("local terms");
+        o.kv("emissive", v3(ke));
+        o.kv("ambient", v3(amb));
+    }
+    for (t, shadow) in &n.lights {
+        let kind = world.scene.lights.get(t.light).map_or("?", |l| l.kind_name());
+        o.heading(format!("light L{} ({kind})", t.light + 1));
+        o.kv("L", v3(t.l));
+        o.kv("N.L", num(t.n_dot_l));
+        if t.behind {
+            o.warn("behind the surface: no shadow ray, adds 0");
+        }
+        o.kv("H", v3(t.h));
+        o.kv("N.H", num(t.n_dot_h));
+        if let Some(d) = t.distance {
+            o.kv("distance", num(d));
+        }
+        o.kv("f_dist", num(t.distance_attenuation));
+        let ray = shadow.map(|s| format!("  ray {}", tree.nodes[s].id)).unwrap_or_default();
+        o.kv("shadow", format!("{}{ray}", v3(t.shadow_attenuation)));
+        o.kv("diffuse", v3(t.diffuse));
+        o.kv("specular", v3(t.specular));
+        o.kv("adds", v3(t.contribution));
+    }
+    if let Some(r) = &n.reflect {
+        o.heading("reflection");
+        o.kv("kr", v3(r.kr));
+        o.kv("R", v3(r.r));
+    }
+    if let Some(r) = &n.refract {
+        o.heading("refraction");
+        o.kv("kt", v3(r.kt));
+        o.kv("n_i, n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
+        o.kv("cos_i", num(r.cos_i));
+        o.kv("sin²t", num(r.sin2_t));
+        match r.t {
+            Some(t) => o.kv("T", v3(t)),
+            None => o.warn("TIR: sin²t > 1, no refracted ray"),
+        }
+    }
+    o.heading("result");
+    if st.kind == RayKind::Shadow {
+        o.kv("atten", v3(n.color));
+    } else {
+        o.kv("color", v3(n.color));
+        if n.parent.is_none() {
+            let b = to_rgb8(tree.color);
+            o.kv("rgb8", format!("({} {} {})", b[0], b[1], b[2]));
+        }
+    }
+    o.kv("end", n.end.map_or("unfinished", |e| e.name()));
+    o.lines
+}

@@ -1,0 +1,163 @@
+//! The key map: one table from keys to actions. The help overlay and the hint bar are generated
+//! from it, so they cannot go stale.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+/// Everything a key can ask for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    Left,
+    Right,
+    Up,
+    Down,
+    Left10,
+    Right10,
+    Up10,
+    Down10,
+    Trace,
+    Next,
+    Prev,
+    First,
+    Last,
+    DepthUp,
+    DepthDown,
+    ToggleShadows,
+    ToggleReflections,
+    ToggleRefractions,
+    ToggleTransparentShadows,
+    CycleEpsilon,
+    SwitchPane,
+    ScrollDown,
+    ScrollUp,
+    Export,
+    ToggleMouse,
+    Help,
+    /// Esc: closes an overlay, or quits.
+    Back,
+    Quit,
+}
+
+/// One key, as the table spells it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Key {
+    /// A character, with or without Shift (the character already says which).
+    Char(char),
+    /// Ctrl plus a character.
+    Ctrl(char),
+    /// A named key without modifiers.
+    Code(KeyCode),
+    /// A named key with Shift.
+    Shift(KeyCode),
+}
+
+impl Key {
+    fn matches(self, ev: &KeyEvent) -> bool {
+        let m = ev.modifiers;
+        let no_ctrl_alt = !m.intersects(KeyModifiers::CONTROL | KeyModifiers::ALT);
+        match self {
+            Key::Char(c) => ev.code == KeyCode::Char(c) && no_ctrl_alt,
+            Key::Ctrl(c) => ev.code == KeyCode::Char(c) && m.contains(KeyModifiers::CONTROL),
+            Key::Code(k) => ev.code == k && no_ctrl_alt && !m.contains(KeyModifiers::SHIFT),
+            Key::Shift(k) => ev.code == k && m.contains(KeyModifiers::SHIFT),
+        }
+    }
+
+    /// How the help overlay writes the key.
+    pub fn label(self) -> String {
+        fn code(k: KeyCode) -> String {
+            match k {
+                KeyCode::Left => "←".into(),
+                KeyCode::Right => "→".into(),
+                KeyCode::Up => "↑".into(),
+                KeyCode::Down => "↓".into(),
+                KeyCode::Enter => "Enter".into(),
+                KeyCode::Backspace => "Backspace".into(),
+                KeyCode::Esc => "Esc".into(),
+                KeyCode::Tab => "Tab".into(),
+                KeyCode::Home => "Home".into(),
+                KeyCode::End => "End".into(),
+                KeyCode::PageUp => "PgUp".into(),
+                KeyCode::PageDown => "PgDn".into(),
+                other => format!("{other}"),
+            }
+        }
+        match self {
+            Key::Char(' ') => "Space".into(),
+            Key::Char(c) => c.to_string(),
+            Key::Ctrl(c) => format!("Ctrl+{}", c.to_ascii_uppercase()),
+            Key::Code(k) => code(k),
+            Key::Shift(k) => format!("S-{}", code(k)),
+        }
+    }
+}
+
+/// One row of the key map.
+pub struct Binding {
+    pub keys: &'static [Key],
+    pub action: Action,
+    /// What the help overlay says.
+    pub help: &'static str,
+    /// The hint bar's short word, if the binding is in it.
+    pub hint: Option<&'static str>,
+}
+
+use Key::{Char, Code, Ctrl, Shift};
+
+/// The key map, in the order the help overlay lists it.
+pub const BINDINGS: &[Binding] = &[
+    Binding { keys: &[Code(KeyCode::Left), Char('h')], action: Action::Left, help: "cursor left 1 pixel", hint: None },
+    Binding { keys: &[Code(KeyCode::Right), Char('l')], action: Action::Right, help: "cursor right 1 pixel", hint: None },
+    Binding { keys: &[Code(KeyCode::Up), Char('k')], action: Action::Up, help: "cursor up 1 pixel", hint: None },
+    Binding { keys: &[Code(KeyCode::Down), Char('j')], action: Action::Down, help: "cursor down 1 pixel", hint: None },
+    Binding { keys: &[Shift(KeyCode::Left), Char('H')], action: Action::Left10, help: "left 10 pixels", hint: None },
+    Binding { keys: &[Shift(KeyCode::Right), Char('L')], action: Action::Right10, help: "right 10 pixels", hint: None },
+    Binding { keys: &[Shift(KeyCode::Up), Char('K')], action: Action::Up10, help: "up 10 pixels", hint: None },
+    Binding { keys: &[Shift(KeyCode::Down), Char('J')], action: Action::Down10, help: "down 10 pixels", hint: None },
+    Binding { keys: &[Code(KeyCode::Enter), Char('t')], action: Action::Trace, help: "trace the pixel", hint: Some("trace") },
+    Binding { keys: &[Char('n'), Char(' ')], action: Action::Next, help: "next step", hint: Some("step") },
+    Binding { keys: &[Char('p'), Code(KeyCode::Backspace)], action: Action::Prev, help: "previous step", hint: None },
+    Binding { keys: &[Code(KeyCode::Home), Char('g')], action: Action::First, help: "first step", hint: None },
+    Binding { keys: &[Code(KeyCode::End), Char('G')], action: Action::Last, help: "last step", hint: None },
+    Binding { keys: &[Char('+'), Char('=')], action: Action::DepthUp, help: "max depth + 1", hint: Some("depth") },
+    Binding { keys: &[Char('-'), Char('_')], action: Action::DepthDown, help: "max depth - 1", hint: None },
+    Binding { keys: &[Char('s')], action: Action::ToggleShadows, help: "shadows on/off", hint: Some("shadows") },
+    Binding { keys: &[Char('r')], action: Action::ToggleReflections, help: "reflection on/off", hint: Some("refl") },
+    Binding { keys: &[Char('f')], action: Action::ToggleRefractions, help: "refraction on/off", hint: Some("refr") },
+    Binding { keys: &[Char('a')], action: Action::ToggleTransparentShadows, help: "transparent shadows", hint: None },
+    Binding { keys: &[Char('E')], action: Action::CycleEpsilon, help: "epsilon course/zero/auto", hint: Some("eps") },
+    Binding { keys: &[Code(KeyCode::Tab), Char('d')], action: Action::SwitchPane, help: "detail / diagram pane", hint: None },
+    Binding { keys: &[Code(KeyCode::PageDown), Char(']')], action: Action::ScrollDown, help: "scroll detail down", hint: None },
+    Binding { keys: &[Code(KeyCode::PageUp), Char('[')], action: Action::ScrollUp, help: "scroll detail up", hint: None },
+    Binding { keys: &[Char('e')], action: Action::Export, help: "export tree .txt + .png", hint: Some("export") },
+    Binding { keys: &[Char('m')], action: Action::ToggleMouse, help: "mouse capture on/off", hint: None },
+    Binding { keys: &[Char('?')], action: Action::Help, help: "this help", hint: Some("help") },
+    Binding { keys: &[Code(KeyCode::Esc)], action: Action::Back, help: "close overlay / quit", hint: None },
+    Binding { keys: &[Char('q'), Ctrl('c')], action: Action::Quit, help: "quit", hint: Some("quit") },
+];
+
+/// The action of a key press, if any.
+pub fn action_for(ev: &KeyEvent) -> Option<Action> {
+    BINDINGS.iter().find(|b| b.keys.iter().any(|k| k.matches(ev))).map(|b| b.action)
+}
+
+/// The keys of a binding as the help overlay writes them (`←/h`).
+pub fn keys_label(b: &Binding) -> String {
+    b.keys.iter().map(|k| k.label()).collect::<Vec<_>>().join("/")
+}
+
+/// The bindings of an action.
+pub fn binding(action: Action) -> Option<&'static Binding> {
+    BINDINGS.iter().find(|b| b.action == action)
+}
+
+/// The hint bar: the cursor keys, then `key word` for each binding with a hint.
+pub fn hint_line() -> String {
+    let mut parts = vec!["←↓↑→/hjkl move".to_string()];
+    for b in BINDINGS {
+        if let Some(h) = b.hint {
+            let first = b.keys.first().map(|k| k.label()).unwrap_or_default();
+            parts.push(format!("{first} {h}"));
+        }
+    }
+    parts.join("  ")
+}

@@ -1,0 +1,48 @@
+//! Every sentence the stepper shows, in one place.
+
+/// The smallest terminal the layout works in.
+pub const MIN_WIDTH: u16 = 60;
+pub const MIN_HEIGHT: u16 = 16;
+
+pub fn too_small(w: u16, h: u16) -> String {
+    format!("terminal too small ({w}x{h}): need at least {MIN_WIDTH}x{MIN_HEIGHT}")
+}
+
+pub const TOO_SMALL_HINT: &str = "enlarge the window, or press q to quit";
+
+pub const PREVIEW: &str = "Preview";
+pub const TREE: &str = "Ray tree";
+pub const DETAIL: &str = "Node";
+pub const DIAGRAM: &str = "Diagram";
+pub const STEP: &str = "Step";
+pub const HELP: &str = "Keys";
+pub const HELP_FOOTER: &str = "Esc or ? closes this help";
+
+pub const RENDERING: &str = "rendering";
+pub const NO_TREE: &[&str] = &[
+    "No pixel traced yet.",
+    "",
+    "Move the cursor X with the arrows,",
+    "hjkl or a mouse click, then press",
+    "Enter to trace that pixel.",
+    "",
+    "? lists every key.",
+];
+pub const NO_DIAGRAM: &str = "Trace a pixel to draw its rays.";
+pub const DIAGRAM_MISS: &str = "The ray missed: no surface, no normal.";
+
+pub fn cursor_moved(x: u32, y: u32) -> String {
+    format!("cursor at {x},{y}: Enter traces it")
+}
+
+pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
+pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";
+pub const NOTHING_TO_EXPORT: &str = "nothing to export yet: the preview is still rendering";
+
+pub fn exported(paths: &[String]) -> String {
+    format!("wrote {}", paths.join(", "))
+}
+
+pub fn export_failed(e: &str) -> String {
+    format!("export failed: {e}")
+}

@@ -1,0 +1,184 @@
+//! The `raystep` binary end to end: every bad input gives one clear line and exit status 2, never
+//! a panic and never a written (or half-written) output file; good input gives the documented output.
+//!
+//! Contents: bad scenes and arguments; output files; render determinism across thread counts;
+//! `check` summaries; `diff` exit codes; `tree` formats.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_raystep"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("raystep-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("binary runs")
+}
+
+/// Asserts a failure with exactly one line on stderr containing `needle`, exit status 2.
+fn assert_one_line_error(o: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "status for stderr {err:?}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
+    assert!(err.contains(needle), "{err:?} should contain {needle:?}");
+    assert!(!err.contains("panicked"), "{err:?}");
+}
+
+const SPHERE: &str = "SBT-raytracer 1.0\ncamera { position = (0,0,4); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+point_light { position = (2,2,4); color = (1,1,1); }\n\
+sphere { material = { diffuse = (0.8, 0.2, 0.2); specular = (0.5,0.5,0.5); reflective = (0,0,0); shininess = 20; } }\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn malformed_scene_reports_file_line_column_and_writes_nothing() {
+    let d = tmp("malformed");
+    let scene = write(&d, "bad.ray", "SBT-raytracer 1.0\nsphere {\n  material = { diffuse = (1, 2 }\n}\n");
+    let out = d.join("out.png");
+    let o = run(&["render", scene.to_str().unwrap(), out.to_str().unwrap()]);
+    assert_one_line_error(&o, "bad.ray:3:");
+    assert!(!out.exists());
+}
+
+#[test]
+fn failed_render_keeps_an_existing_output_untouched() {
+    let d = tmp("stale");
+    let out = d.join("out.png");
+    std::fs::write(&out, b"old").unwrap();
+    let scene = write(&d, "bad.ray", "SBT-raytracer 1.0\nsphere { foo = 1; }\n");
+    let o = run(&["render", scene.to_str().unwrap(), out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(std::fs::read(&out).unwrap(), b"old");
+}
+
+#[test]
+fn unknown_keyword_and_extension_are_named() {
+    let d = tmp("keywords");
+    let s = write(&d, "a.ray", "SBT-raytracer 1.0\nsphear { }\n");
+    assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "a.ray:2:1:");
+    let s = write(&d, "b.ray", "SBT-raytracer 1.0\nspot_light { position = (0,0,0); color = (1,1,1); }\n");
+    assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "unsupported extension 'spot_light'");
+}
+
+#[test]
+fn missing_scene_and_missing_texture_are_one_line_errors() {
+    let d = tmp("missing");
+    assert_one_line_error(&run(&["check", d.join("nope.ray").to_str().unwrap()]), "nope.ray");
+    let s = write(&d, "t.ray", "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"gone.png\"); } }\n");
+    assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "gone.png");
+}
+
+#[test]
+fn broken_texture_png_is_a_clear_error() {
+    let d = tmp("brokentex");
+    std::fs::write(d.join("broken.png"), b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
+    let s = write(&d, "t.ray", "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"broken.png\"); } }\n");
+    assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "broken.png");
+}
+
+#[test]
+fn absurd_sizes_are_refused() {
+    let d = tmp("sizes");
+    let s = write(&d, "s.ray", SPHERE);
+    let out = d.join("o.png");
+    for w in ["0", "100000"] {
+        let o = run(&["render", s.to_str().unwrap(), out.to_str().unwrap(), "-w", w]);
+        assert_one_line_error(&o, "width");
+    }
+    let o = run(&["render", s.to_str().unwrap(), out.to_str().unwrap(), "-r", "1000"]);
+    assert_one_line_error(&o, "depth");
+    let o = run(&["render", s.to_str().unwrap(), d.join("no/such/dir/o.png").to_str().unwrap()]);
+    assert_one_line_error(&o, "does not exist");
+    assert!(!out.exists());
+}
+
+#[test]
+fn render_is_identical_for_one_and_two_threads() {
+    let d = tmp("threads");
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    for (out, n) in [(&a, "1"), (&b, "2")] {
+        let o = run(&["render", "@whitted", out.to_str().unwrap(), "-w", "96", "--threads", n]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(ba.len() > 100);
+    assert_eq!(ba, bb);
+    // And `diff` agrees: identical images, exit 0.
+    let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("identical: 100.00 %"));
+}
+
+#[test]
+fn render_stats_count_rays_by_kind() {
+    let d = tmp("stats");
+    let s = write(&d, "s.ray", SPHERE);
+    let o = run(&["render", s.to_str().unwrap(), d.join("o.png").to_str().unwrap(), "-w", "40", "--stats"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    // 40x40 primary rays; nothing reflects or transmits in this scene.
+    assert!(out.contains("primary      1600"), "{out}");
+    assert!(out.contains("reflected    0"), "{out}");
+    assert!(out.contains("refracted    0"), "{out}");
+}
+
+#[test]
+fn diff_reports_difference_and_exits_one() {
+    let d = tmp("diff");
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    assert!(run(&["render", "@whitted", a.to_str().unwrap(), "-w", "40", "-r", "0"]).status.success());
+    assert!(run(&["render", "@whitted", b.to_str().unwrap(), "-w", "40", "-r", "3"]).status.success());
+    let dd = d.join("d.png");
+    let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "-o", dd.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(dd.exists());
+    // A broken PNG is an error, not a panic.
+    std::fs::write(d.join("x.png"), b"nope").unwrap();
+    assert_one_line_error(&run(&["diff", a.to_str().unwrap(), d.join("x.png").to_str().unwrap()]), "x.png");
+}
+
+#[test]
+fn check_lists_the_effects_of_the_builtin_scene() {
+    let o = run(&["check", "@whitted"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    for effect in ["shadows", "transparent shadows", "reflection", "refraction"] {
+        assert!(out.contains(effect), "{effect} missing in {out}");
+    }
+    assert!(!out.contains("textures"));
+    // A diffuse-only scene calls for shadows only.
+    let d = tmp("check");
+    let s = write(&d, "s.ray", SPHERE);
+    let out = String::from_utf8_lossy(&run(&["check", s.to_str().unwrap()]).stdout).to_string();
+    assert!(out.contains("effects     shadows\n"), "{out}");
+    // The course quirk: `specular` alone also sets `reflective`.
+    let s = write(&d, "r.ray", &SPHERE.replace("reflective = (0,0,0);", ""));
+    let out = String::from_utf8_lossy(&run(&["check", s.to_str().unwrap()]).stdout).to_string();
+    assert!(out.contains("effects     shadows, reflection\n"), "{out}");
+}
+
+#[test]
+fn tree_formats_and_pixel_bounds() {
+    let o = run(&["tree", "@whitted", "--pixel", "150,100"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    assert!(text.starts_with("raytree v1\n"));
+    let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("valid JSON");
+    assert_eq!(v["pixel"], serde_json::json!([150, 100]));
+    assert_eq!(v["root"]["id"], "0");
+    let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "dot"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("digraph raytree {"));
+    assert_one_line_error(&run(&["tree", "@whitted", "--pixel", "300,0"]), "outside");
+}
