@@ -138,7 +138,7 @@ impl Bvh {
         let mut best: Option<(f64, usize, f64)> = None;
         for axis in 0..3 {
             let (lo, hi) = (cb.min[axis], cb.max[axis]);
-            if !(hi > lo) {
+            if hi.is_nan() || lo.is_nan() || hi <= lo {
                 continue;
             }
             let scale = BINS as f64 / (hi - lo);

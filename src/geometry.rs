@@ -140,7 +140,7 @@ pub fn solve_quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
         return Some((t, t));
     }
     let disc = b * b - 4.0 * a * c;
-    if !(disc >= 0.0) {
+    if disc.is_nan() || disc < 0.0 {
         return None;
     }
     let s = disc.sqrt();
@@ -236,7 +236,7 @@ pub fn intersect_square(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
         return None;
     }
     let t = -o.z / d.z;
-    if !(t > t_min) {
+    if t.is_nan() || t <= t_min {
         return None;
     }
     let p = o + t * d;

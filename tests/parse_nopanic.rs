@@ -252,6 +252,7 @@ fn base_scenes_parse() {
     // Without a directory the texture scene is an error at its first `map`, not a panic.
     let e = parse_scene(SCENE_TEXTURES, NAME, None).unwrap_err();
     assert_eq!((e.line, e.col), (6, 15));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -268,6 +269,7 @@ fn every_prefix_is_handled() {
         // At least the full text parses.
         assert!(ok >= 1);
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -292,6 +294,7 @@ fn deterministic_mutations_never_panic() {
     }
     // Both outcomes must occur, or the mutations are not exploring anything.
     assert!(parsed > 0 && parsed < total, "parsed {parsed} of {total}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

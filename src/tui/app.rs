@@ -1,0 +1,418 @@
+//! The stepper's state and its one state machine, [`update`]: a plain function of the state and a
+//! message (key, mouse, resize, a finished render), testable without a terminal. Work that is not
+//! a pure state change (rendering, writing files, mouse capture) is asked for as an [`Effect`]
+//! that the event loop carries out.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use ratatui::crossterm::event::{Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind};
+use ratatui::layout::{Position, Rect};
+use raystep::render::RenderSettings;
+use raystep::trace::{EpsilonPolicy, TraceOptions};
+use raystep::tree::{self, PixelTree};
+use raystep::world::World;
+
+use super::keys::{self, Action};
+use super::preview::{self, PreviewImage};
+use super::strings;
+use super::theme::Theme;
+use super::ui;
+
+/// The largest max depth the toggles go to (as the command line allows).
+pub const MAX_DEPTH: u32 = 64;
+
+/// Which screen is up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Preview, tree and panes.
+    Normal,
+    /// The key overlay over them.
+    Help,
+}
+
+/// Which pane the small layout shows next to the tree (the large one shows both).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Detail,
+    Diagram,
+}
+
+/// Everything that can happen to the stepper.
+#[derive(Debug)]
+pub enum Msg {
+    Key(KeyEvent),
+    Mouse(MouseEvent),
+    Resize(u16, u16),
+    /// Rows of the current preview render finished so far.
+    Progress(u64),
+    RenderFinished { generation: u64, image: PreviewImage },
+    /// The files written by an export, or why it failed.
+    ExportFinished(Result<Vec<String>, String>),
+}
+
+impl Msg {
+    /// The message of a terminal event (key releases and focus changes are none).
+    pub fn from_event(ev: Event) -> Option<Msg> {
+        match ev {
+            Event::Key(k) if k.kind != KeyEventKind::Release => Some(Msg::Key(k)),
+            Event::Mouse(m) => Some(Msg::Mouse(m)),
+            Event::Resize(w, h) => Some(Msg::Resize(w, h)),
+            _ => None,
+        }
+    }
+}
+
+/// Work the event loop does on behalf of [`update`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Effect {
+    /// Render the preview; a result whose generation is not the latest is ignored.
+    Render { generation: u64, settings: RenderSettings },
+    /// Write the tree text (if any) and a full-resolution PNG.
+    Export { txt: Option<(PathBuf, String)>, png: PathBuf, settings: RenderSettings },
+    MouseCapture(bool),
+}
+
+/// A traced pixel and the step the user is at.
+#[derive(Debug, Clone)]
+pub struct Traced {
+    pub tree: PixelTree,
+    /// Index into `tree.nodes` (evaluation order).
+    pub step: usize,
+}
+
+/// The preview's render state.
+#[derive(Debug, Default)]
+pub struct PreviewState {
+    /// The generation of the latest requested render.
+    pub generation: u64,
+    /// The resolution last requested.
+    pub requested: Option<(u32, u32)>,
+    /// The latest finished render (possibly of an older size or older options).
+    pub image: Option<PreviewImage>,
+    pub rendering: bool,
+    pub rows_done: u64,
+}
+
+/// The stepper's whole state.
+pub struct App {
+    pub world: Arc<World>,
+    pub scene_label: String,
+    /// The image the cursor's coordinates refer to (as `raystep render -w width`).
+    pub width: u32,
+    pub height: u32,
+    pub opts: TraceOptions,
+    pub theme: Theme,
+    pub mode: Mode,
+    pub side: Side,
+    pub cursor: (u32, u32),
+    pub traced: Option<Traced>,
+    /// The terminal size.
+    pub screen: (u16, u16),
+    pub preview: PreviewState,
+    pub detail_scroll: u16,
+    pub mouse_capture: bool,
+    /// A one-off message for the status bar (cleared by the next key).
+    pub message: Option<String>,
+    pub quit: bool,
+    effects: Vec<Effect>,
+}
+
+impl App {
+    /// A stepper on `world` at `width`; with `pixel`, that pixel is traced at once.
+    pub fn new(world: Arc<World>, scene_label: String, width: u32, opts: TraceOptions, theme: Theme, pixel: Option<(u32, u32)>) -> App {
+        let height = world.scene.camera.height_for_width(width);
+        let cursor = pixel.map_or((width / 2, height / 2), |(x, y)| (x.min(width - 1), y.min(height - 1)));
+        let mut app = App {
+            world,
+            scene_label,
+            width,
+            height,
+            opts,
+            theme,
+            mode: Mode::Normal,
+            side: Side::Detail,
+            cursor,
+            traced: None,
+            screen: (0, 0),
+            preview: PreviewState::default(),
+            detail_scroll: 0,
+            mouse_capture: true,
+            message: None,
+            quit: false,
+            effects: Vec::new(),
+        };
+        if pixel.is_some() {
+            app.trace_cursor();
+        }
+        app
+    }
+
+    /// The settings of the image the cursor refers to.
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings { width: self.width, height: self.height, opts: self.opts }
+    }
+
+    /// The effects asked for since the last call.
+    pub fn take_effects(&mut self) -> Vec<Effect> {
+        std::mem::take(&mut self.effects)
+    }
+
+    /// The screen area.
+    pub fn area(&self) -> Rect {
+        Rect::new(0, 0, self.screen.0, self.screen.1)
+    }
+
+    /// The preview resolution the current layout wants, if the terminal is large enough.
+    pub fn wanted_preview(&self) -> Option<(u32, u32)> {
+        let p = ui::panes(self.area(), self)?;
+        let inner = ui::inner(p.preview);
+        (inner.width > 0 && inner.height > 0)
+            .then(|| preview::fit(&self.world.scene.camera, inner.width, inner.height, self.width))
+    }
+
+    fn request_render(&mut self) {
+        let Some((w, h)) = self.wanted_preview() else { return };
+        self.preview.generation += 1;
+        self.preview.requested = Some((w, h));
+        self.preview.rendering = true;
+        self.preview.rows_done = 0;
+        let settings = RenderSettings { width: w, height: h, opts: self.opts };
+        self.effects.push(Effect::Render { generation: self.preview.generation, settings });
+    }
+
+    fn trace_cursor(&mut self) {
+        let (x, y) = self.cursor;
+        let tree = tree::record_pixel(&self.world, &self.settings(), x, y);
+        self.traced = Some(Traced { tree, step: 0 });
+        self.detail_scroll = 0;
+    }
+
+    /// Re-traces the traced pixel under the current options, staying on the same node id when it
+    /// still exists.
+    fn retrace(&mut self) {
+        let Some(t) = &self.traced else { return };
+        let (x, y) = (t.tree.x, t.tree.y);
+        let id = t.tree.nodes.get(t.step).map(|n| n.id.clone());
+        let old_step = t.step;
+        let tree = tree::record_pixel(&self.world, &self.settings(), x, y);
+        let step = id
+            .and_then(|id| tree.nodes.iter().position(|n| n.id == id))
+            .unwrap_or(old_step.min(tree.nodes.len().saturating_sub(1)));
+        self.traced = Some(Traced { tree, step });
+    }
+
+    fn options_changed(&mut self) {
+        self.request_render();
+        self.retrace();
+    }
+
+    fn move_cursor(&mut self, dx: i64, dy: i64) {
+        let x = (self.cursor.0 as i64 + dx).clamp(0, self.width as i64 - 1) as u32;
+        let y = (self.cursor.1 as i64 + dy).clamp(0, self.height as i64 - 1) as u32;
+        self.cursor = (x, y);
+    }
+
+    fn set_step(&mut self, step: usize) {
+        if let Some(t) = &mut self.traced {
+            let s = step.min(t.tree.nodes.len().saturating_sub(1));
+            if s != t.step {
+                t.step = s;
+                self.detail_scroll = 0;
+            }
+        }
+    }
+
+    fn step_by(&mut self, delta: i64) {
+        if let Some(t) = &self.traced {
+            let s = (t.step as i64 + delta).max(0) as usize;
+            self.set_step(s);
+        }
+    }
+
+    fn detail_len(&self) -> usize {
+        self.traced.as_ref().map_or(0, |t| super::detail::lines(&self.world, &t.tree, t.step, &self.theme).len())
+    }
+
+    /// A file-name stem for the scene: `whitted` for `whitted.ray (built-in)`.
+    pub fn scene_stem(&self) -> String {
+        let first = self.scene_label.split_whitespace().next().unwrap_or("scene");
+        let stem = std::path::Path::new(first).file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        let s: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
+        if s.is_empty() { "scene".into() } else { s }
+    }
+
+    fn export(&mut self) {
+        let (x, y) = self.traced.as_ref().map_or(self.cursor, |t| (t.tree.x, t.tree.y));
+        let base = format!("raystep-{}-{x}-{y}", self.scene_stem());
+        let txt = self.traced.as_ref().map(|t| (PathBuf::from(format!("{base}.txt")), tree::to_text(&self.world, &t.tree)));
+        self.effects.push(Effect::Export { txt, png: PathBuf::from(format!("{base}.png")), settings: self.settings() });
+        self.message = Some(format!("exporting {base}..."));
+    }
+
+    fn act(&mut self, action: Action) {
+        if self.mode == Mode::Help {
+            match action {
+                Action::Help | Action::Back => self.mode = Mode::Normal,
+                Action::Quit => self.quit = true,
+                _ => {}
+            }
+            return;
+        }
+        match action {
+            Action::Left => self.move_cursor(-1, 0),
+            Action::Right => self.move_cursor(1, 0),
+            Action::Up => self.move_cursor(0, -1),
+            Action::Down => self.move_cursor(0, 1),
+            Action::Left10 => self.move_cursor(-10, 0),
+            Action::Right10 => self.move_cursor(10, 0),
+            Action::Up10 => self.move_cursor(0, -10),
+            Action::Down10 => self.move_cursor(0, 10),
+            Action::Trace => self.trace_cursor(),
+            Action::Next => self.step_by(1),
+            Action::Prev => self.step_by(-1),
+            Action::First => self.set_step(0),
+            Action::Last => self.set_step(usize::MAX),
+            Action::DepthUp => {
+                if self.opts.max_depth < MAX_DEPTH {
+                    self.opts.max_depth += 1;
+                    self.options_changed();
+                }
+            }
+            Action::DepthDown => {
+                if self.opts.max_depth > 0 {
+                    self.opts.max_depth -= 1;
+                    self.options_changed();
+                }
+            }
+            Action::ToggleShadows => {
+                self.opts.shadows = !self.opts.shadows;
+                self.options_changed();
+            }
+            Action::ToggleReflections => {
+                self.opts.reflections = !self.opts.reflections;
+                self.options_changed();
+            }
+            Action::ToggleRefractions => {
+                self.opts.refractions = !self.opts.refractions;
+                self.options_changed();
+            }
+            Action::ToggleTransparentShadows => {
+                self.opts.transparent_shadows = !self.opts.transparent_shadows;
+                self.options_changed();
+            }
+            Action::CycleEpsilon => {
+                self.opts.epsilon = match self.opts.epsilon {
+                    EpsilonPolicy::Course => EpsilonPolicy::Zero,
+                    EpsilonPolicy::Zero => EpsilonPolicy::Auto,
+                    EpsilonPolicy::Auto | EpsilonPolicy::Fixed(_) => EpsilonPolicy::Course,
+                };
+                self.options_changed();
+            }
+            Action::SwitchPane => {
+                self.side = match self.side {
+                    Side::Detail => Side::Diagram,
+                    Side::Diagram => Side::Detail,
+                }
+            }
+            Action::ScrollDown => {
+                let max = self.detail_len().saturating_sub(1) as u16;
+                self.detail_scroll = (self.detail_scroll + 5).min(max);
+            }
+            Action::ScrollUp => self.detail_scroll = self.detail_scroll.saturating_sub(5),
+            Action::Export => self.export(),
+            Action::ToggleMouse => {
+                self.mouse_capture = !self.mouse_capture;
+                self.effects.push(Effect::MouseCapture(self.mouse_capture));
+                self.message = Some(if self.mouse_capture { strings::MOUSE_ON } else { strings::MOUSE_OFF }.into());
+            }
+            Action::Help => self.mode = Mode::Help,
+            Action::Back | Action::Quit => self.quit = true,
+        }
+    }
+
+    fn mouse(&mut self, m: MouseEvent) -> bool {
+        if self.mode == Mode::Help {
+            return false;
+        }
+        let Some(p) = ui::panes(self.area(), self) else { return false };
+        let at = Position::new(m.column, m.row);
+        match m.kind {
+            MouseEventKind::Down(MouseButton::Left) => {
+                if let Some((img, pw, ph)) = ui::preview_image_rect(self, &p) {
+                    if img.contains(at) {
+                        self.cursor =
+                            preview::cell_to_image(m.column - img.x, m.row - img.y, self.width, self.height, pw, ph);
+                        return true;
+                    }
+                }
+                let tree_inner = ui::inner(p.tree);
+                let Some(t) = &self.traced else { return false };
+                if !tree_inner.contains(at) {
+                    return false;
+                }
+                let offset = ui::tree_offset(t.step, t.tree.nodes.len(), tree_inner.height as usize);
+                let i = offset + (m.row - tree_inner.y) as usize;
+                if i < t.tree.nodes.len() {
+                    self.set_step(i);
+                    return true;
+                }
+                false
+            }
+            MouseEventKind::ScrollDown | MouseEventKind::ScrollUp => {
+                let down = m.kind == MouseEventKind::ScrollDown;
+                if p.tree.contains(at) {
+                    self.step_by(if down { 1 } else { -1 });
+                    true
+                } else if p.detail.is_some_and(|d| d.contains(at)) {
+                    self.act(if down { Action::ScrollDown } else { Action::ScrollUp });
+                    true
+                } else {
+                    false
+                }
+            }
+            _ => false,
+        }
+    }
+}
+
+/// Applies one message. Returns whether anything on screen may have changed (the loop redraws
+/// only then).
+pub fn update(app: &mut App, msg: Msg) -> bool {
+    match msg {
+        Msg::Key(k) => {
+            let Some(action) = keys::action_for(&k) else { return false };
+            app.message = None;
+            app.act(action);
+            true
+        }
+        Msg::Mouse(m) => app.mouse(m),
+        Msg::Resize(w, h) => {
+            app.screen = (w, h);
+            if app.wanted_preview().is_some_and(|want| app.preview.requested != Some(want)) {
+                app.request_render();
+            }
+            true
+        }
+        Msg::Progress(rows) => {
+            let changed = app.preview.rendering && rows != app.preview.rows_done;
+            app.preview.rows_done = rows;
+            changed
+        }
+        Msg::RenderFinished { generation, image } => {
+            if generation != app.preview.generation {
+                return false;
+            }
+            app.preview.image = Some(image);
+            app.preview.rendering = false;
+            true
+        }
+        Msg::ExportFinished(r) => {
+            app.message = Some(match r {
+                Ok(paths) => strings::exported(&paths),
+                Err(e) => strings::export_failed(&e),
+            });
+            true
+        }
+    }
+}

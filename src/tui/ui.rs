@@ -1,0 +1,368 @@
+//! Layout and drawing: `impl Widget for &App` only decides where things go and delegates to the
+//! small widgets (preview, diagram) and the line builders (detail). [`panes`] is the one layout
+//! function, shared by drawing and by mouse hit-testing in `update`.
+//!
+//! Two layouts: at 110x32 and above, preview and diagram on the left, tree and node detail on the
+//! right; below that (80x24 is the target), preview and a step summary on the left, the tree and
+//! one of detail/diagram (Tab switches) on the right. Under 60x16, a 'too small' message.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Margin, Rect};
+use ratatui::style::Style;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
+use raystep::render::course_coords;
+use raystep::trace::{EpsilonPolicy, RayKind};
+
+use super::app::{App, Mode, Side};
+use super::detail::{self, tree_depth};
+use super::diagram::{self, DiagramView};
+use super::keys::{self, BINDINGS};
+use super::preview::{self, Mark, PreviewView};
+use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
+
+/// Where each pane is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Panes {
+    pub compact: bool,
+    pub preview: Rect,
+    pub tree: Rect,
+    pub detail: Option<Rect>,
+    pub diagram: Option<Rect>,
+    /// The step summary under the preview (small layout).
+    pub summary: Option<Rect>,
+    pub status: Rect,
+    pub hint: Rect,
+}
+
+/// The inside of a bordered pane.
+pub fn inner(r: Rect) -> Rect {
+    r.inner(Margin::new(1, 1))
+}
+
+/// The layout for a screen, or `None` when it is below the minimum size.
+pub fn panes(area: Rect, app: &App) -> Option<Panes> {
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        return None;
+    }
+    let [main, status, hint] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1), Constraint::Length(1)]).areas(area);
+    let compact = !(area.width >= 110 && area.height >= 32);
+    let [left, right] = Layout::horizontal([Constraint::Percentage(50), Constraint::Fill(1)]).areas(main);
+    let (_, ph) = preview::fit(&app.world.scene.camera, left.width - 2, main.height - 2, app.width);
+    let natural = ph.div_ceil(2) as u16 + 2;
+    let max = if compact { main.height.saturating_sub(4) } else { main.height * 65 / 100 };
+    let mut preview_h = natural.min(max).max(4);
+    if main.height - preview_h < 4 {
+        preview_h = main.height;
+    }
+    let [preview, below] = Layout::vertical([Constraint::Length(preview_h), Constraint::Fill(1)]).areas(left);
+    let below = (below.height > 0).then_some(below);
+    let tree_share = if compact { 40 } else { 35 };
+    let [tree, side] = Layout::vertical([Constraint::Percentage(tree_share), Constraint::Fill(1)]).areas(right);
+    let mut p = Panes { compact, preview, tree, detail: None, diagram: None, summary: None, status, hint };
+    if compact || below.is_none() {
+        p.summary = below;
+        match app.side {
+            Side::Detail => p.detail = Some(side),
+            Side::Diagram => p.diagram = Some(side),
+        }
+    } else {
+        p.diagram = below;
+        p.detail = Some(side);
+    }
+    Some(p)
+}
+
+/// The cells the preview image occupies, with the preview resolution they stand for.
+pub fn preview_image_rect(app: &App, p: &Panes) -> Option<(Rect, u32, u32)> {
+    let inner = inner(p.preview);
+    if inner.width == 0 || inner.height == 0 {
+        return None;
+    }
+    let (pw, ph) = preview::fit(&app.world.scene.camera, inner.width, inner.height, app.width);
+    Some((preview::image_rect(inner, pw, ph), pw, ph))
+}
+
+/// The first tree line shown so that the current step stays visible (centred when possible).
+pub fn tree_offset(step: usize, n: usize, height: usize) -> usize {
+    if n <= height { 0 } else { step.saturating_sub(height / 2).min(n - height) }
+}
+
+fn block<'a>(app: &App, title: impl Into<Line<'a>>) -> Block<'a> {
+    Block::bordered().border_style(app.theme.border()).title(title.into().style(app.theme.title()))
+}
+
+fn human(n: u64) -> String {
+    match n {
+        0..10_000 => n.to_string(),
+        10_000..10_000_000 => format!("{:.1}k", n as f64 / 1e3),
+        _ => format!("{:.1}M", n as f64 / 1e6),
+    }
+}
+
+fn on(b: bool) -> &'static str {
+    if b { "on" } else { "off" }
+}
+
+fn eps_name(e: EpsilonPolicy) -> String {
+    e.name()
+}
+
+impl Widget for &App {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let Some(p) = panes(area, self) else {
+            too_small(self, area, buf);
+            return;
+        };
+        draw_preview(self, &p, buf);
+        draw_tree(self, p.tree, buf);
+        if let Some(r) = p.detail {
+            draw_detail(self, r, buf);
+        }
+        if let Some(r) = p.diagram {
+            draw_diagram(self, r, buf);
+        }
+        if let Some(r) = p.summary {
+            draw_summary(self, r, buf);
+        }
+        draw_status(self, p.status, buf);
+        Line::styled(keys::hint_line(), self.theme.hint()).render(p.hint, buf);
+        if self.mode == Mode::Help {
+            draw_help(self, area, buf);
+        }
+    }
+}
+
+fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
+    let lines = vec![
+        Line::styled(strings::too_small(area.width, area.height), app.theme.warn()),
+        Line::raw(strings::TOO_SMALL_HINT),
+    ];
+    let y = area.y + area.height.saturating_sub(2) / 2;
+    let r = Rect::new(area.x, y, area.width, 2.min(area.height));
+    Paragraph::new(lines).wrap(Wrap { trim: true }).centered().render(r, buf);
+}
+
+fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
+    let title = format!(" {} {}x{} ", strings::PREVIEW, app.width, app.height);
+    let pv = &app.preview;
+    let bottom = if pv.rendering {
+        let total = pv.requested.map_or(1, |(_, h)| h.max(1)) as u64;
+        format!(" {} {}% ", strings::RENDERING, (pv.rows_done * 100 / total).min(100))
+    } else if let Some(img) = &pv.image {
+        format!(" {} rays {} ms ", human(img.counts.total()), img.elapsed.as_millis())
+    } else {
+        String::new()
+    };
+    block(app, title).title_bottom(Line::from(bottom).right_aligned()).render(p.preview, buf);
+    let Some((rect, pw, ph)) = preview_image_rect(app, p) else { return };
+    let Some(img) = &pv.image else {
+        let msg = format!("{}...", strings::RENDERING);
+        Line::from(msg).centered().render(Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1), buf);
+        return;
+    };
+    let mut marks = Vec::new();
+    if let Some(t) = &app.traced {
+        if (t.tree.x, t.tree.y) != app.cursor {
+            let (px, py) = preview::to_preview(t.tree.x, t.tree.y, app.width, app.height, pw, ph);
+            marks.push(Mark { px, py, glyph: 'o' });
+        }
+    }
+    let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
+    marks.push(Mark { px, py, glyph: 'X' });
+    PreviewView { image: &img.image, pw, ph, mode: app.theme.mode, marks: &marks }.render(rect, buf);
+}
+
+fn kind_counts(app: &App) -> String {
+    let Some(t) = &app.traced else { return String::new() };
+    let kinds = [RayKind::Primary, RayKind::Shadow, RayKind::Reflected, RayKind::Refracted];
+    let parts: Vec<String> = kinds
+        .iter()
+        .filter_map(|&k| {
+            let c = t.tree.nodes.iter().filter(|n| n.start.kind == k).count();
+            (c > 0).then(|| format!("{c} {}", k.name()))
+        })
+        .collect();
+    format!(" {} ", parts.join(" · "))
+}
+
+fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
+    let Some(t) = &app.traced else {
+        let lines: Vec<Line> = strings::NO_TREE.iter().map(|s| Line::raw(*s)).collect();
+        Paragraph::new(lines).block(block(app, format!(" {} ", strings::TREE))).render(r, buf);
+        return;
+    };
+    let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
+    if (t.tree.x, t.tree.y) != app.cursor {
+        title.push_str(&format!("· {} ", strings::cursor_moved(app.cursor.0, app.cursor.1)));
+    }
+    let b = block(app, title).title_bottom(Line::from(kind_counts(app)).right_aligned());
+    let inner_r = inner(r);
+    b.render(r, buf);
+    let n = t.tree.nodes.len();
+    let offset = tree_offset(t.step, n, inner_r.height as usize);
+    let lines: Vec<Line> = t
+        .tree
+        .nodes
+        .iter()
+        .enumerate()
+        .skip(offset)
+        .take(inner_r.height as usize)
+        .map(|(i, node)| {
+            let current = i == t.step;
+            let marker = if current { "▶ " } else { "  " };
+            let indent = "  ".repeat(tree_depth(&t.tree.nodes, i));
+            let mut style = app.theme.kind(node.start.kind);
+            if i > t.step {
+                style = style.patch(app.theme.future());
+            }
+            let text = format!(
+                "{marker}{indent}{} {} {}",
+                node.id,
+                node.start.kind.name(),
+                detail::summary(&app.world, node)
+            );
+            if current {
+                Line::styled(format!("{text:<w$}", w = inner_r.width as usize), app.theme.current())
+            } else {
+                Line::styled(text, style)
+            }
+        })
+        .collect();
+    Paragraph::new(lines).render(inner_r, buf);
+}
+
+fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
+    let Some(t) = &app.traced else {
+        block(app, format!(" {} ", strings::DETAIL)).render(r, buf);
+        return;
+    };
+    let node = &t.tree.nodes[t.step];
+    let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
+    let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
+    let total = lines.len();
+    let b = if total > inner(r).height as usize {
+        b.title_bottom(Line::from(format!(" {}/{} PgDn/PgUp ", app.detail_scroll as usize + 1, total)).right_aligned())
+    } else {
+        b
+    };
+    Paragraph::new(lines).block(b).wrap(Wrap { trim: false }).scroll((app.detail_scroll, 0)).render(r, buf);
+}
+
+fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
+    let Some(t) = &app.traced else {
+        Paragraph::new(strings::NO_DIAGRAM).block(block(app, format!(" {} ", strings::DIAGRAM))).render(r, buf);
+        return;
+    };
+    let node = &t.tree.nodes[t.step];
+    let b = block(app, format!(" {} {} ", strings::DIAGRAM, node.id));
+    let inner_r = inner(r);
+    b.render(r, buf);
+    match diagram::for_node(&t.tree, t.step) {
+        Ok(d) => DiagramView { diagram: &d, theme: app.theme }.render(inner_r, buf),
+        Err(msg) => Paragraph::new(msg).wrap(Wrap { trim: true }).render(inner_r, buf),
+    }
+}
+
+fn draw_summary(app: &App, r: Rect, buf: &mut Buffer) {
+    let Some(t) = &app.traced else {
+        let (x, y) = app.cursor;
+        let text = format!("Enter traces pixel {x},{y}");
+        Paragraph::new(text).block(block(app, format!(" {} ", strings::STEP))).render(r, buf);
+        return;
+    };
+    let node = &t.tree.nodes[t.step];
+    let title = format!(" {} {}/{} ", strings::STEP, t.step + 1, t.tree.nodes.len());
+    let what = if node.start.kind == RayKind::Shadow { "atten" } else { "color" };
+    let lines = vec![
+        Line::from(vec![
+            Span::styled(format!("{} {}", node.id, node.start.kind.name()), app.theme.kind(node.start.kind)),
+            Span::raw(format!(" {}", detail::summary(&app.world, node))),
+        ]),
+        Line::raw(format!("{what} {}", detail::v3(node.color))),
+        Line::raw(format!("end {}", node.end.map_or("unfinished", |e| e.name()))),
+    ];
+    Paragraph::new(lines).block(block(app, title)).render(r, buf);
+}
+
+/// The status bar: segments in priority order, each added while it fits.
+pub fn status_text(app: &App, width: usize) -> String {
+    let (x, y) = app.cursor;
+    let (i, j) = course_coords(app.height, x, y);
+    let mut out = format!(" pixel {x},{y} (course {i},{j})");
+    let o = &app.opts;
+    let mut segments: Vec<Vec<String>> = Vec::new();
+    if let Some(m) = &app.message {
+        segments.push(vec![m.clone()]);
+    }
+    segments.push(vec![format!("depth {}", o.max_depth)]);
+    segments.push(vec![
+        format!(
+            "shadows {} refl {} refr {} tshadows {}",
+            on(o.shadows),
+            on(o.reflections),
+            on(o.refractions),
+            on(o.transparent_shadows)
+        ),
+        format!(
+            "s{} r{} f{} a{}",
+            if o.shadows { '+' } else { '-' },
+            if o.reflections { '+' } else { '-' },
+            if o.refractions { '+' } else { '-' },
+            if o.transparent_shadows { '+' } else { '-' }
+        ),
+    ]);
+    segments.push(vec![format!("eps {}", eps_name(o.epsilon))]);
+    if !app.mouse_capture {
+        segments.push(vec!["mouse off".into()]);
+    }
+    segments.push(vec![format!("{} colour", app.theme.mode.name())]);
+    for choices in segments {
+        for c in choices {
+            if out.chars().count() + 3 + c.chars().count() <= width {
+                out.push_str(" │ ");
+                out.push_str(&c);
+                break;
+            }
+        }
+    }
+    out
+}
+
+fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
+    let text = status_text(app, r.width as usize);
+    buf.set_style(r, app.theme.status());
+    buf.set_stringn(r.x, r.y, text, r.width as usize, app.theme.status());
+}
+
+/// The help overlay, generated from the key map.
+fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
+    let entries: Vec<(String, &str)> = BINDINGS.iter().map(|b| (keys::keys_label(b), b.help)).collect();
+    let key_w = entries.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0);
+    let entry_w = entries.iter().map(|(_, h)| key_w + 2 + h.chars().count()).max().unwrap_or(0);
+    let avail_w = area.width.saturating_sub(4) as usize;
+    let columns = if 2 * entry_w + 3 <= avail_w { 2 } else { 1 };
+    let rows = entries.len().div_ceil(columns);
+    let w = (columns * entry_w + (columns - 1) * 3 + 2).min(area.width as usize) as u16;
+    let h = (rows + 4).min(area.height as usize) as u16;
+    let r = Rect::new(area.x + (area.width - w) / 2, area.y + (area.height - h) / 2, w, h);
+    Clear.render(r, buf);
+    let mut lines: Vec<Line> = (0..rows)
+        .map(|row| {
+            let mut spans = Vec::new();
+            for col in 0..columns {
+                if let Some((k, help)) = entries.get(col * rows + row) {
+                    if col > 0 {
+                        spans.push(Span::raw("   "));
+                    }
+                    spans.push(Span::styled(format!("{k:<key_w$}  "), app.theme.label()));
+                    spans.push(Span::raw(format!("{help:<w$}", w = entry_w - key_w - 2)));
+                }
+            }
+            Line::from(spans)
+        })
+        .collect();
+    lines.push(Line::raw(""));
+    lines.push(Line::styled(strings::HELP_FOOTER, Style::new()).centered());
+    Paragraph::new(lines).block(block(app, format!(" {} ", strings::HELP))).render(r, buf);
+}
