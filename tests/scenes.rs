@@ -37,6 +37,6 @@ fn builtin_scene_is_the_shipped_whitted_file() {
     let file = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted.ray")).unwrap();
     assert_eq!(file, raystep::builtin::WHITTED);
     let scene = raystep::builtin::whitted().unwrap();
-    // Two spheres and a 12 x 12 checkerboard of squares.
-    assert_eq!(scene.objects.len(), 2 + 144);
+    // The sky, two spheres and a 16 x 20 checkerboard of squares.
+    assert_eq!(scene.objects.len(), 1 + 2 + 16 * 20);
 }
