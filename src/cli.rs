@@ -13,7 +13,7 @@ use raystep::imageio::{self, write_png_atomic};
 use raystep::render::{self, MAX_SIDE, RenderSettings};
 use raystep::scene::Scene;
 use raystep::summary::summarize;
-use raystep::trace::{EpsilonPolicy, TraceOptions};
+use raystep::trace::{EpsilonPolicy, Fresnel, TraceOptions};
 use raystep::tree;
 use raystep::world::World;
 
@@ -46,8 +46,24 @@ enum Command {
     },
     /// Dump the ray tree of one pixel (text, JSON or Graphviz DOT).
     Tree(TreeArgs),
+    /// Measure raystep against POV-Ray 3.7 and the targets of docs/PERFORMANCE.md.
+    Bench(crate::bench::BenchArgs),
     /// Open the terminal stepper: preview the scene, pick a pixel, step through its ray tree.
     Step(StepArgs),
+    /// List the lessons, or run one (by number or name) in the stepper or as plain text.
+    Lesson {
+        /// Lesson number or name (e.g. `5` or `refraction-tir`); without it, list them.
+        name: Option<String>,
+        /// Print the lesson as plain text with its ray-tree dumps (handouts, screen readers).
+        #[arg(long)]
+        plain: bool,
+        /// Check every claim the lesson makes about its ray trees (exit 1 if one fails).
+        #[arg(long)]
+        check: bool,
+    },
+    /// Sweep the accuracy knobs (depth, threshold, sampling, epsilon, Fresnel/Beer): time, rays by
+    /// kind and error against a converged reference, as a table and a PNG chart.
+    Cost(crate::cmd_cost::CostArgs),
 }
 
 #[derive(Args, Debug)]
@@ -76,6 +92,26 @@ pub struct TraceArgs {
     /// Epsilon policy for spawned rays: `course` (t > 1e-5, the default), `zero`, `auto`, or a number.
     #[arg(long, default_value = "course", value_parser = parse_epsilon)]
     epsilon: EpsilonPolicy,
+    /// Adaptive termination: skip secondary rays whose accumulated weight (product of kr/kt along
+    /// the path, largest channel) is below this (0, the default: off).
+    #[arg(long, default_value_t = 0.0)]
+    threshold: f64,
+    /// Fresnel reflectance on transmissive surfaces instead of constant kr/kt (beyond the course):
+    /// `off` (default), `schlick` or `exact`.
+    #[arg(long, default_value = "off", value_parser = parse_fresnel)]
+    fresnel: Fresnel,
+    /// Beer's law: kt is absorption per unit length inside transmissive objects (beyond the course).
+    #[arg(long)]
+    beer: bool,
+}
+
+fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
+    match s {
+        "off" => Ok(Fresnel::Off),
+        "schlick" => Ok(Fresnel::Schlick),
+        "exact" => Ok(Fresnel::Exact),
+        v => Err(format!("'{v}' is not off, schlick or exact")),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -92,6 +128,10 @@ struct RenderArgs {
     /// Print rays cast by kind, time and rays per second.
     #[arg(long)]
     stats: bool,
+    /// Primary rays per pixel (antialiasing, beyond the course): `1` (the course's corner sample,
+    /// default), `N` (a square: regular grid), `jitter:N`, `adaptive` or `adaptive:THRESHOLD`.
+    #[arg(long, default_value = "1", value_parser = render::Sampling::parse)]
+    samples: render::Sampling,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -147,7 +187,17 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
     if t.depth > 64 {
         bail!("depth {} is out of range (0 to 64)", t.depth);
     }
-    let opts = TraceOptions { max_depth: t.depth, epsilon: t.epsilon, ..TraceOptions::default() };
+    if !(t.threshold.is_finite() && t.threshold >= 0.0) {
+        bail!("--threshold {} is not a non-negative number", t.threshold);
+    }
+    let opts = TraceOptions {
+        max_depth: t.depth,
+        epsilon: t.epsilon,
+        threshold: t.threshold,
+        fresnel: t.fresnel,
+        beer: t.beer,
+        ..TraceOptions::default()
+    };
     let s = RenderSettings::for_width(world, t.width, opts);
     if s.height == 0 || s.height > MAX_SIDE {
         bail!("image height {} (from width {} and aspect ratio {}) is out of range", s.height, t.width, world.scene.camera.aspect);
@@ -161,14 +211,24 @@ pub fn run() -> Result<ExitCode> {
         None => cmd_step(StepArgs {
             scene: None,
             pixel: None,
-            trace: TraceArgs { width: 300, depth: 3, epsilon: EpsilonPolicy::Course },
+            trace: TraceArgs {
+                width: 300,
+                depth: 3,
+                epsilon: EpsilonPolicy::Course,
+                threshold: 0.0,
+                fresnel: Fresnel::Off,
+                beer: false,
+            },
             color: crate::tui::ColorChoice::Auto,
         }),
         Some(Command::Step(a)) => cmd_step(a),
+        Some(Command::Lesson { name, plain, check }) => cmd_lesson(name.as_deref(), plain, check),
         Some(Command::Render(a)) => cmd_render(a),
         Some(Command::Check { scene }) => cmd_check(&scene),
         Some(Command::Diff { a, b, output }) => cmd_diff(&a, &b, output.as_deref()),
         Some(Command::Tree(a)) => cmd_tree(a),
+        Some(Command::Bench(a)) => crate::bench::run(a),
+        Some(Command::Cost(a)) => crate::cmd_cost::run(a),
     }
 }
 
@@ -192,7 +252,7 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let progress = AtomicU64::new(0);
     let show_bar = std::io::stderr().is_terminal();
     let result = std::thread::scope(|scope| {
-        let job = scope.spawn(|| pool.install(|| render::render(&world, &s, Some(&progress))));
+        let job = scope.spawn(|| pool.install(|| render::render_sampled(&world, &s, &a.samples, Some(&progress))));
         let start = Instant::now();
         let mut bar: Option<indicatif::ProgressBar> = None;
         while !job.is_finished() {
@@ -224,6 +284,10 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
         let c = &r.counts;
         let secs = r.elapsed.as_secs_f64();
         println!("image        {}x{}, depth {}, epsilon {}, {} thread(s)", s.width, s.height, s.opts.max_depth, s.opts.epsilon.name(), threads);
+        let o = &s.opts;
+        if a.samples != render::Sampling::Corner || o.threshold > 0.0 || o.fresnel != Fresnel::Off || o.beer {
+            println!("accuracy     samples {}, threshold {}, fresnel {}, beer {}", a.samples.name(), o.threshold, o.fresnel.name(), if o.beer { "on" } else { "off" });
+        }
         println!("primary      {}", c.primary);
         println!("shadow       {}", c.shadow);
         println!("reflected    {}", c.reflected);
@@ -294,6 +358,43 @@ fn cmd_step(a: StepArgs) -> Result<ExitCode> {
         width: s.width,
         opts: s.opts,
         color: a.color,
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> {
+    use raystep::lesson;
+    let Some(name) = name else {
+        for (i, l) in lesson::all()?.iter().enumerate() {
+            println!("{}", lesson::list_line(i + 1, l));
+        }
+        println!("\nRun one with `raystep lesson NUMBER` (in the stepper) or `raystep lesson NUMBER --plain`.");
+        return Ok(ExitCode::SUCCESS);
+    };
+    let l = lesson::find(name)?;
+    let world = lesson::load_world(&l)?;
+    if check {
+        let failures = lesson::check_claims(&l, &world);
+        for f in &failures {
+            println!("FAIL {f}");
+        }
+        let n: usize = l.steps.iter().map(|s| s.claims.len()).sum();
+        println!("{}: {} of {n} claims hold", l.file, n - failures.len());
+        return Ok(if failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) });
+    }
+    if plain {
+        print!("{}", lesson::to_plain(&l, &world));
+        return Ok(ExitCode::SUCCESS);
+    }
+    let first = &l.steps[0];
+    let scene_label = format!("{} (lesson {})", world.scene.name, l.title);
+    crate::tui::run(crate::tui::StepConfig {
+        world,
+        scene_label,
+        pixel: Some(l.pixel(first)),
+        width: l.width,
+        opts: l.options(first),
+        color: crate::tui::ColorChoice::Auto,
     })?;
     Ok(ExitCode::SUCCESS)
 }

@@ -9,8 +9,10 @@
 
 pub mod builtin;
 pub mod bvh;
+pub mod cost;
 pub mod geometry;
 pub mod imageio;
+pub mod lesson;
 pub mod material;
 pub mod mesh;
 pub mod parse;

@@ -25,6 +25,10 @@
 //!   `kt = 0`, no shadow ray to a light behind the surface (`N.L <= 0`: the course adds neither
 //!   diffuse nor specular light from it, see [`shade_light`]).
 //!
+//! - **Beyond the course, off by default** (so parity holds): [`Fresnel`] reflectance on
+//!   transmissive surfaces and Beer's law absorption inside them ([`TraceOptions::beer`]). How they
+//!   combine with the scene's kr and kt is documented on [`Fresnel`] and [`beer_attenuation`].
+//!
 //! Recording is a parameter: every step reports to a [`Recorder`]. [`NoRecord`] is zero-sized and
 //! its `ENABLED = false` removes every recording branch at compile time.
 
@@ -73,6 +77,111 @@ impl EpsilonPolicy {
     }
 }
 
+/// Fresnel reflectance at transmissive surfaces (beyond the course; `Off` by default).
+///
+/// The course weights the reflected ray by the constant `kr` and the refracted ray by the constant
+/// `kt`. With Fresnel on, at a surface with `kt != 0` the interface reflectance `F(theta_i, n_i,
+/// n_t)` moves a share `F` of the transmitted light to the reflected ray:
+///
+/// ```text
+/// kr' = kr + F * kt_i        kt' = (1 - F) * kt_i
+/// ```
+///
+/// where `kt_i` is the interface's transmission colour: `kt` itself, or white when Beer's law is
+/// on (then `kt` is the absorption per unit length instead, see [`beer_attenuation`]). So
+/// `kr' + kt' = kr + kt_i` (no energy is made or lost at the interface), the scene's own `kr` (a
+/// mirror coating) is kept, total internal reflection (`F = 1`) reflects all of `kt_i`, and opaque
+/// surfaces (`kt = 0`) are unchanged. Shadow rays keep the course's constant `kt` per crossing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Fresnel {
+    /// Constant kr and kt (the course).
+    #[default]
+    Off,
+    /// Schlick's approximation `R0 + (1 - R0)(1 - cos)^5`, with the cosine of the larger angle
+    /// (the transmitted one when leaving a denser medium).
+    Schlick,
+    /// The exact dielectric Fresnel equations for unpolarised light, `(Rs + Rp) / 2`.
+    Exact,
+}
+
+impl Fresnel {
+    /// The reflectance at incidence cosine `cos_i` from index `n_i` into `n_t` (1 on TIR).
+    #[must_use]
+    pub fn reflectance(self, cos_i: f64, n_i: f64, n_t: f64) -> f64 {
+        match self {
+            Fresnel::Off => 0.0,
+            Fresnel::Schlick => schlick(cos_i, n_i, n_t),
+            Fresnel::Exact => fresnel_dielectric(cos_i, n_i, n_t),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Fresnel::Off => "off",
+            Fresnel::Schlick => "schlick",
+            Fresnel::Exact => "exact",
+        }
+    }
+}
+
+/// Schlick's approximation of the Fresnel reflectance. `cos_i` is clamped to `[0, 1]`; the result
+/// is 1 on total internal reflection. At normal incidence it is exactly `((n_i - n_t) / (n_i +
+/// n_t))^2`.
+#[must_use]
+pub fn schlick(cos_i: f64, n_i: f64, n_t: f64) -> f64 {
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let r0 = ((n_i - n_t) / (n_i + n_t)).powi(2);
+    let cos = if n_i > n_t {
+        // Leaving the denser medium: use the transmitted angle (Shirley), TIR beyond critical.
+        let sin2_t = (n_i / n_t).powi(2) * (1.0 - cos_i * cos_i);
+        if sin2_t > 1.0 {
+            return 1.0;
+        }
+        (1.0 - sin2_t).sqrt()
+    } else {
+        cos_i
+    };
+    r0 + (1.0 - r0) * (1.0 - cos).powi(5)
+}
+
+/// The exact Fresnel reflectances `(Rs, Rp)` of a dielectric interface for s- and p-polarised
+/// light (both 1 on total internal reflection). `cos_i` is clamped to `[0, 1]`.
+#[must_use]
+pub fn fresnel_rs_rp(cos_i: f64, n_i: f64, n_t: f64) -> (f64, f64) {
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let sin2_t = (n_i / n_t).powi(2) * (1.0 - cos_i * cos_i);
+    if sin2_t >= 1.0 {
+        return (1.0, 1.0);
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (n_i * cos_i - n_t * cos_t) / (n_i * cos_i + n_t * cos_t);
+    let rp = (n_t * cos_i - n_i * cos_t) / (n_t * cos_i + n_i * cos_t);
+    (rs * rs, rp * rp)
+}
+
+/// The exact unpolarised Fresnel reflectance `(Rs + Rp) / 2`.
+#[must_use]
+pub fn fresnel_dielectric(cos_i: f64, n_i: f64, n_t: f64) -> f64 {
+    let (rs, rp) = fresnel_rs_rp(cos_i, n_i, n_t);
+    0.5 * (rs + rp)
+}
+
+/// Beer's law (beyond the course; [`TraceOptions::beer`]): the fraction of light left after
+/// `distance` world units inside a transmissive object, per channel `exp(-sigma d)` with
+/// `sigma = -ln kt`. So `kt` is read as the fraction transmitted through **one world unit** of
+/// the material (kt = 1: clear, kt = 0: opaque after any positive distance), and the interface
+/// itself is clear (before Fresnel). A ray is inside an object's medium after it refracts into
+/// it and until it refracts out; reflections inside stay in it. The eye is in air, and a ray that
+/// leaves an inner object of a nested pair is taken to be in air (the medium is not a stack).
+/// Shadow rays are attenuated by `kt^d` over each stretch between entering and leaving a surface
+/// (from their start if they start inside), instead of by `kt` at each crossing.
+#[must_use]
+pub fn beer_attenuation(kt: DVec3, distance: f64) -> DVec3 {
+    let d = distance.max(0.0);
+    let kt = kt.max(DVec3::ZERO);
+    DVec3::new(kt.x.powf(d), kt.y.powf(d), kt.z.powf(d))
+}
+
 /// What the tracer simulates. The default reproduces the course's sample solution at depth 3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TraceOptions {
@@ -85,6 +194,11 @@ pub struct TraceOptions {
     /// Adaptive termination: a secondary ray is not traced when the largest component of its
     /// accumulated weight (product of kr/kt along the path) is below this. 0 disables it.
     pub threshold: f64,
+    /// Fresnel reflectance on transmissive surfaces instead of constant kr/kt (default off).
+    pub fresnel: Fresnel,
+    /// Beer's law absorption inside transmissive objects instead of kt at each crossing (default
+    /// off); see [`beer_attenuation`].
+    pub beer: bool,
 }
 
 impl Default for TraceOptions {
@@ -97,6 +211,8 @@ impl Default for TraceOptions {
             refractions: true,
             epsilon: EpsilonPolicy::Course,
             threshold: 0.0,
+            fresnel: Fresnel::Off,
+            beer: false,
         }
     }
 }
@@ -200,7 +316,8 @@ pub struct LightTerm {
     pub specular: DVec3,
     /// `I_L * f_dist * S_L * (diffuse + specular)`.
     pub contribution: DVec3,
-    /// True when the light is behind the surface, so no shadow ray was cast.
+    /// True when no shadow ray was cast because the term is zero anyway: the light is behind
+    /// the surface (`N.L <= 0`) or the material has no diffuse and no specular colour.
     pub behind: bool,
 }
 
@@ -383,7 +500,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
     }
 
-    /// Traces one ray and returns the intensity seen along it (unclamped).
+    /// Traces one ray and returns the intensity seen along it (unclamped). The ray travels in air.
     pub fn trace_ray(
         &mut self,
         kind: RayKind,
@@ -392,6 +509,22 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         d: DVec3,
         depth: u32,
         weight: DVec3,
+    ) -> DVec3 {
+        self.trace_in(kind, from, offset, d, depth, weight, None)
+    }
+
+    /// [`Tracer::trace_ray`] for a ray travelling inside a medium of transmission `kt` per unit
+    /// length (`Some` only with Beer's law on, see [`beer_attenuation`]).
+    #[allow(clippy::too_many_arguments)]
+    fn trace_in(
+        &mut self,
+        kind: RayKind,
+        from: DVec3,
+        offset: Option<DVec3>,
+        d: DVec3,
+        depth: u32,
+        weight: DVec3,
+        medium: Option<DVec3>,
     ) -> DVec3 {
         self.counts.count(kind);
         let t_min = self.opts.epsilon.t_min();
@@ -420,40 +553,46 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         let mut color = self.shade(&m, q, n, -d, leaving);
 
         // Recursion: reflection and refraction, while depth < max depth.
-        let reflects = self.opts.reflections && m.is_reflective();
         let transmits = self.opts.refractions && m.is_transmissive();
+        let fresnel = self.opts.fresnel != Fresnel::Off && transmits;
+        let reflects = self.opts.reflections && (m.is_reflective() || fresnel);
         let reason = if !reflects && !transmits {
             EndReason::NothingToTrace
         } else if depth >= self.opts.max_depth {
             EndReason::DepthLimit
         } else {
             let mut reason = EndReason::Traced;
+            // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
+            let (n_i, n_t) = if leaving { (m.index, 1.0) } else { (1.0, m.index) };
+            let (kr, kt) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
             // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
             if reflects {
-                let w = weight * m.kr;
+                let w = weight * kr;
                 let r = reflect(d, n);
                 if R::ENABLED {
-                    self.rec.reflect(&ReflectStep { kr: m.kr, r });
+                    self.rec.reflect(&ReflectStep { kr, r });
                 }
                 if w.max_element() >= self.opts.threshold {
                     let off = self.spawn_origin(q, n, 1.0);
-                    color += m.kr * self.trace_ray(RayKind::Reflected, q, off, r, depth + 1, w);
+                    // A reflected ray stays on the side it came from (in the same medium).
+                    color += kr * self.trace_in(RayKind::Reflected, q, off, r, depth + 1, w, medium);
                 } else {
                     reason = EndReason::Threshold;
                 }
             }
             // Refraction by Snell's law, unless total internal reflection.
             if transmits {
-                let (n_i, n_t) = if leaving { (m.index, 1.0) } else { (1.0, m.index) };
                 let (cos_i, sin2_t, t) = refract(d, n, n_i / n_t);
                 if R::ENABLED {
-                    self.rec.refract(&RefractStep { kt: m.kt, n_i, n_t, cos_i, sin2_t, t });
+                    self.rec.refract(&RefractStep { kt, n_i, n_t, cos_i, sin2_t, t });
                 }
                 if let Some(t) = t {
-                    let w = weight * m.kt;
+                    let w = weight * kt;
                     if w.max_element() >= self.opts.threshold {
                         let off = self.spawn_origin(q, n, -1.0);
-                        color += m.kt * self.trace_ray(RayKind::Refracted, q, off, t, depth + 1, w);
+                        // Beer's law only: entering puts the ray inside this object's medium.
+                        let inside = (self.opts.beer && !leaving).then_some(m.kt);
+                        color += kt * self.trace_in(RayKind::Refracted, q, off, t, depth + 1, w, inside);
                     } else {
                         reason = EndReason::Threshold;
                     }
@@ -461,10 +600,27 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             }
             reason
         };
+        // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
+        if let Some(kt) = medium {
+            color *= beer_attenuation(kt, hit.t);
+        }
         if R::ENABLED {
             self.rec.end(color, reason);
         }
         color
+    }
+
+    /// The reflected and transmitted weights `(kr, kt)` at a hit: the material's constants, or,
+    /// with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see [`Fresnel`]). With Beer's law on the
+    /// interface itself is clear (`kt_i = 1`).
+    #[inline]
+    fn interface_weights(&self, m: &Shading, d: DVec3, n: DVec3, n_i: f64, n_t: f64, fresnel: bool) -> (DVec3, DVec3) {
+        let kt_i = if self.opts.beer && m.is_transmissive() { DVec3::ONE } else { m.kt };
+        if !fresnel {
+            return (m.kr, kt_i);
+        }
+        let f = self.opts.fresnel.reflectance(-d.dot(n), n_i, n_t);
+        (m.kr + f * kt_i, (1.0 - f) * kt_i)
     }
 
     /// The Trace shading equation at `q`:
@@ -490,8 +646,9 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                 Light::Directional { direction, .. } => (-direction, None, 1.0),
             };
             let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(m, n, l, v);
-            // No shadow ray to a light behind the surface: it contributes nothing anyway.
-            let behind = n_dot_l <= 0.0;
+            // No shadow ray to a light behind the surface, nor where the material reflects none of
+            // its light (kd = ks = 0, e.g. a purely emissive sky): it would contribute nothing.
+            let behind = n_dot_l <= 0.0 || (diffuse + specular) == DVec3::ZERO;
             let shadow = if behind || !self.opts.shadows {
                 DVec3::ONE
             } else {
@@ -562,8 +719,20 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
         let mut atten = DVec3::ONE;
         let mut steps = 0;
+        // Beer's law only: where the shadow ray last entered a surface (0: it may start inside).
+        let mut entered = 0.0;
         while let Some(hit) = self.world.intersect(&ray, t_min, remaining) {
-            let kt = self.world.shading(&hit).kt;
+            let mut kt = self.world.shading(&hit).kt;
+            if self.opts.beer {
+                let at = travelled + hit.t;
+                if l.dot(hit.normal) > 0.0 {
+                    // Leaving: absorbed along the stretch inside.
+                    kt = if kt == DVec3::ZERO { kt } else { beer_attenuation(kt, at - entered) };
+                } else {
+                    entered = at;
+                    kt = if kt == DVec3::ZERO { kt } else { DVec3::ONE };
+                }
+            }
             atten *= kt;
             if R::ENABLED {
                 self.rec.crossing(&Crossing { object: hit.object, t: travelled + hit.t, point: hit.point, kt });
@@ -680,6 +849,79 @@ mod tests {
             let (_, _, t) = refract(d, DVec3::Y, 1.5);
             assert_eq!(t.is_none(), tir, "delta {delta}");
         }
+    }
+
+    #[test]
+    fn schlick_at_normal_incidence_is_r0() {
+        // ((n1 - n2) / (n1 + n2))^2 = (0.5 / 2.5)^2 = 0.04, from either side.
+        assert!((schlick(1.0, 1.0, 1.5) - 0.04).abs() < 1e-15);
+        assert!((schlick(1.0, 1.5, 1.0) - 0.04).abs() < 1e-15);
+        // Grazing incidence from air reflects everything; beyond the critical angle from glass too.
+        assert!((schlick(0.0, 1.0, 1.5) - 1.0).abs() < 1e-15);
+        assert_eq!(schlick(0.1, 1.5, 1.0), 1.0);
+    }
+
+    #[test]
+    fn exact_fresnel_by_hand() {
+        // Normal incidence: Rs = Rp = 0.04.
+        let (rs, rp) = fresnel_rs_rp(1.0, 1.0, 1.5);
+        assert!((rs - 0.04).abs() < 1e-15 && (rp - 0.04).abs() < 1e-15);
+        // Brewster's angle tan(theta_B) = n_t / n_i: p-polarised light is not reflected at all.
+        for (n_i, n_t) in [(1.0, 1.5), (1.5, 1.0), (1.0, 2.4)] {
+            let theta_b: f64 = (n_t / n_i as f64).atan();
+            let (rs, rp) = fresnel_rs_rp(theta_b.cos(), n_i, n_t);
+            assert!(rp < 1e-30, "Rp = {rp} at Brewster for {n_i} -> {n_t}");
+            // Rs there is sin^2(theta_i - theta_t) / sin^2(theta_i + theta_t), theta_t = 90 - theta_i.
+            let theta_t = std::f64::consts::FRAC_PI_2 - theta_b;
+            let expect = ((theta_b - theta_t).sin() / (theta_b + theta_t).sin()).powi(2);
+            assert!((rs - expect).abs() < 1e-12, "{rs} vs {expect}");
+        }
+        // Total internal reflection: everything reflects; the critical angle is the boundary.
+        let theta_c = (1.0f64 / 1.5).asin();
+        assert_eq!(fresnel_dielectric((theta_c + 1e-9).cos(), 1.5, 1.0), 1.0);
+        assert!(fresnel_dielectric((theta_c - 1e-6).cos(), 1.5, 1.0) < 1.0);
+        // Off contributes nothing; the enum dispatches to the functions.
+        assert_eq!(Fresnel::Off.reflectance(0.3, 1.0, 1.5), 0.0);
+        assert_eq!(Fresnel::Exact.reflectance(0.3, 1.0, 1.5), fresnel_dielectric(0.3, 1.0, 1.5));
+        assert_eq!(Fresnel::Schlick.reflectance(0.3, 1.0, 1.5), schlick(0.3, 1.0, 1.5));
+    }
+
+    #[test]
+    fn schlick_tracks_the_exact_curve() {
+        // Schlick's approximation stays within 0.036 of the exact reflectance from air into glass
+        // (the largest gap, 0.0357, is near cos = 0.05).
+        for k in 0..=1000 {
+            let c = k as f64 / 1000.0;
+            assert!((schlick(c, 1.0, 1.5) - fresnel_dielectric(c, 1.0, 1.5)).abs() < 0.036, "cos {c}");
+        }
+    }
+
+    #[test]
+    fn beer_law_is_exponential_in_distance() {
+        // kt = exp(-sigma): after distance d, exp(-sigma d).
+        let sigma = DVec3::new(0.1, 1.0, 3.0);
+        let kt = DVec3::new((-sigma.x).exp(), (-sigma.y).exp(), (-sigma.z).exp());
+        for d in [0.0, 0.5, 1.0, 2.5, 10.0] {
+            let a = beer_attenuation(kt, d);
+            for c in 0..3 {
+                assert!((a[c] - (-sigma[c] * d).exp()).abs() < 1e-14, "d {d} channel {c}");
+            }
+        }
+        // One unit transmits exactly kt; clear stays clear; opaque is dark after any distance and
+        // zero distance absorbs nothing (no 0 * inf).
+        assert!(close(beer_attenuation(DVec3::new(0.5, 0.8, 1.0), 1.0), DVec3::new(0.5, 0.8, 1.0)));
+        assert_eq!(beer_attenuation(DVec3::ONE, 1e9), DVec3::ONE);
+        assert_eq!(beer_attenuation(DVec3::ZERO, 1e-9), DVec3::ZERO);
+        assert_eq!(beer_attenuation(DVec3::ZERO, 0.0), DVec3::ONE);
+    }
+
+    #[test]
+    fn defaults_are_the_course() {
+        let o = TraceOptions::default();
+        assert_eq!(o.fresnel, Fresnel::Off);
+        assert!(!o.beer);
+        assert_eq!(o.threshold, 0.0);
+        assert_eq!(o.epsilon, EpsilonPolicy::Course);
     }
 
     #[test]

@@ -280,7 +280,7 @@ fn node_line(world: &World, n: &Node) -> String {
             v3(t.contribution)
         );
         if t.behind {
-            let _ = write!(l, " (behind surface: no shadow ray)");
+            let _ = write!(l, " (term is zero: no shadow ray)");
         }
     }
     if let Some(r) = &n.reflect {
