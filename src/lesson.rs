@@ -286,6 +286,7 @@ impl Claim {
                     Some("miss") => EndReason::Miss,
                     Some("nothing-to-trace") => EndReason::NothingToTrace,
                     Some("traced") => EndReason::Traced,
+                    Some("tir") => EndReason::Tir,
                     Some("threshold") => EndReason::Threshold,
                     Some("blocked") => EndReason::Blocked,
                     Some("reached-light") => EndReason::ReachedLight,

@@ -53,8 +53,11 @@ pub enum EpsilonPolicy {
 }
 
 /// Relative offset of the `Auto` policy: far above the rounding error of a hit point (a few ulps,
-/// ~1e-15 relative), far below any feature size a scene is drawn at.
-pub const AUTO_OFFSET: f64 = 1e-9;
+/// ~1e-16 relative to the largest coordinate in play), far below any feature size a scene is drawn
+/// at, even far from the origin: a scene translated by 1e9 has unit-sized features at 1e-9
+/// relative, so the offset must stay well below that (1e-9 moved origins by a whole unit there;
+/// `tests/stability_scale.rs` measures 1e-12 .. 1e-14 and keeps 1e-13).
+pub const AUTO_OFFSET: f64 = 1e-13;
 
 impl EpsilonPolicy {
     /// The lower bound on `t` for rays spawned under this policy.
@@ -248,6 +251,8 @@ pub enum EndReason {
     NothingToTrace,
     /// Children were traced (reflection and/or refraction).
     Traced,
+    /// Total internal reflection, and no reflected ray (kr = 0): nothing was traced.
+    Tir,
     /// The path's weight fell below the adaptive threshold.
     Threshold,
     /// A shadow ray reached its light (possibly attenuated).
@@ -263,6 +268,7 @@ impl EndReason {
             EndReason::DepthLimit => "depth limit",
             EndReason::NothingToTrace => "nothing to trace (no kr, no kt)",
             EndReason::Traced => "traced",
+            EndReason::Tir => "total internal reflection",
             EndReason::Threshold => "below threshold",
             EndReason::ReachedLight => "reached light",
             EndReason::Blocked => "blocked",
@@ -550,7 +556,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
 
         // I <- shade(scene, mtrl, Q, N, -d)
-        let mut color = self.shade(&m, q, n, -d, leaving);
+        let mut color = self.shade(&m, q, n, -d, leaving, depth);
 
         // Recursion: reflection and refraction, while depth < max depth.
         let transmits = self.opts.refractions && m.is_transmissive();
@@ -561,7 +567,8 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         } else if depth >= self.opts.max_depth {
             EndReason::DepthLimit
         } else {
-            let mut reason = EndReason::Traced;
+            // Why this node ends: children traced, or else TIR, or else the threshold.
+            let (mut traced, mut tir, mut below) = (false, false, false);
             // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
             let (n_i, n_t) = if leaving { (m.index, 1.0) } else { (1.0, m.index) };
             let (kr, kt) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
@@ -576,8 +583,9 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                     let off = self.spawn_origin(q, n, 1.0);
                     // A reflected ray stays on the side it came from (in the same medium).
                     color += kr * self.trace_in(RayKind::Reflected, q, off, r, depth + 1, w, medium);
+                    traced = true;
                 } else {
-                    reason = EndReason::Threshold;
+                    below = true;
                 }
             }
             // Refraction by Snell's law, unless total internal reflection.
@@ -593,12 +601,23 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                         // Beer's law only: entering puts the ray inside this object's medium.
                         let inside = (self.opts.beer && !leaving).then_some(m.kt);
                         color += kt * self.trace_in(RayKind::Refracted, q, off, t, depth + 1, w, inside);
+                        traced = true;
                     } else {
-                        reason = EndReason::Threshold;
+                        below = true;
                     }
+                } else {
+                    tir = true;
                 }
             }
-            reason
+            if traced {
+                EndReason::Traced
+            } else if tir {
+                EndReason::Tir
+            } else if below {
+                EndReason::Threshold
+            } else {
+                EndReason::Traced
+            }
         };
         // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
         if let Some(kt) = medium {
@@ -626,7 +645,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
     /// The Trace shading equation at `q`:
     /// `ke + ka I_a + sum_j S_j f_j I_j [kd (N.L_j)+ + ks (N.H_j)+^n]`, with `ka I_a` multiplied
     /// by kt when the point is seen from inside the object (that light crossed the object).
-    fn shade(&mut self, m: &Shading, q: DVec3, n: DVec3, v: DVec3, inside: bool) -> DVec3 {
+    fn shade(&mut self, m: &Shading, q: DVec3, n: DVec3, v: DVec3, inside: bool, depth: u32) -> DVec3 {
         let mut ambient = m.ka * self.world.scene.ambient;
         if inside {
             ambient *= m.kt;
@@ -652,7 +671,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             let shadow = if behind || !self.opts.shadows {
                 DVec3::ONE
             } else {
-                self.shadow_attenuation(j, q, n, l, distance.unwrap_or(f64::INFINITY))
+                self.shadow_attenuation(j, q, n, l, distance.unwrap_or(f64::INFINITY), depth)
             };
             let contribution = light.color() * dist_atten * shadow * (diffuse + specular);
             color += contribution;
@@ -679,7 +698,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
     /// Colour-filtered shadow attenuation toward light `j`: the product of kt over every surface
     /// the shadow ray crosses before the light (entering and leaving both count); 0 at the first
     /// opaque one.
-    fn shadow_attenuation(&mut self, j: usize, q: DVec3, n: DVec3, l: DVec3, dist: f64) -> DVec3 {
+    fn shadow_attenuation(&mut self, j: usize, q: DVec3, n: DVec3, l: DVec3, dist: f64, depth: u32) -> DVec3 {
         self.counts.count(RayKind::Shadow);
         let t_min = self.opts.epsilon.t_min();
         let offset = self.spawn_origin(q, n, 1.0);
@@ -687,7 +706,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             self.rec.begin(&RayStart {
                 kind: RayKind::Shadow,
                 light: Some(j),
-                depth: 0,
+                depth,
                 origin: q,
                 offset_origin: offset,
                 t_min,

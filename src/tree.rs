@@ -163,8 +163,12 @@ impl PixelTree {
 /// Traces PNG pixel `(x, y)` and records its tree through the renderer's own recursion.
 pub fn record_pixel(world: &World, settings: &RenderSettings, x: u32, y: u32) -> PixelTree {
     let (color, tracer) = trace_pixel(world, settings, x, y, TreeRecorder::default());
+    // The scene's file name only: dumps carry no paths (they are compared across machines).
+    let scene = std::path::Path::new(&world.scene.name)
+        .file_name()
+        .map_or_else(|| world.scene.name.clone(), |n| n.to_string_lossy().into_owned());
     PixelTree {
-        scene: world.scene.name.clone(),
+        scene,
         x,
         y,
         settings: *settings,
@@ -339,7 +343,7 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
             o["crossings"] = n
                 .crossings
                 .iter()
-                .map(|c| json!({"object": c.object, "object_kind": object_label(world, c.object), "t": c.t, "point": jv(c.point), "kt": jv(c.kt)}))
+                .map(|c| json!({"object": c.object, "object_kind": world.scene.objects.get(c.object as usize).map(|o| o.shape.kind_name()), "t": c.t, "point": jv(c.point), "kt": jv(c.kt)}))
                 .collect();
         }
         if let Some(h) = &n.hit {

@@ -20,6 +20,19 @@
 //! On top of that, the analytic values in each test's assertions were derived by hand (in the
 //! comments of each test and in the scene's header comment).
 //!
+//! Key values, checked by both (snapshot: hit t; N.L; shadow; final linear colour; bytes):
+//!
+//! | snapshot | checked |
+//! |---|---|
+//! | `miss` | no hit; (0, 0, 0); (0 0 0) |
+//! | `opaque_shadow` | t = 5; N.L = 0.8, fdist = 1/25; blocked at t = 2, (1.2, 0, 1.6); ka I_a = (0.1, 0.2, 0.3); (25 51 76) |
+//! | `transparent_shadow` | t = 5; N.L = 0.8, N.H = 3/sqrt 10; crossings t = 2, 3, 5.5, 6.5, shadow = 0.5^2 (0.9, 0.8, 0.7)^2 = (0.2025, 0.16, 0.1225); 0.1 + shadow (0.64 + 0.2 * 0.9^5) = (0.253515, 0.221296, 0.192867); (64 56 49) |
+//! | `mirror_chain_depth3` / `_depth5` | t = sqrt 2 then 2 sqrt 2; points (±1, 0, -(2k+1)); N.L = 1/sqrt 26, 1/sqrt 18, ...; end depth limit at 0.R.R.R / 0.R.R.R.R.R; (0.224610, 0.087434, 0.202115) (57 22 51) / (0.252159, 0.097406, 0.224423) (64 24 57) |
+//! | `refract_sphere` | t = 5 - sqrt 0.75, sin²θt = 1/9; chord 2 sqrt(8/9), sin²θt = 1/4 leaving; inner ambient 0.018, inner shadow 0.9 (one crossing); wall t = 2.156142; (0.424048, 0.814234, 0.492365); (108 207 125) |
+//! | `tir_box` | t = 2 sqrt 2, sin²θt = 2/9, T = (sqrt 2, 0, -sqrt 7)/3; side t = 0.75 / (sqrt 2 / 3), sin²θt = 1.75: TIR; 0.T.R TIR again, light behind; 0.T.R.R back face, depth limit; (0.166189, 0.166189, 0.260069); (42 42 66) |
+//! | `trimesh_normals` | t = 5, bary (0.25, 0.25, 0.5), ns = normalize(0.15, 0.15, 0.9); N.L = 0.927173; (1.190744, 1.190744, 0.677158); (255 255 172) |
+//! | `nonuniform_scale` | p = (0, 3, 5)/13, t = sqrt(3609)/13, n = normalize(0, 48, 5); N.L = 0.776562; (0.175343, 0.262999, 0.701280); (44 67 178) |
+//!
 //! To regenerate after an intended format change:
 //! `INSTA_UPDATE=always cargo test --release --test tree_snapshots`, then read every changed
 //! `.snap` and re-run the Python check.
@@ -389,15 +402,9 @@ fn total_internal_reflection_in_a_glass_block() {
     insta::assert_snapshot!("tir_box", to_text(&w, &t));
 }
 
-/// The issue asks that a node say why it ended, TIR included. A TIR hit on a glass without
-/// reflection traces nothing, but the tree says `end=traced`.
-///
-/// Fix (src/trace.rs, `trace_ray`): add `EndReason::Tir` (name "total internal reflection") and,
-/// in the refraction branch, `if t.is_none() && !(reflects && reason == EndReason::Traced) { reason
-/// = EndReason::Tir }`, or more simply track `let mut traced_any = false;` set by either child and
-/// end with `Tir` when `!traced_any` and the refraction was TIR.
+/// The issue asks that a node say why it ended, TIR included: a TIR hit on a glass without
+/// reflection traces nothing and ends with `total internal reflection`.
 #[test]
-#[ignore = "bug in src/trace.rs: a TIR hit that traces nothing ends with 'traced' (no EndReason::Tir)"]
 fn tir_without_reflection_ends_with_tir() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
     let src = std::fs::read_to_string(dir.join("tir_box.ray"))
@@ -413,11 +420,7 @@ fn tir_without_reflection_ends_with_tir() {
             .iter()
             .all(|&c| t.nodes[c].start.kind == RayKind::Shadow)
     );
-    assert_ne!(
-        inner.end,
-        Some(EndReason::Traced),
-        "nothing was traced from 0.T"
-    );
+    assert_eq!(inner.end, Some(EndReason::Tir), "nothing was traced from 0.T");
 }
 
 #[test]

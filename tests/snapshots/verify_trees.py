@@ -278,8 +278,8 @@ class Tracer:
         self.lines.append(s)
         return len(self.lines) - 1
 
-    def shadow(self, nid, q, l, dist):
-        idx = self.start(nid, "shadow", 0, q, l, light=int(nid.rsplit("L", 1)[1]))
+    def shadow(self, nid, q, l, dist, depth):
+        idx = self.start(nid, "shadow", depth, q, l, light=int(nid.rsplit("L", 1)[1]))
         atten, o, travelled, parts = (1.0, 1.0, 1.0), q, 0.0, ""
         while True:
             h = intersect(self.sc.objs, o, l, dist - travelled)
@@ -333,14 +333,15 @@ class Tracer:
             ndl = dot(n, l)
             hv = norm(add(l, v))
             ndh = dot(n, hv)
-            behind = ndl <= 0
+            # No shadow ray when the term is zero: light behind the surface, or no kd and no ks.
+            behind = ndl <= 0 or (m["kd"] == (0, 0, 0) and m["ks"] == (0, 0, 0))
             if behind:
                 diff = spec = (0.0, 0.0, 0.0)
                 s_att = (1.0, 1.0, 1.0)
             else:
                 diff = mul(m["kd"], ndl)
                 spec = mul(m["ks"], max(ndh, 0.0) ** int(m["n"]))
-                s_att = self.shadow("%s.L%d" % (nid, j), q, l, dist if dist is not None else math.inf)
+                s_att = self.shadow("%s.L%d" % (nid, j), q, l, dist if dist is not None else math.inf, depth)
             contrib = hadamard(hadamard(mul(col, fd), s_att), add(diff, spec))
             color = add(color, contrib)
             line += " | L%d L=%s N.L=%s H=%s N.H=%s" % (j, v3(l), num(ndl), v3(hv), num(ndh))
@@ -348,7 +349,7 @@ class Tracer:
                 line += " dist=%s" % num(dist)
             line += " fdist=%s shadow=%s diffuse=%s specular=%s adds=%s" % (num(fd), v3(s_att), v3(diff), v3(spec), v3(contrib))
             if behind:
-                line += " (behind surface: no shadow ray)"
+                line += " (term is zero: no shadow ray)"
         refl = m["kr"] != (0, 0, 0)
         trans = m["kt"] != (0, 0, 0)
         if not refl and not trans:
@@ -356,11 +357,12 @@ class Tracer:
         elif depth >= self.max_depth:
             end = "depth limit"
         else:
-            end = "traced"
+            traced = tir = False
             if refl:
                 r = sub(d, mul(n, 2 * dot(d, n)))
                 line += " | reflect kr=%s R=%s" % (v3(m["kr"]), v3(r))
                 color = add(color, hadamard(m["kr"], self.trace(nid + ".R", "reflected", q, r, depth + 1)))
+                traced = True
             if trans:
                 ni, nt = (m["index"], 1.0) if leaving else (1.0, m["index"])
                 eta = ni / nt
@@ -369,10 +371,14 @@ class Tracer:
                 line += " | refract kt=%s n_i=%s n_t=%s cos_i=%s sin2_t=%s" % (v3(m["kt"]), num(ni), num(nt), num(cos_i), num(sin2))
                 if sin2 > 1:
                     line += " TIR"
+                    tir = True
                 else:
                     tdir = norm(add(mul(d, eta), mul(n, eta * cos_i - math.sqrt(1 - sin2))))
                     line += " T=%s" % v3(tdir)
                     color = add(color, hadamard(m["kt"], self.trace(nid + ".T", "refracted", q, tdir, depth + 1)))
+                    traced = True
+            # Children traced, else TIR (nothing traced because the refraction was TIR).
+            end = "traced" if traced or not tir else "total internal reflection"
         self.lines[idx] += line + " | color=%s end=%s" % (v3(color), end)
         return color
 
@@ -390,7 +396,7 @@ def dump(sc, width, px, py, depth=3):
     c = tr.trace("0", "primary", sc.eye, d, 0)
     out = ["raytree v1",
            "scene %s | pixel %d,%d (course i,j %d,%d) | image %dx%d | depth %d | epsilon course" % (
-               sc.name, px, py, i, j, width, height, depth)]
+               sc.name.rsplit("/", 1)[-1], px, py, i, j, width, height, depth)]
     # raystep lists nodes in the order they were started; Tracer appends in that order too.
     out += tr.lines
     out.append("color linear %s rgb8 (%d %d %d)" % ((v3(c),) + tuple(byte(k) for k in c)))
