@@ -5,6 +5,12 @@
 //! Colours are clamped to `[0, 1]` and truncated to bytes, no gamma ([`crate::imageio::to_byte`]).
 //! Rows are rendered in parallel with rayon; each pixel depends only on its coordinates, so the
 //! bytes are the same for any number of threads.
+//!
+//! **Antialiasing** (beyond the course, off by default): [`render_sampled`] with a [`Sampling`]
+//! other than [`Sampling::Corner`] averages several primary rays per pixel over the pixel's
+//! footprint, the unit square **centred on the course's sample point** (so one regular sample is
+//! exactly the course's corner sample and a supersampled image is not shifted by half a pixel).
+//! Samples are clamped to `[0, 1]` before they are averaged (a display-referred box filter).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -29,6 +35,135 @@ impl RenderSettings {
     pub fn for_width(world: &World, width: u32, opts: TraceOptions) -> RenderSettings {
         RenderSettings { width, height: world.scene.camera.height_for_width(width), opts }
     }
+}
+
+/// How many primary rays a pixel gets, and where (see the module docs for the footprint).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sampling {
+    /// The course: one ray through the pixel's lower-left corner.
+    Corner,
+    /// An `n x n` regular grid: the centres of `n x n` cells of the footprint.
+    Grid(u32),
+    /// `n x n` strata with one jittered sample each, from a hash of the pixel and sample index
+    /// (the same picture on every run and any thread count).
+    Jittered(u32),
+    /// Adaptive supersampling: sample the footprint's four corners; where they differ by more
+    /// than `threshold` (largest channel difference, clamped colours), split the square into four
+    /// and recurse, up to `levels` times (`levels = 2`: at most a 5 x 5 lattice, 25 rays).
+    Adaptive { threshold: f64, levels: u32 },
+}
+
+impl Sampling {
+    /// Parses `1` (the course), `N` (a perfect square: regular grid), `jitter:N`, `adaptive` or
+    /// `adaptive:THRESHOLD`.
+    pub fn parse(s: &str) -> Result<Sampling, String> {
+        let square = |v: &str| -> Result<u32, String> {
+            let n: u32 = v.parse().map_err(|_| format!("'{v}' is not a number of samples"))?;
+            let r = (n as f64).sqrt().round() as u32;
+            if n == 0 || r * r != n || r > 64 {
+                return Err(format!("{n} samples is not a perfect square from 1 to 4096 (1, 4, 9, 16, ...)"));
+            }
+            Ok(r)
+        };
+        if let Some(v) = s.strip_prefix("jitter:") {
+            return Ok(Sampling::Jittered(square(v)?));
+        }
+        if s == "adaptive" {
+            return Ok(Sampling::Adaptive { threshold: DEFAULT_ADAPTIVE_THRESHOLD, levels: 2 });
+        }
+        if let Some(v) = s.strip_prefix("adaptive:") {
+            return match v.parse::<f64>() {
+                Ok(t) if t.is_finite() && t >= 0.0 => Ok(Sampling::Adaptive { threshold: t, levels: 2 }),
+                _ => Err(format!("'{v}' is not a non-negative adaptive threshold")),
+            };
+        }
+        match square(s)? {
+            1 => Ok(Sampling::Corner),
+            n => Ok(Sampling::Grid(n)),
+        }
+    }
+
+    /// A short label: `1 (course)`, `4 grid`, `16 jitter`, `adaptive 0.1`.
+    pub fn name(&self) -> String {
+        match *self {
+            Sampling::Corner => "1 (course)".into(),
+            Sampling::Grid(n) => format!("{} grid", n * n),
+            Sampling::Jittered(n) => format!("{} jitter", n * n),
+            Sampling::Adaptive { threshold, levels } => format!("adaptive {threshold} (<= {})", ((1u32 << levels) + 1).pow(2)),
+        }
+    }
+}
+
+/// The default threshold of `--samples adaptive`: about 25 of 255 levels.
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f64 = 0.1;
+
+/// SplitMix64: a small, well-mixed hash for deterministic jitter.
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A deterministic number in `[0, 1)` for (pixel, sample, axis).
+fn jitter(pixel: u64, sample: u64, axis: u64) -> f64 {
+    let h = splitmix64(splitmix64(splitmix64(pixel) ^ sample) ^ axis);
+    (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The colour of PNG pixel `(x, y)` under `sampling`, traced with `tracer` (whose counts grow by
+/// every ray cast). `Corner` returns the unclamped course colour; the others average clamped samples.
+pub fn sample_pixel<R: Recorder>(tracer: &mut Tracer<'_, R>, s: &RenderSettings, sampling: &Sampling, x: u32, y: u32) -> DVec3 {
+    let world = tracer.world;
+    let (i, j) = course_coords(s.height, x, y);
+    let (fw, fh) = (s.width as f64, s.height as f64);
+    // Offsets (a, b) in [-0.5, 0.5]^2 around the course's sample point (i / W, j / H).
+    let mut at = |a: f64, b: f64| -> DVec3 {
+        let c = tracer.trace_primary(world.scene.camera.direction((i as f64 + a) / fw, (j as f64 + b) / fh));
+        c.clamp(DVec3::ZERO, DVec3::ONE)
+    };
+    match *sampling {
+        Sampling::Corner => tracer.trace_primary(primary_direction(world, s.width, s.height, x, y)),
+        Sampling::Grid(n) | Sampling::Jittered(n) => {
+            let n = n.max(1);
+            let pixel = y as u64 * s.width as u64 + x as u64;
+            let jittered = matches!(sampling, Sampling::Jittered(_));
+            let mut sum = DVec3::ZERO;
+            for k in 0..n * n {
+                let (cx, cy) = ((k % n) as f64, (k / n) as f64);
+                let (rx, ry) = if jittered { (jitter(pixel, k as u64, 0), jitter(pixel, k as u64, 1)) } else { (0.5, 0.5) };
+                sum += at((cx + rx) / n as f64 - 0.5, (cy + ry) / n as f64 - 0.5);
+            }
+            sum / (n * n) as f64
+        }
+        Sampling::Adaptive { threshold, levels } => {
+            let levels = levels.min(6);
+            let side = 1usize << levels;
+            let mut cache: Vec<Option<DVec3>> = vec![None; (side + 1) * (side + 1)];
+            let mut get = |u: usize, v: usize| -> DVec3 {
+                let slot = &mut cache[v * (side + 1) + u];
+                *slot.get_or_insert_with(|| at(u as f64 / side as f64 - 0.5, v as f64 / side as f64 - 0.5))
+            };
+            adaptive_square(&mut get, 0, 0, side, threshold)
+        }
+    }
+}
+
+/// The average colour of the lattice square at `(u, v)` of `size` cells: its corners' mean, or
+/// its quadrants' mean where the corners differ by more than `threshold`.
+fn adaptive_square(get: &mut impl FnMut(usize, usize) -> DVec3, u: usize, v: usize, size: usize, threshold: f64) -> DVec3 {
+    let c = [get(u, v), get(u + size, v), get(u, v + size), get(u + size, v + size)];
+    let lo = c[0].min(c[1]).min(c[2]).min(c[3]);
+    let hi = c[0].max(c[1]).max(c[2]).max(c[3]);
+    if size == 1 || (hi - lo).max_element() <= threshold {
+        return (c[0] + c[1] + c[2] + c[3]) * 0.25;
+    }
+    let h = size / 2;
+    (adaptive_square(get, u, v, h, threshold)
+        + adaptive_square(get, u + h, v, h, threshold)
+        + adaptive_square(get, u, v + h, h, threshold)
+        + adaptive_square(get, u + h, v + h, h, threshold))
+        * 0.25
 }
 
 /// The largest image side raystep renders (a guard against absurd sizes).
@@ -96,4 +231,65 @@ pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -
         image.data[3 * i..3 * i + 3].copy_from_slice(&b);
     }
     Render { image, linear, counts, elapsed: start.elapsed() }
+}
+
+/// Renders the whole image with `sampling` primary rays per pixel. `Sampling::Corner` is exactly
+/// [`render`] (the course); the others antialias (see the module docs).
+pub fn render_sampled(world: &World, s: &RenderSettings, sampling: &Sampling, progress: Option<&AtomicU64>) -> Render {
+    if *sampling == Sampling::Corner {
+        return render(world, s, progress);
+    }
+    let start = Instant::now();
+    let (w, h) = (s.width as usize, s.height as usize);
+    let rows: Vec<(Vec<DVec3>, RayCounts)> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let mut tracer = Tracer::new(world, s.opts, NoRecord);
+            let row: Vec<DVec3> = (0..w).map(|x| sample_pixel(&mut tracer, s, sampling, x as u32, y as u32)).collect();
+            if let Some(p) = progress {
+                p.fetch_add(1, Ordering::Relaxed);
+            }
+            (row, tracer.counts)
+        })
+        .collect();
+    let mut counts = RayCounts::default();
+    let mut linear = Vec::with_capacity(w * h);
+    for (row, c) in rows {
+        counts.add(&c);
+        linear.extend(row);
+    }
+    let mut image = Rgb8Image::new(s.width, s.height);
+    for (i, c) in linear.iter().enumerate() {
+        image.data[3 * i..3 * i + 3].copy_from_slice(&to_rgb8(*c));
+    }
+    Render { image, linear, counts, elapsed: start.elapsed() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampling_specs() {
+        assert_eq!(Sampling::parse("1"), Ok(Sampling::Corner));
+        assert_eq!(Sampling::parse("4"), Ok(Sampling::Grid(2)));
+        assert_eq!(Sampling::parse("16"), Ok(Sampling::Grid(4)));
+        assert_eq!(Sampling::parse("jitter:16"), Ok(Sampling::Jittered(4)));
+        assert_eq!(Sampling::parse("adaptive"), Ok(Sampling::Adaptive { threshold: 0.1, levels: 2 }));
+        assert_eq!(Sampling::parse("adaptive:0.25"), Ok(Sampling::Adaptive { threshold: 0.25, levels: 2 }));
+        for bad in ["0", "3", "x", "jitter:5", "adaptive:-1", "adaptive:nan"] {
+            assert!(Sampling::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn jitter_is_deterministic_and_in_range() {
+        let a: Vec<f64> = (0..1000).map(|k| jitter(7, k, 0)).collect();
+        let b: Vec<f64> = (0..1000).map(|k| jitter(7, k, 0)).collect();
+        assert_eq!(a, b);
+        assert!(a.iter().all(|v| (0.0..1.0).contains(v)));
+        // Roughly uniform: the mean of 1000 samples is near 1/2.
+        let mean = a.iter().sum::<f64>() / 1000.0;
+        assert!((mean - 0.5).abs() < 0.05, "{mean}");
+    }
 }

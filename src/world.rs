@@ -11,18 +11,52 @@ use crate::material::Shading;
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Shape};
 
-/// A triangle ready for Möller-Trumbore: one vertex and two edges.
-#[derive(Debug, Clone, Copy)]
-struct Tri {
-    a: DVec3,
-    e1: DVec3,
-    e2: DVec3,
-}
-
+/// The bottom level of a mesh: its BVH and its triangles in the BVH's slot order (vertex indices
+/// into the mesh's own positions, which are not copied). `bvh.indices()[slot]` is the triangle's
+/// index in [`Mesh::triangles`].
 #[derive(Debug, Clone, Default)]
 struct MeshAccel {
     bvh: Bvh,
-    tris: Vec<Tri>,
+    tris: Vec<[u32; 3]>,
+}
+
+/// A world-space sphere that contains an analytic object: rays that miss it (with a margin far
+/// above rounding) skip the object's inverse transform and exact intersection.
+#[derive(Debug, Clone, Copy)]
+struct BoundSphere {
+    center: DVec3,
+    radius: f64,
+}
+
+impl BoundSphere {
+    /// True only when the ray `o + t d`, `t in (0, t_max)`, certainly misses the sphere.
+    /// `inv_d2 = 1 / |d|^2`, `inv_len = 1 / |d|`.
+    #[inline(always)]
+    fn misses(&self, ray: &Ray, inv_d2: f64, inv_len: f64, t_max: f64) -> bool {
+        let oc = ray.origin - self.center;
+        let tc = -oc.dot(ray.dir) * inv_d2;
+        let perp = oc + tc * ray.dir;
+        let r2 = self.radius * self.radius;
+        // Margins far above the rounding of this test and of the exact one in the object's frame.
+        if perp.length_squared() > r2 * (1.0 + 1e-6) + 1e-9 * oc.length_squared() {
+            return true;
+        }
+        // The sphere spans ray parameters [tc - r / |d|, tc + r / |d|].
+        let half = self.radius * inv_len;
+        let slack = 1e-6 * (half + tc.abs());
+        tc + half < -slack || tc - half > t_max + slack
+    }
+}
+
+/// A closest-hit candidate: which object, its world `t`, and for meshes the triangle's slot and
+/// barycentrics. Normals and texture coordinates are computed for the winner only.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    object: u32,
+    t: f64,
+    slot: u32,
+    beta: f64,
+    gamma: f64,
 }
 
 /// A closest hit in world space.
@@ -48,9 +82,15 @@ pub struct World {
     pub scene: Scene,
     top: Bvh,
     meshes: Vec<Option<MeshAccel>>,
+    bounds: Vec<Option<BoundSphere>>,
+    /// Few objects: scan them in order (each behind its bounding sphere) instead of the top BVH.
+    flat: bool,
     /// Whether any material can transmit light (decides how shadow rays are traced).
     pub has_transmissive: bool,
 }
+
+/// Up to this many objects, a linear scan behind bounding spheres beats the top-level BVH.
+const FLAT_MAX: usize = 12;
 
 /// Local-space bounds of a primitive.
 fn local_bounds(shape: &Shape) -> Aabb {
@@ -59,12 +99,62 @@ fn local_bounds(shape: &Shape) -> Aabb {
         Shape::Box => Aabb::new(DVec3::splat(-0.5), DVec3::splat(0.5)),
         Shape::Square => Aabb::new(DVec3::new(-0.5, -0.5, 0.0), DVec3::new(0.5, 0.5, 0.0)),
         Shape::Cylinder { .. } => Aabb::new(DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 1.0)),
-        Shape::Cone { height, bottom_radius, top_radius, .. } => {
-            let r = bottom_radius.max(*top_radius);
+        Shape::Cone {
+            height,
+            bottom_radius,
+            top_radius,
+            ..
+        } => {
+            let r = cone_radius(*height, *bottom_radius, *top_radius);
             Aabb::new(DVec3::new(-r, -r, 0.0), DVec3::new(r, r, *height))
         }
         Shape::Mesh(m) => m.positions.iter().fold(Aabb::EMPTY, |b, p| b.grow(*p)),
     }
+}
+
+/// The largest radius of a cone's body or caps (the course's minimum slope can widen the body past
+/// both radii, see [`geometry::intersect_cone`]).
+fn cone_radius(h: f64, r0: f64, r1: f64) -> f64 {
+    r0.max(r1) + geometry::MIN_CONE_SLOPE * h
+}
+
+/// A local-space sphere around an analytic primitive (`None` for meshes).
+fn local_sphere(shape: &Shape) -> Option<(DVec3, f64)> {
+    Some(match shape {
+        Shape::Sphere => (DVec3::ZERO, 1.0),
+        Shape::Box => (DVec3::ZERO, 0.75f64.sqrt()),
+        Shape::Square => (DVec3::ZERO, 0.5f64.sqrt()),
+        Shape::Cylinder { .. } => (DVec3::new(0.0, 0.0, 0.5), 1.25f64.sqrt()),
+        Shape::Cone {
+            height,
+            bottom_radius,
+            top_radius,
+            ..
+        } => {
+            let r = cone_radius(*height, *bottom_radius, *top_radius);
+            (
+                DVec3::new(0.0, 0.0, height * 0.5),
+                (r * r + height * height * 0.25).sqrt(),
+            )
+        }
+        Shape::Mesh(_) => return None,
+    })
+}
+
+/// The world bounding sphere of an analytic object: the local one mapped by the object's matrix,
+/// its radius scaled by an upper bound of the matrix's largest singular value (Gershgorin on
+/// `M^T M`, exact for rotations with any axis scaling applied first).
+fn bound_sphere(o: &Object) -> Option<BoundSphere> {
+    let (c, r) = local_sphere(&o.shape)?;
+    let m = glam::DMat3::from_mat4(o.transform.world_from_object);
+    let g = m.transpose() * m;
+    let cols = [g.x_axis, g.y_axis, g.z_axis];
+    let lambda = (0..3)
+        .map(|i| cols[0][i].abs() + cols[1][i].abs() + cols[2][i].abs())
+        .fold(0.0, f64::max);
+    let radius = r * lambda.sqrt() * (1.0 + 1e-9);
+    let center = o.transform.point_to_world(c);
+    (radius.is_finite() && center.is_finite()).then_some(BoundSphere { center, radius })
 }
 
 fn world_bounds(o: &Object, mesh: Option<&MeshAccel>) -> Aabb {
@@ -72,27 +162,107 @@ fn world_bounds(o: &Object, mesh: Option<&MeshAccel>) -> Aabb {
     if local.is_empty() {
         return local;
     }
-    let b = local.corners().iter().fold(Aabb::EMPTY, |b, c| b.grow(o.transform.point_to_world(*c)));
+    let b = local
+        .corners()
+        .iter()
+        .fold(Aabb::EMPTY, |b, c| b.grow(o.transform.point_to_world(*c)));
     // Pad by a relative hair so that rounding in the transform never culls a grazing hit.
     let pad = (b.max - b.min).max_element().max(b.max.abs().max_element()) * 1e-12;
     Aabb::new(b.min - pad, b.max + pad)
 }
 
 fn build_mesh(m: &Mesh) -> MeshAccel {
-    let tris: Vec<Tri> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| m.positions[i as usize]);
-            Tri { a, e1: b - a, e2: c - a }
-        })
-        .collect();
     let bounds: Vec<Aabb> = m
         .triangles
         .iter()
-        .map(|t| t.iter().fold(Aabb::EMPTY, |b, &i| b.grow(m.positions[i as usize])))
+        .map(|t| {
+            t.iter()
+                .fold(Aabb::EMPTY, |b, &i| b.grow(m.positions[i as usize]))
+        })
         .collect();
-    MeshAccel { bvh: Bvh::build(&bounds), tris }
+    let bvh = Bvh::build(&bounds);
+    let tris = bvh
+        .indices()
+        .iter()
+        .map(|&p| m.triangles[p as usize])
+        .collect();
+    MeshAccel { bvh, tris }
+}
+
+/// The first vertex and the two edges of a triangle, as Möller-Trumbore wants them.
+#[inline(always)]
+fn triangle_edges(pos: &[DVec3], t: [u32; 3]) -> (DVec3, DVec3, DVec3) {
+    let a = pos[t[0] as usize];
+    (a, pos[t[1] as usize] - a, pos[t[2] as usize] - a)
+}
+
+/// The nearest `t > t_min` on the unit sphere: [`geometry::intersect_sphere`] without the normal
+/// and texture coordinates (the same arithmetic, so the same `t`).
+#[inline(always)]
+fn sphere_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
+    let (t0, t1) =
+        geometry::solve_quadratic(d.length_squared(), 2.0 * o.dot(d), o.length_squared() - 1.0)?;
+    if t0 > t_min {
+        Some(t0)
+    } else if t1 > t_min {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+/// [`geometry::intersect_square`], `t` only.
+#[inline(always)]
+fn square_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
+    if d.z == 0.0 {
+        return None;
+    }
+    let t = -o.z / d.z;
+    if t.is_nan() || t <= t_min {
+        return None;
+    }
+    let p = o + t * d;
+    if p.x.abs() > 0.5 || p.y.abs() > 0.5 {
+        return None;
+    }
+    Some(t)
+}
+
+/// [`geometry::intersect_box`], `t` only.
+#[inline(always)]
+fn box_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
+    let mut t_near = f64::NEG_INFINITY;
+    let mut t_far = f64::INFINITY;
+    for axis in 0..3 {
+        let (oa, da) = (o[axis], d[axis]);
+        if da == 0.0 {
+            if !(-0.5..=0.5).contains(&oa) {
+                return None;
+            }
+            continue;
+        }
+        let mut t0 = (-0.5 - oa) / da;
+        let mut t1 = (0.5 - oa) / da;
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+        }
+        if t0 > t_near {
+            t_near = t0;
+        }
+        if t1 < t_far {
+            t_far = t1;
+        }
+    }
+    if t_near > t_far {
+        return None;
+    }
+    if t_near > t_min {
+        Some(t_near)
+    } else if t_far > t_min {
+        Some(t_far)
+    } else {
+        None
+    }
 }
 
 impl World {
@@ -105,9 +275,14 @@ impl World {
                 _ => None,
             })
             .collect();
-        let bounds: Vec<Aabb> =
-            scene.objects.iter().zip(&meshes).map(|(o, m)| world_bounds(o, m.as_ref())).collect();
+        let bounds: Vec<Aabb> = scene
+            .objects
+            .iter()
+            .zip(&meshes)
+            .map(|(o, m)| world_bounds(o, m.as_ref()))
+            .collect();
         let top = Bvh::build(&bounds);
+        let spheres = scene.objects.iter().map(bound_sphere).collect();
         let has_transmissive = scene.objects.iter().any(|o| {
             !o.material.transmissive.is_zero()
                 || match &o.shape {
@@ -118,7 +293,15 @@ impl World {
                     _ => false,
                 }
         });
-        World { scene, top, meshes, has_transmissive }
+        let flat = scene.objects.len() <= FLAT_MAX;
+        World {
+            scene,
+            top,
+            meshes,
+            bounds: spheres,
+            flat,
+            has_transmissive,
+        }
     }
 
     /// Triangles in all meshes.
@@ -126,123 +309,247 @@ impl World {
         self.meshes.iter().flatten().map(|m| m.tris.len()).sum()
     }
 
-    /// Bytes used by the acceleration structures (BVHs and prepared triangles).
+    /// Bytes used by the acceleration structures: both levels of BVH nodes, the slot-to-triangle
+    /// maps and the slot-ordered vertex indices (the meshes' own vertex data is not counted here).
     pub fn accel_bytes(&self) -> usize {
         self.top.memory_bytes()
+            + self.bounds.len() * std::mem::size_of::<Option<BoundSphere>>()
             + self
                 .meshes
                 .iter()
                 .flatten()
-                .map(|m| m.bvh.memory_bytes() + m.tris.len() * std::mem::size_of::<Tri>())
+                .map(|m| m.bvh.memory_bytes() + m.tris.len() * std::mem::size_of::<[u32; 3]>())
                 .sum::<usize>()
     }
 
-    /// Intersects one object; `t_min` is in the object's local units (the course's convention),
-    /// `t_max` in world units. Returns the world `t`, the local hit and the ray's local scale.
-    #[inline]
-    fn intersect_object(&self, index: u32, ray: &Ray, t_min: f64, t_max: f64) -> Option<(f64, LocalHit, Option<TriangleHit>)> {
-        let obj = &self.scene.objects[index as usize];
-        let (o, d, len) = if obj.transform.is_identity {
-            (ray.origin, ray.dir, 1.0)
+    /// Per-ray constants of the bounding-sphere test: `1 / |d|^2` and `1 / |d|`.
+    #[inline(always)]
+    fn ray_pre(ray: &Ray) -> (f64, f64) {
+        let d2 = ray.dir.length_squared();
+        // The tracer's directions are unit up to rounding: skip a division and a square root
+        // (an error of 1e-12 is far inside the test's margins).
+        if (d2 - 1.0).abs() < 1e-12 {
+            (1.0, 1.0)
         } else {
-            let o = obj.transform.point_to_object(ray.origin);
-            let d = obj.transform.vector_to_object(ray.dir);
-            let len = d.length();
-            if !(len > 0.0 && len.is_finite()) {
+            (1.0 / d2, 1.0 / d2.sqrt())
+        }
+    }
+
+    /// The ray in the object's frame: origin, unit direction, and the length of the transformed
+    /// world direction (`t_world = t_local / len`).
+    #[inline(always)]
+    fn local_ray(obj: &Object, ray: &Ray) -> Option<(DVec3, DVec3, f64)> {
+        if obj.transform.is_identity {
+            return Some((ray.origin, ray.dir, 1.0));
+        }
+        let o = obj.transform.point_to_object(ray.origin);
+        let d = obj.transform.vector_to_object(ray.dir);
+        let len = d.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return None;
+        }
+        Some((o, d / len, len))
+    }
+
+    /// The nearest hit on one object with local `t > t_min` and world `t < t_max`: its world `t`
+    /// (and triangle, for meshes). Nothing else is computed.
+    #[inline]
+    fn candidate(
+        &self,
+        index: u32,
+        ray: &Ray,
+        pre: (f64, f64),
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<Candidate> {
+        let i = index as usize;
+        if let Some(b) = &self.bounds[i] {
+            if b.misses(ray, pre.0, pre.1, t_max) {
                 return None;
             }
-            (o, d / len, len)
-        };
-        let t_max_local = t_max * len;
-        let (hit, tri) = match &obj.shape {
-            Shape::Sphere => (geometry::intersect_sphere(o, d, t_min)?, None),
-            Shape::Box => (geometry::intersect_box(o, d, t_min)?, None),
-            Shape::Square => (geometry::intersect_square(o, d, t_min)?, None),
-            Shape::Cylinder { capped } => (geometry::intersect_cylinder(o, d, t_min, *capped)?, None),
-            Shape::Cone { height, bottom_radius, top_radius, capped } => (
-                geometry::intersect_cone(o, d, t_min, *height, *bottom_radius, *top_radius, *capped)?,
-                None,
-            ),
+        }
+        let obj = &self.scene.objects[i];
+        let (o, d, len) = Self::local_ray(obj, ray)?;
+        let (t_local, slot, beta, gamma) = match &obj.shape {
+            Shape::Sphere => (sphere_t(o, d, t_min)?, 0, 0.0, 0.0),
+            Shape::Box => (box_t(o, d, t_min)?, 0, 0.0, 0.0),
+            Shape::Square => (square_t(o, d, t_min)?, 0, 0.0, 0.0),
             Shape::Mesh(mesh) => {
-                let acc = self.meshes[index as usize].as_ref()?;
-                let mut best: Option<(f64, u32, f64, f64)> = None;
-                acc.bvh.closest(o, d, t_max_local, |p, tmax| {
-                    let tr = &acc.tris[p as usize];
-                    let (t, b, g) = geometry::intersect_triangle(o, d, tr.a, tr.e1, tr.e2, t_min, tmax)?;
+                let acc = self.meshes[i].as_ref()?;
+                let pos = &mesh.positions[..];
+                let tris = &acc.tris[..];
+                let mut best: Option<(f64, usize, f64, f64)> = None;
+                acc.bvh.closest_slots(o, d, t_max * len, |s, tmax| {
+                    let (a, e1, e2) = triangle_edges(pos, tris[s]);
+                    let (t, b, g) = geometry::intersect_triangle(o, d, a, e1, e2, t_min, tmax)?;
                     if best.is_none_or(|bb| t < bb.0) {
-                        best = Some((t, p, b, g));
+                        best = Some((t, s, b, g));
                     }
                     Some(t)
                 });
-                let (t, p, beta, gamma) = best?;
-                let bary = [1.0 - beta - gamma, beta, gamma];
-                let tri = &acc.tris[p as usize];
-                let idx = mesh.triangles[p as usize];
-                let normal = match &mesh.normals {
-                    Some(ns) => {
-                        let n = ns[idx[0] as usize] * bary[0] + ns[idx[1] as usize] * bary[1] + ns[idx[2] as usize] * bary[2];
-                        if n.length_squared() > 0.0 { n } else { tri.e1.cross(tri.e2) }
-                    }
-                    None => tri.e1.cross(tri.e2),
-                };
-                let uv = match &mesh.uvs {
-                    Some(uvs) => uvs[idx[0] as usize] * bary[0] + uvs[idx[1] as usize] * bary[1] + uvs[idx[2] as usize] * bary[2],
-                    None => DVec2::new(beta, gamma),
-                };
-                (LocalHit { t, normal, uv }, Some(TriangleHit { triangle: p, bary }))
+                let (t, s, b, g) = best?;
+                (t, s as u32, b, g)
             }
+            shape => (Self::analytic(shape, o, d, t_min)?.t, 0, 0.0, 0.0),
         };
-        let t = hit.t / len;
-        (t < t_max && t.is_finite()).then_some((t, hit, tri))
+        let t = t_local / len;
+        (t < t_max && t.is_finite()).then_some(Candidate {
+            object: index,
+            t,
+            slot,
+            beta,
+            gamma,
+        })
     }
 
-    /// Completes a local hit into a world-space [`Hit`].
-    fn finish(&self, index: u32, ray: &Ray, t: f64, local: LocalHit, tri: Option<TriangleHit>) -> Hit {
+    /// Whether one object blocks the ray within local `t > t_min` and world `t < t_max` (the same
+    /// decision as `candidate(..).is_some()`, by an any-hit search inside meshes).
+    #[inline]
+    fn blocks(&self, index: u32, ray: &Ray, pre: (f64, f64), t_min: f64, t_max: f64) -> bool {
+        let i = index as usize;
+        let obj = &self.scene.objects[i];
+        let Shape::Mesh(mesh) = &obj.shape else {
+            return self.candidate(index, ray, pre, t_min, t_max).is_some();
+        };
+        let Some(acc) = self.meshes[i].as_ref() else {
+            return false;
+        };
+        let Some((o, d, len)) = Self::local_ray(obj, ray) else {
+            return false;
+        };
+        let pos = &mesh.positions[..];
+        let tris = &acc.tris[..];
+        let t_max_local = t_max * len;
+        // Blocked iff some triangle is hit within both bounds: the closest one then is too.
+        acc.bvh.any_slots(o, d, t_max_local, |s| {
+            let (a, e1, e2) = triangle_edges(pos, tris[s]);
+            geometry::intersect_triangle(o, d, a, e1, e2, t_min, t_max_local)
+                .is_some_and(|(t, _, _)| t / len < t_max)
+        })
+    }
+
+    /// The full local hit of an analytic primitive.
+    #[inline]
+    fn analytic(shape: &Shape, o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+        match shape {
+            Shape::Sphere => geometry::intersect_sphere(o, d, t_min),
+            Shape::Box => geometry::intersect_box(o, d, t_min),
+            Shape::Square => geometry::intersect_square(o, d, t_min),
+            Shape::Cylinder { capped } => geometry::intersect_cylinder(o, d, t_min, *capped),
+            Shape::Cone {
+                height,
+                bottom_radius,
+                top_radius,
+                capped,
+            } => {
+                geometry::intersect_cone(o, d, t_min, *height, *bottom_radius, *top_radius, *capped)
+            }
+            Shape::Mesh(_) => None,
+        }
+    }
+
+    /// Completes the winning candidate into a world-space [`Hit`]: the local normal and texture
+    /// coordinates (recomputed by the primitive's full routine, which finds the same `t`), then the
+    /// normal by `M^-T`.
+    fn finish(&self, ray: &Ray, t_min: f64, c: Candidate) -> Option<Hit> {
+        let index = c.object;
         let obj = &self.scene.objects[index as usize];
+        let (o, d, _) = Self::local_ray(obj, ray)?;
         let to_world = |n: DVec3| {
-            let w = if obj.transform.is_identity { n } else { obj.transform.normal_to_world * n };
+            let w = if obj.transform.is_identity {
+                n
+            } else {
+                obj.transform.normal_to_world * n
+            };
             w.try_normalize().unwrap_or(DVec3::Z)
         };
-        let normal = to_world(local.normal);
-        let geometric_normal = match (&obj.shape, tri) {
-            (Shape::Mesh(_), Some(th)) => {
-                let acc = self.meshes[index as usize].as_ref().expect("mesh has accel");
-                let tr = &acc.tris[th.triangle as usize];
-                to_world(tr.e1.cross(tr.e2))
+        let (normal, geometric_normal, uv, triangle) = match &obj.shape {
+            Shape::Mesh(mesh) => {
+                let acc = self.meshes[index as usize].as_ref()?;
+                let p = acc.bvh.indices()[c.slot as usize];
+                let idx = acc.tris[c.slot as usize];
+                let (_, e1, e2) = triangle_edges(&mesh.positions, idx);
+                let (beta, gamma) = (c.beta, c.gamma);
+                let bary = [1.0 - beta - gamma, beta, gamma];
+                let face = e1.cross(e2);
+                let normal = match &mesh.normals {
+                    Some(ns) => {
+                        let n = ns[idx[0] as usize] * bary[0]
+                            + ns[idx[1] as usize] * bary[1]
+                            + ns[idx[2] as usize] * bary[2];
+                        if n.length_squared() > 0.0 { n } else { face }
+                    }
+                    None => face,
+                };
+                let uv = match &mesh.uvs {
+                    Some(uvs) => {
+                        uvs[idx[0] as usize] * bary[0]
+                            + uvs[idx[1] as usize] * bary[1]
+                            + uvs[idx[2] as usize] * bary[2]
+                    }
+                    None => DVec2::new(beta, gamma),
+                };
+                (
+                    to_world(normal),
+                    to_world(face),
+                    uv,
+                    Some(TriangleHit { triangle: p, bary }),
+                )
             }
-            _ => normal,
+            shape => {
+                let h = Self::analytic(shape, o, d, t_min)?;
+                let n = to_world(h.normal);
+                (n, n, h.uv, None)
+            }
         };
-        Hit {
-            t,
+        Some(Hit {
+            t: c.t,
             object: index,
-            point: ray.at(t),
+            point: ray.at(c.t),
             geometric_normal,
             normal,
-            uv: local.uv,
-            triangle: tri,
-        }
+            uv,
+            triangle,
+        })
     }
 
     /// The closest hit with local `t > t_min` and world `t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
-        let mut best: Option<(u32, f64, LocalHit, Option<TriangleHit>)> = None;
-        self.top.closest(ray.origin, ray.dir, t_max, |i, tmax| {
-            let (t, h, tri) = self.intersect_object(i, ray, t_min, tmax)?;
-            if best.as_ref().is_none_or(|b| t < b.1) {
-                best = Some((i, t, h, tri));
+        let mut best: Option<Candidate> = None;
+        let pre = Self::ray_pre(ray);
+        if self.flat {
+            let mut t_max = t_max;
+            for i in 0..self.scene.objects.len() as u32 {
+                if let Some(c) = self.candidate(i, ray, pre, t_min, t_max) {
+                    if best.is_none_or(|b| c.t < b.t) {
+                        best = Some(c);
+                    }
+                    t_max = t_max.min(c.t);
+                }
             }
-            Some(t)
+            return self.finish(ray, t_min, best?);
+        }
+        self.top.closest(ray.origin, ray.dir, t_max, |i, tmax| {
+            let c = self.candidate(i, ray, pre, t_min, tmax)?;
+            if best.is_none_or(|b| c.t < b.t) {
+                best = Some(c);
+            }
+            Some(c.t)
         });
-        let (i, t, h, tri) = best?;
-        Some(self.finish(i, ray, t, h, tri))
+        self.finish(ray, t_min, best?)
     }
 
     /// Whether anything lies on the ray within local `t > t_min` and world `t < t_max` (any hit;
     /// for shadow rays in scenes where nothing transmits).
     pub fn occluded(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<u32> {
         let mut found = None;
+        let pre = Self::ray_pre(ray);
+        if self.flat {
+            return (0..self.scene.objects.len() as u32)
+                .find(|&i| self.blocks(i, ray, pre, t_min, t_max));
+        }
         self.top.any(ray.origin, ray.dir, t_max, |i| {
-            if self.intersect_object(i, ray, t_min, t_max).is_some() {
+            if self.blocks(i, ray, pre, t_min, t_max) {
                 found = Some(i);
                 true
             } else {

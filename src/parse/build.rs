@@ -385,6 +385,9 @@ impl Builder<'_> {
     }
 
     fn mesh(&mut self, m: &TrimeshDesc, span: Span, parent: &Material) -> BResult<Mesh> {
+        if let Some(of) = &m.objfile {
+            return self.obj_mesh(m, of, parent);
+        }
         let positions = m
             .points
             .as_ref()
@@ -470,22 +473,153 @@ impl Builder<'_> {
             }
             None => None,
         };
-        let materials = match &m.materials {
-            Some(v) => {
-                count_check(v.key, "materials", v.list.value.len())?;
-                let mut out = Vec::with_capacity(v.list.value.len());
-                for r in &v.list.value {
-                    out.push(self.material(r, parent)?);
-                }
-                Some(out)
-            }
-            None => None,
-        };
+        let materials = self.vertex_materials(m, n, parent)?;
         let mut mesh = Mesh {
             positions,
             normals,
             materials,
             uvs,
+            triangles,
+        };
+        if m.gennormals.is_some() {
+            mesh.generate_normals();
+        }
+        Ok(mesh)
+    }
+
+    /// `materials = (...)`: one per vertex, each inheriting from `parent`.
+    fn vertex_materials(
+        &mut self,
+        m: &TrimeshDesc,
+        n: usize,
+        parent: &Material,
+    ) -> BResult<Option<Vec<Material>>> {
+        let Some(v) = &m.materials else {
+            return Ok(None);
+        };
+        if v.list.value.len() != n {
+            return err(
+                v.key,
+                format!(
+                    "bad trimesh: wrong number of materials: {} for {n} points",
+                    v.list.value.len()
+                ),
+            );
+        }
+        let mut out = Vec::with_capacity(n);
+        for r in &v.list.value {
+            out.push(self.material(r, parent)?);
+        }
+        Ok(Some(out))
+    }
+
+    /// A trimesh whose points, faces, normals and texture coordinates come from `objfile`: every
+    /// object and group of the OBJ file merged into one mesh, polygons triangulated, one index per
+    /// vertex (tobj's `single_index`). OBJ materials (`mtllib`) are ignored: the trimesh's
+    /// `material` applies. Errors point at the `objfile` keyword.
+    fn obj_mesh(&mut self, m: &TrimeshDesc, of: &Attr<String>, parent: &Material) -> BResult<Mesh> {
+        let shown = super::lexer::clip(&of.value.value);
+        let given = [
+            ("points", m.points.is_some()),
+            ("faces", m.faces.is_some()),
+            ("normals", m.normals.is_some()),
+            ("texture_uv", m.texture_uv.is_some()),
+        ];
+        if let Some((word, _)) = given.iter().find(|(_, g)| *g) {
+            return err(
+                of.key,
+                format!("'objfile' cannot be combined with '{word}' in the same trimesh"),
+            );
+        }
+        let Some(base) = self.base_dir else {
+            return err(
+                of.key,
+                format!("cannot load OBJ file '{shown}': objfile needs a scene file on disk"),
+            );
+        };
+        let path = base.join(&of.value.value);
+        let opts = tobj::LoadOptions {
+            triangulate: true,
+            single_index: true,
+            ..Default::default()
+        };
+        let (models, _materials) = tobj::load_obj(&path, &opts).map_err(|e| Located {
+            span: of.key,
+            message: format!("cannot load OBJ file '{shown}': {e}"),
+        })?;
+        let total: usize = models.iter().map(|md| md.mesh.positions.len() / 3).sum();
+        let faces: usize = models.iter().map(|md| md.mesh.indices.len() / 3).sum();
+        if total > MAX_MESH_ELEMENTS || faces > MAX_MESH_ELEMENTS {
+            return err(
+                of.key,
+                format!(
+                    "OBJ file '{shown}' is too large ({total} points, {faces} triangles; at most {MAX_MESH_ELEMENTS} each)"
+                ),
+            );
+        }
+        let has_normals = models.iter().any(|md| !md.mesh.normals.is_empty());
+        let has_uvs = models.iter().any(|md| !md.mesh.texcoords.is_empty());
+        let mut positions = Vec::with_capacity(total);
+        let mut normals = Vec::with_capacity(if has_normals { total } else { 0 });
+        let mut uvs = Vec::with_capacity(if has_uvs { total } else { 0 });
+        let mut triangles = Vec::with_capacity(faces);
+        for md in &models {
+            let mesh = &md.mesh;
+            let base_index = positions.len();
+            let count = mesh.positions.len() / 3;
+            positions.extend(
+                mesh.positions
+                    .chunks_exact(3)
+                    .map(|p| DVec3::new(p[0], p[1], p[2])),
+            );
+            if has_normals {
+                // A model without normals gets zero normals: the tracer falls back to the face's.
+                if mesh.normals.len() == 3 * count {
+                    normals.extend(
+                        mesh.normals
+                            .chunks_exact(3)
+                            .map(|n| DVec3::new(n[0], n[1], n[2])),
+                    );
+                } else {
+                    normals.extend(std::iter::repeat_n(DVec3::ZERO, count));
+                }
+            }
+            if has_uvs {
+                if mesh.texcoords.len() == 2 * count {
+                    uvs.extend(
+                        mesh.texcoords
+                            .chunks_exact(2)
+                            .map(|t| DVec2::new(t[0], t[1])),
+                    );
+                } else {
+                    uvs.extend(std::iter::repeat_n(DVec2::ZERO, count));
+                }
+            }
+            for t in mesh.indices.chunks_exact(3) {
+                if t.iter().any(|&i| i as usize >= count) {
+                    return err(
+                        of.key,
+                        format!(
+                            "bad face in OBJ file '{shown}': index out of range for {count} points"
+                        ),
+                    );
+                }
+                triangles.push([t[0], t[1], t[2]].map(|i| (i as usize + base_index) as u32));
+            }
+        }
+        if positions.iter().any(|p| !p.is_finite()) {
+            return err(
+                of.key,
+                format!("OBJ file '{shown}' has a non-finite coordinate"),
+            );
+        }
+        let n = positions.len();
+        let materials = self.vertex_materials(m, n, parent)?;
+        let mut mesh = Mesh {
+            positions,
+            normals: has_normals.then_some(normals),
+            materials,
+            uvs: has_uvs.then_some(uvs),
             triangles,
         };
         if m.gennormals.is_some() {

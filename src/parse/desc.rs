@@ -128,6 +128,9 @@ pub struct TrimeshDesc {
     pub texture_uv: Option<Attr<Vec<DVec2>>>,
     /// The `gennormals` keyword.
     pub gennormals: Option<Span>,
+    /// `objfile = "file.obj";` (a raystep extension): points, faces, normals and texture
+    /// coordinates read from a Wavefront OBJ file, relative to the scene's directory.
+    pub objfile: Option<Attr<String>>,
 }
 
 /// `materials = ( m0, m1, ... )`: per-vertex materials.

@@ -1,10 +1,11 @@
 //! The words the reader knows: the reserved words of SBT-raytracer 1.0 (spec §1.1, plus
 //! `texture_uv`, `capped`), and the **extension table**: words that other courses' copies of the
 //! project added. An extension word is reported as such wherever a keyword is expected, instead of
-//! as an unknown keyword. To support an extension later (e.g. `objfile`), remove it from
-//! [`EXTENSIONS`] and teach the parser the new word.
+//! as an unknown keyword. To support an extension later, remove it from [`EXTENSIONS`] and teach
+//! the parser the new word, as was done for `objfile` (a raystep extension: `trimesh` points and
+//! faces from a Wavefront OBJ file).
 
-/// Reserved words of the format (and the aliases `colour`, `polymesh`).
+/// Reserved words of the format (and the aliases `colour`, `polymesh`, and raystep's `objfile`).
 pub const KEYWORDS: &[&str] = &[
     "ambient_light",
     "ambient",
@@ -35,6 +36,7 @@ pub const KEYWORDS: &[&str] = &[
     "materials",
     "name",
     "normals",
+    "objfile",
     "point_light",
     "points",
     "polymesh",
@@ -70,7 +72,6 @@ pub const EXTENSIONS: &[&str] = &[
     "csg",
     "torus",
     "quadric",
-    "objfile",
     "focaldistance",
     "aperture",
     "coneBoundray",

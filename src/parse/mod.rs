@@ -38,6 +38,22 @@
 //!   quaternions, `fov` outside (0, 180), `aspectratio <= 0`, cone `height <= 0`, nesting deeper
 //!   than [`parser::MAX_DEPTH`], meshes larger than [`build::MAX_MESH_ELEMENTS`].
 //! * The version message says "only able to parse v1.1 and below" (2014: "parser").
+//!
+//! # Extension: `objfile`
+//!
+//! A `trimesh`/`polymesh` may take its geometry from a Wavefront OBJ file instead of `points` and
+//! `faces` (docs/extensions.md):
+//!
+//! ```text
+//! polymesh { objfile = "models/bunny.obj"; material = { diffuse = (0.8, 0.8, 0.8); } }
+//! ```
+//!
+//! The path is relative to the scene file's directory. The file is read with the `tobj` crate in
+//! `f64`: polygons triangulated, one index per vertex, every object and group merged into one
+//! mesh, `vn` normals and `vt` texture coordinates kept when present, OBJ materials ignored.
+//! `objfile` cannot be combined with `points`, `faces`, `normals` or `texture_uv`; `materials`
+//! (one per OBJ vertex) and `gennormals` work as for any trimesh. Errors (missing file, bad
+//! indices) are reported at the `objfile` keyword.
 
 pub mod build;
 pub mod desc;

@@ -6,7 +6,8 @@
 //! * every `;` after an attribute, a transform or a primitive is optional (also in trimeshes);
 //!   stray `;` are skipped wherever an attribute or item may start;
 //! * `material` inside a `{ group }` sets the default for the rest of the group;
-//! * `colour` = `color`, `polymesh` = `trimesh`, cylinder `capped`, trimesh `texture_uv`.
+//! * `colour` = `color`, `polymesh` = `trimesh`, cylinder `capped`, trimesh `texture_uv`;
+//! * raystep's extension `objfile = "file.obj";` in a trimesh (see [`super::build`]).
 //!
 //! Errors point at the offending token. Nesting of transforms and groups is capped at
 //! [`MAX_DEPTH`].
@@ -109,6 +110,7 @@ const TRIMESH_WORDS: &[&str] = &[
     "materials",
     "texture_uv",
     "gennormals",
+    "objfile",
 ];
 
 pub struct Parser<'s> {
@@ -696,6 +698,11 @@ impl<'s> Parser<'s> {
             },
             ShapeDesc::Trimesh(m) => match key {
                 "gennormals" => m.gennormals = Some(self.next().span),
+                "objfile" => {
+                    let (k, _) = self.key_equals()?;
+                    let value = self.name_value("after 'objfile =' (a file name in quotes)")?;
+                    m.objfile = Some(Attr { key: k, value });
+                }
                 "points" | "normals" => {
                     let (k, _) = self.key_equals()?;
                     let list =

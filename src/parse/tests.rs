@@ -212,11 +212,13 @@ fn extensions_are_reported_wherever_they_appear() {
     );
     assert_err("scale(2, torus {})", 2, 10, "unsupported extension 'torus'");
     assert_err("{ csg { } }", 2, 3, "unsupported extension 'csg'");
+    // `objfile` is supported now (a raystep extension); without a scene file on disk it is an
+    // error at the keyword.
     assert_err(
         "polymesh { objfile = \"a.obj\"; }",
         2,
         12,
-        "unsupported extension 'objfile'",
+        "cannot load OBJ file 'a.obj': objfile needs a scene file on disk",
     );
     assert_err(
         "point_light { light_radius = 1; }",

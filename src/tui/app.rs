@@ -6,7 +6,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use ratatui::crossterm::event::{Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind};
+use ratatui::crossterm::event::{
+    Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
+};
 use ratatui::layout::{Position, Rect};
 use raystep::render::RenderSettings;
 use raystep::trace::{EpsilonPolicy, TraceOptions};
@@ -46,7 +48,10 @@ pub enum Msg {
     Resize(u16, u16),
     /// Rows of the current preview render finished so far.
     Progress(u64),
-    RenderFinished { generation: u64, image: PreviewImage },
+    RenderFinished {
+        generation: u64,
+        image: PreviewImage,
+    },
     /// The files written by an export, or why it failed.
     ExportFinished(Result<Vec<String>, String>),
 }
@@ -67,9 +72,16 @@ impl Msg {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Effect {
     /// Render the preview; a result whose generation is not the latest is ignored.
-    Render { generation: u64, settings: RenderSettings },
+    Render {
+        generation: u64,
+        settings: RenderSettings,
+    },
     /// Write the tree text (if any) and a full-resolution PNG.
-    Export { txt: Option<(PathBuf, String)>, png: PathBuf, settings: RenderSettings },
+    Export {
+        txt: Option<(PathBuf, String)>,
+        png: PathBuf,
+        settings: RenderSettings,
+    },
     MouseCapture(bool),
 }
 
@@ -120,9 +132,18 @@ pub struct App {
 
 impl App {
     /// A stepper on `world` at `width`; with `pixel`, that pixel is traced at once.
-    pub fn new(world: Arc<World>, scene_label: String, width: u32, opts: TraceOptions, theme: Theme, pixel: Option<(u32, u32)>) -> App {
+    pub fn new(
+        world: Arc<World>,
+        scene_label: String,
+        width: u32,
+        opts: TraceOptions,
+        theme: Theme,
+        pixel: Option<(u32, u32)>,
+    ) -> App {
         let height = world.scene.camera.height_for_width(width);
-        let cursor = pixel.map_or((width / 2, height / 2), |(x, y)| (x.min(width - 1), y.min(height - 1)));
+        let cursor = pixel.map_or((width / 2, height / 2), |(x, y)| {
+            (x.min(width - 1), y.min(height - 1))
+        });
         let mut app = App {
             world,
             scene_label,
@@ -150,7 +171,11 @@ impl App {
 
     /// The settings of the image the cursor refers to.
     pub fn settings(&self) -> RenderSettings {
-        RenderSettings { width: self.width, height: self.height, opts: self.opts }
+        RenderSettings {
+            width: self.width,
+            height: self.height,
+            opts: self.opts,
+        }
     }
 
     /// The effects asked for since the last call.
@@ -167,18 +192,33 @@ impl App {
     pub fn wanted_preview(&self) -> Option<(u32, u32)> {
         let p = ui::panes(self.area(), self)?;
         let inner = ui::inner(p.preview);
-        (inner.width > 0 && inner.height > 0)
-            .then(|| preview::fit(&self.world.scene.camera, inner.width, inner.height, self.width))
+        (inner.width > 0 && inner.height > 0).then(|| {
+            preview::fit(
+                &self.world.scene.camera,
+                inner.width,
+                inner.height,
+                self.width,
+            )
+        })
     }
 
     fn request_render(&mut self) {
-        let Some((w, h)) = self.wanted_preview() else { return };
+        let Some((w, h)) = self.wanted_preview() else {
+            return;
+        };
         self.preview.generation += 1;
         self.preview.requested = Some((w, h));
         self.preview.rendering = true;
         self.preview.rows_done = 0;
-        let settings = RenderSettings { width: w, height: h, opts: self.opts };
-        self.effects.push(Effect::Render { generation: self.preview.generation, settings });
+        let settings = RenderSettings {
+            width: w,
+            height: h,
+            opts: self.opts,
+        };
+        self.effects.push(Effect::Render {
+            generation: self.preview.generation,
+            settings,
+        });
     }
 
     fn trace_cursor(&mut self) {
@@ -231,22 +271,52 @@ impl App {
     }
 
     fn detail_len(&self) -> usize {
-        self.traced.as_ref().map_or(0, |t| super::detail::lines(&self.world, &t.tree, t.step, &self.theme).len())
+        self.traced.as_ref().map_or(0, |t| {
+            super::detail::lines(&self.world, &t.tree, t.step, &self.theme).len()
+        })
     }
 
     /// A file-name stem for the scene: `whitted` for `whitted.ray (built-in)`.
     pub fn scene_stem(&self) -> String {
-        let first = self.scene_label.split_whitespace().next().unwrap_or("scene");
-        let stem = std::path::Path::new(first).file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
-        let s: String = stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
+        let first = self
+            .scene_label
+            .split_whitespace()
+            .next()
+            .unwrap_or("scene");
+        let stem = std::path::Path::new(first)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scene");
+        let s: String = stem
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
         if s.is_empty() { "scene".into() } else { s }
     }
 
     fn export(&mut self) {
-        let (x, y) = self.traced.as_ref().map_or(self.cursor, |t| (t.tree.x, t.tree.y));
+        let (x, y) = self
+            .traced
+            .as_ref()
+            .map_or(self.cursor, |t| (t.tree.x, t.tree.y));
         let base = format!("raystep-{}-{x}-{y}", self.scene_stem());
-        let txt = self.traced.as_ref().map(|t| (PathBuf::from(format!("{base}.txt")), tree::to_text(&self.world, &t.tree)));
-        self.effects.push(Effect::Export { txt, png: PathBuf::from(format!("{base}.png")), settings: self.settings() });
+        let txt = self.traced.as_ref().map(|t| {
+            (
+                PathBuf::from(format!("{base}.txt")),
+                tree::to_text(&self.world, &t.tree),
+            )
+        });
+        self.effects.push(Effect::Export {
+            txt,
+            png: PathBuf::from(format!("{base}.png")),
+            settings: self.settings(),
+        });
         self.message = Some(format!("exporting {base}..."));
     }
 
@@ -324,7 +394,14 @@ impl App {
             Action::ToggleMouse => {
                 self.mouse_capture = !self.mouse_capture;
                 self.effects.push(Effect::MouseCapture(self.mouse_capture));
-                self.message = Some(if self.mouse_capture { strings::MOUSE_ON } else { strings::MOUSE_OFF }.into());
+                self.message = Some(
+                    if self.mouse_capture {
+                        strings::MOUSE_ON
+                    } else {
+                        strings::MOUSE_OFF
+                    }
+                    .into(),
+                );
             }
             Action::Help => self.mode = Mode::Help,
             Action::Back | Action::Quit => self.quit = true,
@@ -335,14 +412,22 @@ impl App {
         if self.mode == Mode::Help {
             return false;
         }
-        let Some(p) = ui::panes(self.area(), self) else { return false };
+        let Some(p) = ui::panes(self.area(), self) else {
+            return false;
+        };
         let at = Position::new(m.column, m.row);
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
                 if let Some((img, pw, ph)) = ui::preview_image_rect(self, &p) {
                     if img.contains(at) {
-                        self.cursor =
-                            preview::cell_to_image(m.column - img.x, m.row - img.y, self.width, self.height, pw, ph);
+                        self.cursor = preview::cell_to_image(
+                            m.column - img.x,
+                            m.row - img.y,
+                            self.width,
+                            self.height,
+                            pw,
+                            ph,
+                        );
                         return true;
                     }
                 }
@@ -351,7 +436,8 @@ impl App {
                 if !tree_inner.contains(at) {
                     return false;
                 }
-                let offset = ui::tree_offset(t.step, t.tree.nodes.len(), tree_inner.height as usize);
+                let offset =
+                    ui::tree_offset(t.step, t.tree.nodes.len(), tree_inner.height as usize);
                 let i = offset + (m.row - tree_inner.y) as usize;
                 if i < t.tree.nodes.len() {
                     self.set_step(i);
@@ -365,7 +451,11 @@ impl App {
                     self.step_by(if down { 1 } else { -1 });
                     true
                 } else if p.detail.is_some_and(|d| d.contains(at)) {
-                    self.act(if down { Action::ScrollDown } else { Action::ScrollUp });
+                    self.act(if down {
+                        Action::ScrollDown
+                    } else {
+                        Action::ScrollUp
+                    });
                     true
                 } else {
                     false
@@ -381,7 +471,9 @@ impl App {
 pub fn update(app: &mut App, msg: Msg) -> bool {
     match msg {
         Msg::Key(k) => {
-            let Some(action) = keys::action_for(&k) else { return false };
+            let Some(action) = keys::action_for(&k) else {
+                return false;
+            };
             app.message = None;
             app.act(action);
             true
@@ -389,7 +481,10 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
         Msg::Mouse(m) => app.mouse(m),
         Msg::Resize(w, h) => {
             app.screen = (w, h);
-            if app.wanted_preview().is_some_and(|want| app.preview.requested != Some(want)) {
+            if app
+                .wanted_preview()
+                .is_some_and(|want| app.preview.requested != Some(want))
+            {
                 app.request_render();
             }
             true

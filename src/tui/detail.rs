@@ -15,7 +15,11 @@ pub fn v3(v: DVec3) -> String {
 }
 
 pub fn object_label(world: &World, i: u32) -> String {
-    let kind = world.scene.objects.get(i as usize).map_or("?", |o| o.shape.kind_name());
+    let kind = world
+        .scene
+        .objects
+        .get(i as usize)
+        .map_or("?", |o| o.shape.kind_name());
     format!("{kind}#{i}")
 }
 
@@ -30,14 +34,19 @@ pub fn tree_depth(nodes: &[Node], i: usize) -> usize {
     d
 }
 
-/// A one-line summary of a node, for the tree pane.
+/// A one-line summary of a node, for the tree pane: what it hit, or how a shadow ray ended.
 pub fn summary(world: &World, n: &Node) -> String {
     match (&n.hit, n.start.kind) {
         (_, RayKind::Shadow) => {
             let what = n.end.map_or("", |e| e.name());
-            match n.crossings.first() {
-                Some(c) if c.kt == DVec3::ZERO => format!("{what} by {}", object_label(world, c.object)),
-                Some(_) => format!("{what}, {} crossing(s)", n.crossings.len()),
+            match n.crossings.last() {
+                Some(c) if c.kt == DVec3::ZERO => {
+                    format!("{what} by {}", object_label(world, c.object))
+                }
+                Some(_) if n.color.x == n.color.y && n.color.y == n.color.z => {
+                    format!("{what}, atten {}", num(n.color.x))
+                }
+                Some(_) => format!("{what}, atten {}", v3(n.color)),
                 None => what.to_string(),
             }
         }
@@ -53,13 +62,18 @@ struct Out<'t> {
 
 impl Out<'_> {
     fn heading(&mut self, s: impl Into<String>) {
-        self.lines.push(Line::from(Span::styled(s.into(), self.theme.heading())));
+        self.lines
+            .push(Line::from(Span::styled(s.into(), self.theme.heading())));
     }
     fn kv(&mut self, k: &str, v: impl Into<String>) {
-        self.lines.push(Line::from(vec![Span::styled(format!("{k:<9}"), self.theme.label()), Span::raw(v.into())]));
+        self.lines.push(Line::from(vec![
+            Span::styled(format!("{k:<8}"), self.theme.label()),
+            Span::raw(v.into()),
+        ]));
     }
     fn warn(&mut self, s: impl Into<String>) {
-        self.lines.push(Line::from(Span::styled(s.into(), self.theme.warn())));
+        self.lines
+            .push(Line::from(Span::styled(s.into(), self.theme.warn())));
     }
 }
 
@@ -67,25 +81,41 @@ impl Out<'_> {
 pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Line<'static>> {
     let n = &tree.nodes[i];
     let st = &n.start;
-    let mut o = Out { lines: Vec::new(), theme };
-    o.heading(format!("{} {} · step {}/{} · depth {}", n.id, st.kind.name(), i + 1, tree.nodes.len(), st.depth));
+    let mut o = Out {
+        lines: Vec::new(),
+        theme,
+    };
+    o.heading(format!(
+        "{} {} · step {}/{} · depth {}",
+        n.id,
+        st.kind.name(),
+        i + 1,
+        tree.nodes.len(),
+        st.depth
+    ));
     if let Some(j) = st.light {
         let kind = world.scene.lights.get(j).map_or("?", |l| l.kind_name());
         o.kv("light", format!("L{} ({kind})", j + 1));
     }
     o.kv("origin", v3(st.origin));
     if let Some(off) = st.offset_origin {
-        o.kv("offset o", v3(off));
+        o.kv("offset", v3(off));
     }
     o.kv("epsilon", format!("t > {}", num(st.t_min)));
     o.kv("dir", v3(st.dir));
     for c in &n.crossings {
-        o.kv("crosses", format!("{} t={}", object_label(world, c.object), num(c.t)));
+        o.kv(
+            "crosses",
+            format!("{} t={}", object_label(world, c.object), num(c.t)),
+        );
         o.kv("  kt", v3(c.kt));
     }
     if let Some(h) = &n.hit {
         o.heading("hit");
-        o.kv("object", format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)));
+        o.kv(
+            "object",
+            format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)),
+        );
         o.kv("point", v3(h.hit.point));
         o.kv("N geom", v3(h.hit.geometric_normal));
         o.kv("N shade", v3(h.normal));
@@ -95,7 +125,16 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
             o.kv("side", "entering (outside)");
         }
         if let Some(t) = h.hit.triangle {
-            o.kv("triangle", format!("{} bary ({} {} {})", t.triangle, num(t.bary[0]), num(t.bary[1]), num(t.bary[2])));
+            o.kv(
+                "tri",
+                format!(
+                    "{} bary ({} {} {})",
+                    t.triangle,
+                    num(t.bary[0]),
+                    num(t.bary[1]),
+                    num(t.bary[2])
+                ),
+            );
         }
         let m = &h.material;
         o.heading("material");
@@ -105,15 +144,19 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         o.kv("ks", v3(m.ks));
         o.kv("kr", v3(m.kr));
         o.kv("kt", v3(m.kt));
-        o.kv("n, index", format!("{}  {}", num(m.shininess), num(m.index)));
+        o.kv("n index", format!("{}  {}", num(m.shininess), num(m.index)));
     }
     if let Some((ke, amb)) = n.local {
         o.heading("local terms");
-        o.kv("emissive", v3(ke));
+        o.kv("emit", v3(ke));
         o.kv("ambient", v3(amb));
     }
     for (t, shadow) in &n.lights {
-        let kind = world.scene.lights.get(t.light).map_or("?", |l| l.kind_name());
+        let kind = world
+            .scene
+            .lights
+            .get(t.light)
+            .map_or("?", |l| l.kind_name());
         o.heading(format!("light L{} ({kind})", t.light + 1));
         o.kv("L", v3(t.l));
         o.kv("N.L", num(t.n_dot_l));
@@ -123,13 +166,15 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         o.kv("H", v3(t.h));
         o.kv("N.H", num(t.n_dot_h));
         if let Some(d) = t.distance {
-            o.kv("distance", num(d));
+            o.kv("dist", num(d));
         }
         o.kv("f_dist", num(t.distance_attenuation));
-        let ray = shadow.map(|s| format!("  ray {}", tree.nodes[s].id)).unwrap_or_default();
+        let ray = shadow
+            .map(|s| format!("  ray {}", tree.nodes[s].id))
+            .unwrap_or_default();
         o.kv("shadow", format!("{}{ray}", v3(t.shadow_attenuation)));
         o.kv("diffuse", v3(t.diffuse));
-        o.kv("specular", v3(t.specular));
+        o.kv("spec", v3(t.specular));
         o.kv("adds", v3(t.contribution));
     }
     if let Some(r) = &n.reflect {
@@ -140,7 +185,7 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
     if let Some(r) = &n.refract {
         o.heading("refraction");
         o.kv("kt", v3(r.kt));
-        o.kv("n_i, n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
+        o.kv("n_i n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
         o.kv("cos_i", num(r.cos_i));
         o.kv("sin²t", num(r.sin2_t));
         match r.t {

@@ -10,8 +10,8 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
 use ratatui::widgets::Widget;
-use raystep::tree::{PixelTree, num};
 use raystep::trace::RayKind;
+use raystep::tree::{PixelTree, num};
 
 use super::strings;
 use super::theme::{Theme, kind_color};
@@ -40,45 +40,86 @@ fn deg(rad: f64) -> String {
 /// The diagram of node `i`: its own hit, or for a shadow ray the hit it leaves from.
 pub fn for_node(tree: &PixelTree, i: usize) -> Result<Diagram, &'static str> {
     let node = &tree.nodes[i];
-    let frame_index = if node.start.kind == RayKind::Shadow { node.parent.unwrap_or(i) } else { i };
+    let frame_index = if node.start.kind == RayKind::Shadow {
+        node.parent.unwrap_or(i)
+    } else {
+        i
+    };
     let frame = &tree.nodes[frame_index];
-    let Some(h) = &frame.hit else { return Err(strings::DIAGRAM_MISS) };
+    let Some(h) = &frame.hit else {
+        return Err(strings::DIAGRAM_MISS);
+    };
     let d = frame.start.dir;
     let n = h.normal;
-    let tangent = (d - d.dot(n) * n).try_normalize().unwrap_or_else(|| n.any_orthonormal_vector());
+    let tangent = (d - d.dot(n) * n)
+        .try_normalize()
+        .unwrap_or_else(|| n.any_orthonormal_vector());
     let project = |v: DVec3| {
         let (x, y) = (v.dot(tangent), v.dot(n));
         let len = (x * x + y * y).sqrt();
         (len > 1e-9).then(|| (x / len, y / len))
     };
-    let mut rays = vec![DRay { label: "N".into(), dir: (0.0, 1.0), incoming: false, color: Color::White }];
+    let mut rays = vec![DRay {
+        label: "N".into(),
+        dir: (0.0, 1.0),
+        incoming: false,
+        color: Color::White,
+    }];
     let mut notes = Vec::new();
     if let Some(p) = project(d) {
-        rays.push(DRay { label: "d".into(), dir: p, incoming: true, color: kind_color(frame.start.kind) });
+        rays.push(DRay {
+            label: "d".into(),
+            dir: p,
+            incoming: true,
+            color: kind_color(frame.start.kind),
+        });
     }
     let cos_i = (-d.dot(n)).clamp(-1.0, 1.0);
     let mut angles = format!("θi {}", deg(cos_i.acos()));
     if let Some(p) = frame.reflect.and_then(|r| project(r.r)) {
-        rays.push(DRay { label: "R".into(), dir: p, incoming: false, color: kind_color(RayKind::Reflected) });
+        rays.push(DRay {
+            label: "R".into(),
+            dir: p,
+            incoming: false,
+            color: kind_color(RayKind::Reflected),
+        });
     }
     if let Some(rf) = &frame.refract {
         if rf.n_i > rf.n_t {
             let c = (rf.n_t / rf.n_i).asin();
-            rays.push(DRay { label: "θc".into(), dir: (-c.sin(), c.cos()), incoming: false, color: Color::DarkGray });
+            rays.push(DRay {
+                label: "θc".into(),
+                dir: (-c.sin(), c.cos()),
+                incoming: false,
+                color: Color::DarkGray,
+            });
         }
         if let Some(t) = rf.t {
             if let Some(p) = project(t) {
-                rays.push(DRay { label: "T".into(), dir: p, incoming: false, color: kind_color(RayKind::Refracted) });
+                rays.push(DRay {
+                    label: "T".into(),
+                    dir: p,
+                    incoming: false,
+                    color: kind_color(RayKind::Refracted),
+                });
             }
-            angles.push_str(&format!("  θt {}", deg((-t.dot(n)).clamp(-1.0, 1.0).acos())));
+            angles.push_str(&format!(
+                "  θt {}",
+                deg((-t.dot(n)).clamp(-1.0, 1.0).acos())
+            ));
         }
         notes.push(angles);
-        notes.push(format!("n_i {} → n_t {}  sin²θt {}", short(rf.n_i), short(rf.n_t), short(rf.sin2_t)));
+        notes.push(format!(
+            "n_i {} → n_t {}  sin²θt {}",
+            short(rf.n_i),
+            short(rf.n_t),
+            short(rf.sin2_t)
+        ));
         if rf.t.is_none() {
             let c = (rf.n_t / rf.n_i).asin();
             notes.push(format!("TIR: sin²θt > 1, θi > θc {}", deg(c)));
         } else if rf.n_i > rf.n_t {
-            notes.push(format!("θc {}: beyond it, total internal reflection", deg((rf.n_t / rf.n_i).asin())));
+            notes.push(format!("TIR beyond θc {}", deg((rf.n_t / rf.n_i).asin())));
         }
     } else {
         notes.push(angles);
@@ -87,13 +128,31 @@ pub fn for_node(tree: &PixelTree, i: usize) -> Result<Diagram, &'static str> {
         let l = node.start.dir;
         let j = node.start.light.map_or(0, |j| j + 1);
         if let Some(p) = project(l) {
-            rays.push(DRay { label: format!("L{j}"), dir: p, incoming: false, color: kind_color(RayKind::Shadow) });
+            rays.push(DRay {
+                label: format!("L{j}"),
+                dir: p,
+                incoming: false,
+                color: kind_color(RayKind::Shadow),
+            });
         }
         let out_of_plane = l.dot(n.cross(tangent)).clamp(-1.0, 1.0).asin().abs();
         let what = node.end.map_or("", |e| e.name());
-        notes.push(format!("L{j} N.L {} ({} out of plane) {what}", short(l.dot(n)), deg(out_of_plane)));
+        notes.push(format!(
+            "L{j} N.L {} ({} out of plane) {what}",
+            short(l.dot(n)),
+            deg(out_of_plane)
+        ));
     }
-    notes.push(format!("{} of {}: {}", frame.id, node.id, if h.leaving { "leaving (N flipped)" } else { "entering" }));
+    let side = if h.leaving {
+        "leaving the object: N flipped"
+    } else {
+        "entering the object"
+    };
+    if frame_index == i {
+        notes.push(format!("hit of {}: {side}", frame.id));
+    } else {
+        notes.push(format!("from the hit of {}: {side}", frame.id));
+    }
     Ok(Diagram { rays, notes })
 }
 
@@ -115,7 +174,11 @@ pub struct Raster {
 
 impl Raster {
     pub fn new(w: usize, h: usize) -> Raster {
-        Raster { w, h, px: vec![None; w * h] }
+        Raster {
+            w,
+            h,
+            px: vec![None; w * h],
+        }
     }
 
     pub fn set(&mut self, x: i64, y: i64, c: Option<Color>) {
@@ -125,7 +188,11 @@ impl Raster {
     }
 
     pub fn get(&self, x: usize, y: usize) -> Option<Option<Color>> {
-        if x < self.w && y < self.h { self.px[y * self.w + x] } else { None }
+        if x < self.w && y < self.h {
+            self.px[y * self.w + x]
+        } else {
+            None
+        }
     }
 
     /// A straight line between two points in pixel coordinates (DDA).
@@ -133,7 +200,11 @@ impl Raster {
         let steps = (x1 - x0).abs().max((y1 - y0).abs()).ceil().max(1.0) as i64;
         for s in 0..=steps {
             let f = s as f64 / steps as f64;
-            self.set((x0 + (x1 - x0) * f).round() as i64, (y0 + (y1 - y0) * f).round() as i64, c);
+            self.set(
+                (x0 + (x1 - x0) * f).round() as i64,
+                (y0 + (y1 - y0) * f).round() as i64,
+                c,
+            );
         }
     }
 
@@ -143,7 +214,9 @@ impl Raster {
             for col in 0..area.width {
                 let (x, y) = (col as usize, 2 * row as usize);
                 let (top, bot) = (self.get(x, y), self.get(x, y + 1));
-                let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else { continue };
+                let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else {
+                    continue;
+                };
                 match (top, bot) {
                     (None, None) => {}
                     (Some(t), None) => {
@@ -183,7 +256,13 @@ impl Widget for DiagramView<'_> {
         let notes = (self.diagram.notes.len() as u16).min(area.height.saturating_sub(3));
         let pic = Rect::new(area.x, area.y, area.width, area.height - notes);
         for (k, note) in self.diagram.notes.iter().take(notes as usize).enumerate() {
-            buf.set_stringn(area.x, pic.bottom() + k as u16, note, area.width as usize, Style::new());
+            buf.set_stringn(
+                area.x,
+                pic.bottom() + k as u16,
+                note,
+                area.width as usize,
+                Style::new(),
+            );
         }
         let (w, h) = (pic.width as usize, 2 * pic.height as usize);
         if w < 8 || h < 4 {
@@ -193,27 +272,75 @@ impl Widget for DiagramView<'_> {
         let (ox, oy) = ((w / 2) as f64, (h / 2) as f64);
         let radius = ((w as f64 / 2.0) - 5.0).min(h as f64 / 2.0 - 1.0).max(2.0);
         // The surface: a horizontal line through the hit point.
-        r.line((0.0, oy), ((w - 1) as f64, oy), self.theme.diagram_color(Color::DarkGray));
+        r.line(
+            (0.0, oy),
+            ((w - 1) as f64, oy),
+            self.theme.diagram_color(Color::DarkGray),
+        );
         let end = |dir: (f64, f64), k: f64| (ox + dir.0 * radius * k, oy - dir.1 * radius * k);
         for ray in &self.diagram.rays {
-            let (a, b) = if ray.incoming { (end(ray.dir, -1.0), (ox, oy)) } else { ((ox, oy), end(ray.dir, 1.0)) };
+            let (a, b) = if ray.incoming {
+                (end(ray.dir, -1.0), (ox, oy))
+            } else {
+                ((ox, oy), end(ray.dir, 1.0))
+            };
             r.line(a, b, self.theme.diagram_color(ray.color));
         }
         r.render(pic, buf);
-        buf.set_stringn(pic.x, pic.y + pic.height / 2, "surface", 7.min(pic.width as usize), Style::new());
-        // Labels at the far end of each line, pushed outward so they do not cover it.
+        buf.set_stringn(
+            pic.x,
+            pic.y + pic.height / 2,
+            "surface",
+            7.min(pic.width as usize),
+            Style::new(),
+        );
+        // Labels at the far end of each line, pushed outward so they do not cover it; when two
+        // lines end close together, the later label moves aside rather than overwrite.
+        let mut taken: Vec<(i64, i64, i64)> = vec![(pic.height as i64 / 2, 0, 7)];
         for ray in &self.diagram.rays {
             let (lx, ly) = end(ray.dir, if ray.incoming { -1.0 } else { 1.0 });
             let dx = if ray.incoming { -ray.dir.0 } else { ray.dir.0 };
             let len = ray.label.chars().count() as i64;
-            let mut col = (lx.round() as i64) + if dx >= 0.0 { 1 } else { -len };
-            if ray.dir.0.abs() < 0.2 {
-                col = lx.round() as i64 + 1;
-            }
-            let row = (ly.round() as i64 / 2).clamp(0, pic.height as i64 - 1);
-            let col = col.clamp(0, (pic.width as i64 - len).max(0));
-            let style = self.theme.diagram_color(ray.color).map_or(Style::new(), |c| Style::new().fg(c));
-            buf.set_stringn(pic.x + col as u16, pic.y + row as u16, &ray.label, len as usize, style);
+            let (cx, cy) = (lx.round() as i64, ly.round() as i64 / 2);
+            let right = cx + 1;
+            let left = cx - len;
+            let (first, second) = if dx >= -0.2 {
+                (right, left)
+            } else {
+                (left, right)
+            };
+            let candidates = [
+                (cy, first),
+                (cy, second),
+                (cy - 1, first),
+                (cy + 1, first),
+                (cy - 1, second),
+                (cy + 1, second),
+            ];
+            let fits = |row: i64, col: i64| {
+                row >= 0
+                    && row < pic.height as i64
+                    && col >= 0
+                    && col + len <= pic.width as i64
+                    && !taken
+                        .iter()
+                        .any(|&(r, a, b)| r == row && col < b && a < col + len)
+            };
+            let Some(&(row, col)) = candidates.iter().find(|&&(r, c)| fits(r, c)) else {
+                continue;
+            };
+            taken.push((row, col, col + len));
+            let style = self
+                .theme
+                .diagram_color(ray.color)
+                .map_or(Style::new(), |c| Style::new().fg(c));
+            buf.set_stringn(
+                pic.x + col as u16,
+                pic.y + row as u16,
+                &ray.label,
+                len as usize,
+                style,
+            );
         }
     }
 }

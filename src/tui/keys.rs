@@ -97,67 +97,216 @@ pub struct Binding {
     pub action: Action,
     /// What the help overlay says.
     pub help: &'static str,
-    /// The hint bar's short word, if the binding is in it.
-    pub hint: Option<&'static str>,
 }
 
 use Key::{Char, Code, Ctrl, Shift};
 
 /// The key map, in the order the help overlay lists it.
 pub const BINDINGS: &[Binding] = &[
-    Binding { keys: &[Code(KeyCode::Left), Char('h')], action: Action::Left, help: "cursor left 1 pixel", hint: None },
-    Binding { keys: &[Code(KeyCode::Right), Char('l')], action: Action::Right, help: "cursor right 1 pixel", hint: None },
-    Binding { keys: &[Code(KeyCode::Up), Char('k')], action: Action::Up, help: "cursor up 1 pixel", hint: None },
-    Binding { keys: &[Code(KeyCode::Down), Char('j')], action: Action::Down, help: "cursor down 1 pixel", hint: None },
-    Binding { keys: &[Shift(KeyCode::Left), Char('H')], action: Action::Left10, help: "left 10 pixels", hint: None },
-    Binding { keys: &[Shift(KeyCode::Right), Char('L')], action: Action::Right10, help: "right 10 pixels", hint: None },
-    Binding { keys: &[Shift(KeyCode::Up), Char('K')], action: Action::Up10, help: "up 10 pixels", hint: None },
-    Binding { keys: &[Shift(KeyCode::Down), Char('J')], action: Action::Down10, help: "down 10 pixels", hint: None },
-    Binding { keys: &[Code(KeyCode::Enter), Char('t')], action: Action::Trace, help: "trace the pixel", hint: Some("trace") },
-    Binding { keys: &[Char('n'), Char(' ')], action: Action::Next, help: "next step", hint: Some("step") },
-    Binding { keys: &[Char('p'), Code(KeyCode::Backspace)], action: Action::Prev, help: "previous step", hint: None },
-    Binding { keys: &[Code(KeyCode::Home), Char('g')], action: Action::First, help: "first step", hint: None },
-    Binding { keys: &[Code(KeyCode::End), Char('G')], action: Action::Last, help: "last step", hint: None },
-    Binding { keys: &[Char('+'), Char('=')], action: Action::DepthUp, help: "max depth + 1", hint: Some("depth") },
-    Binding { keys: &[Char('-'), Char('_')], action: Action::DepthDown, help: "max depth - 1", hint: None },
-    Binding { keys: &[Char('s')], action: Action::ToggleShadows, help: "shadows on/off", hint: Some("shadows") },
-    Binding { keys: &[Char('r')], action: Action::ToggleReflections, help: "reflection on/off", hint: Some("refl") },
-    Binding { keys: &[Char('f')], action: Action::ToggleRefractions, help: "refraction on/off", hint: Some("refr") },
-    Binding { keys: &[Char('a')], action: Action::ToggleTransparentShadows, help: "transparent shadows", hint: None },
-    Binding { keys: &[Char('E')], action: Action::CycleEpsilon, help: "epsilon course/zero/auto", hint: Some("eps") },
-    Binding { keys: &[Code(KeyCode::Tab), Char('d')], action: Action::SwitchPane, help: "detail / diagram pane", hint: None },
-    Binding { keys: &[Code(KeyCode::PageDown), Char(']')], action: Action::ScrollDown, help: "scroll detail down", hint: None },
-    Binding { keys: &[Code(KeyCode::PageUp), Char('[')], action: Action::ScrollUp, help: "scroll detail up", hint: None },
-    Binding { keys: &[Char('e')], action: Action::Export, help: "export tree .txt + .png", hint: Some("export") },
-    Binding { keys: &[Char('m')], action: Action::ToggleMouse, help: "mouse capture on/off", hint: None },
-    Binding { keys: &[Char('?')], action: Action::Help, help: "this help", hint: Some("help") },
-    Binding { keys: &[Code(KeyCode::Esc)], action: Action::Back, help: "close overlay / quit", hint: None },
-    Binding { keys: &[Char('q'), Ctrl('c')], action: Action::Quit, help: "quit", hint: Some("quit") },
+    Binding {
+        keys: &[Code(KeyCode::Left), Char('h')],
+        action: Action::Left,
+        help: "cursor left 1 pixel",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Right), Char('l')],
+        action: Action::Right,
+        help: "cursor right 1 pixel",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Up), Char('k')],
+        action: Action::Up,
+        help: "cursor up 1 pixel",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Down), Char('j')],
+        action: Action::Down,
+        help: "cursor down 1 pixel",
+    },
+    Binding {
+        keys: &[Shift(KeyCode::Left), Char('H')],
+        action: Action::Left10,
+        help: "left 10 pixels",
+    },
+    Binding {
+        keys: &[Shift(KeyCode::Right), Char('L')],
+        action: Action::Right10,
+        help: "right 10 pixels",
+    },
+    Binding {
+        keys: &[Shift(KeyCode::Up), Char('K')],
+        action: Action::Up10,
+        help: "up 10 pixels",
+    },
+    Binding {
+        keys: &[Shift(KeyCode::Down), Char('J')],
+        action: Action::Down10,
+        help: "down 10 pixels",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Enter), Char('t')],
+        action: Action::Trace,
+        help: "trace the pixel",
+    },
+    Binding {
+        keys: &[Char('n'), Char(' ')],
+        action: Action::Next,
+        help: "next step",
+    },
+    Binding {
+        keys: &[Char('p'), Code(KeyCode::Backspace)],
+        action: Action::Prev,
+        help: "previous step",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Home), Char('g')],
+        action: Action::First,
+        help: "first step",
+    },
+    Binding {
+        keys: &[Code(KeyCode::End), Char('G')],
+        action: Action::Last,
+        help: "last step",
+    },
+    Binding {
+        keys: &[Char('+'), Char('=')],
+        action: Action::DepthUp,
+        help: "max depth + 1",
+    },
+    Binding {
+        keys: &[Char('-'), Char('_')],
+        action: Action::DepthDown,
+        help: "max depth - 1",
+    },
+    Binding {
+        keys: &[Char('s')],
+        action: Action::ToggleShadows,
+        help: "shadows on/off",
+    },
+    Binding {
+        keys: &[Char('r')],
+        action: Action::ToggleReflections,
+        help: "reflection on/off",
+    },
+    Binding {
+        keys: &[Char('f')],
+        action: Action::ToggleRefractions,
+        help: "refraction on/off",
+    },
+    Binding {
+        keys: &[Char('a')],
+        action: Action::ToggleTransparentShadows,
+        help: "transparent shadows",
+    },
+    Binding {
+        keys: &[Char('E')],
+        action: Action::CycleEpsilon,
+        help: "epsilon course/zero/auto",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Tab), Char('d')],
+        action: Action::SwitchPane,
+        help: "detail / diagram pane",
+    },
+    Binding {
+        keys: &[Code(KeyCode::PageDown), Char(']')],
+        action: Action::ScrollDown,
+        help: "scroll detail down",
+    },
+    Binding {
+        keys: &[Code(KeyCode::PageUp), Char('[')],
+        action: Action::ScrollUp,
+        help: "scroll detail up",
+    },
+    Binding {
+        keys: &[Char('e')],
+        action: Action::Export,
+        help: "export tree .txt + .png",
+    },
+    Binding {
+        keys: &[Char('m')],
+        action: Action::ToggleMouse,
+        help: "mouse capture on/off",
+    },
+    Binding {
+        keys: &[Char('?')],
+        action: Action::Help,
+        help: "this help",
+    },
+    Binding {
+        keys: &[Code(KeyCode::Esc)],
+        action: Action::Back,
+        help: "close overlay / quit",
+    },
+    Binding {
+        keys: &[Char('q'), Ctrl('c')],
+        action: Action::Quit,
+        help: "quit",
+    },
 ];
 
 /// The action of a key press, if any.
 pub fn action_for(ev: &KeyEvent) -> Option<Action> {
-    BINDINGS.iter().find(|b| b.keys.iter().any(|k| k.matches(ev))).map(|b| b.action)
+    BINDINGS
+        .iter()
+        .find(|b| b.keys.iter().any(|k| k.matches(ev)))
+        .map(|b| b.action)
 }
 
 /// The keys of a binding as the help overlay writes them (`←/h`).
 pub fn keys_label(b: &Binding) -> String {
-    b.keys.iter().map(|k| k.label()).collect::<Vec<_>>().join("/")
+    b.keys
+        .iter()
+        .map(|k| k.label())
+        .collect::<Vec<_>>()
+        .join("/")
 }
 
-/// The bindings of an action.
-pub fn binding(action: Action) -> Option<&'static Binding> {
-    BINDINGS.iter().find(|b| b.action == action)
-}
+/// The hint bar's entries, most important first: the actions and the word shown after their keys.
+const HINTS: &[(&[Action], &str)] = &[
+    (&[Action::Help], "help"),
+    (&[Action::Quit], "quit"),
+    (&[Action::Trace], "trace"),
+    (&[Action::Next, Action::Prev], "step"),
+    (
+        &[Action::Left, Action::Down, Action::Up, Action::Right],
+        "move",
+    ),
+    (&[Action::DepthUp, Action::DepthDown], "depth"),
+    (
+        &[
+            Action::ToggleShadows,
+            Action::ToggleReflections,
+            Action::ToggleRefractions,
+            Action::ToggleTransparentShadows,
+        ],
+        "toggles",
+    ),
+    (&[Action::CycleEpsilon], "epsilon"),
+    (&[Action::Export], "export"),
+    (&[Action::SwitchPane], "pane"),
+];
 
-/// The hint bar: the cursor keys, then `key word` for each binding with a hint.
-pub fn hint_line() -> String {
-    let mut parts = vec!["←↓↑→/hjkl move".to_string()];
-    for b in BINDINGS {
-        if let Some(h) = b.hint {
-            let first = b.keys.first().map(|k| k.label()).unwrap_or_default();
-            parts.push(format!("{first} {h}"));
+/// The hint bar for a width: `? help  q quit  Enter trace  n/p step ...`, as many entries as
+/// fit. Keys come from the key map (the first key of each action).
+pub fn hint_line(width: usize) -> String {
+    let mut out = String::new();
+    for (actions, word) in HINTS {
+        let labels: Vec<String> = actions
+            .iter()
+            .filter_map(|a| BINDINGS.iter().find(|b| b.action == *a))
+            .filter_map(|b| b.keys.first().map(|k| k.label()))
+            .collect();
+        let sep = if labels.len() > 2 { "" } else { "/" };
+        let entry = format!("{} {word}", labels.join(sep));
+        let len = out.chars().count() + if out.is_empty() { 0 } else { 2 } + entry.chars().count();
+        if len > width {
+            break;
         }
+        if !out.is_empty() {
+            out.push_str("  ");
+        }
+        out.push_str(&entry);
     }
-    parts.join("  ")
+    out
 }

@@ -1,6 +1,45 @@
-//! The terminal stepper (work in progress).
+//! The terminal stepper: preview a scene, pick a pixel, step through its ray tree.
+//!
+//! Pieces, each in its own module:
+//! - [`app`]: the `App` state, `Mode`, and `update(&mut App, Msg)`, the one state machine;
+//! - [`ui`]: the layout and `impl Widget for &App` (drawing only);
+//! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
+//! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
+//! - [`worker`]: the render thread.
+//!
+//! The event loop below is generic over the ratatui `Backend`, so the whole screen is tested with
+//! `TestBackend`. It draws only after a message changed something (ratatui then sends only the
+//! cells that differ), never clears the screen per frame, and handles every pending event before
+//! drawing once, so held-down keys coalesce.
 
+pub mod app;
+pub mod detail;
+pub mod diagram;
+pub mod keys;
+pub mod preview;
+pub mod strings;
+pub mod theme;
+pub mod ui;
+pub mod worker;
+
+#[cfg(test)]
+mod tests;
+
+use std::io::{IsTerminal, Write, stdout};
+use std::sync::Arc;
+use std::sync::mpsc::TryRecvError;
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use ratatui::Terminal;
+use ratatui::backend::Backend;
+use ratatui::crossterm::event::{self, DisableMouseCapture, EnableMouseCapture, Event};
+use ratatui::crossterm::execute;
 use raystep::world::World;
+
+use app::{App, Effect, Msg, update};
+use theme::{ColorMode, Theme};
+use worker::Worker;
 
 /// How the preview uses colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -27,6 +66,116 @@ pub struct StepConfig {
     pub color: ColorChoice,
 }
 
-pub fn run(_config: StepConfig) -> anyhow::Result<()> {
-    anyhow::bail!("the terminal stepper is not built yet")
+/// Builds the app of a configuration (the colour mode decided from the environment).
+pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App {
+    let mode = ColorMode::detect(config.color, env);
+    App::new(
+        Arc::new(config.world),
+        config.scene_label,
+        config.width,
+        config.opts,
+        Theme::new(mode),
+        config.pixel,
+    )
+}
+
+/// Opens the stepper on the terminal and runs it until the user quits. The terminal is restored
+/// on return, on error and on panic (ratatui's hook, plus ours that turns mouse capture off).
+pub fn run(config: StepConfig) -> anyhow::Result<()> {
+    if !stdout().is_terminal() {
+        bail!(
+            "the stepper needs a terminal; for a text dump of one pixel use `raystep tree SCENE --pixel X,Y`"
+        );
+    }
+    let mut app = app_for(config, |k| std::env::var(k).ok());
+    let worker = Worker::spawn(app.world.clone());
+    let mut terminal = match ratatui::try_init() {
+        Ok(t) => t,
+        Err(e) => {
+            ratatui::restore();
+            return Err(e).context("cannot open the terminal");
+        }
+    };
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let _ = execute!(stdout(), DisableMouseCapture);
+        previous(info);
+    }));
+    let result = execute!(stdout(), EnableMouseCapture)
+        .context("cannot enable mouse capture")
+        .and_then(|_| {
+            event_loop(&mut terminal, &mut app, &worker, |t| {
+                if event::poll(t)? {
+                    event::read().map(Some)
+                } else {
+                    Ok(None)
+                }
+            })
+        });
+    let _ = execute!(stdout(), DisableMouseCapture);
+    ratatui::restore();
+    let _ = stdout().flush();
+    result
+}
+
+/// Carries out the effects `update` asked for.
+fn perform(app: &mut App, worker: &Worker) -> anyhow::Result<()> {
+    for e in app.take_effects() {
+        match e {
+            Effect::MouseCapture(true) => execute!(stdout(), EnableMouseCapture)?,
+            Effect::MouseCapture(false) => execute!(stdout(), DisableMouseCapture)?,
+            other => worker.submit(other),
+        }
+    }
+    Ok(())
+}
+
+/// The loop: draw if something changed, wait for an event or a finished render, update.
+pub fn event_loop<B: Backend>(
+    terminal: &mut Terminal<B>,
+    app: &mut App,
+    worker: &Worker,
+    mut next_event: impl FnMut(Duration) -> std::io::Result<Option<Event>>,
+) -> anyhow::Result<()> {
+    let err = |e: B::Error| anyhow::anyhow!("terminal: {e}");
+    let size = terminal.size().map_err(err)?;
+    update(app, Msg::Resize(size.width, size.height));
+    perform(app, worker)?;
+    let mut dirty = true;
+    while !app.quit {
+        if dirty {
+            terminal
+                .draw(|f| f.render_widget(&*app, f.area()))
+                .map_err(err)?;
+            dirty = false;
+        }
+        let wait = if app.preview.rendering {
+            Duration::from_millis(50)
+        } else {
+            Duration::from_millis(200)
+        };
+        let mut timeout = wait;
+        // Every pending event before the next frame: repeated keys coalesce into one draw.
+        while let Some(ev) = next_event(timeout)? {
+            if let Some(msg) = Msg::from_event(ev) {
+                dirty |= update(app, msg);
+            }
+            if app.quit {
+                break;
+            }
+            timeout = Duration::ZERO;
+        }
+        loop {
+            match worker.done.try_recv() {
+                Ok(msg) => dirty |= update(app, msg),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => bail!("internal error: the render thread stopped"),
+            }
+        }
+        if app.preview.rendering {
+            dirty |= update(app, Msg::Progress(worker.rows_done()));
+        }
+        perform(app, worker)?;
+    }
+    Ok(())
 }

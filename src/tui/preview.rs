@@ -45,7 +45,12 @@ pub fn fit(camera: &Camera, cols: u16, rows: u16, max_width: u32) -> (u32, u32) 
 pub fn image_rect(inner: Rect, pw: u32, ph: u32) -> Rect {
     let w = (pw as u16).min(inner.width);
     let h = (ph.div_ceil(2) as u16).min(inner.height);
-    Rect::new(inner.x + (inner.width - w) / 2, inner.y + (inner.height - h) / 2, w, h)
+    Rect::new(
+        inner.x + (inner.width - w) / 2,
+        inner.y + (inner.height - h) / 2,
+        w,
+        h,
+    )
 }
 
 /// The preview pixel showing image pixel `(x, y)` of a `width x height` image.
@@ -105,9 +110,13 @@ impl Widget for PreviewView<'_> {
         for row in 0..area.height {
             for col in 0..area.width {
                 let (px, py) = (col as u32, 2 * row as u32);
-                let Some(upper) = self.pixel(px, py) else { continue };
+                let Some(upper) = self.pixel(px, py) else {
+                    continue;
+                };
                 let lower = self.pixel(px, py + 1);
-                let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else { continue };
+                let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else {
+                    continue;
+                };
                 match self.mode {
                     ColorMode::Mono => {
                         cell.set_char(ramp_char(luma(average(upper, lower))));
@@ -125,15 +134,24 @@ impl Widget for PreviewView<'_> {
             if col >= area.width || row >= area.height {
                 continue;
             }
-            let avg = self.pixel(m.px, m.py & !1).map(|u| average(u, self.pixel(m.px, m.py | 1))).unwrap_or([0; 3]);
-            let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else { continue };
+            let avg = self
+                .pixel(m.px, m.py & !1)
+                .map(|u| average(u, self.pixel(m.px, m.py | 1)))
+                .unwrap_or([0; 3]);
+            let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else {
+                continue;
+            };
             cell.set_char(m.glyph);
             match self.mode {
                 ColorMode::Mono => {
                     cell.set_style(Style::new().add_modifier(Modifier::BOLD));
                 }
                 mode => {
-                    let contrast = if luma(avg) > 110 { [0, 0, 0] } else { [255, 255, 255] };
+                    let contrast = if luma(avg) > 110 {
+                        [0, 0, 0]
+                    } else {
+                        [255, 255, 255]
+                    };
                     let fg = mode.color(contrast).unwrap_or(Color::Reset);
                     let bg = mode.color(avg).unwrap_or(Color::Reset);
                     cell.set_style(Style::new().fg(fg).bg(bg).add_modifier(Modifier::BOLD));

@@ -37,7 +37,6 @@ pub fn cursor_moved(x: u32, y: u32) -> String {
 
 pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
 pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";
-pub const NOTHING_TO_EXPORT: &str = "nothing to export yet: the preview is still rendering";
 
 pub fn exported(paths: &[String]) -> String {
     format!("wrote {}", paths.join(", "))

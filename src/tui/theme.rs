@@ -94,7 +94,11 @@ pub fn ansi256(rgb: [u8; 3]) -> u8 {
     let mean = (rgb[0] as i32 + rgb[1] as i32 + rgb[2] as i32) / 3;
     let k = ((mean - 8 + 5) / 10).clamp(0, 23);
     let grey = (8 + 10 * k) as u8;
-    if dist2(rgb, [grey; 3]) < dist2(rgb, cube) { (232 + k) as u8 } else { cube_index as u8 }
+    if dist2(rgb, [grey; 3]) < dist2(rgb, cube) {
+        (232 + k) as u8
+    } else {
+        cube_index as u8
+    }
 }
 
 /// The 16 ANSI colours with xterm's default RGB values.
@@ -119,7 +123,11 @@ const ANSI16: [(Color, [u8; 3]); 16] = [
 
 /// The nearest of the 16 ANSI colours (by xterm's default palette).
 pub fn ansi16(rgb: [u8; 3]) -> Color {
-    ANSI16.iter().min_by_key(|(_, c)| dist2(rgb, *c)).map(|(c, _)| *c).unwrap_or(Color::Reset)
+    ANSI16
+        .iter()
+        .min_by_key(|(_, c)| dist2(rgb, *c))
+        .map(|(c, _)| *c)
+        .unwrap_or(Color::Reset)
 }
 
 /// The mono preview's brightness ramp, darkest first.
@@ -148,7 +156,11 @@ impl Theme {
     }
 
     fn fg(&self, c: Color) -> Style {
-        if self.mode == ColorMode::Mono { Style::new() } else { Style::new().fg(c) }
+        if self.mode == ColorMode::Mono {
+            Style::new()
+        } else {
+            Style::new().fg(c)
+        }
     }
 
     pub fn border(&self) -> Style {
@@ -180,7 +192,11 @@ impl Theme {
 
     /// Steps the recursion has not reached yet.
     pub fn future(&self) -> Style {
-        if self.mode == ColorMode::Mono { Style::new() } else { Style::new().add_modifier(Modifier::DIM) }
+        if self.mode == ColorMode::Mono {
+            Style::new()
+        } else {
+            Style::new().add_modifier(Modifier::DIM)
+        }
     }
 
     pub fn warn(&self) -> Style {
@@ -188,7 +204,11 @@ impl Theme {
     }
 
     pub fn status(&self) -> Style {
-        if self.mode == ColorMode::Mono { Style::new() } else { Style::new().fg(Color::Black).bg(Color::Gray) }
+        if self.mode == ColorMode::Mono {
+            Style::new()
+        } else {
+            Style::new().fg(Color::Black).bg(Color::Gray)
+        }
     }
 
     pub fn hint(&self) -> Style {

@@ -45,21 +45,49 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
         return None;
     }
-    let [main, status, hint] = Layout::vertical([Constraint::Fill(1), Constraint::Length(1), Constraint::Length(1)]).areas(area);
+    let [main, status, hint] = Layout::vertical([
+        Constraint::Fill(1),
+        Constraint::Length(1),
+        Constraint::Length(1),
+    ])
+    .areas(area);
     let compact = !(area.width >= 110 && area.height >= 32);
-    let [left, right] = Layout::horizontal([Constraint::Percentage(50), Constraint::Fill(1)]).areas(main);
-    let (_, ph) = preview::fit(&app.world.scene.camera, left.width - 2, main.height - 2, app.width);
+    // The small layout gives the numbers a little more room than the picture.
+    let share = if compact { 48 } else { 50 };
+    let [left, right] =
+        Layout::horizontal([Constraint::Percentage(share), Constraint::Fill(1)]).areas(main);
+    let (_, ph) = preview::fit(
+        &app.world.scene.camera,
+        left.width - 2,
+        main.height - 2,
+        app.width,
+    );
     let natural = ph.div_ceil(2) as u16 + 2;
-    let max = if compact { main.height.saturating_sub(4) } else { main.height * 65 / 100 };
+    let max = if compact {
+        main.height.saturating_sub(4)
+    } else {
+        main.height * 65 / 100
+    };
     let mut preview_h = natural.min(max).max(4);
     if main.height - preview_h < 4 {
         preview_h = main.height;
     }
-    let [preview, below] = Layout::vertical([Constraint::Length(preview_h), Constraint::Fill(1)]).areas(left);
+    let [preview, below] =
+        Layout::vertical([Constraint::Length(preview_h), Constraint::Fill(1)]).areas(left);
     let below = (below.height > 0).then_some(below);
     let tree_share = if compact { 40 } else { 35 };
-    let [tree, side] = Layout::vertical([Constraint::Percentage(tree_share), Constraint::Fill(1)]).areas(right);
-    let mut p = Panes { compact, preview, tree, detail: None, diagram: None, summary: None, status, hint };
+    let [tree, side] =
+        Layout::vertical([Constraint::Percentage(tree_share), Constraint::Fill(1)]).areas(right);
+    let mut p = Panes {
+        compact,
+        preview,
+        tree,
+        detail: None,
+        diagram: None,
+        summary: None,
+        status,
+        hint,
+    };
     if compact || below.is_none() {
         p.summary = below;
         match app.side {
@@ -79,17 +107,29 @@ pub fn preview_image_rect(app: &App, p: &Panes) -> Option<(Rect, u32, u32)> {
     if inner.width == 0 || inner.height == 0 {
         return None;
     }
-    let (pw, ph) = preview::fit(&app.world.scene.camera, inner.width, inner.height, app.width);
+    let (pw, ph) = preview::fit(
+        &app.world.scene.camera,
+        inner.width,
+        inner.height,
+        app.width,
+    );
     Some((preview::image_rect(inner, pw, ph), pw, ph))
 }
 
-/// The first tree line shown so that the current step stays visible (centred when possible).
+/// The first tree line shown: scrolled only as far as needed to keep the current step visible
+/// with two lines of what comes next below it.
 pub fn tree_offset(step: usize, n: usize, height: usize) -> usize {
-    if n <= height { 0 } else { step.saturating_sub(height / 2).min(n - height) }
+    if n <= height {
+        0
+    } else {
+        (step + 3).saturating_sub(height).min(n - height)
+    }
 }
 
 fn block<'a>(app: &App, title: impl Into<Line<'a>>) -> Block<'a> {
-    Block::bordered().border_style(app.theme.border()).title(title.into().style(app.theme.title()))
+    Block::bordered()
+        .border_style(app.theme.border())
+        .title(title.into().style(app.theme.title()))
 }
 
 fn human(n: u64) -> String {
@@ -126,7 +166,7 @@ impl Widget for &App {
             draw_summary(self, r, buf);
         }
         draw_status(self, p.status, buf);
-        Line::styled(keys::hint_line(), self.theme.hint()).render(p.hint, buf);
+        Line::styled(keys::hint_line(p.hint.width as usize), self.theme.hint()).render(p.hint, buf);
         if self.mode == Mode::Help {
             draw_help(self, area, buf);
         }
@@ -135,12 +175,18 @@ impl Widget for &App {
 
 fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
     let lines = vec![
-        Line::styled(strings::too_small(area.width, area.height), app.theme.warn()),
+        Line::styled(
+            strings::too_small(area.width, area.height),
+            app.theme.warn(),
+        ),
         Line::raw(strings::TOO_SMALL_HINT),
     ];
     let y = area.y + area.height.saturating_sub(2) / 2;
     let r = Rect::new(area.x, y, area.width, 2.min(area.height));
-    Paragraph::new(lines).wrap(Wrap { trim: true }).centered().render(r, buf);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .centered()
+        .render(r, buf);
 }
 
 fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
@@ -148,17 +194,32 @@ fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
     let pv = &app.preview;
     let bottom = if pv.rendering {
         let total = pv.requested.map_or(1, |(_, h)| h.max(1)) as u64;
-        format!(" {} {}% ", strings::RENDERING, (pv.rows_done * 100 / total).min(100))
+        format!(
+            " {} {}% ",
+            strings::RENDERING,
+            (pv.rows_done * 100 / total).min(100)
+        )
     } else if let Some(img) = &pv.image {
-        format!(" {} rays {} ms ", human(img.counts.total()), img.elapsed.as_millis())
+        format!(
+            " {} rays {} ms ",
+            human(img.counts.total()),
+            img.elapsed.as_millis()
+        )
     } else {
         String::new()
     };
-    block(app, title).title_bottom(Line::from(bottom).right_aligned()).render(p.preview, buf);
-    let Some((rect, pw, ph)) = preview_image_rect(app, p) else { return };
+    block(app, title)
+        .title_bottom(Line::from(bottom).right_aligned())
+        .render(p.preview, buf);
+    let Some((rect, pw, ph)) = preview_image_rect(app, p) else {
+        return;
+    };
     let Some(img) = &pv.image else {
         let msg = format!("{}...", strings::RENDERING);
-        Line::from(msg).centered().render(Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1), buf);
+        Line::from(msg).centered().render(
+            Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1),
+            buf,
+        );
         return;
     };
     let mut marks = Vec::new();
@@ -170,33 +231,66 @@ fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
     }
     let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
     marks.push(Mark { px, py, glyph: 'X' });
-    PreviewView { image: &img.image, pw, ph, mode: app.theme.mode, marks: &marks }.render(rect, buf);
+    PreviewView {
+        image: &img.image,
+        pw,
+        ph,
+        mode: app.theme.mode,
+        marks: &marks,
+    }
+    .render(rect, buf);
 }
 
-fn kind_counts(app: &App) -> String {
-    let Some(t) = &app.traced else { return String::new() };
-    let kinds = [RayKind::Primary, RayKind::Shadow, RayKind::Reflected, RayKind::Refracted];
-    let parts: Vec<String> = kinds
+/// How many rays of each kind the tree has, only the kinds that occur; shorter names when the
+/// long ones do not fit in `width`.
+fn kind_counts(app: &App, width: usize) -> String {
+    let Some(t) = &app.traced else {
+        return String::new();
+    };
+    let kinds = [
+        RayKind::Primary,
+        RayKind::Shadow,
+        RayKind::Reflected,
+        RayKind::Refracted,
+    ];
+    let counts: Vec<(usize, RayKind)> = kinds
         .iter()
-        .filter_map(|&k| {
-            let c = t.tree.nodes.iter().filter(|n| n.start.kind == k).count();
-            (c > 0).then(|| format!("{c} {}", k.name()))
-        })
+        .map(|&k| (t.tree.nodes.iter().filter(|n| n.start.kind == k).count(), k))
+        .filter(|(c, _)| *c > 0)
         .collect();
-    format!(" {} ", parts.join(" · "))
+    let long = counts
+        .iter()
+        .map(|(c, k)| format!("{c} {}", k.name()))
+        .collect::<Vec<_>>()
+        .join(" · ");
+    if long.chars().count() + 2 <= width {
+        return format!(" {long} ");
+    }
+    let short = counts
+        .iter()
+        .map(|(c, k)| format!("{c} {}", &k.name()[..4]))
+        .collect::<Vec<_>>()
+        .join(" ");
+    format!(" {short} ")
 }
 
 fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
         let lines: Vec<Line> = strings::NO_TREE.iter().map(|s| Line::raw(*s)).collect();
-        Paragraph::new(lines).block(block(app, format!(" {} ", strings::TREE))).render(r, buf);
+        Paragraph::new(lines)
+            .block(block(app, format!(" {} ", strings::TREE)))
+            .render(r, buf);
         return;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
     if (t.tree.x, t.tree.y) != app.cursor {
-        title.push_str(&format!("· {} ", strings::cursor_moved(app.cursor.0, app.cursor.1)));
+        title.push_str(&format!(
+            "· {} ",
+            strings::cursor_moved(app.cursor.0, app.cursor.1)
+        ));
     }
-    let b = block(app, title).title_bottom(Line::from(kind_counts(app)).right_aligned());
+    let counts = kind_counts(app, r.width.saturating_sub(4) as usize);
+    let b = block(app, title).title_bottom(Line::from(counts).right_aligned());
     let inner_r = inner(r);
     b.render(r, buf);
     let n = t.tree.nodes.len();
@@ -223,7 +317,10 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
                 detail::summary(&app.world, node)
             );
             if current {
-                Line::styled(format!("{text:<w$}", w = inner_r.width as usize), app.theme.current())
+                Line::styled(
+                    format!("{text:<w$}", w = inner_r.width as usize),
+                    app.theme.current(),
+                )
             } else {
                 Line::styled(text, style)
             }
@@ -242,16 +339,29 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
     let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
     let total = lines.len();
     let b = if total > inner(r).height as usize {
-        b.title_bottom(Line::from(format!(" {}/{} PgDn/PgUp ", app.detail_scroll as usize + 1, total)).right_aligned())
+        b.title_bottom(
+            Line::from(format!(
+                " {}/{} PgDn/PgUp ",
+                app.detail_scroll as usize + 1,
+                total
+            ))
+            .right_aligned(),
+        )
     } else {
         b
     };
-    Paragraph::new(lines).block(b).wrap(Wrap { trim: false }).scroll((app.detail_scroll, 0)).render(r, buf);
+    Paragraph::new(lines)
+        .block(b)
+        .wrap(Wrap { trim: false })
+        .scroll((app.detail_scroll, 0))
+        .render(r, buf);
 }
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
-        Paragraph::new(strings::NO_DIAGRAM).block(block(app, format!(" {} ", strings::DIAGRAM))).render(r, buf);
+        Paragraph::new(strings::NO_DIAGRAM)
+            .block(block(app, format!(" {} ", strings::DIAGRAM)))
+            .render(r, buf);
         return;
     };
     let node = &t.tree.nodes[t.step];
@@ -259,8 +369,14 @@ fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
     let inner_r = inner(r);
     b.render(r, buf);
     match diagram::for_node(&t.tree, t.step) {
-        Ok(d) => DiagramView { diagram: &d, theme: app.theme }.render(inner_r, buf),
-        Err(msg) => Paragraph::new(msg).wrap(Wrap { trim: true }).render(inner_r, buf),
+        Ok(d) => DiagramView {
+            diagram: &d,
+            theme: app.theme,
+        }
+        .render(inner_r, buf),
+        Err(msg) => Paragraph::new(msg)
+            .wrap(Wrap { trim: true })
+            .render(inner_r, buf),
     }
 }
 
@@ -268,65 +384,90 @@ fn draw_summary(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
         let (x, y) = app.cursor;
         let text = format!("Enter traces pixel {x},{y}");
-        Paragraph::new(text).block(block(app, format!(" {} ", strings::STEP))).render(r, buf);
+        Paragraph::new(text)
+            .block(block(app, format!(" {} ", strings::STEP)))
+            .render(r, buf);
         return;
     };
     let node = &t.tree.nodes[t.step];
     let title = format!(" {} {}/{} ", strings::STEP, t.step + 1, t.tree.nodes.len());
-    let what = if node.start.kind == RayKind::Shadow { "atten" } else { "color" };
+    let what = if node.start.kind == RayKind::Shadow {
+        "atten"
+    } else {
+        "color"
+    };
     let lines = vec![
         Line::from(vec![
-            Span::styled(format!("{} {}", node.id, node.start.kind.name()), app.theme.kind(node.start.kind)),
+            Span::styled(
+                format!("{} {}", node.id, node.start.kind.name()),
+                app.theme.kind(node.start.kind),
+            ),
             Span::raw(format!(" {}", detail::summary(&app.world, node))),
         ]),
         Line::raw(format!("{what} {}", detail::v3(node.color))),
-        Line::raw(format!("end {}", node.end.map_or("unfinished", |e| e.name()))),
+        Line::raw(format!(
+            "end {}",
+            node.end.map_or("unfinished", |e| e.name())
+        )),
     ];
-    Paragraph::new(lines).block(block(app, title)).render(r, buf);
+    Paragraph::new(lines)
+        .block(block(app, title))
+        .render(r, buf);
 }
 
-/// The status bar: segments in priority order, each added while it fits.
+/// The status bar: the pixel, then segments in priority order while they fit; the options in
+/// words when there is room, as `s+ r+ f+ a+` otherwise.
 pub fn status_text(app: &App, width: usize) -> String {
     let (x, y) = app.cursor;
     let (i, j) = course_coords(app.height, x, y);
-    let mut out = format!(" pixel {x},{y} (course {i},{j})");
+    let head = format!(" pixel {x},{y} (course {i},{j})");
     let o = &app.opts;
-    let mut segments: Vec<Vec<String>> = Vec::new();
-    if let Some(m) = &app.message {
-        segments.push(vec![m.clone()]);
-    }
-    segments.push(vec![format!("depth {}", o.max_depth)]);
-    segments.push(vec![
-        format!(
-            "shadows {} refl {} refr {} tshadows {}",
-            on(o.shadows),
-            on(o.reflections),
-            on(o.refractions),
-            on(o.transparent_shadows)
-        ),
-        format!(
-            "s{} r{} f{} a{}",
-            if o.shadows { '+' } else { '-' },
-            if o.reflections { '+' } else { '-' },
-            if o.refractions { '+' } else { '-' },
-            if o.transparent_shadows { '+' } else { '-' }
-        ),
-    ]);
-    segments.push(vec![format!("eps {}", eps_name(o.epsilon))]);
-    if !app.mouse_capture {
-        segments.push(vec!["mouse off".into()]);
-    }
-    segments.push(vec![format!("{} colour", app.theme.mode.name())]);
-    for choices in segments {
-        for c in choices {
-            if out.chars().count() + 3 + c.chars().count() <= width {
+    let sign = |b: bool| if b { '+' } else { '-' };
+    let long = format!(
+        "shadows {} refl {} refr {} tshadows {}",
+        on(o.shadows),
+        on(o.reflections),
+        on(o.refractions),
+        on(o.transparent_shadows)
+    );
+    let short = format!(
+        "s{} r{} f{} a{}",
+        sign(o.shadows),
+        sign(o.reflections),
+        sign(o.refractions),
+        sign(o.transparent_shadows)
+    );
+    let build = |toggles: &str| {
+        let mut segments: Vec<String> = Vec::new();
+        if let Some(m) = &app.message {
+            segments.push(m.clone());
+        }
+        segments.push(format!("depth {}", o.max_depth));
+        segments.push(toggles.to_string());
+        segments.push(format!("eps {}", eps_name(o.epsilon)));
+        if !app.mouse_capture {
+            segments.push("mouse capture off".into());
+        }
+        segments.push(format!("{} colour", app.theme.mode.name()));
+        segments
+    };
+    let join = |segments: Vec<String>| {
+        let mut out = head.clone();
+        for seg in segments {
+            if out.chars().count() + 3 + seg.chars().count() <= width {
                 out.push_str(" │ ");
-                out.push_str(&c);
-                break;
+                out.push_str(&seg);
             }
         }
+        out
+    };
+    let full = build(&long);
+    let needed = head.chars().count() + full.iter().map(|s| s.chars().count() + 3).sum::<usize>();
+    if needed <= width {
+        join(full)
+    } else {
+        join(build(&short))
     }
-    out
 }
 
 fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
@@ -337,15 +478,31 @@ fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
 
 /// The help overlay, generated from the key map.
 fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
-    let entries: Vec<(String, &str)> = BINDINGS.iter().map(|b| (keys::keys_label(b), b.help)).collect();
-    let key_w = entries.iter().map(|(k, _)| k.chars().count()).max().unwrap_or(0);
-    let entry_w = entries.iter().map(|(_, h)| key_w + 2 + h.chars().count()).max().unwrap_or(0);
-    let avail_w = area.width.saturating_sub(4) as usize;
+    let entries: Vec<(String, &str)> = BINDINGS
+        .iter()
+        .map(|b| (keys::keys_label(b), b.help))
+        .collect();
+    let key_w = entries
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .max()
+        .unwrap_or(0);
+    let entry_w = entries
+        .iter()
+        .map(|(_, h)| key_w + 2 + h.chars().count())
+        .max()
+        .unwrap_or(0);
+    let avail_w = area.width.saturating_sub(2) as usize;
     let columns = if 2 * entry_w + 3 <= avail_w { 2 } else { 1 };
     let rows = entries.len().div_ceil(columns);
     let w = (columns * entry_w + (columns - 1) * 3 + 2).min(area.width as usize) as u16;
     let h = (rows + 4).min(area.height as usize) as u16;
-    let r = Rect::new(area.x + (area.width - w) / 2, area.y + (area.height - h) / 2, w, h);
+    let r = Rect::new(
+        area.x + (area.width - w) / 2,
+        area.y + (area.height - h) / 2,
+        w,
+        h,
+    );
     Clear.render(r, buf);
     let mut lines: Vec<Line> = (0..rows)
         .map(|row| {
@@ -364,5 +521,7 @@ fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
         .collect();
     lines.push(Line::raw(""));
     lines.push(Line::styled(strings::HELP_FOOTER, Style::new()).centered());
-    Paragraph::new(lines).block(block(app, format!(" {} ", strings::HELP))).render(r, buf);
+    Paragraph::new(lines)
+        .block(block(app, format!(" {} ", strings::HELP)))
+        .render(r, buf);
 }
