@@ -155,17 +155,40 @@ pub fn solve_quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
 }
 
 /// Unit sphere at the origin. The normal is the hit point.
+///
+/// The discriminant is computed geometrically, `a (1 - |f|^2)` with `f = o - (o.d / a) d` the
+/// ray's closest approach to the centre, instead of `b^2 - 4ac`: when the origin is far away in the
+/// sphere's own units (a very flat ellipsoid seen from afar), `b^2` and `4ac` are huge and nearly
+/// equal, and their difference loses every digit; `f` keeps them. The roots then come from the
+/// stable form (`q = -(b' + sign(b') sqrt(disc))`, roots `q / a` and `c / q`).
 pub fn intersect_sphere(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
-    let (t0, t1) = solve_quadratic(d.length_squared(), 2.0 * o.dot(d), o.length_squared() - 1.0)?;
-    let t = if t0 > t_min {
-        t0
-    } else if t1 > t_min {
-        t1
-    } else {
-        return None;
-    };
+    let t = sphere_t(o, d, t_min)?;
     let p = o + t * d;
     Some(LocalHit { t, normal: p, uv: sphere_uv(p) })
+}
+
+/// The nearest `t > t_min` on the unit sphere (the arithmetic of [`intersect_sphere`], without the
+/// normal and texture coordinates, for traversals that need only the distance).
+#[inline]
+pub fn sphere_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
+    let a = d.length_squared();
+    let bh = o.dot(d);
+    let f = o - (bh / a) * d;
+    let disc = a * (1.0 - f.length_squared());
+    if disc.is_nan() || disc < 0.0 || a == 0.0 {
+        return None;
+    }
+    let q = -(bh + disc.sqrt().copysign(bh));
+    let c = o.length_squared() - 1.0;
+    let (r0, r1) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
+    let (t0, t1) = if r0 <= r1 { (r0, r1) } else { (r1, r0) };
+    if t0 > t_min {
+        Some(t0)
+    } else if t1 > t_min {
+        Some(t1)
+    } else {
+        None
+    }
 }
 
 /// Longitude/latitude texture coordinates on the unit sphere (z up); u = 0 at -x.
@@ -433,6 +456,18 @@ mod tests {
         let h = intersect_sphere(DVec3::new(0.0, 0.6, 3.0), DVec3::NEG_Z, 0.0).unwrap();
         assert!((h.t - 2.2).abs() < E);
         assert!(close(h.normal, DVec3::new(0.0, 0.6, 0.8)));
+    }
+
+    #[test]
+    fn far_origin_keeps_the_hit_on_the_surface() {
+        // 3e6 radii away: b^2 - 4ac would lose about 1e-3 of t here.
+        let o = DVec3::new(0.0, 3e6, 0.0);
+        let h = intersect_sphere(o, DVec3::NEG_Y, 0.0).unwrap();
+        assert_eq!(h.t, 3e6 - 1.0);
+        let d = DVec3::new(0.3e-6, -1.0, 0.0).normalize();
+        let h = intersect_sphere(o, d, 0.0).unwrap();
+        let p = o + h.t * d;
+        assert!((p.length() - 1.0).abs() < 1e-9, "{}", p.length());
     }
 
     #[test]

@@ -196,21 +196,6 @@ fn triangle_edges(pos: &[DVec3], t: [u32; 3]) -> (DVec3, DVec3, DVec3) {
     (a, pos[t[1] as usize] - a, pos[t[2] as usize] - a)
 }
 
-/// The nearest `t > t_min` on the unit sphere: [`geometry::intersect_sphere`] without the normal
-/// and texture coordinates (the same arithmetic, so the same `t`).
-#[inline(always)]
-fn sphere_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
-    let (t0, t1) =
-        geometry::solve_quadratic(d.length_squared(), 2.0 * o.dot(d), o.length_squared() - 1.0)?;
-    if t0 > t_min {
-        Some(t0)
-    } else if t1 > t_min {
-        Some(t1)
-    } else {
-        None
-    }
-}
-
 /// [`geometry::intersect_square`], `t` only.
 #[inline(always)]
 fn square_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
@@ -371,7 +356,7 @@ impl World {
         let obj = &self.scene.objects[i];
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
-            Shape::Sphere => (sphere_t(o, d, t_min)?, 0, 0.0, 0.0),
+            Shape::Sphere => (geometry::sphere_t(o, d, t_min)?, 0, 0.0, 0.0),
             Shape::Box => (box_t(o, d, t_min)?, 0, 0.0, 0.0),
             Shape::Square => (square_t(o, d, t_min)?, 0, 0.0, 0.0),
             Shape::Mesh(mesh) => {
