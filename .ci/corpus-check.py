@@ -2,7 +2,8 @@
 """Checks raystep against the corpus verdicts of ../shared/corpus/INDEX.tsv:
 - `parses`: `raystep check` succeeds; if the INDEX says a texture file is not included, it must
   instead fail with one FILE:LINE:COL line naming that texture;
-- `extension: ...`: `raystep check` fails with one FILE:LINE:COL line saying 'unsupported extension';
+- `extension: ...`: `raystep check` fails with one FILE:LINE:COL line saying 'unsupported extension'
+  (for `objfile`, which raystep supports, the error names the missing OBJ file instead);
 - nothing ever exits by panic (status 101 or 'panicked' on stderr), and every scene that checks
   also renders (small, depth 2) without error."""
 import os, re, subprocess, sys, tempfile
@@ -10,6 +11,8 @@ import os, re, subprocess, sys, tempfile
 bin_, corpus = sys.argv[1], sys.argv[2]
 rows = [l.rstrip('\n').split('\t') for l in open(os.path.join(corpus, 'INDEX.tsv'))][1:]
 loc = re.compile(r'^.+:\d+:\d+: ')
+# Extension keywords of other courses that raystep implements itself.
+SUPPORTED = {'objfile'}
 failures, n = [], 0
 out_dir = tempfile.mkdtemp()
 
@@ -28,7 +31,15 @@ for row in rows:
     p = run(['check', path])
     err = p.stderr.strip()
     lines = err.splitlines()
-    if expected.startswith('extension'):
+    kws = expected.split(':', 1)[1].split() if expected.startswith('extension') else []
+    if kws and all(k in SUPPORTED for k in kws):
+        # An extension raystep implements (docs/extensions.md); the corpus does not ship the model
+        # files it names, so the scene must fail with one clear located line naming the file.
+        ok = p.returncode != 0 and len(lines) == 1 and 'cannot load OBJ file' in err and loc.match(err.removeprefix('error: '))
+        verdict = 'ok  ' if ok else 'FAIL'
+        if not ok:
+            failures.append(f'{name}: expected a missing-OBJ error, got status {p.returncode}: {err}')
+    elif expected.startswith('extension'):
         ok = p.returncode != 0 and len(lines) == 1 and 'unsupported extension' in err and loc.match(err.removeprefix('error: '))
         verdict = 'ok  ' if ok else 'FAIL'
         if not ok:

@@ -515,8 +515,8 @@ impl Builder<'_> {
     fn find_split(&self, idx: &[u32], nb: &Bounds, cb: &Bounds) -> Split {
         let n = idx.len();
         let extent = cb.max - cb.min;
-        if !(extent.max_element() > 0.0) {
-            // All centroids coincide: no plane separates them.
+        if extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            // All centroids coincide (or are not comparable): no plane separates them.
             return if n <= MAX_LEAF {
                 Split::Leaf
             } else {

@@ -283,19 +283,19 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     if a.stats {
         let c = &r.counts;
         let secs = r.elapsed.as_secs_f64();
-        println!("image        {}x{}, depth {}, epsilon {}, {} thread(s)", s.width, s.height, s.opts.max_depth, s.opts.epsilon.name(), threads);
+        outln!("image        {}x{}, depth {}, epsilon {}, {} thread(s)", s.width, s.height, s.opts.max_depth, s.opts.epsilon.name(), threads);
         let o = &s.opts;
         if a.samples != render::Sampling::Corner || o.threshold > 0.0 || o.fresnel != Fresnel::Off || o.beer {
-            println!("accuracy     samples {}, threshold {}, fresnel {}, beer {}", a.samples.name(), o.threshold, o.fresnel.name(), if o.beer { "on" } else { "off" });
+            outln!("accuracy     samples {}, threshold {}, fresnel {}, beer {}", a.samples.name(), o.threshold, o.fresnel.name(), if o.beer { "on" } else { "off" });
         }
-        println!("primary      {}", c.primary);
-        println!("shadow       {}", c.shadow);
-        println!("reflected    {}", c.reflected);
-        println!("refracted    {}", c.refracted);
-        println!("total rays   {}", c.total());
-        println!("non-finite   {}", c.non_finite);
-        println!("time         {:.3} s", secs);
-        println!("rays/s       {:.0}", c.total() as f64 / secs.max(1e-9));
+        outln!("primary      {}", c.primary);
+        outln!("shadow       {}", c.shadow);
+        outln!("reflected    {}", c.reflected);
+        outln!("refracted    {}", c.refracted);
+        outln!("total rays   {}", c.total());
+        outln!("non-finite   {}", c.non_finite);
+        outln!("time         {:.3} s", secs);
+        outln!("rays/s       {:.0}", c.total() as f64 / secs.max(1e-9));
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -304,13 +304,13 @@ fn cmd_check(scene: &str) -> Result<ExitCode> {
     let sc = load(scene)?;
     let s = summarize(&sc);
     let objs: Vec<String> = s.objects.iter().map(|(k, n)| format!("{n} {k}")).collect();
-    println!("scene       {}", sc.name);
-    println!("objects     {}{}", s.object_count, if objs.is_empty() { String::new() } else { format!(" ({})", objs.join(", ")) });
-    println!("triangles   {}", s.triangles);
-    println!("lights      {} ({} point, {} directional){}", s.point_lights + s.directional_lights, s.point_lights, s.directional_lights, if s.has_ambient { ", plus ambient" } else { "" });
-    println!("materials   {}", s.materials);
+    outln!("scene       {}", sc.name);
+    outln!("objects     {}{}", s.object_count, if objs.is_empty() { String::new() } else { format!(" ({})", objs.join(", ")) });
+    outln!("triangles   {}", s.triangles);
+    outln!("lights      {} ({} point, {} directional){}", s.point_lights + s.directional_lights, s.point_lights, s.directional_lights, if s.has_ambient { ", plus ambient" } else { "" });
+    outln!("materials   {}", s.materials);
     let e = s.effects.names();
-    println!("effects     {}", if e.is_empty() { "none (local shading only)".to_string() } else { e.join(", ") });
+    outln!("effects     {}", if e.is_empty() { "none (local shading only)".to_string() } else { e.join(", ") });
     Ok(ExitCode::SUCCESS)
 }
 
@@ -318,7 +318,7 @@ fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
     let ia = imageio::read_png(a)?;
     let ib = imageio::read_png(b)?;
     let (stats, img) = imageio::diff(&ia, &ib)?;
-    print!("{}", imageio::format_diff_report(&stats));
+    out!("{}", imageio::format_diff_report(&stats));
     if let Some(o) = out {
         write_png_atomic(o, &img)?;
     }
@@ -334,9 +334,9 @@ fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
     }
     let t = tree::record_pixel(&world, &s, x, y);
     match a.format {
-        TreeFormat::Text => print!("{}", tree::to_text(&world, &t)),
-        TreeFormat::Json => println!("{}", serde_json::to_string_pretty(&tree::to_json(&world, &t))?),
-        TreeFormat::Dot => print!("{}", tree::to_dot(&world, &t)),
+        TreeFormat::Text => out!("{}", tree::to_text(&world, &t)),
+        TreeFormat::Json => outln!("{}", serde_json::to_string_pretty(&tree::to_json(&world, &t))?),
+        TreeFormat::Dot => out!("{}", tree::to_dot(&world, &t)),
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -358,6 +358,7 @@ fn cmd_step(a: StepArgs) -> Result<ExitCode> {
         width: s.width,
         opts: s.opts,
         color: a.color,
+        lesson: None,
     })?;
     Ok(ExitCode::SUCCESS)
 }
@@ -366,9 +367,9 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
     use raystep::lesson;
     let Some(name) = name else {
         for (i, l) in lesson::all()?.iter().enumerate() {
-            println!("{}", lesson::list_line(i + 1, l));
+            outln!("{}", lesson::list_line(i + 1, l));
         }
-        println!("\nRun one with `raystep lesson NUMBER` (in the stepper) or `raystep lesson NUMBER --plain`.");
+        outln!("\nRun one with `raystep lesson NUMBER` (in the stepper) or `raystep lesson NUMBER --plain`.");
         return Ok(ExitCode::SUCCESS);
     };
     let l = lesson::find(name)?;
@@ -376,14 +377,14 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
     if check {
         let failures = lesson::check_claims(&l, &world);
         for f in &failures {
-            println!("FAIL {f}");
+            outln!("FAIL {f}");
         }
         let n: usize = l.steps.iter().map(|s| s.claims.len()).sum();
-        println!("{}: {} of {n} claims hold", l.file, n - failures.len());
+        outln!("{}: {} of {n} claims hold", l.file, n - failures.len());
         return Ok(if failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) });
     }
     if plain {
-        print!("{}", lesson::to_plain(&l, &world));
+        out!("{}", lesson::to_plain(&l, &world));
         return Ok(ExitCode::SUCCESS);
     }
     let first = &l.steps[0];
@@ -395,6 +396,7 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
         width: l.width,
         opts: l.options(first),
         color: crate::tui::ColorChoice::Auto,
+        lesson: Some(l),
     })?;
     Ok(ExitCode::SUCCESS)
 }

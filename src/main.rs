@@ -1,12 +1,36 @@
 //! The `raystep` command: parses the command line and hands over to `cli`. Errors become one line on
 //! stderr and exit status 2 here, in one place.
 
+/// `println!` for command output: a closed pipe (`raystep tree ... | head`) ends the program quietly
+/// with status 0 instead of panicking, as Unix tools do.
+macro_rules! outln {
+    ($($arg:tt)*) => { $crate::emit(&format!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `print!` counterpart of [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::emit(&format!($($arg)*)) };
+}
+
 mod bench;
 mod cli;
 mod cmd_cost;
 mod tui;
 
 use std::process::ExitCode;
+
+/// Writes command output to stdout; exits quietly if the reader has gone away.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write output: {e}");
+        std::process::exit(2);
+    }
+}
 
 fn main() -> ExitCode {
     match cli::run() {

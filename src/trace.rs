@@ -886,8 +886,8 @@ mod tests {
         let (rs, rp) = fresnel_rs_rp(1.0, 1.0, 1.5);
         assert!((rs - 0.04).abs() < 1e-15 && (rp - 0.04).abs() < 1e-15);
         // Brewster's angle tan(theta_B) = n_t / n_i: p-polarised light is not reflected at all.
-        for (n_i, n_t) in [(1.0, 1.5), (1.5, 1.0), (1.0, 2.4)] {
-            let theta_b: f64 = (n_t / n_i as f64).atan();
+        for (n_i, n_t) in [(1.0f64, 1.5f64), (1.5, 1.0), (1.0, 2.4)] {
+            let theta_b = (n_t / n_i).atan();
             let (rs, rp) = fresnel_rs_rp(theta_b.cos(), n_i, n_t);
             assert!(rp < 1e-30, "Rp = {rp} at Brewster for {n_i} -> {n_t}");
             // Rs there is sin^2(theta_i - theta_t) / sin^2(theta_i + theta_t), theta_t = 90 - theta_i.

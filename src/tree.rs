@@ -186,11 +186,13 @@ pub fn num(x: f64) -> String {
     if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { s.trim_start_matches('-').to_string() } else { s }
 }
 
-fn v3(v: DVec3) -> String {
+/// A vector as `(x y z)` with [`num`] components.
+pub fn v3(v: DVec3) -> String {
     format!("({} {} {})", num(v.x), num(v.y), num(v.z))
 }
 
-fn object_label(world: &World, i: u32) -> String {
+/// An object as `kind#index`, e.g. `sphere#2`.
+pub fn object_label(world: &World, i: u32) -> String {
     let kind = world.scene.objects.get(i as usize).map_or("?", |o| o.shape.kind_name());
     format!("{kind}#{i}")
 }

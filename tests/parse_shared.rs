@@ -86,6 +86,20 @@ fn corpus_verdicts_match_the_index() {
         checked += 1;
         if let Some(kws) = expected.strip_prefix("extension:") {
             let kws: Vec<&str> = kws.split_whitespace().collect();
+            // raystep supports `objfile` (docs/extensions.md): the corpus does not ship the OBJ
+            // files, so such a scene must fail on the missing model, at the keyword.
+            if kws == ["objfile"] {
+                match result {
+                    Ok(_) => {
+                        failures.push(format!("{file}: parsed although its OBJ file is missing"))
+                    }
+                    Err(e) if e.to_string().contains("cannot load OBJ file") => {}
+                    Err(e) => {
+                        failures.push(format!("{file}: wrong error for a missing OBJ file: {e}"))
+                    }
+                }
+                continue;
+            }
             match result {
                 Ok(_) => failures.push(format!("{file}: parsed, but uses extensions {kws:?}")),
                 Err(e) => {

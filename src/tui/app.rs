@@ -10,6 +10,7 @@ use ratatui::crossterm::event::{
     Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
 };
 use ratatui::layout::{Position, Rect};
+use raystep::lesson::{Lesson, Step};
 use raystep::render::RenderSettings;
 use raystep::trace::{EpsilonPolicy, TraceOptions};
 use raystep::tree::{self, PixelTree};
@@ -33,11 +34,29 @@ pub enum Mode {
     Help,
 }
 
-/// Which pane the small layout shows next to the tree (the large one shows both).
+/// Which pane the small layout shows next to the tree (the large one shows all).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
     Detail,
     Diagram,
+    /// The lesson text (lesson mode only).
+    Lesson,
+}
+
+/// A lesson being followed: which step, whether its answer is shown, how far its text scrolled.
+#[derive(Debug, Clone)]
+pub struct LessonState {
+    pub lesson: Lesson,
+    /// Index into `lesson.steps`.
+    pub step: usize,
+    pub revealed: bool,
+    pub scroll: u16,
+}
+
+impl LessonState {
+    pub fn current(&self) -> &Step {
+        &self.lesson.steps[self.step]
+    }
 }
 
 /// Everything that can happen to the stepper.
@@ -119,6 +138,8 @@ pub struct App {
     pub side: Side,
     pub cursor: (u32, u32),
     pub traced: Option<Traced>,
+    /// Lesson mode: the lesson and its step.
+    pub lesson: Option<LessonState>,
     /// The terminal size.
     pub screen: (u16, u16),
     pub preview: PreviewState,
@@ -155,6 +176,7 @@ impl App {
             side: Side::Detail,
             cursor,
             traced: None,
+            lesson: None,
             screen: (0, 0),
             preview: PreviewState::default(),
             detail_scroll: 0,
@@ -167,6 +189,87 @@ impl App {
             app.trace_cursor();
         }
         app
+    }
+
+    /// Lesson mode on `lesson`: the lesson pane is shown and its first step entered.
+    pub fn start_lesson(&mut self, lesson: Lesson) {
+        self.lesson = Some(LessonState {
+            lesson,
+            step: 0,
+            revealed: false,
+            scroll: 0,
+        });
+        self.side = Side::Lesson;
+        self.enter_lesson_step(0);
+    }
+
+    /// Enters lesson step `k`: its pixel and settings (re-rendering the preview and re-tracing as
+    /// the toggles do), and the node it highlights selected when the tree has that node.
+    fn enter_lesson_step(&mut self, k: usize) {
+        let Some(ls) = &mut self.lesson else { return };
+        ls.step = k.min(ls.lesson.steps.len() - 1);
+        ls.revealed = false;
+        ls.scroll = 0;
+        let step = ls.current();
+        let opts = ls.lesson.options(step);
+        let (x, y) = ls.lesson.pixel(step);
+        let highlight = step.highlight.clone();
+        let pixel = (x.min(self.width - 1), y.min(self.height - 1));
+        let same_pixel = self
+            .traced
+            .as_ref()
+            .is_some_and(|t| (t.tree.x, t.tree.y) == pixel);
+        let opts_changed = opts != self.opts;
+        self.opts = opts;
+        self.cursor = pixel;
+        if same_pixel {
+            if opts_changed {
+                self.options_changed();
+            }
+        } else {
+            if opts_changed {
+                self.request_render();
+            }
+            self.trace_cursor();
+        }
+        if let (Some(h), Some(t)) = (highlight, &self.traced) {
+            if let Some(i) = t.tree.nodes.iter().position(|n| n.id == h) {
+                self.set_step(i);
+            }
+        }
+    }
+
+    fn lesson_by(&mut self, delta: i64) {
+        let Some(ls) = &self.lesson else { return };
+        let k = ls.step as i64 + delta;
+        if k < 0 {
+            self.message = Some(strings::LESSON_FIRST.into());
+        } else if k as usize >= ls.lesson.steps.len() {
+            self.message = Some(strings::LESSON_LAST.into());
+        } else {
+            self.enter_lesson_step(k as usize);
+        }
+    }
+
+    /// How many lines the lesson pane has and how many it shows, when it is on screen.
+    fn lesson_extent(&self) -> Option<(usize, usize)> {
+        let r = ui::panes(self.area(), self)?.lesson?;
+        let inner = ui::inner(r);
+        Some((
+            ui::lesson_lines(self, inner.width as usize).len(),
+            inner.height as usize,
+        ))
+    }
+
+    fn scroll_lesson(&mut self, down: bool) {
+        let max = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h)) as u16;
+        if let Some(ls) = &mut self.lesson {
+            ls.scroll = if down {
+                (ls.scroll + 5).min(max)
+            } else {
+                ls.scroll.saturating_sub(5)
+            };
+        }
     }
 
     /// The settings of the image the cursor refers to.
@@ -268,6 +371,16 @@ impl App {
             let s = (t.step as i64 + delta).max(0) as usize;
             self.set_step(s);
         }
+    }
+
+    /// Whether PgDn/PgUp scroll the lesson pane: it is on screen, and either the detail pane is
+    /// not or the lesson text does not fit.
+    fn scrolls_lesson(&self) -> bool {
+        let Some(p) = ui::panes(self.area(), self) else {
+            return false;
+        };
+        p.lesson.is_some()
+            && (p.detail.is_none() || self.lesson_extent().is_some_and(|(n, h)| n > h))
     }
 
     fn detail_len(&self) -> usize {
@@ -380,10 +493,34 @@ impl App {
                 self.options_changed();
             }
             Action::SwitchPane => {
+                let lesson = self.lesson.is_some();
                 self.side = match self.side {
+                    Side::Lesson => Side::Detail,
                     Side::Detail => Side::Diagram,
+                    Side::Diagram if lesson => Side::Lesson,
                     Side::Diagram => Side::Detail,
                 }
+            }
+            Action::LessonNext => self.lesson_by(1),
+            Action::LessonPrev => self.lesson_by(-1),
+            Action::RevealAnswer => {
+                if let Some(ls) = &mut self.lesson {
+                    if ls.current().question.is_some() {
+                        ls.revealed = !ls.revealed;
+                        if ls.revealed {
+                            // The answer is the pane's last line: scroll it into view.
+                            let end = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h));
+                            if let Some(ls) = &mut self.lesson {
+                                ls.scroll = ls.scroll.max(end as u16);
+                            }
+                        }
+                    } else {
+                        self.message = Some(strings::NO_QUESTION.into());
+                    }
+                }
+            }
+            Action::ScrollDown | Action::ScrollUp if self.scrolls_lesson() => {
+                self.scroll_lesson(action == Action::ScrollDown)
             }
             Action::ScrollDown => {
                 let max = self.detail_len().saturating_sub(1) as u16;
@@ -450,6 +587,9 @@ impl App {
                 if p.tree.contains(at) {
                     self.step_by(if down { 1 } else { -1 });
                     true
+                } else if p.lesson.is_some_and(|r| r.contains(at)) {
+                    self.scroll_lesson(down);
+                    true
                 } else if p.detail.is_some_and(|d| d.contains(at)) {
                     self.act(if down {
                         Action::ScrollDown
@@ -471,7 +611,7 @@ impl App {
 pub fn update(app: &mut App, msg: Msg) -> bool {
     match msg {
         Msg::Key(k) => {
-            let Some(action) = keys::action_for(&k) else {
+            let Some(action) = keys::action_in(&k, app.lesson.is_some()) else {
                 return false;
             };
             app.message = None;

@@ -10,18 +10,7 @@ use raystep::world::World;
 
 use super::theme::Theme;
 
-pub fn v3(v: DVec3) -> String {
-    format!("({} {} {})", num(v.x), num(v.y), num(v.z))
-}
-
-pub fn object_label(world: &World, i: u32) -> String {
-    let kind = world
-        .scene
-        .objects
-        .get(i as usize)
-        .map_or("?", |o| o.shape.kind_name());
-    format!("{kind}#{i}")
-}
+pub use raystep::tree::{object_label, v3};
 
 /// How deep node `i` sits in the tree (the primary ray is 0; a shadow ray is one below its hit).
 pub fn tree_depth(nodes: &[Node], i: usize) -> usize {

@@ -31,6 +31,10 @@ pub enum Action {
     ScrollUp,
     Export,
     ToggleMouse,
+    /// Lesson mode: the next / previous lesson step, and show or hide the step's answer.
+    LessonNext,
+    LessonPrev,
+    RevealAnswer,
     Help,
     /// Esc: closes an overlay, or quits.
     Back,
@@ -97,6 +101,8 @@ pub struct Binding {
     pub action: Action,
     /// What the help overlay says.
     pub help: &'static str,
+    /// Bound only in lesson mode (and listed only there).
+    pub lesson: bool,
 }
 
 use Key::{Char, Code, Ctrl, Shift};
@@ -107,148 +113,198 @@ pub const BINDINGS: &[Binding] = &[
         keys: &[Code(KeyCode::Left), Char('h')],
         action: Action::Left,
         help: "cursor left 1 pixel",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Right), Char('l')],
         action: Action::Right,
         help: "cursor right 1 pixel",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Up), Char('k')],
         action: Action::Up,
         help: "cursor up 1 pixel",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Down), Char('j')],
         action: Action::Down,
         help: "cursor down 1 pixel",
+        lesson: false,
     },
     Binding {
         keys: &[Shift(KeyCode::Left), Char('H')],
         action: Action::Left10,
         help: "left 10 pixels",
+        lesson: false,
     },
     Binding {
         keys: &[Shift(KeyCode::Right), Char('L')],
         action: Action::Right10,
         help: "right 10 pixels",
+        lesson: false,
     },
     Binding {
         keys: &[Shift(KeyCode::Up), Char('K')],
         action: Action::Up10,
         help: "up 10 pixels",
+        lesson: false,
     },
     Binding {
         keys: &[Shift(KeyCode::Down), Char('J')],
         action: Action::Down10,
         help: "down 10 pixels",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Enter), Char('t')],
         action: Action::Trace,
         help: "trace the pixel",
+        lesson: false,
     },
     Binding {
         keys: &[Char('n'), Char(' ')],
         action: Action::Next,
         help: "next step",
+        lesson: false,
     },
     Binding {
         keys: &[Char('p'), Code(KeyCode::Backspace)],
         action: Action::Prev,
         help: "previous step",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Home), Char('g')],
         action: Action::First,
         help: "first step",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::End), Char('G')],
         action: Action::Last,
         help: "last step",
+        lesson: false,
     },
     Binding {
         keys: &[Char('+'), Char('=')],
         action: Action::DepthUp,
         help: "max depth + 1",
+        lesson: false,
     },
     Binding {
         keys: &[Char('-'), Char('_')],
         action: Action::DepthDown,
         help: "max depth - 1",
+        lesson: false,
     },
     Binding {
         keys: &[Char('s')],
         action: Action::ToggleShadows,
         help: "shadows on/off",
+        lesson: false,
     },
     Binding {
         keys: &[Char('r')],
         action: Action::ToggleReflections,
         help: "reflection on/off",
+        lesson: false,
     },
     Binding {
         keys: &[Char('f')],
         action: Action::ToggleRefractions,
         help: "refraction on/off",
+        lesson: false,
     },
     Binding {
         keys: &[Char('a')],
         action: Action::ToggleTransparentShadows,
         help: "transparent shadows",
+        lesson: false,
     },
     Binding {
         keys: &[Char('E')],
         action: Action::CycleEpsilon,
         help: "epsilon course/zero/auto",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Tab), Char('d')],
         action: Action::SwitchPane,
         help: "detail / diagram pane",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::PageDown), Char(']')],
         action: Action::ScrollDown,
         help: "scroll detail down",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::PageUp), Char('[')],
         action: Action::ScrollUp,
         help: "scroll detail up",
+        lesson: false,
     },
     Binding {
         keys: &[Char('e')],
         action: Action::Export,
         help: "export tree .txt + .png",
+        lesson: false,
     },
     Binding {
         keys: &[Char('m')],
         action: Action::ToggleMouse,
         help: "mouse capture on/off",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('N'), Char('>')],
+        action: Action::LessonNext,
+        help: "next lesson step",
+        lesson: true,
+    },
+    Binding {
+        keys: &[Char('P'), Char('<')],
+        action: Action::LessonPrev,
+        help: "previous lesson step",
+        lesson: true,
+    },
+    Binding {
+        keys: &[Char('A')],
+        action: Action::RevealAnswer,
+        help: "show/hide the answer",
+        lesson: true,
     },
     Binding {
         keys: &[Char('?')],
         action: Action::Help,
         help: "this help",
+        lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Esc)],
         action: Action::Back,
         help: "close overlay / quit",
+        lesson: false,
     },
     Binding {
         keys: &[Char('q'), Ctrl('c')],
         action: Action::Quit,
         help: "quit",
+        lesson: false,
     },
 ];
 
-/// The action of a key press, if any.
-pub fn action_for(ev: &KeyEvent) -> Option<Action> {
-    BINDINGS
-        .iter()
+/// The bindings in effect: the lesson keys only in lesson mode.
+pub fn bindings(lesson: bool) -> impl Iterator<Item = &'static Binding> {
+    BINDINGS.iter().filter(move |b| lesson || !b.lesson)
+}
+
+/// The action of a key press, if any (the lesson keys only in lesson mode).
+pub fn action_in(ev: &KeyEvent, lesson: bool) -> Option<Action> {
+    bindings(lesson)
         .find(|b| b.keys.iter().any(|k| k.matches(ev)))
         .map(|b| b.action)
 }
@@ -263,9 +319,12 @@ pub fn keys_label(b: &Binding) -> String {
 }
 
 /// The hint bar's entries, most important first: the actions and the word shown after their keys.
+/// Entries of lesson actions appear only in lesson mode.
 const HINTS: &[(&[Action], &str)] = &[
     (&[Action::Help], "help"),
     (&[Action::Quit], "quit"),
+    (&[Action::LessonNext, Action::LessonPrev], "lesson"),
+    (&[Action::RevealAnswer], "answer"),
     (&[Action::Trace], "trace"),
     (&[Action::Next, Action::Prev], "step"),
     (
@@ -288,15 +347,19 @@ const HINTS: &[(&[Action], &str)] = &[
 ];
 
 /// The hint bar for a width: `? help  q quit  Enter trace  n/p step ...`, as many entries as
-/// fit. Keys come from the key map (the first key of each action).
-pub fn hint_line(width: usize) -> String {
+/// fit; in lesson mode `N/P lesson  A answer` come third. Keys come from the key map (the first
+/// key of each action).
+pub fn hint_line(width: usize, lesson: bool) -> String {
     let mut out = String::new();
     for (actions, word) in HINTS {
         let labels: Vec<String> = actions
             .iter()
-            .filter_map(|a| BINDINGS.iter().find(|b| b.action == *a))
+            .filter_map(|a| bindings(lesson).find(|b| b.action == *a))
             .filter_map(|b| b.keys.first().map(|k| k.label()))
             .collect();
+        if labels.is_empty() {
+            continue;
+        }
         let sep = if labels.len() > 2 { "" } else { "/" };
         let entry = format!("{} {word}", labels.join(sep));
         let len = out.chars().count() + if out.is_empty() { 0 } else { 2 } + entry.chars().count();

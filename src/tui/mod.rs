@@ -1,7 +1,8 @@
 //! The terminal stepper: preview a scene, pick a pixel, step through its ray tree.
 //!
 //! Pieces, each in its own module:
-//! - [`app`]: the `App` state, `Mode`, and `update(&mut App, Msg)`, the one state machine;
+//! - [`app`]: the `App` state, `Mode`, and `update(&mut App, Msg)`, the one state machine (lesson
+//!   mode included: the lesson's steps set the pixel, the options and the selected node);
 //! - [`ui`]: the layout and `impl Widget for &App` (drawing only);
 //! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
 //! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
@@ -64,19 +65,25 @@ pub struct StepConfig {
     pub width: u32,
     pub opts: raystep::trace::TraceOptions,
     pub color: ColorChoice,
+    /// Lesson mode: the lesson pane, its steps entered with N/P (`raystep lesson`).
+    pub lesson: Option<raystep::lesson::Lesson>,
 }
 
 /// Builds the app of a configuration (the colour mode decided from the environment).
 pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App {
     let mode = ColorMode::detect(config.color, env);
-    App::new(
+    let mut app = App::new(
         Arc::new(config.world),
         config.scene_label,
         config.width,
         config.opts,
         Theme::new(mode),
         config.pixel,
-    )
+    );
+    if let Some(lesson) = config.lesson {
+        app.start_lesson(lesson);
+    }
+    app
 }
 
 /// Opens the stepper on the terminal and runs it until the user quits. The terminal is restored
@@ -169,7 +176,9 @@ pub fn event_loop<B: Backend>(
             match worker.done.try_recv() {
                 Ok(msg) => dirty |= update(app, msg),
                 Err(TryRecvError::Empty) => break,
-                Err(TryRecvError::Disconnected) => bail!("internal error: the render thread stopped"),
+                Err(TryRecvError::Disconnected) => {
+                    bail!("internal error: the render thread stopped")
+                }
             }
         }
         if app.preview.rendering {

@@ -45,3 +45,28 @@ pub fn exported(paths: &[String]) -> String {
 pub fn export_failed(e: &str) -> String {
     format!("export failed: {e}")
 }
+
+pub const LESSON: &str = "Lesson";
+pub const LESSON_FIRST: &str = "this is the lesson's first step";
+pub const LESSON_LAST: &str = "this is the lesson's last step";
+pub const NO_QUESTION: &str = "this step asks no question";
+pub const QUESTION: &str = "Q: ";
+pub const ANSWER: &str = "A: ";
+
+pub fn lesson_title(step: usize, steps: usize) -> String {
+    format!("{LESSON} · step {step}/{steps}")
+}
+
+/// What a step points at: a node of the tree (selected) or a term of the shading equation.
+pub fn look_at(highlight: &str, is_node: bool) -> String {
+    if is_node {
+        format!("Look at: node {highlight} (selected)")
+    } else {
+        format!("Look at: {highlight}")
+    }
+}
+
+/// The placeholder for a hidden answer, with the key that reveals it.
+pub fn answer_hidden(key: &str) -> String {
+    format!("(press {key} for the answer)")
+}

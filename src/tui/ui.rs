@@ -5,6 +5,10 @@
 //! Two layouts: at 110x32 and above, preview and diagram on the left, tree and node detail on the
 //! right; below that (80x24 is the target), preview and a step summary on the left, the tree and
 //! one of detail/diagram (Tab switches) on the right. Under 60x16, a 'too small' message.
+//!
+//! In lesson mode the lesson pane (title, step, text, question, answer) joins them: in the large
+//! layout between the tree and the detail pane; in the small one as a third choice for Tab, shown
+//! first.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Margin, Rect};
@@ -17,7 +21,7 @@ use raystep::trace::{EpsilonPolicy, RayKind};
 use super::app::{App, Mode, Side};
 use super::detail::{self, tree_depth};
 use super::diagram::{self, DiagramView};
-use super::keys::{self, BINDINGS};
+use super::keys::{self, Action, BINDINGS};
 use super::preview::{self, Mark, PreviewView};
 use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
 
@@ -31,6 +35,8 @@ pub struct Panes {
     pub diagram: Option<Rect>,
     /// The step summary under the preview (small layout).
     pub summary: Option<Rect>,
+    /// The lesson text (lesson mode).
+    pub lesson: Option<Rect>,
     pub status: Rect,
     pub hint: Rect,
 }
@@ -78,6 +84,7 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
     let tree_share = if compact { 40 } else { 35 };
     let [tree, side] =
         Layout::vertical([Constraint::Percentage(tree_share), Constraint::Fill(1)]).areas(right);
+    let lesson = app.lesson.is_some();
     let mut p = Panes {
         compact,
         preview,
@@ -85,6 +92,7 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         detail: None,
         diagram: None,
         summary: None,
+        lesson: None,
         status,
         hint,
     };
@@ -93,7 +101,20 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         match app.side {
             Side::Detail => p.detail = Some(side),
             Side::Diagram => p.diagram = Some(side),
+            Side::Lesson if lesson => p.lesson = Some(side),
+            Side::Lesson => p.detail = Some(side),
         }
+    } else if lesson {
+        p.diagram = below;
+        let [tree, lesson, detail] = Layout::vertical([
+            Constraint::Percentage(30),
+            Constraint::Percentage(38),
+            Constraint::Fill(1),
+        ])
+        .areas(right);
+        p.tree = tree;
+        p.lesson = Some(lesson);
+        p.detail = Some(detail);
     } else {
         p.diagram = below;
         p.detail = Some(side);
@@ -165,8 +186,12 @@ impl Widget for &App {
         if let Some(r) = p.summary {
             draw_summary(self, r, buf);
         }
+        if let Some(r) = p.lesson {
+            draw_lesson(self, r, buf);
+        }
         draw_status(self, p.status, buf);
-        Line::styled(keys::hint_line(p.hint.width as usize), self.theme.hint()).render(p.hint, buf);
+        let hint = keys::hint_line(p.hint.width as usize, self.lesson.is_some());
+        Line::styled(hint, self.theme.hint()).render(p.hint, buf);
         if self.mode == Mode::Help {
             draw_help(self, area, buf);
         }
@@ -448,6 +473,14 @@ pub fn status_text(app: &App, width: usize) -> String {
         if !app.mouse_capture {
             segments.push("mouse capture off".into());
         }
+        if let Some(img) = &app.preview.image {
+            let c = &img.counts;
+            segments.push(format!(
+                "{} rays {} ms",
+                human(c.total()),
+                img.elapsed.as_millis()
+            ));
+        }
         segments.push(format!("{} colour", app.theme.mode.name()));
         segments
     };
@@ -462,7 +495,12 @@ pub fn status_text(app: &App, width: usize) -> String {
         out
     };
     let full = build(&long);
-    let needed = head.chars().count() + full.iter().map(|s| s.chars().count() + 3).sum::<usize>();
+    // The colour mode (last) may go; the rest decides whether the long form fits.
+    let needed = head.chars().count()
+        + full[..full.len() - 1]
+            .iter()
+            .map(|s| s.chars().count() + 3)
+            .sum::<usize>();
     if needed <= width {
         join(full)
     } else {
@@ -478,8 +516,7 @@ fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
 
 /// The help overlay, generated from the key map.
 fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
-    let entries: Vec<(String, &str)> = BINDINGS
-        .iter()
+    let entries: Vec<(String, &str)> = keys::bindings(app.lesson.is_some())
         .map(|b| (keys::keys_label(b), b.help))
         .collect();
     let key_w = entries
@@ -523,5 +560,120 @@ fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
     lines.push(Line::styled(strings::HELP_FOOTER, Style::new()).centered());
     Paragraph::new(lines)
         .block(block(app, format!(" {} ", strings::HELP)))
+        .render(r, buf);
+}
+
+/// Greedy word wrap to `width` columns (a word longer than the line is cut).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut out = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        let mut word = word.to_string();
+        loop {
+            let (lw, ww) = (line.chars().count(), word.chars().count());
+            if lw > 0 && lw + 1 + ww <= width {
+                line.push(' ');
+                line.push_str(&word);
+                break;
+            }
+            if lw > 0 {
+                out.push(std::mem::take(&mut line));
+            }
+            if ww <= width {
+                line = word;
+                break;
+            }
+            let cut: String = word.chars().take(width).collect();
+            word = word.chars().skip(width).collect();
+            out.push(cut);
+        }
+    }
+    if !line.is_empty() || out.is_empty() {
+        out.push(line);
+    }
+    out
+}
+
+/// Text as paragraphs (blank lines separate them; single line breaks are reflowed), wrapped.
+fn paragraphs(text: &str, width: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, para) in text.trim().split("\n\n").enumerate() {
+        if i > 0 {
+            out.push(String::new());
+        }
+        out.extend(wrap(para, width));
+    }
+    out
+}
+
+/// The lesson pane's lines, wrapped to `width`: the lesson title, the step text, what to look
+/// at, the question and (once revealed) the answer.
+pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
+    let Some(ls) = &app.lesson else {
+        return Vec::new();
+    };
+    let step = ls.current();
+    let mut lines: Vec<Line<'static>> = wrap(&ls.lesson.title, width)
+        .into_iter()
+        .map(|l| Line::styled(l, app.theme.title()))
+        .collect();
+    lines.push(Line::raw(""));
+    lines.extend(paragraphs(&step.text, width).into_iter().map(Line::raw));
+    if let Some(h) = &step.highlight {
+        let is_node = app
+            .traced
+            .as_ref()
+            .is_some_and(|t| t.tree.node(h).is_some());
+        lines.push(Line::raw(""));
+        lines.extend(
+            wrap(&strings::look_at(h, is_node), width)
+                .into_iter()
+                .map(|l| Line::styled(l, app.theme.label())),
+        );
+    }
+    if let Some(q) = &step.question {
+        lines.push(Line::raw(""));
+        let q = format!("{}{}", strings::QUESTION, q.trim());
+        lines.extend(
+            wrap(&q, width)
+                .into_iter()
+                .map(|l| Line::styled(l, app.theme.label())),
+        );
+        let a = match (&step.answer, ls.revealed) {
+            (Some(a), true) => format!("{}{}", strings::ANSWER, a.trim()),
+            (None, true) => format!("{}-", strings::ANSWER),
+            (_, false) => {
+                let key = BINDINGS
+                    .iter()
+                    .find(|b| b.action == Action::RevealAnswer)
+                    .and_then(|b| b.keys.first())
+                    .map_or_else(String::new, |k| k.label());
+                strings::answer_hidden(&key)
+            }
+        };
+        lines.extend(wrap(&a, width).into_iter().map(Line::raw));
+    }
+    lines
+}
+
+fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) {
+    let Some(ls) = &app.lesson else { return };
+    let title = format!(
+        " {} ",
+        strings::lesson_title(ls.step + 1, ls.lesson.steps.len())
+    );
+    let inner_r = inner(r);
+    let lines = lesson_lines(app, inner_r.width as usize);
+    let total = lines.len();
+    let mut b = block(app, title);
+    if total > inner_r.height as usize {
+        b = b.title_bottom(
+            Line::from(format!(" {}/{} PgDn/PgUp ", ls.scroll as usize + 1, total)).right_aligned(),
+        );
+    }
+    Paragraph::new(lines)
+        .block(b)
+        .scroll((ls.scroll, 0))
         .render(r, buf);
 }

@@ -1,0 +1,611 @@
+//! `raystep bench`: the performance figures of issue 6, measured side by side with POV-Ray 3.7 in
+//! one run (docs/PERFORMANCE.md explains every row).
+//!
+//! 1. **Whitted spheres** (`scenes/bench/spheres5.ray` and its twin `spheres5.pov`, embedded here):
+//!    wall-clock of whole processes, raystep against POV-Ray, on 1 thread and on all threads.
+//! 2. **A 1M-triangle terrain** generated here (a deterministic heightfield written as a `.ray`
+//!    trimesh, as an `.obj` loaded by `objfile`, and as a POV-Ray `mesh2`): parse speed, BVH build
+//!    time, bytes per triangle, M rays per second per core on 1 and on all threads.
+//! 3. **Course scenes**: every `.ray` of the reference directory at 300 pixels wide, depth 3,
+//!    in-process (load + build + render) and as processes.
+//! 4. **Nothing for effects a scene does not call for**: the terrain (no kr, no kt) casts the same
+//!    rays at depth 0 and depth 10.
+//!
+//! Timings are the best of `--runs`; machines are noisy, so compare ratios taken in one run.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+
+use raystep::render::{self, Render, RenderSettings};
+use raystep::scene::{Scene, Shape};
+use raystep::trace::TraceOptions;
+use raystep::world::World;
+
+const SPHERES_RAY: &str = include_str!("../scenes/bench/spheres5.ray");
+const SPHERES_POV: &str = include_str!("../scenes/bench/spheres5.pov");
+const CHECKER_PNG: &[u8] = include_bytes!("../scenes/bench/checker.png");
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Image width of the sphere and terrain renders (the height follows from the 16:9 cameras).
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    /// Terrain vertices per side: 2 (n - 1)^2 triangles (708: 999,698).
+    #[arg(long, default_value_t = 708)]
+    grid: u32,
+    /// Repetitions of each timing; the best is reported.
+    #[arg(long, default_value_t = 3)]
+    runs: u32,
+    /// Skip POV-Ray (otherwise it is run, and installed with apt-get when missing and root).
+    #[arg(long)]
+    no_povray: bool,
+    /// Directory of the course's reference scenes (default: ../shared/reference if it exists).
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Write the generated scenes and images here (default: a temporary directory, removed after).
+    #[arg(long)]
+    keep: Option<PathBuf>,
+}
+
+/// One row of the report.
+struct Row {
+    what: String,
+    value: String,
+    target: String,
+}
+
+#[derive(Default)]
+struct Report {
+    rows: Vec<Row>,
+}
+
+impl Report {
+    fn add(
+        &mut self,
+        what: impl Into<String>,
+        value: impl Into<String>,
+        target: impl Into<String>,
+    ) {
+        let r = Row {
+            what: what.into(),
+            value: value.into(),
+            target: target.into(),
+        };
+        eprintln!("  {:<58} {:>22}   {}", r.what, r.value, r.target);
+        self.rows.push(r);
+    }
+
+    fn markdown(&self) -> String {
+        let mut s = String::from("| measurement | raystep | target |\n|---|---|---|\n");
+        for r in &self.rows {
+            let _ = writeln!(s, "| {} | {} | {} |", r.what, r.value, r.target);
+        }
+        s
+    }
+}
+
+fn best_of<T>(runs: u32, mut f: impl FnMut() -> Result<T>) -> Result<(f64, T)> {
+    let mut best: Option<(f64, T)> = None;
+    for _ in 0..runs.max(1) {
+        let start = Instant::now();
+        let v = f()?;
+        let secs = start.elapsed().as_secs_f64();
+        if best.as_ref().is_none_or(|(b, _)| secs < *b) {
+            best = Some((secs, v));
+        }
+    }
+    Ok(best.expect("at least one run"))
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")
+}
+
+fn render_in(pool: &rayon::ThreadPool, world: &World, width: u32, depth: u32) -> Render {
+    let opts = TraceOptions {
+        max_depth: depth,
+        ..TraceOptions::default()
+    };
+    let s = RenderSettings::for_width(world, width, opts);
+    pool.install(|| render::render(world, &s, None))
+}
+
+/// Runs a command to completion, silently; an error if it fails.
+fn run_quiet(cmd: &mut Command) -> Result<()> {
+    let out = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .with_context(|| format!("cannot run {cmd:?}"))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let tail: Vec<&str> = err.lines().rev().take(3).collect();
+        bail!(
+            "{cmd:?} failed: {}",
+            tail.into_iter().rev().collect::<Vec<_>>().join(" / ")
+        );
+    }
+    Ok(())
+}
+
+/// POV-Ray's executable, installing the Debian package when it is missing and we are root.
+fn find_povray() -> Option<PathBuf> {
+    let which = |name: &str| -> Option<PathBuf> {
+        std::env::var_os("PATH")?
+            .to_str()?
+            .split(':')
+            .map(|d| Path::new(d).join(name))
+            .find(|p| p.is_file())
+    };
+    if let Some(p) = which("povray") {
+        return Some(p);
+    }
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .ok()
+        .is_some_and(|o| o.stdout.starts_with(b"0"));
+    if root && which("apt-get").is_some() {
+        eprintln!(
+            "povray not found: installing the Debian package (apt-get install -y povray) ..."
+        );
+        let env = [("DEBIAN_FRONTEND", "noninteractive")];
+        let ok = run_quiet(
+            Command::new("apt-get")
+                .args(["install", "-y", "-qq", "povray"])
+                .envs(env),
+        )
+        .is_ok()
+            || (run_quiet(Command::new("apt-get").args(["update", "-qq"]).envs(env)).is_ok()
+                && run_quiet(
+                    Command::new("apt-get")
+                        .args(["install", "-y", "-qq", "povray"])
+                        .envs(env),
+                )
+                .is_ok());
+        if ok {
+            return which("povray");
+        }
+    }
+    None
+}
+
+fn povray_cmd(pov: &Path, file: &Path, out: &Path, w: u32, h: u32, threads: usize) -> Command {
+    let mut c = Command::new(pov);
+    c.arg(format!("+I{}", file.display()))
+        .arg(format!("+O{}", out.display()))
+        .args([
+            format!("+W{w}"),
+            format!("+H{h}"),
+            "-D".into(),
+            "-A".into(),
+            format!("+WT{threads}"),
+        ])
+        .args(["+MV3.7", "-GA", "+FN"]);
+    c
+}
+
+// ----- the terrain ----------------------------------------------------------------------------
+
+/// Height of the deterministic terrain at (x, z): a few octaves of sines.
+fn height(x: f64, z: f64) -> f64 {
+    3.0 * (0.11 * x + 0.3).sin() * (0.07 * z).cos()
+        + 1.5 * (0.23 * x + 0.31 * z).sin()
+        + 0.6 * (0.71 * x - 0.53 * z).sin()
+        + 0.25 * (1.9 * x + 1.3 * z).sin() * (2.3 * z - 0.7 * x).cos()
+        + 0.08 * (5.3 * x).sin() * (4.7 * z).sin()
+}
+
+/// The terrain's vertices (an n x n grid over [-50, 50]^2, y up) and triangles.
+fn terrain(n: u32) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let n = n.max(2);
+    let mut pts = Vec::with_capacity((n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let x = -50.0 + 100.0 * i as f64 / (n - 1) as f64;
+            let z = -50.0 + 100.0 * j as f64 / (n - 1) as f64;
+            // Four decimals, as written to the files, so that every format describes the same mesh.
+            let r = |v: f64| (v * 1e4).round() / 1e4;
+            pts.push([r(x), r(height(x, z)), r(z)]);
+        }
+    }
+    let mut tris = Vec::with_capacity(2 * ((n - 1) * (n - 1)) as usize);
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i;
+            let (b, c, d) = (a + 1, a + n, a + n + 1);
+            tris.push([a, c, b]);
+            tris.push([b, c, d]);
+        }
+    }
+    (pts, tris)
+}
+
+const TERRAIN_HEAD: &str = "SBT-raytracer 1.0\n\n// Generated by `raystep bench`: a 1M-triangle heightfield, two shadow-casting lights.\n\
+camera { position = (0, 28, 62); look_at = (0, 0, 4); fov = 45; aspectratio = 1.7777777777777777; }\n\
+point_light { position = (-40, 60, 40); color = (0.8, 0.8, 0.75); constant_attenuation_coeff = 1; linear_attenuation_coeff = 0; quadratic_attenuation_coeff = 0; }\n\
+point_light { position = (50, 30, -20); color = (0.4, 0.4, 0.5); constant_attenuation_coeff = 1; linear_attenuation_coeff = 0; quadratic_attenuation_coeff = 0; }\n\
+ambient_light { color = (0.15, 0.15, 0.15); }\n";
+
+const TERRAIN_MATERIAL: &str = "material = { diffuse = (0.45, 0.55, 0.3); ambient = (0.45, 0.55, 0.3); specular = (0.1, 0.1, 0.1); shininess = 20; reflective = (0, 0, 0); }";
+
+fn terrain_ray(pts: &[[f64; 3]], tris: &[[u32; 3]]) -> String {
+    let mut s = String::with_capacity(pts.len() * 28 + tris.len() * 24 + 1024);
+    s.push_str(TERRAIN_HEAD);
+    s.push_str("trimesh {\n");
+    let _ = writeln!(s, "\t{TERRAIN_MATERIAL}");
+    s.push_str("\tpoints = (");
+    for (k, p) in pts.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{}({:.4},{:.4},{:.4})",
+            if k > 0 { "," } else { "" },
+            p[0],
+            p[1],
+            p[2]
+        );
+    }
+    s.push_str(");\n\tfaces = (");
+    for (k, t) in tris.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{}({},{},{})",
+            if k > 0 { "," } else { "" },
+            t[0],
+            t[1],
+            t[2]
+        );
+    }
+    s.push_str(");\n}\n");
+    s
+}
+
+fn terrain_obj(pts: &[[f64; 3]], tris: &[[u32; 3]]) -> String {
+    let mut s = String::with_capacity(pts.len() * 30 + tris.len() * 24);
+    s.push_str("# raystep bench terrain\n");
+    for p in pts {
+        let _ = writeln!(s, "v {:.4} {:.4} {:.4}", p[0], p[1], p[2]);
+    }
+    for t in tris {
+        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+fn terrain_pov(pts: &[[f64; 3]], tris: &[[u32; 3]]) -> String {
+    let mut s = String::with_capacity(pts.len() * 30 + tris.len() * 24 + 1024);
+    s.push_str(
+        "#version 3.7;\nglobal_settings { assumed_gamma 1.0 max_trace_level 5 ambient_light rgb 1 }\n\
+camera { perspective location <0, 28, 62> look_at <0, 0, 4> right x * 16 / 9 angle 72.7343 }\n\
+light_source { <-40, 60, 40> color rgb <0.8, 0.8, 0.75> }\n\
+light_source { <50, 30, -20> color rgb <0.4, 0.4, 0.5> }\n\
+mesh2 {\n vertex_vectors { ",
+    );
+    let _ = write!(s, "{}", pts.len());
+    for p in pts {
+        let _ = write!(s, ",<{:.4},{:.4},{:.4}>", p[0], p[1], p[2]);
+    }
+    let _ = write!(s, " }}\n face_indices {{ {}", tris.len());
+    for t in tris {
+        let _ = write!(s, ",<{},{},{}>", t[0], t[1], t[2]);
+    }
+    s.push_str(" }\n pigment { rgb <0.45, 0.55, 0.3> } finish { ambient 0.15 diffuse 1 phong 0.1 phong_size 20 }\n}\n");
+    s
+}
+
+/// Mesh vertex and index data of a scene, in bytes (positions, normals, uvs, triangles; materials
+/// per vertex counted at their size).
+fn mesh_bytes(scene: &Scene) -> usize {
+    scene
+        .objects
+        .iter()
+        .map(|o| match &o.shape {
+            Shape::Mesh(m) => {
+                m.positions.len() * 24
+                    + m.normals.as_ref().map_or(0, |v| v.len() * 24)
+                    + m.uvs.as_ref().map_or(0, |v| v.len() * 16)
+                    + m.triangles.len() * 12
+            }
+            _ => 0,
+        })
+        .sum()
+}
+
+fn fmt_s(s: f64) -> String {
+    format!("{s:.3} s")
+}
+
+// ----- the benchmark ---------------------------------------------------------------------------
+
+pub fn run(a: BenchArgs) -> Result<ExitCode> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let exe = std::env::current_exe().context("cannot find the raystep executable")?;
+    let (dir, temporary) = match &a.keep {
+        Some(d) => (d.clone(), false),
+        None => (
+            std::env::temp_dir().join(format!("raystep-bench-{}", std::process::id())),
+            true,
+        ),
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
+    let result = bench(&a, &dir, &exe, threads);
+    if temporary {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let report = result?;
+    outln!(
+        "\nraystep bench: {threads} hardware thread(s), best of {} run(s) per timing\n",
+        a.runs.max(1)
+    );
+    out!("{}", report.markdown());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report> {
+    let mut r = Report::default();
+    let pov = if a.no_povray { None } else { find_povray() };
+    let pool1 = pool(1)?;
+    let pooln = pool(threads)?;
+    let nt = threads;
+
+    // 1. Whitted spheres.
+    eprintln!("== Whitted spheres, {} wide, depth 5", a.width);
+    std::fs::write(dir.join("spheres5.ray"), SPHERES_RAY)?;
+    std::fs::write(dir.join("spheres5.pov"), SPHERES_POV)?;
+    std::fs::write(dir.join("checker.png"), CHECKER_PNG)?;
+    let sph = dir.join("spheres5.ray");
+    let world = World::new(raystep::parse::load_scene(&sph)?);
+    let height = world.scene.camera.height_for_width(a.width);
+    let (t1, r1) = best_of(a.runs, || Ok(render_in(&pool1, &world, a.width, 5)))?;
+    let (tn, _) = best_of(a.runs, || Ok(render_in(&pooln, &world, a.width, 5)))?;
+    let rays = r1.counts.total();
+    r.add(
+        format!("spheres: render in-process, 1 / {nt} threads"),
+        format!("{} / {}", fmt_s(t1), fmt_s(tn)),
+        "",
+    );
+    r.add(
+        "spheres: rays (primary + shadow + reflected + refracted)",
+        format!("{:.2} M", rays as f64 / 1e6),
+        "",
+    );
+    r.add(
+        "spheres: M rays/s per core, 1 thread",
+        format!("{:.1}", rays as f64 / t1 / 1e6),
+        "",
+    );
+    r.add(
+        format!("spheres: scaling 1 -> {nt} threads"),
+        format!("{:.2}x", t1 / tn),
+        ">= 1.8x",
+    );
+    let out = dir.join("spheres5-raystep.png");
+    let proc_time = |t: usize| -> Result<f64> {
+        let mut c = Command::new(exe);
+        c.arg("render").arg(&sph).arg(&out).args([
+            "-w",
+            &a.width.to_string(),
+            "-r",
+            "5",
+            "--threads",
+            &t.to_string(),
+        ]);
+        Ok(best_of(a.runs, || run_quiet(&mut c))?.0)
+    };
+    let (p1, pn) = (proc_time(1)?, proc_time(nt)?);
+    r.add(
+        format!("spheres: raystep process wall, 1 / {nt} threads"),
+        format!("{} / {}", fmt_s(p1), fmt_s(pn)),
+        "",
+    );
+    if let Some(pov) = &pov {
+        let pfile = dir.join("spheres5.pov");
+        let pout = dir.join("spheres5-pov.png");
+        let pov_time = |t: usize| -> Result<f64> {
+            let mut c = povray_cmd(pov, &pfile, &pout, a.width, height, t);
+            Ok(best_of(a.runs, || run_quiet(&mut c))?.0)
+        };
+        let (v1, vn) = (pov_time(1)?, pov_time(nt)?);
+        r.add(
+            format!("spheres: POV-Ray 3.7 process wall, 1 / {nt} threads"),
+            format!("{} / {}", fmt_s(v1), fmt_s(vn)),
+            "",
+        );
+        r.add(
+            format!("spheres: POV-Ray / raystep, {nt} threads"),
+            format!("{:.1}x", vn / pn),
+            ">= 10x",
+        );
+        r.add(
+            "spheres: POV-Ray / raystep, 1 thread",
+            format!("{:.1}x", v1 / p1),
+            "",
+        );
+    } else {
+        r.add("spheres: POV-Ray", "skipped", "(not installed)");
+    }
+
+    // 2. The terrain.
+    eprintln!("== terrain, {0} x {0} vertices", a.grid);
+    let (pts, tris) = terrain(a.grid);
+    let ray_file = dir.join("terrain.ray");
+    std::fs::write(&ray_file, terrain_ray(&pts, &tris))?;
+    std::fs::write(dir.join("terrain.obj"), terrain_obj(&pts, &tris))?;
+    let obj_scene =
+        format!("{TERRAIN_HEAD}polymesh {{ objfile = \"terrain.obj\"; {TERRAIN_MATERIAL} }}\n");
+    let obj_file = dir.join("terrain_obj.ray");
+    std::fs::write(&obj_file, obj_scene)?;
+    let bytes = std::fs::metadata(&ray_file)?.len() as f64;
+    let (tp, scene) = best_of(a.runs, || Ok(raystep::parse::load_scene(&ray_file)?))?;
+    let ntri = tris.len() as f64;
+    r.add(
+        format!(
+            "terrain: parse .ray ({:.1} MB, {:.2} M triangles)",
+            bytes / 1e6,
+            ntri / 1e6
+        ),
+        format!("{} = {:.0} MB/s", fmt_s(tp), bytes / 1e6 / tp),
+        ">= 50 MB/s",
+    );
+    match best_of(a.runs, || Ok(raystep::parse::load_scene(&obj_file)?)) {
+        Ok((to, _)) => r.add(
+            "terrain: load the same mesh by objfile (tobj)",
+            fmt_s(to),
+            "",
+        ),
+        Err(e) => r.add("terrain: load by objfile", format!("failed: {e}"), ""),
+    }
+    let (tb, world) = best_of(a.runs, || Ok(pool1.install(|| World::new(scene.clone()))))?;
+    r.add(
+        "terrain: BVH build, 1 thread, per M triangles",
+        format!("{:.3} s", tb / (ntri / 1e6)),
+        "<= 0.3 s",
+    );
+    let total = world.accel_bytes() + mesh_bytes(&world.scene);
+    r.add(
+        "terrain: bytes per triangle (BVH + mesh vertices and indices)",
+        format!(
+            "{:.1} ({:.1} BVH)",
+            total as f64 / ntri,
+            world.accel_bytes() as f64 / ntri
+        ),
+        "<= 100",
+    );
+    let (t1, r1) = best_of(a.runs, || Ok(render_in(&pool1, &world, a.width, 5)))?;
+    let (tn, rn) = best_of(a.runs, || Ok(render_in(&pooln, &world, a.width, 5)))?;
+    let c = r1.counts;
+    r.add(
+        "terrain: rays (primary + shadow)",
+        format!(
+            "{:.2} M + {:.2} M",
+            c.primary as f64 / 1e6,
+            c.shadow as f64 / 1e6
+        ),
+        "",
+    );
+    r.add(
+        format!("terrain: render, 1 / {nt} threads"),
+        format!("{} / {}", fmt_s(t1), fmt_s(tn)),
+        "",
+    );
+    r.add(
+        "terrain: M rays/s per core, 1 thread",
+        format!("{:.2}", c.total() as f64 / t1 / 1e6),
+        ">= 7",
+    );
+    r.add(
+        format!("terrain: M rays/s per core, {nt} threads"),
+        format!("{:.2}", rn.counts.total() as f64 / tn / 1e6 / nt as f64),
+        "",
+    );
+    r.add(
+        format!("terrain: scaling 1 -> {nt} threads"),
+        format!("{:.2}x", t1 / tn),
+        ">= 1.8x",
+    );
+    if let Some(pov) = &pov {
+        let pfile = dir.join("terrain.pov");
+        std::fs::write(&pfile, terrain_pov(&pts, &tris))?;
+        let th = world.scene.camera.height_for_width(a.width);
+        let mut cmd = povray_cmd(pov, &pfile, &dir.join("terrain-pov.png"), a.width, th, nt);
+        let (v, _) = best_of(1, || run_quiet(&mut cmd))?;
+        let mut c = Command::new(exe);
+        c.arg("render")
+            .arg(&ray_file)
+            .arg(dir.join("terrain-raystep.png"))
+            .args(["-w", &a.width.to_string(), "-r", "5"]);
+        let (p, _) = best_of(1, || run_quiet(&mut c))?;
+        r.add(
+            format!(
+                "terrain: process wall (parse + build + render), {nt} threads, POV-Ray / raystep"
+            ),
+            format!("{} / {} = {:.1}x", fmt_s(v), fmt_s(p), v / p),
+            "",
+        );
+    }
+
+    // 4. Effects not called for cost nothing.
+    let small = (a.width / 6).max(16);
+    let c0 = render_in(&pooln, &world, small, 0).counts;
+    let c10 = render_in(&pooln, &world, small, 10).counts;
+    r.add(
+        format!("terrain at {small} wide: ray counts at -r 0 and -r 10"),
+        format!(
+            "{} / {} ({})",
+            c0.total(),
+            c10.total(),
+            if c0 == c10 { "same" } else { "DIFFERENT" }
+        ),
+        "same",
+    );
+    drop(world);
+
+    // 3. Course scenes.
+    let reference = a
+        .reference
+        .clone()
+        .or_else(|| Some(PathBuf::from("../shared/reference")).filter(|p| p.is_dir()));
+    match reference {
+        Some(refdir) => {
+            let mut scenes = Vec::new();
+            collect_rays(&refdir, &mut scenes)?;
+            scenes.sort();
+            let (tin, _) = best_of(a.runs, || {
+                for s in &scenes {
+                    let w = World::new(raystep::parse::load_scene(s)?);
+                    render_in(&pooln, &w, 300, 3);
+                }
+                Ok(())
+            })?;
+            r.add(
+                format!(
+                    "course: {} reference scenes, 300 wide, depth 3, in-process",
+                    scenes.len()
+                ),
+                fmt_s(tin),
+                "< 1 s",
+            );
+            let out = dir.join("course.png");
+            let (tp, _) = best_of(1, || {
+                for s in &scenes {
+                    run_quiet(
+                        Command::new(exe)
+                            .arg("render")
+                            .arg(s)
+                            .arg(&out)
+                            .args(["-w", "300", "-r", "3"]),
+                    )?;
+                }
+                Ok(())
+            })?;
+            r.add("course: the same as one process per scene", fmt_s(tp), "");
+        }
+        None => r.add("course scenes", "skipped", "(no --reference directory)"),
+    }
+    Ok(r)
+}
+
+fn collect_rays(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+    for e in std::fs::read_dir(dir).with_context(|| format!("cannot read '{}'", dir.display()))? {
+        let p = e?.path();
+        if p.is_dir() {
+            collect_rays(&p, out)?;
+        } else if p.extension().is_some_and(|x| x == "ray") {
+            // Only scenes with a sample render, as ref-compare counts them.
+            let mut sample = p.clone().into_os_string();
+            sample.push("_sample_3.png");
+            if Path::new(&sample).is_file() {
+                out.push(p);
+            }
+        }
+    }
+    Ok(())
+}
