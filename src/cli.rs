@@ -161,14 +161,22 @@ fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
         "auto" => Ok(EpsilonPolicy::Auto),
         v => match v.parse::<f64>() {
             Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
-            _ => Err(format!("'{v}' is not course, zero, auto or a non-negative number")),
+            _ => Err(format!(
+                "'{v}' is not course, zero, auto or a non-negative number"
+            )),
         },
     }
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
-    let (x, y) = s.split_once(',').ok_or_else(|| format!("'{s}' is not X,Y"))?;
-    let p = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}' is not X,Y with non-negative integers"));
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("'{s}' is not X,Y"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("'{s}' is not X,Y with non-negative integers"))
+    };
     Ok((p(x)?, p(y)?))
 }
 
@@ -200,7 +208,12 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
     };
     let s = RenderSettings::for_width(world, t.width, opts);
     if s.height == 0 || s.height > MAX_SIDE {
-        bail!("image height {} (from width {} and aspect ratio {}) is out of range", s.height, t.width, world.scene.camera.aspect);
+        bail!(
+            "image height {} (from width {} and aspect ratio {}) is out of range",
+            s.height,
+            t.width,
+            world.scene.camera.aspect
+        );
     }
     Ok(s)
 }
@@ -237,7 +250,11 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let s = settings(&world, &a.trace)?;
     if let Some(parent) = a.out.parent() {
         if !parent.as_os_str().is_empty() && !parent.is_dir() {
-            bail!("cannot write '{}': directory '{}' does not exist", a.out.display(), parent.display());
+            bail!(
+                "cannot write '{}': directory '{}' does not exist",
+                a.out.display(),
+                parent.display()
+            );
         }
     }
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -252,7 +269,9 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let progress = AtomicU64::new(0);
     let show_bar = std::io::stderr().is_terminal();
     let result = std::thread::scope(|scope| {
-        let job = scope.spawn(|| pool.install(|| render::render_sampled(&world, &s, &a.samples, Some(&progress))));
+        let job = scope.spawn(|| {
+            pool.install(|| render::render_sampled(&world, &s, &a.samples, Some(&progress)))
+        });
         let start = Instant::now();
         let mut bar: Option<indicatif::ProgressBar> = None;
         while !job.is_finished() {
@@ -260,9 +279,11 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
             if bar.is_none() && show_bar && start.elapsed() > Duration::from_millis(400) {
                 let b = indicatif::ProgressBar::new(s.height as u64);
                 b.set_style(
-                    indicatif::ProgressStyle::with_template("{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left")
-                        .expect("valid template")
-                        .progress_chars("=> "),
+                    indicatif::ProgressStyle::with_template(
+                        "{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left",
+                    )
+                    .expect("valid template")
+                    .progress_chars("=> "),
                 );
                 bar = Some(b);
             }
@@ -283,10 +304,27 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     if a.stats {
         let c = &r.counts;
         let secs = r.elapsed.as_secs_f64();
-        outln!("image        {}x{}, depth {}, epsilon {}, {} thread(s)", s.width, s.height, s.opts.max_depth, s.opts.epsilon.name(), threads);
+        outln!(
+            "image        {}x{}, depth {}, epsilon {}, {} thread(s)",
+            s.width,
+            s.height,
+            s.opts.max_depth,
+            s.opts.epsilon.name(),
+            threads
+        );
         let o = &s.opts;
-        if a.samples != render::Sampling::Corner || o.threshold > 0.0 || o.fresnel != Fresnel::Off || o.beer {
-            outln!("accuracy     samples {}, threshold {}, fresnel {}, beer {}", a.samples.name(), o.threshold, o.fresnel.name(), if o.beer { "on" } else { "off" });
+        if a.samples != render::Sampling::Corner
+            || o.threshold > 0.0
+            || o.fresnel != Fresnel::Off
+            || o.beer
+        {
+            outln!(
+                "accuracy     samples {}, threshold {}, fresnel {}, beer {}",
+                a.samples.name(),
+                o.threshold,
+                o.fresnel.name(),
+                if o.beer { "on" } else { "off" }
+            );
         }
         outln!("primary      {}", c.primary);
         outln!("shadow       {}", c.shadow);
@@ -305,12 +343,33 @@ fn cmd_check(scene: &str) -> Result<ExitCode> {
     let s = summarize(&sc);
     let objs: Vec<String> = s.objects.iter().map(|(k, n)| format!("{n} {k}")).collect();
     outln!("scene       {}", sc.name);
-    outln!("objects     {}{}", s.object_count, if objs.is_empty() { String::new() } else { format!(" ({})", objs.join(", ")) });
+    outln!(
+        "objects     {}{}",
+        s.object_count,
+        if objs.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", objs.join(", "))
+        }
+    );
     outln!("triangles   {}", s.triangles);
-    outln!("lights      {} ({} point, {} directional){}", s.point_lights + s.directional_lights, s.point_lights, s.directional_lights, if s.has_ambient { ", plus ambient" } else { "" });
+    outln!(
+        "lights      {} ({} point, {} directional){}",
+        s.point_lights + s.directional_lights,
+        s.point_lights,
+        s.directional_lights,
+        if s.has_ambient { ", plus ambient" } else { "" }
+    );
     outln!("materials   {}", s.materials);
     let e = s.effects.names();
-    outln!("effects     {}", if e.is_empty() { "none (local shading only)".to_string() } else { e.join(", ") });
+    outln!(
+        "effects     {}",
+        if e.is_empty() {
+            "none (local shading only)".to_string()
+        } else {
+            e.join(", ")
+        }
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -322,7 +381,11 @@ fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
     if let Some(o) = out {
         write_png_atomic(o, &img)?;
     }
-    Ok(if stats.identical == stats.pixels { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if stats.identical == stats.pixels {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
@@ -330,12 +393,19 @@ fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
     let s = settings(&world, &a.trace)?;
     let (x, y) = a.pixel;
     if x >= s.width || y >= s.height {
-        bail!("pixel {x},{y} is outside the {}x{} image", s.width, s.height);
+        bail!(
+            "pixel {x},{y} is outside the {}x{} image",
+            s.width,
+            s.height
+        );
     }
     let t = tree::record_pixel(&world, &s, x, y);
     match a.format {
         TreeFormat::Text => out!("{}", tree::to_text(&world, &t)),
-        TreeFormat::Json => outln!("{}", serde_json::to_string_pretty(&tree::to_json(&world, &t))?),
+        TreeFormat::Json => outln!(
+            "{}",
+            serde_json::to_string_pretty(&tree::to_json(&world, &t))?
+        ),
         TreeFormat::Dot => out!("{}", tree::to_dot(&world, &t)),
     }
     Ok(ExitCode::SUCCESS)
@@ -347,7 +417,11 @@ fn cmd_step(a: StepArgs) -> Result<ExitCode> {
     let s = settings(&world, &a.trace)?;
     if let Some((x, y)) = a.pixel {
         if x >= s.width || y >= s.height {
-            bail!("pixel {x},{y} is outside the {}x{} image", s.width, s.height);
+            bail!(
+                "pixel {x},{y} is outside the {}x{} image",
+                s.width,
+                s.height
+            );
         }
     }
     let scene_label = world.scene.name.clone();
@@ -369,7 +443,9 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
         for (i, l) in lesson::all()?.iter().enumerate() {
             outln!("{}", lesson::list_line(i + 1, l));
         }
-        outln!("\nRun one with `raystep lesson NUMBER` (in the stepper) or `raystep lesson NUMBER --plain`.");
+        outln!(
+            "\nRun one with `raystep lesson NUMBER` (in the stepper) or `raystep lesson NUMBER --plain`."
+        );
         return Ok(ExitCode::SUCCESS);
     };
     let l = lesson::find(name)?;
@@ -381,7 +457,11 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
         }
         let n: usize = l.steps.iter().map(|s| s.claims.len()).sum();
         outln!("{}: {} of {n} claims hold", l.file, n - failures.len());
-        return Ok(if failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) });
+        return Ok(if failures.is_empty() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
     }
     if plain {
         out!("{}", lesson::to_plain(&l, &world));

@@ -74,7 +74,8 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
     };
     outln!(
         "cost of accuracy: {} at width {}",
-        world.scene.name, a.width
+        world.scene.name,
+        a.width
     );
     outln!("{}", cost::format_header());
     let report = cost::sweep(&world, a.width, &families, |row| {

@@ -164,7 +164,11 @@ pub fn solve_quadratic(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
 pub fn intersect_sphere(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
     let t = sphere_t(o, d, t_min)?;
     let p = o + t * d;
-    Some(LocalHit { t, normal: p, uv: sphere_uv(p) })
+    Some(LocalHit {
+        t,
+        normal: p,
+        uv: sphere_uv(p),
+    })
 }
 
 /// The nearest `t > t_min` on the unit sphere (the arithmetic of [`intersect_sphere`], without the
@@ -240,7 +244,11 @@ pub fn intersect_box(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
     let p = o + t * d;
     let mut normal = DVec3::ZERO;
     normal[axis] = if p[axis] > 0.0 { 1.0 } else { -1.0 };
-    Some(LocalHit { t, normal, uv: box_uv(p, axis) })
+    Some(LocalHit {
+        t,
+        normal,
+        uv: box_uv(p, axis),
+    })
 }
 
 /// Per-face coordinates: the face is projected onto the two other axes, in `[0, 1]`.
@@ -267,7 +275,11 @@ pub fn intersect_square(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
         return None;
     }
     let normal = if d.z > 0.0 { DVec3::NEG_Z } else { DVec3::Z };
-    Some(LocalHit { t, normal, uv: DVec2::new(p.x + 0.5, p.y + 0.5) })
+    Some(LocalHit {
+        t,
+        normal,
+        uv: DVec2::new(p.x + 0.5, p.y + 0.5),
+    })
 }
 
 /// Keeps the nearest candidate with `t > t_min`.
@@ -298,9 +310,11 @@ pub fn intersect_cylinder(o: DVec3, d: DVec3, t_min: f64, capped: bool) -> Optio
     let mut best = None;
     let a = d.x * d.x + d.y * d.y;
     if a > 0.0 {
-        if let Some((t0, t1)) =
-            solve_quadratic(a, 2.0 * (o.x * d.x + o.y * d.y), o.x * o.x + o.y * o.y - 1.0)
-        {
+        if let Some((t0, t1)) = solve_quadratic(
+            a,
+            2.0 * (o.x * d.x + o.y * d.y),
+            o.x * o.x + o.y * o.y - 1.0,
+        ) {
             for t in [t0, t1] {
                 let p = o + t * d;
                 if t > t_min && (0.0..=1.0).contains(&p.z) {
@@ -309,7 +323,15 @@ pub fn intersect_cylinder(o: DVec3, d: DVec3, t_min: f64, capped: bool) -> Optio
                         normal = -normal;
                     }
                     let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
-                    nearer(&mut best, LocalHit { t, normal, uv: DVec2::new(u, p.z) }, t_min);
+                    nearer(
+                        &mut best,
+                        LocalHit {
+                            t,
+                            normal,
+                            uv: DVec2::new(u, p.z),
+                        },
+                        t_min,
+                    );
                     break;
                 }
             }
@@ -341,7 +363,11 @@ pub fn intersect_cone(
     capped: bool,
 ) -> Option<LocalHit> {
     let k = (r1 - r0) / h;
-    let k = if k.abs() < MIN_CONE_SLOPE { MIN_CONE_SLOPE } else { k };
+    let k = if k.abs() < MIN_CONE_SLOPE {
+        MIN_CONE_SLOPE
+    } else {
+        k
+    };
     let ro = r0 + k * o.z;
     let a = d.x * d.x + d.y * d.y - k * k * d.z * d.z;
     let b = 2.0 * (o.x * d.x + o.y * d.y - k * ro * d.z);
@@ -357,7 +383,15 @@ pub fn intersect_cone(
                     normal = -normal;
                 }
                 let u = 0.5 + p.y.atan2(p.x) / std::f64::consts::TAU;
-                nearer(&mut best, LocalHit { t, normal, uv: DVec2::new(u, p.z / h) }, t_min);
+                nearer(
+                    &mut best,
+                    LocalHit {
+                        t,
+                        normal,
+                        uv: DVec2::new(u, p.z / h),
+                    },
+                    t_min,
+                );
                 break;
             }
         }
@@ -538,19 +572,46 @@ mod tests {
     #[test]
     fn cone_side_and_caps() {
         // Default cone: r0 = 1 at z = 0, r1 = 0 at z = 1. At z = 0.5 the radius is 0.5.
-        let h = intersect_cone(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, 1.0, 1.0, 0.0, true)
-            .unwrap();
+        let h = intersect_cone(
+            DVec3::new(3.0, 0.0, 0.5),
+            DVec3::NEG_X,
+            0.0,
+            1.0,
+            1.0,
+            0.0,
+            true,
+        )
+        .unwrap();
         assert!((h.t - 2.5).abs() < E);
         // Normal of x^2 + y^2 = (1 - z)^2 at (0.5, 0, 0.5): (x, y, (1 - z)) ~ (1, 0, 1).
-        assert!(close(h.normal.normalize(), DVec3::new(1.0, 0.0, 1.0).normalize()));
-        let h = intersect_cone(DVec3::new(0.2, 0.0, -3.0), DVec3::Z, 0.0, 1.0, 1.0, 0.0, true)
-            .unwrap();
+        assert!(close(
+            h.normal.normalize(),
+            DVec3::new(1.0, 0.0, 1.0).normalize()
+        ));
+        let h = intersect_cone(
+            DVec3::new(0.2, 0.0, -3.0),
+            DVec3::Z,
+            0.0,
+            1.0,
+            1.0,
+            0.0,
+            true,
+        )
+        .unwrap();
         assert!((h.t - 3.0).abs() < E);
         assert_eq!(h.normal, DVec3::NEG_Z);
         // A cylinder-shaped cone (r0 == r1) gets the course's minimum slope: radius 1.0005 at
         // z = 0.5, so the hit is 0.0005 earlier than the cylinder's.
-        let h = intersect_cone(DVec3::new(3.0, 0.0, 0.5), DVec3::NEG_X, 0.0, 1.0, 1.0, 1.0, true)
-            .unwrap();
+        let h = intersect_cone(
+            DVec3::new(3.0, 0.0, 0.5),
+            DVec3::NEG_X,
+            0.0,
+            1.0,
+            1.0,
+            1.0,
+            true,
+        )
+        .unwrap();
         assert!((h.t - (2.0 - 0.0005)).abs() < E, "{}", h.t);
     }
 
@@ -559,22 +620,55 @@ mod tests {
         let a = DVec3::ZERO;
         let b = DVec3::X;
         let c = DVec3::Y;
-        let (t, beta, gamma) =
-            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 10.0)
-                .unwrap();
+        let (t, beta, gamma) = intersect_triangle(
+            DVec3::new(0.25, 0.5, 1.0),
+            DVec3::NEG_Z,
+            a,
+            b - a,
+            c - a,
+            0.0,
+            10.0,
+        )
+        .unwrap();
         assert!((t - 1.0).abs() < E);
         assert!((beta - 0.25).abs() < E && (gamma - 0.5).abs() < E);
         assert!(
-            intersect_triangle(DVec3::new(0.6, 0.6, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 10.0)
-                .is_none()
+            intersect_triangle(
+                DVec3::new(0.6, 0.6, 1.0),
+                DVec3::NEG_Z,
+                a,
+                b - a,
+                c - a,
+                0.0,
+                10.0
+            )
+            .is_none()
         );
         // Parallel ray.
-        assert!(intersect_triangle(DVec3::new(0.1, 0.1, 1.0), DVec3::X, a, b - a, c - a, 0.0, 10.0)
-            .is_none());
+        assert!(
+            intersect_triangle(
+                DVec3::new(0.1, 0.1, 1.0),
+                DVec3::X,
+                a,
+                b - a,
+                c - a,
+                0.0,
+                10.0
+            )
+            .is_none()
+        );
         // t_max bounds.
         assert!(
-            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b - a, c - a, 0.0, 0.5)
-                .is_none()
+            intersect_triangle(
+                DVec3::new(0.25, 0.5, 1.0),
+                DVec3::NEG_Z,
+                a,
+                b - a,
+                c - a,
+                0.0,
+                0.5
+            )
+            .is_none()
         );
     }
 
@@ -582,13 +676,19 @@ mod tests {
     fn aabb_slab() {
         let b = Aabb::new(DVec3::splat(-1.0), DVec3::splat(1.0));
         let d = DVec3::NEG_Z;
-        assert_eq!(b.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0), Some(4.0));
+        assert_eq!(
+            b.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0),
+            Some(4.0)
+        );
         assert_eq!(b.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 3.0), None);
         assert_eq!(b.hit(DVec3::new(2.0, 0.0, 5.0), d.recip(), 100.0), None);
         // Inside: entry clamps to 0.
         assert_eq!(b.hit(DVec3::ZERO, d.recip(), 100.0), Some(0.0));
         // A flat box is still hit.
         let flat = Aabb::new(DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0));
-        assert!(flat.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0).is_some());
+        assert!(
+            flat.hit(DVec3::new(0.0, 0.0, 5.0), d.recip(), 100.0)
+                .is_some()
+        );
     }
 }

@@ -21,27 +21,75 @@ use crate::world::World;
 
 /// Every lesson file, in order (file name, text). A test checks this matches `lessons/`.
 pub const LESSON_FILES: &[(&str, &str)] = &[
-    ("01-eye-rays.toml", include_str!("../lessons/01-eye-rays.toml")),
-    ("02-shading-equation.toml", include_str!("../lessons/02-shading-equation.toml")),
-    ("03-shadows.toml", include_str!("../lessons/03-shadows.toml")),
-    ("04-reflection.toml", include_str!("../lessons/04-reflection.toml")),
-    ("05-refraction-tir.toml", include_str!("../lessons/05-refraction-tir.toml")),
-    ("06-entering-leaving.toml", include_str!("../lessons/06-entering-leaving.toml")),
-    ("07-epsilons-acne.toml", include_str!("../lessons/07-epsilons-acne.toml")),
-    ("08-ray-sphere.toml", include_str!("../lessons/08-ray-sphere.toml")),
-    ("09-ray-triangle.toml", include_str!("../lessons/09-ray-triangle.toml")),
-    ("10-transformed-geometry.toml", include_str!("../lessons/10-transformed-geometry.toml")),
-    ("11-terminating-recursion.toml", include_str!("../lessons/11-terminating-recursion.toml")),
-    ("12-accuracy-costs-time.toml", include_str!("../lessons/12-accuracy-costs-time.toml")),
+    (
+        "01-eye-rays.toml",
+        include_str!("../lessons/01-eye-rays.toml"),
+    ),
+    (
+        "02-shading-equation.toml",
+        include_str!("../lessons/02-shading-equation.toml"),
+    ),
+    (
+        "03-shadows.toml",
+        include_str!("../lessons/03-shadows.toml"),
+    ),
+    (
+        "04-reflection.toml",
+        include_str!("../lessons/04-reflection.toml"),
+    ),
+    (
+        "05-refraction-tir.toml",
+        include_str!("../lessons/05-refraction-tir.toml"),
+    ),
+    (
+        "06-entering-leaving.toml",
+        include_str!("../lessons/06-entering-leaving.toml"),
+    ),
+    (
+        "07-epsilons-acne.toml",
+        include_str!("../lessons/07-epsilons-acne.toml"),
+    ),
+    (
+        "08-ray-sphere.toml",
+        include_str!("../lessons/08-ray-sphere.toml"),
+    ),
+    (
+        "09-ray-triangle.toml",
+        include_str!("../lessons/09-ray-triangle.toml"),
+    ),
+    (
+        "10-transformed-geometry.toml",
+        include_str!("../lessons/10-transformed-geometry.toml"),
+    ),
+    (
+        "11-terminating-recursion.toml",
+        include_str!("../lessons/11-terminating-recursion.toml"),
+    ),
+    (
+        "12-accuracy-costs-time.toml",
+        include_str!("../lessons/12-accuracy-costs-time.toml"),
+    ),
 ];
 
 /// Scenes lessons may use (path under `scenes/`, text).
 pub const SCENE_FILES: &[(&str, &str)] = &[
     ("whitted.ray", crate::builtin::WHITTED),
-    ("lessons/prism.ray", include_str!("../scenes/lessons/prism.ray")),
-    ("lessons/mesh.ray", include_str!("../scenes/lessons/mesh.ray")),
-    ("lessons/ellipsoid.ray", include_str!("../scenes/lessons/ellipsoid.ray")),
-    ("lessons/mirrors.ray", include_str!("../scenes/lessons/mirrors.ray")),
+    (
+        "lessons/prism.ray",
+        include_str!("../scenes/lessons/prism.ray"),
+    ),
+    (
+        "lessons/mesh.ray",
+        include_str!("../scenes/lessons/mesh.ray"),
+    ),
+    (
+        "lessons/ellipsoid.ray",
+        include_str!("../scenes/lessons/ellipsoid.ray"),
+    ),
+    (
+        "lessons/mirrors.ray",
+        include_str!("../scenes/lessons/mirrors.ray"),
+    ),
 ];
 
 /// Trace settings a step may change; unset fields keep the lesson's defaults.
@@ -114,7 +162,10 @@ pub struct LessonError {
 }
 
 fn err(file: &str, message: impl Into<String>) -> LessonError {
-    LessonError { file: file.to_string(), message: message.into() }
+    LessonError {
+        file: file.to_string(),
+        message: message.into(),
+    }
 }
 
 /// Parses one lesson file.
@@ -140,42 +191,65 @@ pub fn parse_lesson(file: &str, text: &str) -> Result<Lesson, LessonError> {
 
 /// All embedded lessons, in order.
 pub fn all() -> Result<Vec<Lesson>, LessonError> {
-    LESSON_FILES.iter().map(|(f, t)| parse_lesson(f, t)).collect()
+    LESSON_FILES
+        .iter()
+        .map(|(f, t)| parse_lesson(f, t))
+        .collect()
 }
 
 /// Finds a lesson by number (1-based), file name, or a word of its file name (`tir`, `acne`).
 pub fn find(key: &str) -> Result<Lesson, LessonError> {
     let lessons = all()?;
     if let Ok(n) = key.parse::<usize>() {
-        return lessons
-            .into_iter()
-            .nth(n.wrapping_sub(1))
-            .ok_or_else(|| err(key, format!("no lesson number {n}; `raystep lesson` lists them")));
+        return lessons.into_iter().nth(n.wrapping_sub(1)).ok_or_else(|| {
+            err(
+                key,
+                format!("no lesson number {n}; `raystep lesson` lists them"),
+            )
+        });
     }
     let key_l = key.to_lowercase();
     let mut matches: Vec<Lesson> = lessons
         .into_iter()
         .filter(|l| {
             let stem = l.file.trim_end_matches(".toml");
-            stem == key_l || stem.split_once('-').is_some_and(|(_, rest)| rest == key_l || rest.split('-').any(|w| w == key_l))
+            stem == key_l
+                || stem
+                    .split_once('-')
+                    .is_some_and(|(_, rest)| rest == key_l || rest.split('-').any(|w| w == key_l))
         })
         .collect();
     match matches.len() {
         1 => Ok(matches.remove(0)),
         0 => Err(err(key, "no such lesson; `raystep lesson` lists them")),
-        _ => Err(err(key, format!("ambiguous: {}", matches.iter().map(|l| l.file.as_str()).collect::<Vec<_>>().join(", ")))),
+        _ => Err(err(
+            key,
+            format!(
+                "ambiguous: {}",
+                matches
+                    .iter()
+                    .map(|l| l.file.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
     }
 }
 
 /// The text of a scene lessons may use.
 pub fn scene_text(name: &str) -> Option<&'static str> {
-    SCENE_FILES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    SCENE_FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
 }
 
 /// Loads the lesson's scene.
 pub fn load_world(l: &Lesson) -> Result<World, LessonError> {
-    let text = scene_text(&l.scene).ok_or_else(|| err(&l.file, format!("unknown scene '{}'", l.scene)))?;
-    let scene = crate::parse::parse_scene(text, &l.scene, None).map_err(|e| err(&l.file, e.to_string()))?;
+    let text =
+        scene_text(&l.scene).ok_or_else(|| err(&l.file, format!("unknown scene '{}'", l.scene)))?;
+    let scene =
+        crate::parse::parse_scene(text, &l.scene, None).map_err(|e| err(&l.file, e.to_string()))?;
     Ok(World::new(scene))
 }
 
@@ -186,7 +260,9 @@ pub fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
         "auto" => Ok(EpsilonPolicy::Auto),
         v => match v.parse::<f64>() {
             Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
-            _ => Err(format!("epsilon '{v}' is not course, zero, auto or a non-negative number")),
+            _ => Err(format!(
+                "epsilon '{v}' is not course, zero, auto or a non-negative number"
+            )),
         },
     }
 }
@@ -195,14 +271,20 @@ impl Lesson {
     /// The trace options of a step: the lesson's depth, then the step's settings.
     pub fn options(&self, step: &Step) -> TraceOptions {
         let s = &step.settings;
-        let base = TraceOptions { max_depth: self.depth, ..TraceOptions::default() };
+        let base = TraceOptions {
+            max_depth: self.depth,
+            ..TraceOptions::default()
+        };
         TraceOptions {
             max_depth: s.depth.unwrap_or(base.max_depth),
             shadows: s.shadows.unwrap_or(base.shadows),
             reflections: s.reflections.unwrap_or(base.reflections),
             refractions: s.refractions.unwrap_or(base.refractions),
             transparent_shadows: s.transparent_shadows.unwrap_or(base.transparent_shadows),
-            epsilon: s.epsilon.as_deref().map_or(base.epsilon, |e| parse_epsilon(e).unwrap_or(base.epsilon)),
+            epsilon: s
+                .epsilon
+                .as_deref()
+                .map_or(base.epsilon, |e| parse_epsilon(e).unwrap_or(base.epsilon)),
             threshold: s.threshold.unwrap_or(base.threshold),
             ..base
         }
@@ -260,11 +342,20 @@ pub enum Claim {
 impl Claim {
     pub fn parse(s: &str) -> Result<Claim, String> {
         let w: Vec<&str> = s.split_whitespace().collect();
-        let id = |i: usize| w.get(i).map(|x| x.to_string()).ok_or_else(|| format!("claim '{s}' needs a node id"));
+        let id = |i: usize| {
+            w.get(i)
+                .map(|x| x.to_string())
+                .ok_or_else(|| format!("claim '{s}' needs a node id"))
+        };
         Ok(match w.first().copied() {
             Some("node") => Claim::Node(id(1)?),
             Some("no-node") => Claim::NoNode(id(1)?),
-            Some("hits") => Claim::Hits(id(1)?, w.get(2).ok_or_else(|| format!("claim '{s}' needs an object kind"))?.to_string()),
+            Some("hits") => Claim::Hits(
+                id(1)?,
+                w.get(2)
+                    .ok_or_else(|| format!("claim '{s}' needs an object kind"))?
+                    .to_string(),
+            ),
             Some("misses") => Claim::Misses(id(1)?),
             Some("tir") => Claim::Tir(w.get(1).map(|x| x.to_string())),
             Some("no-tir") => Claim::NoTir(w.get(1).map(|x| x.to_string())),
@@ -277,8 +368,14 @@ impl Claim {
             Some("no-self-hit") => Claim::NoSelfHit(id(1)?),
             Some("interpolated") => Claim::Interpolated(id(1)?),
             Some("attenuated") => {
-                let light = w.get(2).and_then(|x| x.trim_start_matches('L').parse::<usize>().ok()).filter(|&j| j >= 1);
-                Claim::DistanceAttenuated(id(1)?, light.ok_or_else(|| format!("claim '{s}': expected 'attenuated ID Lj'"))? - 1)
+                let light = w
+                    .get(2)
+                    .and_then(|x| x.trim_start_matches('L').parse::<usize>().ok())
+                    .filter(|&j| j >= 1);
+                Claim::DistanceAttenuated(
+                    id(1)?,
+                    light.ok_or_else(|| format!("claim '{s}': expected 'attenuated ID Lj'"))? - 1,
+                )
             }
             Some("ends") => {
                 let reason = match w.get(2).copied() {
@@ -310,27 +407,58 @@ impl Claim {
                 let k = world.scene.objects[h.hit.object as usize].shape.kind_name();
                 ok(k == kind, &format!("{id} hits a {k}, not a {kind}"))
             }
-            Claim::Misses(id) => ok(node(id)?.hit.is_none() && node(id)?.start.kind != RayKind::Shadow, &format!("{id} hits something")),
+            Claim::Misses(id) => ok(
+                node(id)?.hit.is_none() && node(id)?.start.kind != RayKind::Shadow,
+                &format!("{id} hits something"),
+            ),
             Claim::Tir(None) => ok(tree.has_tir(), "no total internal reflection in the tree"),
             Claim::NoTir(None) => ok(!tree.has_tir(), "the tree has a total internal reflection"),
             Claim::Tir(Some(id)) | Claim::NoTir(Some(id)) => {
                 let r = node(id)?.refract.ok_or(format!("{id} does not refract"))?;
                 let want_tir = matches!(self, Claim::Tir(_));
-                ok(r.t.is_none() == want_tir, &format!("{id}: TIR is {}", r.t.is_none()))
+                ok(
+                    r.t.is_none() == want_tir,
+                    &format!("{id}: TIR is {}", r.t.is_none()),
+                )
             }
-            Claim::Entering(id) => ok(!node(id)?.hit.ok_or(format!("{id} misses"))?.leaving, &format!("{id} leaves")),
-            Claim::Leaving(id) => ok(node(id)?.hit.ok_or(format!("{id} misses"))?.leaving, &format!("{id} enters")),
-            Claim::Blocked(id) => ok(shadow(tree, id)?.color == glam::DVec3::ZERO, &format!("{id} is not blocked")),
+            Claim::Entering(id) => ok(
+                !node(id)?.hit.ok_or(format!("{id} misses"))?.leaving,
+                &format!("{id} leaves"),
+            ),
+            Claim::Leaving(id) => ok(
+                node(id)?.hit.ok_or(format!("{id} misses"))?.leaving,
+                &format!("{id} enters"),
+            ),
+            Claim::Blocked(id) => ok(
+                shadow(tree, id)?.color == glam::DVec3::ZERO,
+                &format!("{id} is not blocked"),
+            ),
             Claim::Filtered(id) => {
                 let c = shadow(tree, id)?.color;
-                ok(c.max_element() > 0.0 && c.min_element() < 1.0, &format!("{id} attenuation is {c}"))
+                ok(
+                    c.max_element() > 0.0 && c.min_element() < 1.0,
+                    &format!("{id} attenuation is {c}"),
+                )
             }
-            Claim::Lit(id) => ok(shadow(tree, id)?.color == glam::DVec3::ONE, &format!("{id} is attenuated")),
-            Claim::Ends(id, r) => ok(node(id)?.end == Some(*r), &format!("{id} ends with {:?}", node(id)?.end)),
+            Claim::Lit(id) => ok(
+                shadow(tree, id)?.color == glam::DVec3::ONE,
+                &format!("{id} is attenuated"),
+            ),
+            Claim::Ends(id, r) => ok(
+                node(id)?.end == Some(*r),
+                &format!("{id} ends with {:?}", node(id)?.end),
+            ),
             Claim::SelfHit(id) | Claim::NoSelfHit(id) => {
                 let n = shadow(tree, id)?;
-                let parent = n.parent.map(|p| &tree.nodes[p]).ok_or(format!("{id} has no parent"))?;
-                let own = parent.hit.ok_or(format!("{id}'s parent misses"))?.hit.object;
+                let parent = n
+                    .parent
+                    .map(|p| &tree.nodes[p])
+                    .ok_or(format!("{id} has no parent"))?;
+                let own = parent
+                    .hit
+                    .ok_or(format!("{id}'s parent misses"))?
+                    .hit
+                    .object;
                 let self_hit = n.crossings.iter().any(|c| c.object == own && c.t < 1e-6);
                 if matches!(self, Claim::SelfHit(_)) {
                     ok(self_hit, &format!("{id} does not hit its own surface"))
@@ -340,12 +468,25 @@ impl Claim {
             }
             Claim::Interpolated(id) => {
                 let h = node(id)?.hit.ok_or(format!("{id} misses"))?;
-                let is_mesh = matches!(world.scene.objects[h.hit.object as usize].shape, Shape::Mesh(_));
-                ok(is_mesh && (h.hit.normal - h.hit.geometric_normal).length() > 1e-6, &format!("{id} has no interpolated normal"))
+                let is_mesh = matches!(
+                    world.scene.objects[h.hit.object as usize].shape,
+                    Shape::Mesh(_)
+                );
+                ok(
+                    is_mesh && (h.hit.normal - h.hit.geometric_normal).length() > 1e-6,
+                    &format!("{id} has no interpolated normal"),
+                )
             }
             Claim::DistanceAttenuated(id, j) => {
-                let t = node(id)?.lights.iter().find(|(t, _)| t.light == *j).ok_or(format!("{id} has no term for light {}", j + 1))?;
-                ok(t.0.distance_attenuation < 1.0, &format!("{id} light {} is not attenuated", j + 1))
+                let t = node(id)?
+                    .lights
+                    .iter()
+                    .find(|(t, _)| t.light == *j)
+                    .ok_or(format!("{id} has no term for light {}", j + 1))?;
+                ok(
+                    t.0.distance_attenuation < 1.0,
+                    &format!("{id} light {} is not attenuated", j + 1),
+                )
             }
         }
     }
@@ -353,7 +494,11 @@ impl Claim {
 
 fn shadow<'t>(tree: &'t PixelTree, id: &str) -> Result<&'t crate::tree::Node, String> {
     let n = tree.node(id).ok_or_else(|| format!("no node {id}"))?;
-    if n.start.kind == RayKind::Shadow { Ok(n) } else { Err(format!("{id} is not a shadow ray")) }
+    if n.start.kind == RayKind::Shadow {
+        Ok(n)
+    } else {
+        Err(format!("{id} is not a shadow ray"))
+    }
 }
 
 /// Checks every claim of every step; returns the failures as `step N: claim: why`.
@@ -386,7 +531,11 @@ pub fn to_plain(l: &Lesson, world: &World) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "{}\n{}\n", l.title, "=".repeat(l.title.chars().count()));
     let _ = writeln!(o, "{}\n", l.summary);
-    let _ = writeln!(o, "Scene: scenes/{}  width {}  pixel {},{}\n", l.scene, l.width, l.pixel[0], l.pixel[1]);
+    let _ = writeln!(
+        o,
+        "Scene: scenes/{}  width {}  pixel {},{}\n",
+        l.scene, l.width, l.pixel[0], l.pixel[1]
+    );
     let mut last_tree: Option<String> = None;
     for (i, step) in l.steps.iter().enumerate() {
         let _ = writeln!(o, "Step {} of {}", i + 1, l.steps.len());

@@ -20,5 +20,5 @@ pub mod render;
 pub mod scene;
 pub mod summary;
 pub mod trace;
-pub mod world;
 pub mod tree;
+pub mod world;

@@ -181,9 +181,21 @@ mod tests {
 
     #[test]
     fn blend_is_barycentric() {
-        let a = Shading { kd: DVec3::X, index: 1.0, ..Default::default() };
-        let b = Shading { kd: DVec3::Y, index: 2.0, ..Default::default() };
-        let c = Shading { kd: DVec3::Z, index: 3.0, ..Default::default() };
+        let a = Shading {
+            kd: DVec3::X,
+            index: 1.0,
+            ..Default::default()
+        };
+        let b = Shading {
+            kd: DVec3::Y,
+            index: 2.0,
+            ..Default::default()
+        };
+        let c = Shading {
+            kd: DVec3::Z,
+            index: 3.0,
+            ..Default::default()
+        };
         let m = Shading::blend([&a, &b, &c], [0.5, 0.25, 0.25]);
         assert_eq!(m.kd, DVec3::new(0.5, 0.25, 0.25));
         assert_eq!(m.index, 1.75);
@@ -191,8 +203,16 @@ mod tests {
 
     #[test]
     fn mapped_shininess_is_128_times_luminance() {
-        let t = Arc::new(Texture { name: "t".into(), width: 1, height: 1, texels: vec![DVec3::splat(0.5)] });
-        let m = Material { shininess: ScalarParam::Map(t), ..Default::default() };
+        let t = Arc::new(Texture {
+            name: "t".into(),
+            width: 1,
+            height: 1,
+            texels: vec![DVec3::splat(0.5)],
+        });
+        let m = Material {
+            shininess: ScalarParam::Map(t),
+            ..Default::default()
+        };
         assert!((m.eval(DVec2::ZERO).shininess - 64.0).abs() < 1e-12);
     }
 }

@@ -36,10 +36,6 @@ impl Mesh {
                 sum[i as usize] += n;
             }
         }
-        self.normals = Some(
-            sum.iter()
-                .map(|s| s.normalize_or_zero())
-                .collect(),
-        );
+        self.normals = Some(sum.iter().map(|s| s.normalize_or_zero()).collect());
     }
 }

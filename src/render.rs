@@ -33,7 +33,11 @@ pub struct RenderSettings {
 impl RenderSettings {
     /// The course's sizing: the height follows from the width and the camera's aspect ratio.
     pub fn for_width(world: &World, width: u32, opts: TraceOptions) -> RenderSettings {
-        RenderSettings { width, height: world.scene.camera.height_for_width(width), opts }
+        RenderSettings {
+            width,
+            height: world.scene.camera.height_for_width(width),
+            opts,
+        }
     }
 }
 
@@ -58,10 +62,14 @@ impl Sampling {
     /// `adaptive:THRESHOLD`.
     pub fn parse(s: &str) -> Result<Sampling, String> {
         let square = |v: &str| -> Result<u32, String> {
-            let n: u32 = v.parse().map_err(|_| format!("'{v}' is not a number of samples"))?;
+            let n: u32 = v
+                .parse()
+                .map_err(|_| format!("'{v}' is not a number of samples"))?;
             let r = (n as f64).sqrt().round() as u32;
             if n == 0 || r * r != n || r > 64 {
-                return Err(format!("{n} samples is not a perfect square from 1 to 4096 (1, 4, 9, 16, ...)"));
+                return Err(format!(
+                    "{n} samples is not a perfect square from 1 to 4096 (1, 4, 9, 16, ...)"
+                ));
             }
             Ok(r)
         };
@@ -69,11 +77,17 @@ impl Sampling {
             return Ok(Sampling::Jittered(square(v)?));
         }
         if s == "adaptive" {
-            return Ok(Sampling::Adaptive { threshold: DEFAULT_ADAPTIVE_THRESHOLD, levels: 2 });
+            return Ok(Sampling::Adaptive {
+                threshold: DEFAULT_ADAPTIVE_THRESHOLD,
+                levels: 2,
+            });
         }
         if let Some(v) = s.strip_prefix("adaptive:") {
             return match v.parse::<f64>() {
-                Ok(t) if t.is_finite() && t >= 0.0 => Ok(Sampling::Adaptive { threshold: t, levels: 2 }),
+                Ok(t) if t.is_finite() && t >= 0.0 => Ok(Sampling::Adaptive {
+                    threshold: t,
+                    levels: 2,
+                }),
                 _ => Err(format!("'{v}' is not a non-negative adaptive threshold")),
             };
         }
@@ -89,7 +103,10 @@ impl Sampling {
             Sampling::Corner => "1 (course)".into(),
             Sampling::Grid(n) => format!("{} grid", n * n),
             Sampling::Jittered(n) => format!("{} jitter", n * n),
-            Sampling::Adaptive { threshold, levels } => format!("adaptive {threshold} (<= {})", ((1u32 << levels) + 1).pow(2)),
+            Sampling::Adaptive { threshold, levels } => format!(
+                "adaptive {threshold} (<= {})",
+                ((1u32 << levels) + 1).pow(2)
+            ),
         }
     }
 }
@@ -113,13 +130,24 @@ fn jitter(pixel: u64, sample: u64, axis: u64) -> f64 {
 
 /// The colour of PNG pixel `(x, y)` under `sampling`, traced with `tracer` (whose counts grow by
 /// every ray cast). `Corner` returns the unclamped course colour; the others average clamped samples.
-pub fn sample_pixel<R: Recorder>(tracer: &mut Tracer<'_, R>, s: &RenderSettings, sampling: &Sampling, x: u32, y: u32) -> DVec3 {
+pub fn sample_pixel<R: Recorder>(
+    tracer: &mut Tracer<'_, R>,
+    s: &RenderSettings,
+    sampling: &Sampling,
+    x: u32,
+    y: u32,
+) -> DVec3 {
     let world = tracer.world;
     let (i, j) = course_coords(s.height, x, y);
     let (fw, fh) = (s.width as f64, s.height as f64);
     // Offsets (a, b) in [-0.5, 0.5]^2 around the course's sample point (i / W, j / H).
     let mut at = |a: f64, b: f64| -> DVec3 {
-        let c = tracer.trace_primary(world.scene.camera.direction((i as f64 + a) / fw, (j as f64 + b) / fh));
+        let c = tracer.trace_primary(
+            world
+                .scene
+                .camera
+                .direction((i as f64 + a) / fw, (j as f64 + b) / fh),
+        );
         c.clamp(DVec3::ZERO, DVec3::ONE)
     };
     match *sampling {
@@ -131,7 +159,11 @@ pub fn sample_pixel<R: Recorder>(tracer: &mut Tracer<'_, R>, s: &RenderSettings,
             let mut sum = DVec3::ZERO;
             for k in 0..n * n {
                 let (cx, cy) = ((k % n) as f64, (k / n) as f64);
-                let (rx, ry) = if jittered { (jitter(pixel, k as u64, 0), jitter(pixel, k as u64, 1)) } else { (0.5, 0.5) };
+                let (rx, ry) = if jittered {
+                    (jitter(pixel, k as u64, 0), jitter(pixel, k as u64, 1))
+                } else {
+                    (0.5, 0.5)
+                };
                 sum += at((cx + rx) / n as f64 - 0.5, (cy + ry) / n as f64 - 0.5);
             }
             sum / (n * n) as f64
@@ -142,7 +174,9 @@ pub fn sample_pixel<R: Recorder>(tracer: &mut Tracer<'_, R>, s: &RenderSettings,
             let mut cache: Vec<Option<DVec3>> = vec![None; (side + 1) * (side + 1)];
             let mut get = |u: usize, v: usize| -> DVec3 {
                 let slot = &mut cache[v * (side + 1) + u];
-                *slot.get_or_insert_with(|| at(u as f64 / side as f64 - 0.5, v as f64 / side as f64 - 0.5))
+                *slot.get_or_insert_with(|| {
+                    at(u as f64 / side as f64 - 0.5, v as f64 / side as f64 - 0.5)
+                })
             };
             adaptive_square(&mut get, 0, 0, side, threshold)
         }
@@ -151,8 +185,19 @@ pub fn sample_pixel<R: Recorder>(tracer: &mut Tracer<'_, R>, s: &RenderSettings,
 
 /// The average colour of the lattice square at `(u, v)` of `size` cells: its corners' mean, or
 /// its quadrants' mean where the corners differ by more than `threshold`.
-fn adaptive_square(get: &mut impl FnMut(usize, usize) -> DVec3, u: usize, v: usize, size: usize, threshold: f64) -> DVec3 {
-    let c = [get(u, v), get(u + size, v), get(u, v + size), get(u + size, v + size)];
+fn adaptive_square(
+    get: &mut impl FnMut(usize, usize) -> DVec3,
+    u: usize,
+    v: usize,
+    size: usize,
+    threshold: f64,
+) -> DVec3 {
+    let c = [
+        get(u, v),
+        get(u + size, v),
+        get(u, v + size),
+        get(u + size, v + size),
+    ];
     let lo = c[0].min(c[1]).min(c[2]).min(c[3]);
     let hi = c[0].max(c[1]).max(c[2]).max(c[3]);
     if size == 1 || (hi - lo).max_element() <= threshold {
@@ -182,7 +227,10 @@ pub struct Render {
 /// Direction of the primary ray of PNG pixel `(x, y)` (x right, y down from the top-left).
 pub fn primary_direction(world: &World, width: u32, height: u32, x: u32, y: u32) -> DVec3 {
     let j = height - 1 - y;
-    world.scene.camera.direction(x as f64 / width as f64, j as f64 / height as f64)
+    world
+        .scene
+        .camera
+        .direction(x as f64 / width as f64, j as f64 / height as f64)
 }
 
 /// The course's `(i, j)` of a PNG pixel: `j` counted from the bottom row.
@@ -191,7 +239,13 @@ pub fn course_coords(height: u32, x: u32, y: u32) -> (u32, u32) {
 }
 
 /// Traces the primary ray of one PNG pixel with any recorder.
-pub fn trace_pixel<'w, R: Recorder>(world: &'w World, s: &RenderSettings, x: u32, y: u32, rec: R) -> (DVec3, Tracer<'w, R>) {
+pub fn trace_pixel<'w, R: Recorder>(
+    world: &'w World,
+    s: &RenderSettings,
+    x: u32,
+    y: u32,
+    rec: R,
+) -> (DVec3, Tracer<'w, R>) {
     let mut tracer = Tracer::new(world, s.opts, rec);
     let c = tracer.trace_primary(primary_direction(world, s.width, s.height, x, y));
     (c, tracer)
@@ -211,7 +265,11 @@ pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -
         .map(|y| {
             let mut tracer = Tracer::new(world, s.opts, NoRecord);
             let row: Vec<DVec3> = (0..w)
-                .map(|x| tracer.trace_primary(primary_direction(world, s.width, s.height, x as u32, y as u32)))
+                .map(|x| {
+                    tracer.trace_primary(primary_direction(
+                        world, s.width, s.height, x as u32, y as u32,
+                    ))
+                })
                 .collect();
             if let Some(p) = progress {
                 p.fetch_add(1, Ordering::Relaxed);
@@ -230,12 +288,22 @@ pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -
         let b = to_rgb8(*c);
         image.data[3 * i..3 * i + 3].copy_from_slice(&b);
     }
-    Render { image, linear, counts, elapsed: start.elapsed() }
+    Render {
+        image,
+        linear,
+        counts,
+        elapsed: start.elapsed(),
+    }
 }
 
 /// Renders the whole image with `sampling` primary rays per pixel. `Sampling::Corner` is exactly
 /// [`render`] (the course); the others antialias (see the module docs).
-pub fn render_sampled(world: &World, s: &RenderSettings, sampling: &Sampling, progress: Option<&AtomicU64>) -> Render {
+pub fn render_sampled(
+    world: &World,
+    s: &RenderSettings,
+    sampling: &Sampling,
+    progress: Option<&AtomicU64>,
+) -> Render {
     if *sampling == Sampling::Corner {
         return render(world, s, progress);
     }
@@ -245,7 +313,9 @@ pub fn render_sampled(world: &World, s: &RenderSettings, sampling: &Sampling, pr
         .into_par_iter()
         .map(|y| {
             let mut tracer = Tracer::new(world, s.opts, NoRecord);
-            let row: Vec<DVec3> = (0..w).map(|x| sample_pixel(&mut tracer, s, sampling, x as u32, y as u32)).collect();
+            let row: Vec<DVec3> = (0..w)
+                .map(|x| sample_pixel(&mut tracer, s, sampling, x as u32, y as u32))
+                .collect();
             if let Some(p) = progress {
                 p.fetch_add(1, Ordering::Relaxed);
             }
@@ -262,7 +332,12 @@ pub fn render_sampled(world: &World, s: &RenderSettings, sampling: &Sampling, pr
     for (i, c) in linear.iter().enumerate() {
         image.data[3 * i..3 * i + 3].copy_from_slice(&to_rgb8(*c));
     }
-    Render { image, linear, counts, elapsed: start.elapsed() }
+    Render {
+        image,
+        linear,
+        counts,
+        elapsed: start.elapsed(),
+    }
 }
 
 #[cfg(test)]
@@ -275,8 +350,20 @@ mod tests {
         assert_eq!(Sampling::parse("4"), Ok(Sampling::Grid(2)));
         assert_eq!(Sampling::parse("16"), Ok(Sampling::Grid(4)));
         assert_eq!(Sampling::parse("jitter:16"), Ok(Sampling::Jittered(4)));
-        assert_eq!(Sampling::parse("adaptive"), Ok(Sampling::Adaptive { threshold: 0.1, levels: 2 }));
-        assert_eq!(Sampling::parse("adaptive:0.25"), Ok(Sampling::Adaptive { threshold: 0.25, levels: 2 }));
+        assert_eq!(
+            Sampling::parse("adaptive"),
+            Ok(Sampling::Adaptive {
+                threshold: 0.1,
+                levels: 2
+            })
+        );
+        assert_eq!(
+            Sampling::parse("adaptive:0.25"),
+            Ok(Sampling::Adaptive {
+                threshold: 0.25,
+                levels: 2
+            })
+        );
         for bad in ["0", "3", "x", "jitter:5", "adaptive:-1", "adaptive:nan"] {
             assert!(Sampling::parse(bad).is_err(), "{bad}");
         }

@@ -196,14 +196,8 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Camera::new(
-            DVec3::ZERO,
-            DVec3::NEG_Z,
-            DVec3::Y,
-            1.0,
-            1.0,
-        )
-        .expect("default camera basis is valid")
+        Camera::new(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y, 1.0, 1.0)
+            .expect("default camera basis is valid")
     }
 }
 
@@ -260,8 +254,16 @@ impl Texture {
     /// for pixel (nearest-texel lookups match only 82-89 % of their pixels).
     pub fn sample(&self, uv: DVec2) -> DVec3 {
         let (w, h) = (self.width as usize, self.height as usize);
-        let fx = if uv.x.is_finite() { (uv.x * w as f64).clamp(0.0, (w - 1) as f64) } else { 0.0 };
-        let fy = if uv.y.is_finite() { (uv.y * h as f64).clamp(0.0, (h - 1) as f64) } else { 0.0 };
+        let fx = if uv.x.is_finite() {
+            (uv.x * w as f64).clamp(0.0, (w - 1) as f64)
+        } else {
+            0.0
+        };
+        let fy = if uv.y.is_finite() {
+            (uv.y * h as f64).clamp(0.0, (h - 1) as f64)
+        } else {
+            0.0
+        };
         let (x0, y0) = (fx as usize, fy as usize);
         let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
         let (ax, ay) = (fx - x0 as f64, fy - y0 as f64);

@@ -71,7 +71,10 @@ fn all_materials(scene: &Scene) -> Vec<&Material> {
 }
 
 pub fn summarize(scene: &Scene) -> Summary {
-    let mut s = Summary { object_count: scene.objects.len(), ..Default::default() };
+    let mut s = Summary {
+        object_count: scene.objects.len(),
+        ..Default::default()
+    };
     for o in &scene.objects {
         *s.objects.entry(o.shape.kind_name()).or_default() += 1;
         if let Shape::Mesh(m) = &o.shape {

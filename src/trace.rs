@@ -447,7 +447,11 @@ pub fn refract(d: DVec3, n: DVec3, eta: f64) -> (f64, f64, Option<DVec3>) {
 #[inline]
 pub fn distance_attenuation(a: f64, b: f64, c: f64, d: f64) -> f64 {
     let denom = a + b * d + c * d * d;
-    if denom <= 0.0 { 1.0 } else { (1.0 / denom).min(1.0) }
+    if denom <= 0.0 {
+        1.0
+    } else {
+        (1.0 / denom).min(1.0)
+    }
 }
 
 /// The Blinn-Phong terms of one light (before attenuation): `(N.L, H, N.H, diffuse, specular)`.
@@ -478,7 +482,12 @@ pub struct Tracer<'w, R: Recorder> {
 
 impl<'w, R: Recorder> Tracer<'w, R> {
     pub fn new(world: &'w World, opts: TraceOptions, rec: R) -> Self {
-        Tracer { world, opts, counts: RayCounts::default(), rec }
+        Tracer {
+            world,
+            opts,
+            counts: RayCounts::default(),
+            rec,
+        }
     }
 
     /// The colour seen along a primary ray from the camera.
@@ -536,7 +545,15 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         let t_min = self.opts.epsilon.t_min();
         let ray = Ray::new(offset.unwrap_or(from), d);
         if R::ENABLED {
-            self.rec.begin(&RayStart { kind, light: None, depth, origin: from, offset_origin: offset, t_min, dir: d });
+            self.rec.begin(&RayStart {
+                kind,
+                light: None,
+                depth,
+                origin: from,
+                offset_origin: offset,
+                t_min,
+                dir: d,
+            });
         }
 
         // (t, N, mtrl) <- scene.intersect(P, d)
@@ -552,7 +569,12 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         let n = if leaving { -hit.normal } else { hit.normal };
         let q = hit.point;
         if R::ENABLED {
-            self.rec.hit(&HitRecord { hit, leaving, normal: n, material: m });
+            self.rec.hit(&HitRecord {
+                hit,
+                leaving,
+                normal: n,
+                material: m,
+            });
         }
 
         // I <- shade(scene, mtrl, Q, N, -d)
@@ -570,7 +592,11 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             // Why this node ends: children traced, or else TIR, or else the threshold.
             let (mut traced, mut tir, mut below) = (false, false, false);
             // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
-            let (n_i, n_t) = if leaving { (m.index, 1.0) } else { (1.0, m.index) };
+            let (n_i, n_t) = if leaving {
+                (m.index, 1.0)
+            } else {
+                (1.0, m.index)
+            };
             let (kr, kt) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
             // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
             if reflects {
@@ -582,7 +608,8 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                 if w.max_element() >= self.opts.threshold {
                     let off = self.spawn_origin(q, n, 1.0);
                     // A reflected ray stays on the side it came from (in the same medium).
-                    color += kr * self.trace_in(RayKind::Reflected, q, off, r, depth + 1, w, medium);
+                    color +=
+                        kr * self.trace_in(RayKind::Reflected, q, off, r, depth + 1, w, medium);
                     traced = true;
                 } else {
                     below = true;
@@ -592,7 +619,14 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             if transmits {
                 let (cos_i, sin2_t, t) = refract(d, n, n_i / n_t);
                 if R::ENABLED {
-                    self.rec.refract(&RefractStep { kt, n_i, n_t, cos_i, sin2_t, t });
+                    self.rec.refract(&RefractStep {
+                        kt,
+                        n_i,
+                        n_t,
+                        cos_i,
+                        sin2_t,
+                        t,
+                    });
                 }
                 if let Some(t) = t {
                     let w = weight * kt;
@@ -600,7 +634,8 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                         let off = self.spawn_origin(q, n, -1.0);
                         // Beer's law only: entering puts the ray inside this object's medium.
                         let inside = (self.opts.beer && !leaving).then_some(m.kt);
-                        color += kt * self.trace_in(RayKind::Refracted, q, off, t, depth + 1, w, inside);
+                        color +=
+                            kt * self.trace_in(RayKind::Refracted, q, off, t, depth + 1, w, inside);
                         traced = true;
                     } else {
                         below = true;
@@ -633,8 +668,20 @@ impl<'w, R: Recorder> Tracer<'w, R> {
     /// with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see [`Fresnel`]). With Beer's law on the
     /// interface itself is clear (`kt_i = 1`).
     #[inline]
-    fn interface_weights(&self, m: &Shading, d: DVec3, n: DVec3, n_i: f64, n_t: f64, fresnel: bool) -> (DVec3, DVec3) {
-        let kt_i = if self.opts.beer && m.is_transmissive() { DVec3::ONE } else { m.kt };
+    fn interface_weights(
+        &self,
+        m: &Shading,
+        d: DVec3,
+        n: DVec3,
+        n_i: f64,
+        n_t: f64,
+        fresnel: bool,
+    ) -> (DVec3, DVec3) {
+        let kt_i = if self.opts.beer && m.is_transmissive() {
+            DVec3::ONE
+        } else {
+            m.kt
+        };
         if !fresnel {
             return (m.kr, kt_i);
         }
@@ -645,7 +692,15 @@ impl<'w, R: Recorder> Tracer<'w, R> {
     /// The Trace shading equation at `q`:
     /// `ke + ka I_a + sum_j S_j f_j I_j [kd (N.L_j)+ + ks (N.H_j)+^n]`, with `ka I_a` multiplied
     /// by kt when the point is seen from inside the object (that light crossed the object).
-    fn shade(&mut self, m: &Shading, q: DVec3, n: DVec3, v: DVec3, inside: bool, depth: u32) -> DVec3 {
+    fn shade(
+        &mut self,
+        m: &Shading,
+        q: DVec3,
+        n: DVec3,
+        v: DVec3,
+        inside: bool,
+        depth: u32,
+    ) -> DVec3 {
         let mut ambient = m.ka * self.world.scene.ambient;
         if inside {
             ambient *= m.kt;
@@ -656,11 +711,21 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
         for (j, light) in self.world.scene.lights.iter().enumerate() {
             let (l, distance, dist_atten) = match *light {
-                Light::Point { position, constant, linear, quadratic, .. } => {
+                Light::Point {
+                    position,
+                    constant,
+                    linear,
+                    quadratic,
+                    ..
+                } => {
                     let to = position - q;
                     let dist = to.length();
                     let l = if dist > 0.0 { to / dist } else { n };
-                    (l, Some(dist), distance_attenuation(constant, linear, quadratic, dist))
+                    (
+                        l,
+                        Some(dist),
+                        distance_attenuation(constant, linear, quadratic, dist),
+                    )
                 }
                 Light::Directional { direction, .. } => (-direction, None, 1.0),
             };
@@ -698,7 +763,15 @@ impl<'w, R: Recorder> Tracer<'w, R> {
     /// Colour-filtered shadow attenuation toward light `j`: the product of kt over every surface
     /// the shadow ray crosses before the light (entering and leaving both count); 0 at the first
     /// opaque one.
-    fn shadow_attenuation(&mut self, j: usize, q: DVec3, n: DVec3, l: DVec3, dist: f64, depth: u32) -> DVec3 {
+    fn shadow_attenuation(
+        &mut self,
+        j: usize,
+        q: DVec3,
+        n: DVec3,
+        l: DVec3,
+        dist: f64,
+        depth: u32,
+    ) -> DVec3 {
         self.counts.count(RayKind::Shadow);
         let t_min = self.opts.epsilon.t_min();
         let offset = self.spawn_origin(q, n, 1.0);
@@ -719,20 +792,36 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         // Without transparency anywhere, one any-hit query decides (same result, less work).
         if !self.world.has_transmissive || !self.opts.transparent_shadows {
             let blocker = if R::ENABLED {
-                self.world.intersect(&ray, t_min, remaining).map(|h| (h.object, h.t, h.point))
+                self.world
+                    .intersect(&ray, t_min, remaining)
+                    .map(|h| (h.object, h.t, h.point))
             } else {
-                self.world.occluded(&ray, t_min, remaining).map(|o| (o, 0.0, q))
+                self.world
+                    .occluded(&ray, t_min, remaining)
+                    .map(|o| (o, 0.0, q))
             };
             let atten = if let Some((object, t, point)) = blocker {
                 if R::ENABLED {
-                    self.rec.crossing(&Crossing { object, t, point, kt: DVec3::ZERO });
+                    self.rec.crossing(&Crossing {
+                        object,
+                        t,
+                        point,
+                        kt: DVec3::ZERO,
+                    });
                 }
                 DVec3::ZERO
             } else {
                 DVec3::ONE
             };
             if R::ENABLED {
-                self.rec.end(atten, if atten == DVec3::ZERO { EndReason::Blocked } else { EndReason::ReachedLight });
+                self.rec.end(
+                    atten,
+                    if atten == DVec3::ZERO {
+                        EndReason::Blocked
+                    } else {
+                        EndReason::ReachedLight
+                    },
+                );
             }
             return atten;
         }
@@ -746,7 +835,11 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                 let at = travelled + hit.t;
                 if l.dot(hit.normal) > 0.0 {
                     // Leaving: absorbed along the stretch inside.
-                    kt = if kt == DVec3::ZERO { kt } else { beer_attenuation(kt, at - entered) };
+                    kt = if kt == DVec3::ZERO {
+                        kt
+                    } else {
+                        beer_attenuation(kt, at - entered)
+                    };
                 } else {
                     entered = at;
                     kt = if kt == DVec3::ZERO { kt } else { DVec3::ONE };
@@ -754,7 +847,12 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             }
             atten *= kt;
             if R::ENABLED {
-                self.rec.crossing(&Crossing { object: hit.object, t: travelled + hit.t, point: hit.point, kt });
+                self.rec.crossing(&Crossing {
+                    object: hit.object,
+                    t: travelled + hit.t,
+                    point: hit.point,
+                    kt,
+                });
             }
             steps += 1;
             if atten == DVec3::ZERO || steps > 1000 {
@@ -769,7 +867,14 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             ray = Ray::new(off.unwrap_or(hit.point), l);
         }
         if R::ENABLED {
-            self.rec.end(atten, if atten == DVec3::ZERO { EndReason::Blocked } else { EndReason::ReachedLight });
+            self.rec.end(
+                atten,
+                if atten == DVec3::ZERO {
+                    EndReason::Blocked
+                } else {
+                    EndReason::ReachedLight
+                },
+            );
         }
         atten
     }
@@ -796,7 +901,12 @@ mod tests {
 
     #[test]
     fn blinn_phong_terms_by_hand() {
-        let m = Shading { kd: DVec3::new(0.5, 0.25, 1.0), ks: DVec3::splat(0.8), shininess: 2.0, ..Default::default() };
+        let m = Shading {
+            kd: DVec3::new(0.5, 0.25, 1.0),
+            ks: DVec3::splat(0.8),
+            shininess: 2.0,
+            ..Default::default()
+        };
         let n = DVec3::Z;
         // Light at 60 degrees from the normal in the x-z plane, viewer along the normal.
         let l = DVec3::new(3f64.sqrt() / 2.0, 0.0, 0.5);
@@ -813,7 +923,12 @@ mod tests {
 
     #[test]
     fn light_behind_the_surface_contributes_nothing() {
-        let m = Shading { kd: DVec3::ONE, ks: DVec3::ONE, shininess: 1.0, ..Default::default() };
+        let m = Shading {
+            kd: DVec3::ONE,
+            ks: DVec3::ONE,
+            shininess: 1.0,
+            ..Default::default()
+        };
         // N.L < 0 but N.H > 0 (viewer along N, light slightly below the horizon).
         let l = DVec3::new(1.0, 0.0, -0.1).normalize();
         let (ndl, _, ndh, d, s) = shade_light(&m, DVec3::Z, l, DVec3::Z);
@@ -833,7 +948,10 @@ mod tests {
     #[test]
     fn reflection_mirrors_about_the_normal() {
         let d = DVec3::new(1.0, -1.0, 0.0).normalize();
-        assert!(close(reflect(d, DVec3::Y), DVec3::new(1.0, 1.0, 0.0).normalize()));
+        assert!(close(
+            reflect(d, DVec3::Y),
+            DVec3::new(1.0, 1.0, 0.0).normalize()
+        ));
     }
 
     #[test]
@@ -901,8 +1019,14 @@ mod tests {
         assert!(fresnel_dielectric((theta_c - 1e-6).cos(), 1.5, 1.0) < 1.0);
         // Off contributes nothing; the enum dispatches to the functions.
         assert_eq!(Fresnel::Off.reflectance(0.3, 1.0, 1.5), 0.0);
-        assert_eq!(Fresnel::Exact.reflectance(0.3, 1.0, 1.5), fresnel_dielectric(0.3, 1.0, 1.5));
-        assert_eq!(Fresnel::Schlick.reflectance(0.3, 1.0, 1.5), schlick(0.3, 1.0, 1.5));
+        assert_eq!(
+            Fresnel::Exact.reflectance(0.3, 1.0, 1.5),
+            fresnel_dielectric(0.3, 1.0, 1.5)
+        );
+        assert_eq!(
+            Fresnel::Schlick.reflectance(0.3, 1.0, 1.5),
+            schlick(0.3, 1.0, 1.5)
+        );
     }
 
     #[test]
@@ -911,7 +1035,10 @@ mod tests {
         // (the largest gap, 0.0357, is near cos = 0.05).
         for k in 0..=1000 {
             let c = k as f64 / 1000.0;
-            assert!((schlick(c, 1.0, 1.5) - fresnel_dielectric(c, 1.0, 1.5)).abs() < 0.036, "cos {c}");
+            assert!(
+                (schlick(c, 1.0, 1.5) - fresnel_dielectric(c, 1.0, 1.5)).abs() < 0.036,
+                "cos {c}"
+            );
         }
     }
 
@@ -923,12 +1050,18 @@ mod tests {
         for d in [0.0, 0.5, 1.0, 2.5, 10.0] {
             let a = beer_attenuation(kt, d);
             for c in 0..3 {
-                assert!((a[c] - (-sigma[c] * d).exp()).abs() < 1e-14, "d {d} channel {c}");
+                assert!(
+                    (a[c] - (-sigma[c] * d).exp()).abs() < 1e-14,
+                    "d {d} channel {c}"
+                );
             }
         }
         // One unit transmits exactly kt; clear stays clear; opaque is dark after any distance and
         // zero distance absorbs nothing (no 0 * inf).
-        assert!(close(beer_attenuation(DVec3::new(0.5, 0.8, 1.0), 1.0), DVec3::new(0.5, 0.8, 1.0)));
+        assert!(close(
+            beer_attenuation(DVec3::new(0.5, 0.8, 1.0), 1.0),
+            DVec3::new(0.5, 0.8, 1.0)
+        ));
         assert_eq!(beer_attenuation(DVec3::ONE, 1e9), DVec3::ONE);
         assert_eq!(beer_attenuation(DVec3::ZERO, 1e-9), DVec3::ZERO);
         assert_eq!(beer_attenuation(DVec3::ZERO, 0.0), DVec3::ONE);

@@ -16,7 +16,8 @@ use serde_json::{Value, json};
 
 use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
 use crate::trace::{
-    Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder, ReflectStep, RefractStep,
+    Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder, ReflectStep,
+    RefractStep,
 };
 use crate::world::World;
 
@@ -156,7 +157,9 @@ impl PixelTree {
 
     /// True if any refraction in the tree was total internal reflection.
     pub fn has_tir(&self) -> bool {
-        self.nodes.iter().any(|n| n.refract.is_some_and(|r| r.t.is_none()))
+        self.nodes
+            .iter()
+            .any(|n| n.refract.is_some_and(|r| r.t.is_none()))
     }
 }
 
@@ -166,7 +169,10 @@ pub fn record_pixel(world: &World, settings: &RenderSettings, x: u32, y: u32) ->
     // The scene's file name only: dumps carry no paths (they are compared across machines).
     let scene = std::path::Path::new(&world.scene.name)
         .file_name()
-        .map_or_else(|| world.scene.name.clone(), |n| n.to_string_lossy().into_owned());
+        .map_or_else(
+            || world.scene.name.clone(),
+            |n| n.to_string_lossy().into_owned(),
+        );
     PixelTree {
         scene,
         x,
@@ -183,7 +189,14 @@ pub fn num(x: f64) -> String {
         return "nan".into();
     }
     let s = format!("{x:.6}");
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { s.trim_start_matches('-').to_string() } else { s }
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
 }
 
 /// A vector as `(x y z)` with [`num`] components.
@@ -193,7 +206,11 @@ pub fn v3(v: DVec3) -> String {
 
 /// An object as `kind#index`, e.g. `sphere#2`.
 pub fn object_label(world: &World, i: u32) -> String {
-    let kind = world.scene.objects.get(i as usize).map_or("?", |o| o.shape.kind_name());
+    let kind = world
+        .scene
+        .objects
+        .get(i as usize)
+        .map_or("?", |o| o.shape.kind_name());
     format!("{kind}#{i}")
 }
 
@@ -221,7 +238,14 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
     }
     let c = tree.color;
     let b = tree.rgb8();
-    let _ = writeln!(out, "color linear {} rgb8 ({} {} {})", v3(c), b[0], b[1], b[2]);
+    let _ = writeln!(
+        out,
+        "color linear {} rgb8 ({} {} {})",
+        v3(c),
+        b[0],
+        b[1],
+        b[2]
+    );
     out
 }
 
@@ -238,7 +262,14 @@ fn node_line(world: &World, n: &Node) -> String {
     }
     let _ = write!(l, " eps={} d={}", num(st.t_min), v3(st.dir));
     for c in &n.crossings {
-        let _ = write!(l, " | crosses {} t={} p={} kt={}", object_label(world, c.object), num(c.t), v3(c.point), v3(c.kt));
+        let _ = write!(
+            l,
+            " | crosses {} t={} p={} kt={}",
+            object_label(world, c.object),
+            num(c.t),
+            v3(c.point),
+            v3(c.kt)
+        );
     }
     if let Some(h) = &n.hit {
         let _ = write!(
@@ -249,10 +280,21 @@ fn node_line(world: &World, n: &Node) -> String {
             v3(h.hit.point),
             v3(h.hit.geometric_normal),
             v3(h.normal),
-            if h.leaving { "leaving (normal flipped)" } else { "entering" }
+            if h.leaving {
+                "leaving (normal flipped)"
+            } else {
+                "entering"
+            }
         );
         if let Some(t) = h.hit.triangle {
-            let _ = write!(l, " tri={} bary=({} {} {})", t.triangle, num(t.bary[0]), num(t.bary[1]), num(t.bary[2]));
+            let _ = write!(
+                l,
+                " tri={} bary=({} {} {})",
+                t.triangle,
+                num(t.bary[0]),
+                num(t.bary[1]),
+                num(t.bary[2])
+            );
         }
         let m = &h.material;
         let _ = write!(
@@ -272,7 +314,15 @@ fn node_line(world: &World, n: &Node) -> String {
         let _ = write!(l, " | emissive={} ambient={}", v3(ke), v3(amb));
     }
     for (t, _) in &n.lights {
-        let _ = write!(l, " | L{} L={} N.L={} H={} N.H={}", t.light + 1, v3(t.l), num(t.n_dot_l), v3(t.h), num(t.n_dot_h));
+        let _ = write!(
+            l,
+            " | L{} L={} N.L={} H={} N.H={}",
+            t.light + 1,
+            v3(t.l),
+            num(t.n_dot_l),
+            v3(t.h),
+            num(t.n_dot_h)
+        );
         if let Some(d) = t.distance {
             let _ = write!(l, " dist={}", num(d));
         }
@@ -312,7 +362,11 @@ fn node_line(world: &World, n: &Node) -> String {
         }
     }
     let end = n.end.map_or("unfinished", |e| e.name());
-    let what = if st.kind == RayKind::Shadow { "atten" } else { "color" };
+    let what = if st.kind == RayKind::Shadow {
+        "atten"
+    } else {
+        "color"
+    };
     let _ = write!(l, " | {what}={} end={end}", v3(n.color));
     l
 }
@@ -414,7 +468,11 @@ pub fn to_dot(world: &World, tree: &PixelTree) -> String {
     let mut out = String::from("digraph raytree {\n  node [shape=box, fontname=\"monospace\"];\n");
     for n in &tree.nodes {
         let what = match &n.hit {
-            Some(h) => format!("hit {} t={}", object_label(world, h.hit.object), num(h.hit.t)),
+            Some(h) => format!(
+                "hit {} t={}",
+                object_label(world, h.hit.object),
+                num(h.hit.t)
+            ),
             None if n.start.kind == RayKind::Shadow => format!("atten {}", v3(n.color)),
             None => "miss".into(),
         };

@@ -44,7 +44,11 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 #[test]
 fn malformed_scene_reports_file_line_column_and_writes_nothing() {
     let d = tmp("malformed");
-    let scene = write(&d, "bad.ray", "SBT-raytracer 1.0\nsphere {\n  material = { diffuse = (1, 2 }\n}\n");
+    let scene = write(
+        &d,
+        "bad.ray",
+        "SBT-raytracer 1.0\nsphere {\n  material = { diffuse = (1, 2 }\n}\n",
+    );
     let out = d.join("out.png");
     let o = run(&["render", scene.to_str().unwrap(), out.to_str().unwrap()]);
     assert_one_line_error(&o, "bad.ray:3:");
@@ -67,15 +71,29 @@ fn unknown_keyword_and_extension_are_named() {
     let d = tmp("keywords");
     let s = write(&d, "a.ray", "SBT-raytracer 1.0\nsphear { }\n");
     assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "a.ray:2:1:");
-    let s = write(&d, "b.ray", "SBT-raytracer 1.0\nspot_light { position = (0,0,0); color = (1,1,1); }\n");
-    assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "unsupported extension 'spot_light'");
+    let s = write(
+        &d,
+        "b.ray",
+        "SBT-raytracer 1.0\nspot_light { position = (0,0,0); color = (1,1,1); }\n",
+    );
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "unsupported extension 'spot_light'",
+    );
 }
 
 #[test]
 fn missing_scene_and_missing_texture_are_one_line_errors() {
     let d = tmp("missing");
-    assert_one_line_error(&run(&["check", d.join("nope.ray").to_str().unwrap()]), "nope.ray");
-    let s = write(&d, "t.ray", "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"gone.png\"); } }\n");
+    assert_one_line_error(
+        &run(&["check", d.join("nope.ray").to_str().unwrap()]),
+        "nope.ray",
+    );
+    let s = write(
+        &d,
+        "t.ray",
+        "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"gone.png\"); } }\n",
+    );
     assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "gone.png");
 }
 
@@ -83,7 +101,11 @@ fn missing_scene_and_missing_texture_are_one_line_errors() {
 fn broken_texture_png_is_a_clear_error() {
     let d = tmp("brokentex");
     std::fs::write(d.join("broken.png"), b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
-    let s = write(&d, "t.ray", "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"broken.png\"); } }\n");
+    let s = write(
+        &d,
+        "t.ray",
+        "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"broken.png\"); } }\n",
+    );
     assert_one_line_error(&run(&["check", s.to_str().unwrap()]), "broken.png");
 }
 
@@ -93,12 +115,28 @@ fn absurd_sizes_are_refused() {
     let s = write(&d, "s.ray", SPHERE);
     let out = d.join("o.png");
     for w in ["0", "100000"] {
-        let o = run(&["render", s.to_str().unwrap(), out.to_str().unwrap(), "-w", w]);
+        let o = run(&[
+            "render",
+            s.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "-w",
+            w,
+        ]);
         assert_one_line_error(&o, "width");
     }
-    let o = run(&["render", s.to_str().unwrap(), out.to_str().unwrap(), "-r", "1000"]);
+    let o = run(&[
+        "render",
+        s.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "-r",
+        "1000",
+    ]);
     assert_one_line_error(&o, "depth");
-    let o = run(&["render", s.to_str().unwrap(), d.join("no/such/dir/o.png").to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        s.to_str().unwrap(),
+        d.join("no/such/dir/o.png").to_str().unwrap(),
+    ]);
     assert_one_line_error(&o, "does not exist");
     assert!(!out.exists());
 }
@@ -108,7 +146,15 @@ fn render_is_identical_for_one_and_two_threads() {
     let d = tmp("threads");
     let (a, b) = (d.join("a.png"), d.join("b.png"));
     for (out, n) in [(&a, "1"), (&b, "2")] {
-        let o = run(&["render", "@whitted", out.to_str().unwrap(), "-w", "96", "--threads", n]);
+        let o = run(&[
+            "render",
+            "@whitted",
+            out.to_str().unwrap(),
+            "-w",
+            "96",
+            "--threads",
+            n,
+        ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
@@ -124,7 +170,14 @@ fn render_is_identical_for_one_and_two_threads() {
 fn render_stats_count_rays_by_kind() {
     let d = tmp("stats");
     let s = write(&d, "s.ray", SPHERE);
-    let o = run(&["render", s.to_str().unwrap(), d.join("o.png").to_str().unwrap(), "-w", "40", "--stats"]);
+    let o = run(&[
+        "render",
+        s.to_str().unwrap(),
+        d.join("o.png").to_str().unwrap(),
+        "-w",
+        "40",
+        "--stats",
+    ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success());
     // 40x40 primary rays; nothing reflects or transmits in this scene.
@@ -137,15 +190,52 @@ fn render_stats_count_rays_by_kind() {
 fn diff_reports_difference_and_exits_one() {
     let d = tmp("diff");
     let (a, b) = (d.join("a.png"), d.join("b.png"));
-    assert!(run(&["render", "@whitted", a.to_str().unwrap(), "-w", "40", "-r", "0"]).status.success());
-    assert!(run(&["render", "@whitted", b.to_str().unwrap(), "-w", "40", "-r", "3"]).status.success());
+    assert!(
+        run(&[
+            "render",
+            "@whitted",
+            a.to_str().unwrap(),
+            "-w",
+            "40",
+            "-r",
+            "0"
+        ])
+        .status
+        .success()
+    );
+    assert!(
+        run(&[
+            "render",
+            "@whitted",
+            b.to_str().unwrap(),
+            "-w",
+            "40",
+            "-r",
+            "3"
+        ])
+        .status
+        .success()
+    );
     let dd = d.join("d.png");
-    let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "-o", dd.to_str().unwrap()]);
+    let o = run(&[
+        "diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        dd.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(dd.exists());
     // A broken PNG is an error, not a panic.
     std::fs::write(d.join("x.png"), b"nope").unwrap();
-    assert_one_line_error(&run(&["diff", a.to_str().unwrap(), d.join("x.png").to_str().unwrap()]), "x.png");
+    assert_one_line_error(
+        &run(&[
+            "diff",
+            a.to_str().unwrap(),
+            d.join("x.png").to_str().unwrap(),
+        ]),
+        "x.png",
+    );
 }
 
 #[test]

@@ -20,10 +20,18 @@ fn every_lesson_file_is_embedded_verbatim() {
     let embedded: Vec<String> = LESSON_FILES.iter().map(|(n, _)| n.to_string()).collect();
     assert_eq!(on_disk, embedded);
     for (name, text) in LESSON_FILES {
-        assert_eq!(std::fs::read_to_string(root().join("lessons").join(name)).unwrap(), *text, "{name}");
+        assert_eq!(
+            std::fs::read_to_string(root().join("lessons").join(name)).unwrap(),
+            *text,
+            "{name}"
+        );
     }
     for (name, text) in SCENE_FILES {
-        assert_eq!(std::fs::read_to_string(root().join("scenes").join(name)).unwrap(), *text, "{name}");
+        assert_eq!(
+            std::fs::read_to_string(root().join("scenes").join(name)).unwrap(),
+            *text,
+            "{name}"
+        );
     }
 }
 
@@ -36,7 +44,12 @@ fn at_least_ten_lessons_load_with_valid_scenes_and_pixels() {
         let h = world.scene.camera.height_for_width(l.width);
         for s in &l.steps {
             let (x, y) = l.pixel(s);
-            assert!(x < l.width && y < h, "{}: pixel {x},{y} outside {}x{h}", l.file, l.width);
+            assert!(
+                x < l.width && y < h,
+                "{}: pixel {x},{y} outside {}x{h}",
+                l.file,
+                l.width
+            );
         }
     }
 }
@@ -61,11 +74,23 @@ fn key_lessons_make_the_claims_the_issue_asks_for() {
     // The TIR lesson has a TIR event; the acne lesson self-intersects with epsilon zero and not
     // with the course epsilon.
     let tir = lesson::find("tir").unwrap();
-    assert!(tir.steps.iter().any(|s| s.claims.iter().any(|c| c.starts_with("tir"))));
+    assert!(
+        tir.steps
+            .iter()
+            .any(|s| s.claims.iter().any(|c| c.starts_with("tir")))
+    );
     let acne = lesson::find("acne").unwrap();
-    let zero = acne.steps.iter().find(|s| s.settings.epsilon.as_deref() == Some("zero")).unwrap();
+    let zero = acne
+        .steps
+        .iter()
+        .find(|s| s.settings.epsilon.as_deref() == Some("zero"))
+        .unwrap();
     assert!(zero.claims.iter().any(|c| c.starts_with("self-hit")));
-    let course = acne.steps.iter().find(|s| s.settings.epsilon.is_none()).unwrap();
+    let course = acne
+        .steps
+        .iter()
+        .find(|s| s.settings.epsilon.is_none())
+        .unwrap();
     assert!(course.claims.iter().any(|c| c.starts_with("no-self-hit")));
 }
 
@@ -82,7 +107,10 @@ fn a_wrong_claim_is_caught() {
 #[test]
 fn find_by_number_name_and_word() {
     assert_eq!(lesson::find("1").unwrap().file, "01-eye-rays.toml");
-    assert_eq!(lesson::find("07-epsilons-acne").unwrap().file, "07-epsilons-acne.toml");
+    assert_eq!(
+        lesson::find("07-epsilons-acne").unwrap().file,
+        "07-epsilons-acne.toml"
+    );
     assert_eq!(lesson::find("acne").unwrap().file, "07-epsilons-acne.toml");
     assert!(lesson::find("99").is_err());
     assert!(lesson::find("nonsense").is_err());
@@ -91,10 +119,24 @@ fn find_by_number_name_and_word() {
 #[test]
 fn malformed_lessons_are_errors_not_panics() {
     assert!(lesson::parse_lesson("x.toml", "title = 1").is_err());
-    let no_steps = "title = \"t\"\nsummary = \"s\"\nscene = \"whitted.ray\"\npixel = [1, 1]\nstep = []\n";
-    assert!(lesson::parse_lesson("x.toml", no_steps).unwrap_err().message.contains("at least one"));
-    let bad_claim = format!("{}[[step]]\ntext = \"x\"\nclaims = [\"bogus 0\"]\n", no_steps.replace("step = []\n", ""));
-    assert!(lesson::parse_lesson("x.toml", &bad_claim).unwrap_err().message.contains("unknown claim"));
+    let no_steps =
+        "title = \"t\"\nsummary = \"s\"\nscene = \"whitted.ray\"\npixel = [1, 1]\nstep = []\n";
+    assert!(
+        lesson::parse_lesson("x.toml", no_steps)
+            .unwrap_err()
+            .message
+            .contains("at least one")
+    );
+    let bad_claim = format!(
+        "{}[[step]]\ntext = \"x\"\nclaims = [\"bogus 0\"]\n",
+        no_steps.replace("step = []\n", "")
+    );
+    assert!(
+        lesson::parse_lesson("x.toml", &bad_claim)
+            .unwrap_err()
+            .message
+            .contains("unknown claim")
+    );
 }
 
 #[test]

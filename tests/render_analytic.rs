@@ -1,8 +1,8 @@
 //! Whole renders of tiny scenes whose pixels can be computed by hand.
 
+use glam::DVec3;
 use raystep::parse::parse_scene;
 use raystep::render::{RenderSettings, primary_direction, render};
-use glam::DVec3;
 use raystep::trace::{NoRecord, RayKind, TraceOptions, Tracer};
 use raystep::world::World;
 
@@ -10,7 +10,8 @@ fn world(src: &str) -> World {
     World::new(parse_scene(src, "t.ray", None).unwrap_or_else(|e| panic!("{e}")))
 }
 
-const CAMERA: &str = "SBT-raytracer 1.0\ncamera { position = (0,0,5); viewdir = (0,0,-1); updir = (0,1,0); }\n";
+const CAMERA: &str =
+    "SBT-raytracer 1.0\ncamera { position = (0,0,5); viewdir = (0,0,-1); updir = (0,1,0); }\n";
 
 #[test]
 fn centre_pixel_is_the_view_direction() {
@@ -56,7 +57,10 @@ fn opaque_shadow_blocks_and_transparent_shadow_filters() {
     // entering and leaving it. Opaque: black. Transmissive: kt^2 per channel (kd = 1, N.L = 1).
     let floor = "translate(0,0,-2, scale(10, square { material = { diffuse = (1,1,1); } }))";
     let light = "directional_light { direction = (0,0,-1); color = (1,1,1); }";
-    for (kt, expect) in [("(0,0,0)", [0.0, 0.0, 0.0]), ("(0.5, 0.8, 1)", [0.25, 0.64, 1.0])] {
+    for (kt, expect) in [
+        ("(0,0,0)", [0.0, 0.0, 0.0]),
+        ("(0.5, 0.8, 1)", [0.25, 0.64, 1.0]),
+    ] {
         let w = world(&format!(
             "{CAMERA}{light}\n{floor}\nscale(0.5, sphere {{ material = {{ transmissive = {kt}; }} }})"
         ));
@@ -64,8 +68,18 @@ fn opaque_shadow_blocks_and_transparent_shadow_filters() {
         // A ray arriving at the floor point straight down the normal (it starts between the
         // sphere and the floor, so only the floor is seen).
         let p = DVec3::new(0.2, 0.0, -2.0);
-        let c = tr.trace_ray(RayKind::Reflected, p + DVec3::Z * 1e-3, None, DVec3::NEG_Z, 1, DVec3::ONE);
-        assert!((c - DVec3::from_array(expect)).abs().max_element() < 1e-12, "kt {kt}: {c}");
+        let c = tr.trace_ray(
+            RayKind::Reflected,
+            p + DVec3::Z * 1e-3,
+            None,
+            DVec3::NEG_Z,
+            1,
+            DVec3::ONE,
+        );
+        assert!(
+            (c - DVec3::from_array(expect)).abs().max_element() < 1e-12,
+            "kt {kt}: {c}"
+        );
         // One shadow ray was cast; with transparency it is followed through both crossings.
         assert_eq!(tr.counts.shadow, 1);
     }
@@ -77,8 +91,30 @@ fn no_secondary_rays_where_nothing_reflects_or_transmits() {
         "{CAMERA}point_light {{ position = (2,2,4); color = (1,1,1); }}\n\
          sphere {{ material = {{ diffuse = (0.8,0.2,0.2); specular = (0.5,0.5,0.5); reflective = (0,0,0); shininess = 20; }} }}"
     ));
-    let r0 = render(&w, &RenderSettings::for_width(&w, 50, TraceOptions { max_depth: 0, ..Default::default() }), None);
-    let r10 = render(&w, &RenderSettings::for_width(&w, 50, TraceOptions { max_depth: 10, ..Default::default() }), None);
+    let r0 = render(
+        &w,
+        &RenderSettings::for_width(
+            &w,
+            50,
+            TraceOptions {
+                max_depth: 0,
+                ..Default::default()
+            },
+        ),
+        None,
+    );
+    let r10 = render(
+        &w,
+        &RenderSettings::for_width(
+            &w,
+            50,
+            TraceOptions {
+                max_depth: 10,
+                ..Default::default()
+            },
+        ),
+        None,
+    );
     assert_eq!(r0.counts, r10.counts);
     assert_eq!(r0.counts.reflected + r0.counts.refracted, 0);
     assert_eq!(r0.image.data, r10.image.data);
@@ -92,7 +128,21 @@ fn depth_limits_mirror_bounces() {
          sphere {{ material = {{ diffuse = (0.2,0.2,0.2); reflective = (0.9,0.9,0.9); }} }}\n\
          translate(0,0,7, scale(20, sphere {{ material = {{ emissive = (0.5,0.5,0.5); }} }}))"
     ));
-    let count = |d| render(&w, &RenderSettings::for_width(&w, 40, TraceOptions { max_depth: d, ..Default::default() }), None).counts;
+    let count = |d| {
+        render(
+            &w,
+            &RenderSettings::for_width(
+                &w,
+                40,
+                TraceOptions {
+                    max_depth: d,
+                    ..Default::default()
+                },
+            ),
+            None,
+        )
+        .counts
+    };
     assert_eq!(count(0).reflected, 0);
     let c1 = count(1);
     assert!(c1.reflected > 0 && c1.reflected <= c1.primary);

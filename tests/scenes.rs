@@ -20,7 +20,10 @@ fn ray_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 #[test]
 fn every_project_scene_loads_and_renders() {
     let mut files = Vec::new();
-    ray_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"), &mut files);
+    ray_files(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
+        &mut files,
+    );
     assert!(!files.is_empty());
     for f in &files {
         let scene = raystep::parse::load_scene(f).unwrap_or_else(|e| panic!("{e}"));
@@ -34,7 +37,9 @@ fn every_project_scene_loads_and_renders() {
 
 #[test]
 fn builtin_scene_is_the_shipped_whitted_file() {
-    let file = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted.ray")).unwrap();
+    let file =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted.ray"))
+            .unwrap();
     assert_eq!(file, raystep::builtin::WHITTED);
     let scene = raystep::builtin::whitted().unwrap();
     // The sky, two spheres and a 16 x 20 checkerboard of squares.

@@ -420,7 +420,11 @@ fn tir_without_reflection_ends_with_tir() {
             .iter()
             .all(|&c| t.nodes[c].start.kind == RayKind::Shadow)
     );
-    assert_eq!(inner.end, Some(EndReason::Tir), "nothing was traced from 0.T");
+    assert_eq!(
+        inner.end,
+        Some(EndReason::Tir),
+        "nothing was traced from 0.T"
+    );
 }
 
 #[test]

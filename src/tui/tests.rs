@@ -926,6 +926,31 @@ fn tab_cycles_lesson_detail_diagram_in_the_small_layout() {
 }
 
 #[test]
+fn lesson_mode_draws_at_every_size() {
+    let mut a = lesson_app("acne", (60, 16));
+    for (w, h) in [
+        (60, 16),
+        (79, 23),
+        (80, 24),
+        (110, 32),
+        (120, 40),
+        (300, 100),
+    ] {
+        update(&mut a, Msg::Resize(w, h));
+        settle(&mut a);
+        let s = screen(&a);
+        assert!(s.contains("Lesson · step"), "{w}x{h}:\n{s}");
+        type_keys(&mut a, "?");
+        let _ = screen(&a);
+        type_keys(&mut a, "?NA\t");
+        let _ = screen(&a);
+        press(&mut a, KeyCode::PageDown);
+        let _ = screen(&a);
+        type_keys(&mut a, "\t\tP");
+    }
+}
+
+#[test]
 fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
     let mut a = lesson_app("tir", (80, 24));
     press(&mut a, KeyCode::PageDown);
