@@ -155,17 +155,7 @@ struct TreeArgs {
 }
 
 fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
-    match s {
-        "course" => Ok(EpsilonPolicy::Course),
-        "zero" => Ok(EpsilonPolicy::Zero),
-        "auto" => Ok(EpsilonPolicy::Auto),
-        v => match v.parse::<f64>() {
-            Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
-            _ => Err(format!(
-                "'{v}' is not course, zero, auto or a non-negative number"
-            )),
-        },
-    }
+    raystep::lesson::parse_epsilon(s)
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {

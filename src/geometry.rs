@@ -205,6 +205,21 @@ fn sphere_uv(p: DVec3) -> DVec2 {
 /// Axis-aligned cube `[-0.5, 0.5]^3`, by slabs. The normal is the axis of the slab that was entered
 /// (or left, for a ray starting inside).
 pub fn intersect_box(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+    let (t, axis) = box_t(o, d, t_min)?;
+    let p = o + t * d;
+    let mut normal = DVec3::ZERO;
+    normal[axis] = if p[axis] > 0.0 { 1.0 } else { -1.0 };
+    Some(LocalHit {
+        t,
+        normal,
+        uv: box_uv(p, axis),
+    })
+}
+
+/// The slab test of [`intersect_box`]: the nearest `t > t_min` and the axis of its face, without
+/// the normal and texture coordinates (for traversals that need only the distance).
+#[inline]
+pub fn box_t(o: DVec3, d: DVec3, t_min: f64) -> Option<(f64, usize)> {
     let mut t_near = f64::NEG_INFINITY;
     let mut t_far = f64::INFINITY;
     let mut near_axis = 0usize;
@@ -234,21 +249,13 @@ pub fn intersect_box(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
     if t_near > t_far {
         return None;
     }
-    let (t, axis) = if t_near > t_min {
-        (t_near, near_axis)
+    if t_near > t_min {
+        Some((t_near, near_axis))
     } else if t_far > t_min {
-        (t_far, far_axis)
+        Some((t_far, far_axis))
     } else {
-        return None;
-    };
-    let p = o + t * d;
-    let mut normal = DVec3::ZERO;
-    normal[axis] = if p[axis] > 0.0 { 1.0 } else { -1.0 };
-    Some(LocalHit {
-        t,
-        normal,
-        uv: box_uv(p, axis),
-    })
+        None
+    }
 }
 
 /// Per-face coordinates: the face is projected onto the two other axes, in `[0, 1]`.
@@ -263,6 +270,19 @@ fn box_uv(p: DVec3, axis: usize) -> DVec2 {
 
 /// The square `z = 0`, `|x|, |y| <= 0.5`; the normal faces the ray (a two-sided surface).
 pub fn intersect_square(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
+    let t = square_t(o, d, t_min)?;
+    let p = o + t * d;
+    let normal = if d.z > 0.0 { DVec3::NEG_Z } else { DVec3::Z };
+    Some(LocalHit {
+        t,
+        normal,
+        uv: DVec2::new(p.x + 0.5, p.y + 0.5),
+    })
+}
+
+/// The distance test of [`intersect_square`] alone.
+#[inline]
+pub fn square_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
     if d.z == 0.0 {
         return None;
     }
@@ -274,12 +294,7 @@ pub fn intersect_square(o: DVec3, d: DVec3, t_min: f64) -> Option<LocalHit> {
     if p.x.abs() > 0.5 || p.y.abs() > 0.5 {
         return None;
     }
-    let normal = if d.z > 0.0 { DVec3::NEG_Z } else { DVec3::Z };
-    Some(LocalHit {
-        t,
-        normal,
-        uv: DVec2::new(p.x + 0.5, p.y + 0.5),
-    })
+    Some(t)
 }
 
 /// Keeps the nearest candidate with `t > t_min`.

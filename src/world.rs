@@ -196,60 +196,6 @@ fn triangle_edges(pos: &[DVec3], t: [u32; 3]) -> (DVec3, DVec3, DVec3) {
     (a, pos[t[1] as usize] - a, pos[t[2] as usize] - a)
 }
 
-/// [`geometry::intersect_square`], `t` only.
-#[inline(always)]
-fn square_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
-    if d.z == 0.0 {
-        return None;
-    }
-    let t = -o.z / d.z;
-    if t.is_nan() || t <= t_min {
-        return None;
-    }
-    let p = o + t * d;
-    if p.x.abs() > 0.5 || p.y.abs() > 0.5 {
-        return None;
-    }
-    Some(t)
-}
-
-/// [`geometry::intersect_box`], `t` only.
-#[inline(always)]
-fn box_t(o: DVec3, d: DVec3, t_min: f64) -> Option<f64> {
-    let mut t_near = f64::NEG_INFINITY;
-    let mut t_far = f64::INFINITY;
-    for axis in 0..3 {
-        let (oa, da) = (o[axis], d[axis]);
-        if da == 0.0 {
-            if !(-0.5..=0.5).contains(&oa) {
-                return None;
-            }
-            continue;
-        }
-        let mut t0 = (-0.5 - oa) / da;
-        let mut t1 = (0.5 - oa) / da;
-        if t0 > t1 {
-            std::mem::swap(&mut t0, &mut t1);
-        }
-        if t0 > t_near {
-            t_near = t0;
-        }
-        if t1 < t_far {
-            t_far = t1;
-        }
-    }
-    if t_near > t_far {
-        return None;
-    }
-    if t_near > t_min {
-        Some(t_near)
-    } else if t_far > t_min {
-        Some(t_far)
-    } else {
-        None
-    }
-}
-
 impl World {
     pub fn new(scene: Scene) -> World {
         let meshes: Vec<Option<MeshAccel>> = scene
@@ -357,8 +303,8 @@ impl World {
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
             Shape::Sphere => (geometry::sphere_t(o, d, t_min)?, 0, 0.0, 0.0),
-            Shape::Box => (box_t(o, d, t_min)?, 0, 0.0, 0.0),
-            Shape::Square => (square_t(o, d, t_min)?, 0, 0.0, 0.0),
+            Shape::Box => (geometry::box_t(o, d, t_min)?.0, 0, 0.0, 0.0),
+            Shape::Square => (geometry::square_t(o, d, t_min)?, 0, 0.0, 0.0),
             Shape::Mesh(mesh) => {
                 let acc = self.meshes[i].as_ref()?;
                 let pos = &mesh.positions[..];
