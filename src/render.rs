@@ -258,55 +258,19 @@ pub fn to_rgb8(c: DVec3) -> [u8; 3] {
 
 /// Renders the whole image. `progress` is incremented by one per finished row.
 pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -> Render {
-    let start = Instant::now();
-    let (w, h) = (s.width as usize, s.height as usize);
-    let rows: Vec<(Vec<DVec3>, RayCounts)> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut tracer = Tracer::new(world, s.opts, NoRecord);
-            let row: Vec<DVec3> = (0..w)
-                .map(|x| {
-                    tracer.trace_primary(primary_direction(
-                        world, s.width, s.height, x as u32, y as u32,
-                    ))
-                })
-                .collect();
-            if let Some(p) = progress {
-                p.fetch_add(1, Ordering::Relaxed);
-            }
-            (row, tracer.counts)
-        })
-        .collect();
-    let mut counts = RayCounts::default();
-    let mut linear = Vec::with_capacity(w * h);
-    for (row, c) in rows {
-        counts.add(&c);
-        linear.extend(row);
-    }
-    let mut image = Rgb8Image::new(s.width, s.height);
-    for (i, c) in linear.iter().enumerate() {
-        let b = to_rgb8(*c);
-        image.data[3 * i..3 * i + 3].copy_from_slice(&b);
-    }
-    Render {
-        image,
-        linear,
-        counts,
-        elapsed: start.elapsed(),
-    }
+    render_rows(world, s, progress, |tracer, x, y| {
+        tracer.trace_primary(primary_direction(world, s.width, s.height, x, y))
+    })
 }
 
-/// Renders the whole image with `sampling` primary rays per pixel. `Sampling::Corner` is exactly
-/// [`render`] (the course); the others antialias (see the module docs).
-pub fn render_sampled(
+/// The shared body of [`render`] and [`render_sampled`]: rows in parallel, one tracer per row,
+/// `pixel` giving each pixel's linear colour; then counts summed and bytes converted.
+fn render_rows(
     world: &World,
     s: &RenderSettings,
-    sampling: &Sampling,
     progress: Option<&AtomicU64>,
+    pixel: impl Fn(&mut Tracer<'_, NoRecord>, u32, u32) -> DVec3 + Sync,
 ) -> Render {
-    if *sampling == Sampling::Corner {
-        return render(world, s, progress);
-    }
     let start = Instant::now();
     let (w, h) = (s.width as usize, s.height as usize);
     let rows: Vec<(Vec<DVec3>, RayCounts)> = (0..h)
@@ -314,7 +278,7 @@ pub fn render_sampled(
         .map(|y| {
             let mut tracer = Tracer::new(world, s.opts, NoRecord);
             let row: Vec<DVec3> = (0..w)
-                .map(|x| sample_pixel(&mut tracer, s, sampling, x as u32, y as u32))
+                .map(|x| pixel(&mut tracer, x as u32, y as u32))
                 .collect();
             if let Some(p) = progress {
                 p.fetch_add(1, Ordering::Relaxed);
@@ -338,6 +302,22 @@ pub fn render_sampled(
         counts,
         elapsed: start.elapsed(),
     }
+}
+
+/// Renders the whole image with `sampling` primary rays per pixel. `Sampling::Corner` is exactly
+/// [`render`] (the course); the others antialias (see the module docs).
+pub fn render_sampled(
+    world: &World,
+    s: &RenderSettings,
+    sampling: &Sampling,
+    progress: Option<&AtomicU64>,
+) -> Render {
+    if *sampling == Sampling::Corner {
+        return render(world, s, progress);
+    }
+    render_rows(world, s, progress, |tracer, x, y| {
+        sample_pixel(tracer, s, sampling, x, y)
+    })
 }
 
 #[cfg(test)]
