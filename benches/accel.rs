@@ -68,19 +68,19 @@ fn intersection(c: &mut Criterion) {
     c.bench_function("intersect/sphere", |b| {
         b.iter(|| geometry::intersect_sphere(black_box(o), black_box(d), COURSE_EPSILON))
     });
-    let (a, e1, e2) = (
+    let (va, vb, vc) = (
         DVec3::new(-1.0, -1.0, 0.0),
-        DVec3::new(2.0, 0.0, 0.0),
-        DVec3::new(0.0, 2.0, 0.0),
+        DVec3::new(1.0, -1.0, 0.0),
+        DVec3::new(-1.0, 1.0, 0.0),
     );
     c.bench_function("intersect/triangle", |b| {
         b.iter(|| {
             geometry::intersect_triangle(
                 black_box(o),
                 black_box(d),
-                a,
-                e1,
-                e2,
+                va,
+                vb,
+                vc,
                 COURSE_EPSILON,
                 f64::INFINITY,
             )

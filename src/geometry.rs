@@ -424,37 +424,103 @@ pub fn intersect_cone(
 /// The smallest cone slope the course's cone accepts (see [`intersect_cone`]).
 pub const MIN_CONE_SLOPE: f64 = 0.001;
 
-/// Möller-Trumbore ray-triangle intersection. Returns `(t, beta, gamma)` with the hit point
-/// `a + beta (b - a) + gamma (c - a)`; edges and vertices count as inside, so a ray through a
-/// shared edge hits at least one of the two triangles.
+/// A ray prepared for the watertight ray-triangle test of Woop, Benthin and Wald (JCGT 2013):
+/// translated to the origin, with its direction's largest axis as `z` and a shear that maps the
+/// direction onto `(0, 0, 1)`. One per ray and mesh, reused for every triangle the BVH offers.
+///
+/// Why this test and not Möller-Trumbore: Möller-Trumbore computes each triangle's barycentrics
+/// from its own edge vectors, so two triangles sharing an edge round it differently and a ray
+/// exactly through the edge (or a vertex) can miss both. Here every edge function is a 2x2
+/// determinant of two sheared *vertices*, computed identically (up to sign) by both triangles
+/// that share the edge, so the two always agree on which side of the edge the ray passes: a ray
+/// never slips through a closed mesh.
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleRay {
+    origin: DVec3,
+    /// Axes `(x, y, z)` of the permuted frame; `z` is the direction's dominant axis.
+    k: [usize; 3],
+    /// `(d_x / d_z, d_y / d_z, 1 / d_z)` in the permuted frame.
+    shear: DVec3,
+}
+
+impl TriangleRay {
+    #[inline]
+    pub fn new(origin: DVec3, dir: DVec3) -> TriangleRay {
+        let kz = dir.abs().max_position();
+        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+        // Keep the permuted frame right-handed, so the edge functions keep the winding's sign.
+        if dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let dz = dir[kz];
+        TriangleRay {
+            origin,
+            k: [kx, ky, kz],
+            shear: DVec3::new(dir[kx] / dz, dir[ky] / dz, 1.0 / dz),
+        }
+    }
+
+    /// The hit on triangle `abc` with `t_min < t < t_max`: `(t, beta, gamma)` with the hit point
+    /// `a + beta (b - a) + gamma (c - a)`. Edges and vertices count as inside.
+    #[inline]
+    pub fn intersect(
+        &self,
+        a: DVec3,
+        b: DVec3,
+        c: DVec3,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(f64, f64, f64)> {
+        let [kx, ky, kz] = self.k;
+        let s = self.shear;
+        let (a, b, c) = (a - self.origin, b - self.origin, c - self.origin);
+        let (ax, ay) = (a[kx] - s.x * a[kz], a[ky] - s.y * a[kz]);
+        let (bx, by) = (b[kx] - s.x * b[kz], b[ky] - s.y * b[kz]);
+        let (cx, cy) = (c[kx] - s.x * c[kz], c[ky] - s.y * c[kz]);
+        // Edge functions: twice the signed areas of the projected ray point with each edge.
+        let u = edge_function(cx, by, cy, bx);
+        let v = edge_function(ax, cy, ay, cx);
+        let w = edge_function(bx, ay, by, ax);
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let t = (u * a[kz] + v * b[kz] + w * c[kz]) * s.z / det;
+        (t > t_min && t < t_max).then(|| (t, v / det, w / det))
+    }
+}
+
+/// `p q - r s`, the edge function of two sheared vertices. The plain difference is exactly
+/// antisymmetric (the neighbouring triangle computes `r s - p q` from the same rounded products),
+/// which is what watertightness needs; only when it rounds to zero is the sign recomputed exactly
+/// (Kahan's fused difference of products is exact in sign), so that a ray grazing an edge is
+/// decided by where it really passes.
+#[inline(always)]
+fn edge_function(p: f64, q: f64, r: f64, s: f64) -> f64 {
+    let e = p * q - r * s;
+    if e != 0.0 {
+        return e;
+    }
+    let rs = r * s;
+    let err = (-r).mul_add(s, rs);
+    p.mul_add(q, -rs) + err
+}
+
+/// The watertight ray-triangle test ([`TriangleRay`]) for one ray and one triangle `abc`.
 #[inline]
 pub fn intersect_triangle(
     o: DVec3,
     d: DVec3,
     a: DVec3,
-    e1: DVec3,
-    e2: DVec3,
+    b: DVec3,
+    c: DVec3,
     t_min: f64,
     t_max: f64,
 ) -> Option<(f64, f64, f64)> {
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = o - a;
-    let beta = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&beta) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let gamma = d.dot(q) * inv;
-    if gamma < 0.0 || beta + gamma > 1.0 {
-        return None;
-    }
-    let t = e2.dot(q) * inv;
-    (t > t_min && t < t_max).then_some((t, beta, gamma))
+    TriangleRay::new(o, d).intersect(a, b, c, t_min, t_max)
 }
 
 #[cfg(test)]
@@ -635,56 +701,62 @@ mod tests {
         let a = DVec3::ZERO;
         let b = DVec3::X;
         let c = DVec3::Y;
-        let (t, beta, gamma) = intersect_triangle(
-            DVec3::new(0.25, 0.5, 1.0),
-            DVec3::NEG_Z,
-            a,
-            b - a,
-            c - a,
-            0.0,
-            10.0,
-        )
-        .unwrap();
+        let (t, beta, gamma) =
+            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b, c, 0.0, 10.0)
+                .unwrap();
         assert!((t - 1.0).abs() < E);
         assert!((beta - 0.25).abs() < E && (gamma - 0.5).abs() < E);
         assert!(
-            intersect_triangle(
-                DVec3::new(0.6, 0.6, 1.0),
-                DVec3::NEG_Z,
-                a,
-                b - a,
-                c - a,
-                0.0,
-                10.0
-            )
-            .is_none()
+            intersect_triangle(DVec3::new(0.6, 0.6, 1.0), DVec3::NEG_Z, a, b, c, 0.0, 10.0)
+                .is_none()
         );
         // Parallel ray.
         assert!(
-            intersect_triangle(
-                DVec3::new(0.1, 0.1, 1.0),
-                DVec3::X,
-                a,
-                b - a,
-                c - a,
-                0.0,
-                10.0
-            )
-            .is_none()
+            intersect_triangle(DVec3::new(0.1, 0.1, 1.0), DVec3::X, a, b, c, 0.0, 10.0).is_none()
         );
         // t_max bounds.
         assert!(
-            intersect_triangle(
-                DVec3::new(0.25, 0.5, 1.0),
-                DVec3::NEG_Z,
-                a,
-                b - a,
-                c - a,
-                0.0,
-                0.5
-            )
-            .is_none()
+            intersect_triangle(DVec3::new(0.25, 0.5, 1.0), DVec3::NEG_Z, a, b, c, 0.0, 0.5)
+                .is_none()
         );
+    }
+
+    #[test]
+    fn edge_function_sign_is_exact_when_the_products_round_equal() {
+        // p q = 1 + 2^-29 + 2^-60 rounds to r s = 1 + 2^-29: the plain difference is 0.
+        let p = 1.0 + 2f64.powi(-30);
+        let (r, s) = (1.0 + 2f64.powi(-29), 1.0);
+        assert_eq!(p * p - r * s, 0.0);
+        assert_eq!(edge_function(p, p, r, s), 2f64.powi(-60));
+        assert_eq!(edge_function(r, s, p, p), -(2f64.powi(-60)));
+        // An exact zero stays zero.
+        assert_eq!(edge_function(3.0, 2.0, 6.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn triangles_sharing_an_edge_agree_on_rays_through_it() {
+        // Two triangles of a skewed quad; rays through points of the shared diagonal (not its
+        // ends, which are boundary vertices of the open quad), from directions that make the
+        // projected coordinates round, hit at least one of them.
+        let (a, b, c, d) = (
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(1.3, 0.1, -0.2),
+            DVec3::new(0.2, 1.7, 0.1),
+            DVec3::new(1.1, 1.3, -0.4),
+        );
+        let mut misses = 0;
+        for i in 1..200 {
+            let s = i as f64 / 200.0;
+            let p = b.lerp(c, s);
+            for j in 0..10 {
+                let o = DVec3::new(0.3 + 0.11 * j as f64, -0.7 + 0.05 * j as f64, 3.0);
+                let dir = (p - o).normalize();
+                let hit = intersect_triangle(o, dir, a, b, c, 0.0, f64::INFINITY).is_some()
+                    || intersect_triangle(o, dir, c, b, d, 0.0, f64::INFINITY).is_some();
+                misses += usize::from(!hit);
+            }
+        }
+        assert_eq!(misses, 0);
     }
 
     #[test]

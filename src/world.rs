@@ -6,7 +6,7 @@
 use glam::{DVec2, DVec3};
 
 use crate::bvh::Bvh;
-use crate::geometry::{self, Aabb, LocalHit, Ray, TriangleHit};
+use crate::geometry::{self, Aabb, LocalHit, Ray, TriangleHit, TriangleRay};
 use crate::material::Shading;
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Shape};
@@ -189,11 +189,10 @@ fn build_mesh(m: &Mesh) -> MeshAccel {
     MeshAccel { bvh, tris }
 }
 
-/// The first vertex and the two edges of a triangle, as Möller-Trumbore wants them.
+/// The three vertices of a triangle.
 #[inline(always)]
-fn triangle_edges(pos: &[DVec3], t: [u32; 3]) -> (DVec3, DVec3, DVec3) {
-    let a = pos[t[0] as usize];
-    (a, pos[t[1] as usize] - a, pos[t[2] as usize] - a)
+fn triangle_vertices(pos: &[DVec3], t: [u32; 3]) -> [DVec3; 3] {
+    t.map(|i| pos[i as usize])
 }
 
 impl World {
@@ -309,10 +308,11 @@ impl World {
                 let acc = self.meshes[i].as_ref()?;
                 let pos = &mesh.positions[..];
                 let tris = &acc.tris[..];
+                let tray = TriangleRay::new(o, d);
                 let mut best: Option<(f64, usize, f64, f64)> = None;
                 acc.bvh.closest_slots(o, d, t_max * len, |s, tmax| {
-                    let (a, e1, e2) = triangle_edges(pos, tris[s]);
-                    let (t, b, g) = geometry::intersect_triangle(o, d, a, e1, e2, t_min, tmax)?;
+                    let [a, b, c] = triangle_vertices(pos, tris[s]);
+                    let (t, b, g) = tray.intersect(a, b, c, t_min, tmax)?;
                     if best.is_none_or(|bb| t < bb.0) {
                         best = Some((t, s, b, g));
                     }
@@ -351,10 +351,11 @@ impl World {
         let pos = &mesh.positions[..];
         let tris = &acc.tris[..];
         let t_max_local = t_max * len;
+        let tray = TriangleRay::new(o, d);
         // Blocked iff some triangle is hit within both bounds: the closest one then is too.
         acc.bvh.any_slots(o, d, t_max_local, |s| {
-            let (a, e1, e2) = triangle_edges(pos, tris[s]);
-            geometry::intersect_triangle(o, d, a, e1, e2, t_min, t_max_local)
+            let [a, b, c] = triangle_vertices(pos, tris[s]);
+            tray.intersect(a, b, c, t_min, t_max_local)
                 .is_some_and(|(t, _, _)| t / len < t_max)
         })
     }
@@ -399,7 +400,8 @@ impl World {
                 let acc = self.meshes[index as usize].as_ref()?;
                 let p = acc.bvh.indices()[c.slot as usize];
                 let idx = acc.tris[c.slot as usize];
-                let (_, e1, e2) = triangle_edges(&mesh.positions, idx);
+                let [v0, v1, v2] = triangle_vertices(&mesh.positions, idx);
+                let (e1, e2) = (v1 - v0, v2 - v0);
                 let (beta, gamma) = (c.beta, c.gamma);
                 let bary = [1.0 - beta - gamma, beta, gamma];
                 let face = e1.cross(e2);

@@ -48,7 +48,7 @@ proptest! {
     fn triangle_hits_lie_in_the_triangle(a in point(3.0), b in point(3.0), c in point(3.0), o in point(8.0), d in unit()) {
         let (e1, e2) = (b - a, c - a);
         prop_assume!(e1.cross(e2).length() > 1e-3);
-        if let Some((t, beta, gamma)) = intersect_triangle(o, d, a, e1, e2, 1e-5, f64::INFINITY) {
+        if let Some((t, beta, gamma)) = intersect_triangle(o, d, a, b, c, 1e-5, f64::INFINITY) {
             let p = o + t * d;
             let q = a + beta * e1 + gamma * e2;
             prop_assert!((p - q).length() < 1e-9 * (1.0 + t), "{p} vs {q}");

@@ -214,15 +214,17 @@ fn zero_area_triangles_and_repeated_vertices_never_hit() {
         (DVec3::ZERO, DVec3::Y),
         (DVec3::ZERO, DVec3::ZERO),
     ] {
-        assert!(intersect_triangle(o, DVec3::NEG_Z, a, e1, e2, 0.0, f64::INFINITY).is_none());
+        assert!(
+            intersect_triangle(o, DVec3::NEG_Z, a, a + e1, a + e2, 0.0, f64::INFINITY).is_none()
+        );
         // Even a ray in the triangle's "plane" gives no NaN hit.
         assert!(
             intersect_triangle(
                 DVec3::new(-1.0, 0.0, 0.0),
                 DVec3::X,
                 a,
-                e1,
-                e2,
+                a + e1,
+                a + e2,
                 0.0,
                 f64::INFINITY
             )
@@ -302,7 +304,9 @@ fn mesh_world(p: &[DVec3], f: &[[usize; 3]], transform: &str) -> World {
     let obj = if transform.is_empty() {
         mesh
     } else {
-        format!("{transform}{mesh})")
+        // Close every transform the prefix opens.
+        let open = transform.matches('(').count() - transform.matches(')').count();
+        format!("{transform}{mesh}{}", ")".repeat(open))
     };
     world(&format!(
         "SBT-raytracer 1.0\ncamera {{ position = (0,0,5); }}\n{obj}"
@@ -364,7 +368,7 @@ fn assert_watertight(p: &[DVec3], f: &[[usize; 3]], transform: &str) {
 }
 
 #[test]
-#[ignore = "world.rs/geometry.rs: Moller-Trumbore is not watertight; rays slip through shared edges (report, issue 7)"]
+
 fn octahedron_is_watertight_at_edges_and_vertices() {
     let (p, f) = octahedron();
     assert_watertight(&p, &f, "");
@@ -372,7 +376,7 @@ fn octahedron_is_watertight_at_edges_and_vertices() {
 }
 
 #[test]
-#[ignore = "world.rs/geometry.rs: Moller-Trumbore is not watertight; rays slip through shared edges (report, issue 7)"]
+
 fn cube_mesh_is_watertight_at_edges_and_diagonals() {
     let (p, f) = cube();
     assert_watertight(&p, &f, "");
