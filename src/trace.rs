@@ -37,7 +37,7 @@ use glam::DVec3;
 use crate::geometry::{COURSE_EPSILON, Ray};
 use crate::material::Shading;
 use crate::scene::Light;
-use crate::world::{Hit, World};
+use crate::world::{Blocker, Hit, World};
 
 /// How spawned rays avoid finding their own surface again.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -557,7 +557,10 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
 
         // (t, N, mtrl) <- scene.intersect(P, d)
-        let Some(hit) = self.world.intersect(&ray, t_min, f64::INFINITY) else {
+        let Some(hit) = self
+            .world
+            .intersect_detail(&ray, t_min, f64::INFINITY, R::ENABLED)
+        else {
             if R::ENABLED {
                 self.rec.end(DVec3::ZERO, EndReason::Miss);
             }
@@ -829,7 +832,16 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         let mut steps = 0;
         // Beer's law only: where the shadow ray last entered a surface (0: it may start inside).
         let mut entered = 0.0;
-        while let Some(hit) = self.world.intersect(&ray, t_min, remaining) {
+        while let Some(blocker) = self.world.first_blocker(&ray, t_min, remaining, R::ENABLED) {
+            // An opaque object (kt = 0) zeroes the product, under Beer's law too: the loop ends
+            // there, and its hit is only computed for a recorded tree.
+            let hit = match blocker {
+                Blocker::Opaque { .. } => {
+                    atten = DVec3::ZERO;
+                    break;
+                }
+                Blocker::Surface(hit) => hit,
+            };
             let mut kt = self.world.shading(&hit).kt;
             if self.opts.beer {
                 let at = travelled + hit.t;

@@ -7,7 +7,7 @@ use glam::{DVec2, DVec3};
 
 use crate::bvh::Bvh;
 use crate::geometry::{self, Aabb, LocalHit, Ray, TriangleHit, TriangleRay};
-use crate::material::Shading;
+use crate::material::{Material, Shading};
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Shape};
 
@@ -87,6 +87,20 @@ pub struct World {
     flat: bool,
     /// Whether any material can transmit light (decides how shadow rays are traced).
     pub has_transmissive: bool,
+    /// Per object: every material it can show transmits nothing (kt is a constant zero), so a
+    /// shadow ray that meets it is blocked without evaluating the hit.
+    opaque: Vec<bool>,
+    /// Per object: some material it can show is texture-mapped, so shading needs the hit's uv.
+    reads_uv: Vec<bool>,
+}
+
+/// What a shadow ray meets first (see [`World::first_blocker`]).
+#[derive(Debug, Clone, Copy)]
+pub enum Blocker {
+    /// An object that transmits nothing: the light is blocked, whatever the hit's details.
+    Opaque { object: u32 },
+    /// A surface that may transmit light, with its full hit.
+    Surface(Hit),
 }
 
 /// Up to this many objects, a linear scan behind bounding spheres beats the top-level BVH.
@@ -213,16 +227,24 @@ impl World {
             .collect();
         let top = Bvh::build(&bounds);
         let spheres = scene.objects.iter().map(bound_sphere).collect();
-        let has_transmissive = scene.objects.iter().any(|o| {
-            !o.material.transmissive.is_zero()
-                || match &o.shape {
-                    Shape::Mesh(m) => m
-                        .materials
-                        .as_ref()
-                        .is_some_and(|ms| ms.iter().any(|mm| !mm.transmissive.is_zero())),
-                    _ => false,
-                }
-        });
+        // The materials a hit on an object can evaluate: per-vertex ones replace the object's.
+        fn materials(o: &Object) -> Vec<&Material> {
+            match &o.shape {
+                Shape::Mesh(m) if m.materials.is_some() => m.materials.iter().flatten().collect(),
+                _ => vec![&o.material],
+            }
+        }
+        let opaque: Vec<bool> = scene
+            .objects
+            .iter()
+            .map(|o| materials(o).iter().all(|m| m.transmissive.is_zero()))
+            .collect();
+        let reads_uv = scene
+            .objects
+            .iter()
+            .map(|o| materials(o).iter().any(|m| m.reads_uv()))
+            .collect();
+        let has_transmissive = opaque.iter().any(|o| !o);
         let flat = scene.objects.len() <= FLAT_MAX;
         World {
             scene,
@@ -231,6 +253,8 @@ impl World {
             bounds: spheres,
             flat,
             has_transmissive,
+            opaque,
+            reads_uv,
         }
     }
 
@@ -383,7 +407,10 @@ impl World {
     /// Completes the winning candidate into a world-space [`Hit`]: the local normal and texture
     /// coordinates (recomputed by the primitive's full routine, which finds the same `t`), then the
     /// normal by `M^-T`.
-    fn finish(&self, ray: &Ray, t_min: f64, c: Candidate) -> Option<Hit> {
+    ///
+    /// Texture coordinates are computed when `full` is set or the object's material reads them;
+    /// otherwise a sphere's `uv` (two inverse trigonometric calls) is left at zero.
+    fn finish(&self, ray: &Ray, t_min: f64, c: Candidate, full: bool) -> Option<Hit> {
         let index = c.object;
         let obj = &self.scene.objects[index as usize];
         let (o, d, _) = Self::local_ray(obj, ray)?;
@@ -429,6 +456,11 @@ impl World {
                     Some(TriangleHit { triangle: p, bary }),
                 )
             }
+            Shape::Sphere if !(full || self.reads_uv[index as usize]) => {
+                let t = geometry::sphere_t(o, d, t_min)?;
+                let n = to_world(o + t * d);
+                (n, n, DVec2::ZERO, None)
+            }
             shape => {
                 let h = Self::analytic(shape, o, d, t_min)?;
                 let n = to_world(h.normal);
@@ -446,8 +478,30 @@ impl World {
         })
     }
 
-    /// The closest hit with local `t > t_min` and world `t < t_max`.
+    /// The closest hit with local `t > t_min` and world `t < t_max`, with every field computed.
     pub fn intersect(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
+        self.intersect_detail(ray, t_min, t_max, true)
+    }
+
+    /// [`World::intersect`], with texture coordinates only where the material reads them unless
+    /// `full` (the renderer's path: `uv` cannot change a pixel where no texture is sampled).
+    pub fn intersect_detail(&self, ray: &Ray, t_min: f64, t_max: f64, full: bool) -> Option<Hit> {
+        let c = self.closest(ray, t_min, t_max)?;
+        self.finish(ray, t_min, c, full)
+    }
+
+    /// What a shadow ray meets first within local `t > t_min` and world `t < t_max`: an opaque
+    /// object (its hit is not computed, unless `full`) or a surface that may transmit light.
+    pub fn first_blocker(&self, ray: &Ray, t_min: f64, t_max: f64, full: bool) -> Option<Blocker> {
+        let c = self.closest(ray, t_min, t_max)?;
+        if self.opaque[c.object as usize] && !full {
+            return Some(Blocker::Opaque { object: c.object });
+        }
+        self.finish(ray, t_min, c, full).map(Blocker::Surface)
+    }
+
+    /// The closest candidate: which object, its `t`, and for meshes the triangle.
+    fn closest(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Candidate> {
         let mut best: Option<Candidate> = None;
         let pre = Self::ray_pre(ray);
         if self.flat {
@@ -460,7 +514,7 @@ impl World {
                     t_max = t_max.min(c.t);
                 }
             }
-            return self.finish(ray, t_min, best?);
+            return best;
         }
         self.top.closest(ray.origin, ray.dir, t_max, |i, tmax| {
             let c = self.candidate(i, ray, pre, t_min, tmax)?;
@@ -469,7 +523,7 @@ impl World {
             }
             Some(c.t)
         });
-        self.finish(ray, t_min, best?)
+        best
     }
 
     /// Whether anything lies on the ray within local `t > t_min` and world `t < t_max` (any hit;
