@@ -273,25 +273,26 @@ fn render_rows(
 ) -> Render {
     let start = Instant::now();
     let (w, h) = (s.width as usize, s.height as usize);
-    let rows: Vec<(Vec<DVec3>, RayCounts)> = (0..h)
-        .into_par_iter()
-        .map(|y| {
+    let mut linear = vec![DVec3::ZERO; w * h];
+    // Each row is written in place; the counts are integers, so their sum does not depend on
+    // which thread traced which row.
+    let counts = linear
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .map(|(y, row)| {
             let mut tracer = Tracer::new(world, s.opts, NoRecord);
-            let row: Vec<DVec3> = (0..w)
-                .map(|x| pixel(&mut tracer, x as u32, y as u32))
-                .collect();
+            for (x, px) in row.iter_mut().enumerate() {
+                *px = pixel(&mut tracer, x as u32, y as u32);
+            }
             if let Some(p) = progress {
                 p.fetch_add(1, Ordering::Relaxed);
             }
-            (row, tracer.counts)
+            tracer.counts
         })
-        .collect();
-    let mut counts = RayCounts::default();
-    let mut linear = Vec::with_capacity(w * h);
-    for (row, c) in rows {
-        counts.add(&c);
-        linear.extend(row);
-    }
+        .reduce(RayCounts::default, |mut a, b| {
+            a.add(&b);
+            a
+        });
     let mut image = Rgb8Image::new(s.width, s.height);
     for (i, c) in linear.iter().enumerate() {
         image.data[3 * i..3 * i + 3].copy_from_slice(&to_rgb8(*c));

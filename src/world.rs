@@ -29,16 +29,26 @@ struct BoundSphere {
 }
 
 impl BoundSphere {
+    /// The bound of an object without one (a mesh, whose own BVH culls): no ray misses it.
+    const EVERYTHING: BoundSphere = BoundSphere {
+        center: DVec3::ZERO,
+        radius: f64::INFINITY,
+    };
+
     /// True only when the ray `o + t d`, `t in (0, t_max)`, certainly misses the sphere.
     /// `inv_d2 = 1 / |d|^2`, `inv_len = 1 / |d|`.
     #[inline(always)]
     fn misses(&self, ray: &Ray, inv_d2: f64, inv_len: f64, t_max: f64) -> bool {
         let oc = ray.origin - self.center;
-        let tc = -oc.dot(ray.dir) * inv_d2;
-        let perp = oc + tc * ray.dir;
+        let b = oc.dot(ray.dir);
+        let tc = -b * inv_d2;
+        let oc2 = oc.length_squared();
+        // The squared distance of the centre from the line. The subtraction cancels when the
+        // sphere is far away, by at most a few ulps of |oc|^2: inside the margin below.
+        let perp2 = oc2 - b * b * inv_d2;
         let r2 = self.radius * self.radius;
         // Margins far above the rounding of this test and of the exact one in the object's frame.
-        if perp.length_squared() > r2 * (1.0 + 1e-6) + 1e-9 * oc.length_squared() {
+        if perp2 > r2 * (1.0 + 1e-6) + 1e-9 * oc2 {
             return true;
         }
         // The sphere spans ray parameters [tc - r / |d|, tc + r / |d|].
@@ -46,6 +56,45 @@ impl BoundSphere {
         let slack = 1e-6 * (half + tc.abs());
         tc + half < -slack || tc - half > t_max + slack
     }
+}
+
+/// How the flat scan culls an object before its exact test: by the bounding sphere, or by the
+/// world box where that is tighter (a square's box is flat where its sphere is not; a mesh has
+/// only a box). Both are conservative: a ray they cull cannot hit the object.
+#[derive(Debug, Clone, Copy)]
+enum Cull {
+    Sphere(BoundSphere),
+    Box(Aabb),
+}
+
+impl Cull {
+    fn new(sphere: Option<BoundSphere>, bounds: Aabb) -> Cull {
+        let e = bounds.max - bounds.min;
+        match sphere {
+            Some(s) if 4.0 / 3.0 * std::f64::consts::PI * s.radius.powi(3) <= e.x * e.y * e.z => {
+                Cull::Sphere(s)
+            }
+            _ => Cull::Box(bounds),
+        }
+    }
+
+    #[inline(always)]
+    fn misses(&self, ray: &Ray, pre: &RayPre, t_max: f64) -> bool {
+        match self {
+            Cull::Sphere(s) => s.misses(ray, pre.inv_d2, pre.inv_len, t_max),
+            Cull::Box(b) => b.hit(ray.origin, pre.inv_dir, t_max).is_none(),
+        }
+    }
+}
+
+/// Per-ray constants of the culling tests.
+#[derive(Debug, Clone, Copy)]
+struct RayPre {
+    /// `1 / |d|^2` and `1 / |d|` (the bounding-sphere test).
+    inv_d2: f64,
+    inv_len: f64,
+    /// `1 / d` per axis (the slab test).
+    inv_dir: DVec3,
 }
 
 /// A closest-hit candidate: which object, its world `t`, and for meshes the triangle's slot and
@@ -57,6 +106,11 @@ struct Candidate {
     slot: u32,
     beta: f64,
     gamma: f64,
+    /// The ray in the object's frame and the local `t`, kept so that completing the winner
+    /// repeats none of the arithmetic (the values are the ones a recomputation would give).
+    local_origin: DVec3,
+    local_dir: DVec3,
+    t_local: f64,
 }
 
 /// A closest hit in world space.
@@ -82,7 +136,9 @@ pub struct World {
     pub scene: Scene,
     top: Bvh,
     meshes: Vec<Option<MeshAccel>>,
-    bounds: Vec<Option<BoundSphere>>,
+    bounds: Vec<BoundSphere>,
+    /// Per object, the cull of the flat scan.
+    cull: Vec<Cull>,
     /// Few objects: scan them in order (each behind its bounding sphere) instead of the top BVH.
     flat: bool,
     /// Whether any material can transmit light (decides how shadow rays are traced).
@@ -226,7 +282,17 @@ impl World {
             .map(|(o, m)| world_bounds(o, m.as_ref()))
             .collect();
         let top = Bvh::build(&bounds);
-        let spheres = scene.objects.iter().map(bound_sphere).collect();
+        let cull = scene
+            .objects
+            .iter()
+            .zip(&bounds)
+            .map(|(o, b)| Cull::new(bound_sphere(o), *b))
+            .collect();
+        let spheres = scene
+            .objects
+            .iter()
+            .map(|o| bound_sphere(o).unwrap_or(BoundSphere::EVERYTHING))
+            .collect();
         // The materials a hit on an object can evaluate: per-vertex ones replace the object's.
         fn materials(o: &Object) -> Vec<&Material> {
             match &o.shape {
@@ -251,6 +317,7 @@ impl World {
             top,
             meshes,
             bounds: spheres,
+            cull,
             flat,
             has_transmissive,
             opaque,
@@ -267,7 +334,8 @@ impl World {
     /// maps and the slot-ordered vertex indices (the meshes' own vertex data is not counted here).
     pub fn accel_bytes(&self) -> usize {
         self.top.memory_bytes()
-            + self.bounds.len() * std::mem::size_of::<Option<BoundSphere>>()
+            + self.bounds.len() * std::mem::size_of::<BoundSphere>()
+            + self.cull.len() * std::mem::size_of::<Cull>()
             + self
                 .meshes
                 .iter()
@@ -276,16 +344,21 @@ impl World {
                 .sum::<usize>()
     }
 
-    /// Per-ray constants of the bounding-sphere test: `1 / |d|^2` and `1 / |d|`.
+    /// Per-ray constants of the culling tests.
     #[inline(always)]
-    fn ray_pre(ray: &Ray) -> (f64, f64) {
+    fn ray_pre(ray: &Ray) -> RayPre {
         let d2 = ray.dir.length_squared();
         // The tracer's directions are unit up to rounding: skip a division and a square root
         // (an error of 1e-12 is far inside the test's margins).
-        if (d2 - 1.0).abs() < 1e-12 {
+        let (inv_d2, inv_len) = if (d2 - 1.0).abs() < 1e-12 {
             (1.0, 1.0)
         } else {
             (1.0 / d2, 1.0 / d2.sqrt())
+        };
+        RayPre {
+            inv_d2,
+            inv_len,
+            inv_dir: ray.dir.recip(),
         }
     }
 
@@ -312,16 +385,27 @@ impl World {
         &self,
         index: u32,
         ray: &Ray,
-        pre: (f64, f64),
+        pre: &RayPre,
         t_min: f64,
         t_max: f64,
     ) -> Option<Candidate> {
         let i = index as usize;
-        if let Some(b) = &self.bounds[i] {
-            if b.misses(ray, pre.0, pre.1, t_max) {
-                return None;
-            }
+        if self.bounds[i].misses(ray, pre.inv_d2, pre.inv_len, t_max) {
+            return None;
         }
+        self.candidate_unbounded(index, ray, t_min, t_max)
+    }
+
+    /// [`World::candidate`] past the bounding-sphere test.
+    #[inline]
+    fn candidate_unbounded(
+        &self,
+        index: u32,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<Candidate> {
+        let i = index as usize;
         let obj = &self.scene.objects[i];
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
@@ -354,13 +438,16 @@ impl World {
             slot,
             beta,
             gamma,
+            local_origin: o,
+            local_dir: d,
+            t_local,
         })
     }
 
     /// Whether one object blocks the ray within local `t > t_min` and world `t < t_max` (the same
     /// decision as `candidate(..).is_some()`, by an any-hit search inside meshes).
     #[inline]
-    fn blocks(&self, index: u32, ray: &Ray, pre: (f64, f64), t_min: f64, t_max: f64) -> bool {
+    fn blocks(&self, index: u32, ray: &Ray, pre: &RayPre, t_min: f64, t_max: f64) -> bool {
         let i = index as usize;
         let obj = &self.scene.objects[i];
         let Shape::Mesh(mesh) = &obj.shape else {
@@ -413,7 +500,7 @@ impl World {
     fn finish(&self, ray: &Ray, t_min: f64, c: Candidate, full: bool) -> Option<Hit> {
         let index = c.object;
         let obj = &self.scene.objects[index as usize];
-        let (o, d, _) = Self::local_ray(obj, ray)?;
+        let (o, d) = (c.local_origin, c.local_dir);
         let to_world = |n: DVec3| {
             let w = if obj.transform.is_identity {
                 n
@@ -456,9 +543,9 @@ impl World {
                     Some(TriangleHit { triangle: p, bary }),
                 )
             }
+            // The unit sphere's normal is the hit point.
             Shape::Sphere if !(full || self.reads_uv[index as usize]) => {
-                let t = geometry::sphere_t(o, d, t_min)?;
-                let n = to_world(o + t * d);
+                let n = to_world(o + c.t_local * d);
                 (n, n, DVec2::ZERO, None)
             }
             shape => {
@@ -506,8 +593,11 @@ impl World {
         let pre = Self::ray_pre(ray);
         if self.flat {
             let mut t_max = t_max;
-            for i in 0..self.scene.objects.len() as u32 {
-                if let Some(c) = self.candidate(i, ray, pre, t_min, t_max) {
+            for (i, cull) in self.cull.iter().enumerate() {
+                if cull.misses(ray, &pre, t_max) {
+                    continue;
+                }
+                if let Some(c) = self.candidate_unbounded(i as u32, ray, t_min, t_max) {
                     if best.is_none_or(|b| c.t < b.t) {
                         best = Some(c);
                     }
@@ -517,7 +607,7 @@ impl World {
             return best;
         }
         self.top.closest(ray.origin, ray.dir, t_max, |i, tmax| {
-            let c = self.candidate(i, ray, pre, t_min, tmax)?;
+            let c = self.candidate(i, ray, &pre, t_min, tmax)?;
             if best.is_none_or(|b| c.t < b.t) {
                 best = Some(c);
             }
@@ -532,11 +622,13 @@ impl World {
         let mut found = None;
         let pre = Self::ray_pre(ray);
         if self.flat {
-            return (0..self.scene.objects.len() as u32)
-                .find(|&i| self.blocks(i, ray, pre, t_min, t_max));
+            return (0..self.scene.objects.len() as u32).find(|&i| {
+                !self.cull[i as usize].misses(ray, &pre, t_max)
+                    && self.blocks(i, ray, &pre, t_min, t_max)
+            });
         }
         self.top.any(ray.origin, ray.dir, t_max, |i| {
-            if self.blocks(i, ray, pre, t_min, t_max) {
+            if self.blocks(i, ray, &pre, t_min, t_max) {
                 found = Some(i);
                 true
             } else {
