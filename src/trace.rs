@@ -341,6 +341,8 @@ pub struct Crossing {
 pub struct ReflectStep {
     pub kr: DVec3,
     pub r: DVec3,
+    /// With Fresnel on: the interface's reflectance `F`, so that `kr = kr_material + F kt`.
+    pub fresnel: Option<f64>,
 }
 
 /// The refraction step at a hit.
@@ -353,6 +355,16 @@ pub struct RefractStep {
     pub sin2_t: f64,
     /// `None` on total internal reflection.
     pub t: Option<DVec3>,
+    /// With Fresnel on: the interface's reflectance `F`, so that `kt = (1 - F) kt_material`.
+    pub fresnel: Option<f64>,
+}
+
+/// Beer's law on a ray that travelled inside a medium: its colour is multiplied by `factor`, the
+/// medium's `kt` to the power of the distance (see [`beer_attenuation`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Absorption {
+    pub distance: f64,
+    pub factor: DVec3,
 }
 
 /// Receives every step of the recursion, in evaluation order. All methods default to nothing.
@@ -367,6 +379,7 @@ pub trait Recorder {
     fn light(&mut self, _term: &LightTerm) {}
     fn reflect(&mut self, _step: &ReflectStep) {}
     fn refract(&mut self, _step: &RefractStep) {}
+    fn absorb(&mut self, _a: &Absorption) {}
     fn end(&mut self, _color: DVec3, _reason: EndReason) {}
 }
 
@@ -600,13 +613,13 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             } else {
                 (1.0, m.index)
             };
-            let (kr, kt) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
+            let (kr, kt, f) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
             // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
             if reflects {
                 let w = weight * kr;
                 let r = reflect(d, n);
                 if R::ENABLED {
-                    self.rec.reflect(&ReflectStep { kr, r });
+                    self.rec.reflect(&ReflectStep { kr, r, fresnel: f });
                 }
                 if w.max_element() >= self.opts.threshold {
                     let off = self.spawn_origin(q, n, 1.0);
@@ -629,6 +642,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
                         cos_i,
                         sin2_t,
                         t,
+                        fresnel: f,
                     });
                 }
                 if let Some(t) = t {
@@ -659,7 +673,14 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         };
         // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
         if let Some(kt) = medium {
-            color *= beer_attenuation(kt, hit.t);
+            let factor = beer_attenuation(kt, hit.t);
+            color *= factor;
+            if R::ENABLED {
+                self.rec.absorb(&Absorption {
+                    distance: hit.t,
+                    factor,
+                });
+            }
         }
         if R::ENABLED {
             self.rec.end(color, reason);
@@ -667,7 +688,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         color
     }
 
-    /// The reflected and transmitted weights `(kr, kt)` at a hit: the material's constants, or,
+    /// The reflected and transmitted weights `(kr, kt)` at a hit, and `F` when Fresnel is on: the material's constants, or,
     /// with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see [`Fresnel`]). With Beer's law on the
     /// interface itself is clear (`kt_i = 1`).
     #[inline]
@@ -679,17 +700,17 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         n_i: f64,
         n_t: f64,
         fresnel: bool,
-    ) -> (DVec3, DVec3) {
+    ) -> (DVec3, DVec3, Option<f64>) {
         let kt_i = if self.opts.beer && m.is_transmissive() {
             DVec3::ONE
         } else {
             m.kt
         };
         if !fresnel {
-            return (m.kr, kt_i);
+            return (m.kr, kt_i, None);
         }
         let f = self.opts.fresnel.reflectance(-d.dot(n), n_i, n_t);
-        (m.kr + f * kt_i, (1.0 - f) * kt_i)
+        (m.kr + f * kt_i, (1.0 - f) * kt_i, Some(f))
     }
 
     /// The Trace shading equation at `q`:

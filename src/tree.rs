@@ -16,8 +16,8 @@ use serde_json::{Value, json};
 
 use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
 use crate::trace::{
-    Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder, ReflectStep,
-    RefractStep,
+    Absorption, Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder,
+    ReflectStep, RefractStep,
 };
 use crate::world::World;
 
@@ -35,6 +35,8 @@ pub struct Node {
     pub crossings: Vec<Crossing>,
     pub reflect: Option<ReflectStep>,
     pub refract: Option<RefractStep>,
+    /// Beer's law only: what the medium absorbed on the way to this ray's hit.
+    pub absorption: Option<Absorption>,
     pub color: DVec3,
     pub end: Option<EndReason>,
     pub parent: Option<usize>,
@@ -77,6 +79,7 @@ impl Recorder for TreeRecorder {
             crossings: Vec::new(),
             reflect: None,
             refract: None,
+            absorption: None,
             color: DVec3::ZERO,
             end: None,
             parent,
@@ -122,6 +125,12 @@ impl Recorder for TreeRecorder {
     fn refract(&mut self, step: &RefractStep) {
         if let Some(&i) = self.stack.last() {
             self.nodes[i].refract = Some(*step);
+        }
+    }
+
+    fn absorb(&mut self, a: &Absorption) {
+        if let Some(&i) = self.stack.last() {
+            self.nodes[i].absorption = Some(*a);
         }
     }
 
@@ -341,6 +350,9 @@ fn node_line(world: &World, n: &Node) -> String {
     }
     if let Some(r) = &n.reflect {
         let _ = write!(l, " | reflect kr={} R={}", v3(r.kr), v3(r.r));
+        if let Some(f) = r.fresnel {
+            let _ = write!(l, " F={}", num(f));
+        }
     }
     if let Some(r) = &n.refract {
         let _ = write!(
@@ -360,6 +372,17 @@ fn node_line(world: &World, n: &Node) -> String {
                 let _ = write!(l, " TIR");
             }
         }
+        if let Some(f) = r.fresnel {
+            let _ = write!(l, " F={}", num(f));
+        }
+    }
+    if let Some(a) = &n.absorption {
+        let _ = write!(
+            l,
+            " | absorbed d={} factor={}",
+            num(a.distance),
+            v3(a.factor)
+        );
     }
     let end = n.end.map_or("unfinished", |e| e.name());
     let what = if st.kind == RayKind::Shadow {
@@ -441,9 +464,18 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
         }
         if let Some(r) = &n.reflect {
             o["reflect"] = json!({"kr": jv(r.kr), "R": jv(r.r)});
+            if let Some(f) = r.fresnel {
+                o["reflect"]["F"] = json!(f);
+            }
         }
         if let Some(r) = &n.refract {
             o["refract"] = json!({"kt": jv(r.kt), "n_i": r.n_i, "n_t": r.n_t, "cos_i": r.cos_i, "sin2_t": r.sin2_t, "tir": r.t.is_none(), "T": r.t.map(jv)});
+            if let Some(f) = r.fresnel {
+                o["refract"]["F"] = json!(f);
+            }
+        }
+        if let Some(a) = &n.absorption {
+            o["absorption"] = json!({"distance": a.distance, "factor": jv(a.factor)});
         }
         o
     }

@@ -119,6 +119,11 @@ fn fresnel_at_normal_incidence_reflects_r0() {
     );
     let tr = t.node("0").unwrap().refract.unwrap();
     assert!((tr.kt - DVec3::splat(0.96)).abs().max_element() < 1e-12);
+    // The tree records F itself, on both steps: ((1.5 - 1) / (1.5 + 1))^2 at normal incidence.
+    for f in [r.fresnel, tr.fresnel] {
+        let f = f.expect("F is recorded with Fresnel on");
+        assert!((f - 0.04).abs() < 1e-12, "{f}");
+    }
     // The course reflects nothing there.
     let s = RenderSettings::for_width(
         &w,
@@ -128,7 +133,9 @@ fn fresnel_at_normal_incidence_reflects_r0() {
             ..TraceOptions::default()
         },
     );
-    assert!(record_pixel(&w, &s, 20, 19).node("0.R").is_none());
+    let t = record_pixel(&w, &s, 20, 19);
+    assert!(t.node("0.R").is_none());
+    assert_eq!(t.node("0").unwrap().refract.unwrap().fresnel, None);
 }
 
 #[test]
@@ -154,10 +161,24 @@ fn beer_law_through_a_slab() {
         "{}",
         t.color
     );
+    // The tree says where: the ray refracted into the slab travelled its thickness, 0.5, and was
+    // multiplied by 0.25^0.5; nothing else absorbed.
+    let inside = t
+        .node("0.T")
+        .unwrap()
+        .absorption
+        .expect("Beer absorbs inside");
+    assert!((inside.distance - 0.5).abs() < 1e-9, "{}", inside.distance);
+    assert!((inside.factor - DVec3::splat(0.5)).abs().max_element() < 1e-9);
+    assert!(t.node("0").unwrap().absorption.is_none());
+    assert!(t.node("0.T.T").unwrap().absorption.is_none());
+    let text = raystep::tree::to_text(&w, &t);
+    assert!(text.contains("absorbed d=0.5"), "{text}");
     // The course: kt at each crossing, 0.25^2.
     let s = RenderSettings::for_width(&w, 40, TraceOptions::default());
     let t = record_pixel(&w, &s, 20, 19);
     assert!((t.color - DVec3::splat(0.0625)).abs().max_element() < 1e-12);
+    assert!(t.nodes.iter().all(|n| n.absorption.is_none()));
 }
 
 #[test]

@@ -169,6 +169,9 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
     if let Some(r) = &n.reflect {
         o.heading("reflection");
         o.kv("kr", v3(r.kr));
+        if let Some(f) = r.fresnel {
+            o.kv("F", format!("{}  (kr + F kt)", num(f)));
+        }
         o.kv("R", v3(r.r));
     }
     if let Some(r) = &n.refract {
@@ -181,6 +184,14 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
             Some(t) => o.kv("T", v3(t)),
             None => o.warn("TIR: sin²t > 1, no refracted ray"),
         }
+        if let Some(f) = r.fresnel {
+            o.kv("F", format!("{}  ((1 - F) kt)", num(f)));
+        }
+    }
+    if let Some(a) = &n.absorption {
+        o.heading("absorption (Beer)");
+        o.kv("distance", num(a.distance));
+        o.kv("factor", v3(a.factor));
     }
     o.heading("result");
     if st.kind == RayKind::Shadow {
