@@ -12,7 +12,7 @@
 //! exactly the course's corner sample and a supersampled image is not shifted by half a pixel).
 //! Samples are clamped to `[0, 1]` before they are averaged (a display-referred box filter).
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
@@ -258,7 +258,18 @@ pub fn to_rgb8(c: DVec3) -> [u8; 3] {
 
 /// Renders the whole image. `progress` is incremented by one per finished row.
 pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -> Render {
-    render_rows(world, s, progress, |tracer, x, y| {
+    render_cancellable(world, s, progress, None).expect("a render without a cancel flag finishes")
+}
+
+/// [`render`] that gives up, returning `None`, once `cancel` is set (checked before each row):
+/// the stepper abandons a preview that a resize or a toggle has made stale.
+pub fn render_cancellable(
+    world: &World,
+    s: &RenderSettings,
+    progress: Option<&AtomicU64>,
+    cancel: Option<&AtomicBool>,
+) -> Option<Render> {
+    render_rows(world, s, progress, cancel, |tracer, x, y| {
         tracer.trace_primary(primary_direction(world, s.width, s.height, x, y))
     })
 }
@@ -269,8 +280,10 @@ fn render_rows(
     world: &World,
     s: &RenderSettings,
     progress: Option<&AtomicU64>,
+    cancel: Option<&AtomicBool>,
     pixel: impl Fn(&mut Tracer<'_, NoRecord>, u32, u32) -> DVec3 + Sync,
-) -> Render {
+) -> Option<Render> {
+    let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let start = Instant::now();
     let (w, h) = (s.width as usize, s.height as usize);
     let mut linear = vec![DVec3::ZERO; w * h];
@@ -281,6 +294,9 @@ fn render_rows(
         .enumerate()
         .map(|(y, row)| {
             let mut tracer = Tracer::new(world, s.opts, NoRecord);
+            if cancelled() {
+                return tracer.counts;
+            }
             for (x, px) in row.iter_mut().enumerate() {
                 *px = pixel(&mut tracer, x as u32, y as u32);
             }
@@ -293,16 +309,19 @@ fn render_rows(
             a.add(&b);
             a
         });
+    if cancelled() {
+        return None;
+    }
     let mut image = Rgb8Image::new(s.width, s.height);
     for (i, c) in linear.iter().enumerate() {
         image.data[3 * i..3 * i + 3].copy_from_slice(&to_rgb8(*c));
     }
-    Render {
+    Some(Render {
         image,
         linear,
         counts,
         elapsed: start.elapsed(),
-    }
+    })
 }
 
 /// Renders the whole image with `sampling` primary rays per pixel. `Sampling::Corner` is exactly
@@ -316,9 +335,10 @@ pub fn render_sampled(
     if *sampling == Sampling::Corner {
         return render(world, s, progress);
     }
-    render_rows(world, s, progress, |tracer, x, y| {
+    render_rows(world, s, progress, None, |tracer, x, y| {
         sample_pixel(tracer, s, sampling, x, y)
     })
+    .expect("a render without a cancel flag finishes")
 }
 
 #[cfg(test)]
@@ -359,5 +379,19 @@ mod tests {
         // Roughly uniform: the mean of 1000 samples is near 1/2.
         let mean = a.iter().sum::<f64>() / 1000.0;
         assert!((mean - 0.5).abs() < 0.05, "{mean}");
+    }
+
+    #[test]
+    fn a_cancelled_render_gives_up_and_an_uncancelled_one_is_the_render() {
+        let world = World::new(crate::builtin::whitted().unwrap());
+        let s = RenderSettings::for_width(&world, 40, TraceOptions::default());
+        let set = AtomicBool::new(true);
+        let rows = AtomicU64::new(0);
+        assert!(render_cancellable(&world, &s, Some(&rows), Some(&set)).is_none());
+        // No row was traced.
+        assert_eq!(rows.load(Ordering::Relaxed), 0);
+        let clear = AtomicBool::new(false);
+        let r = render_cancellable(&world, &s, None, Some(&clear)).unwrap();
+        assert_eq!(r.image, render(&world, &s, None).image);
     }
 }

@@ -1392,3 +1392,49 @@ fn event_loop_runs_on_test_backend_until_q() {
     let text = buffer_text(terminal.backend().buffer());
     assert!(text.contains("pixel 41,30"), "{text}");
 }
+
+#[test]
+fn a_newer_preview_cancels_the_stale_one_and_nothing_is_lost() {
+    let world = world();
+    let w = worker::Worker::spawn(world.clone());
+    let settings =
+        |width| raystep::render::RenderSettings::for_width(&world, width, TraceOptions::default());
+    let dir = std::env::temp_dir().join(format!("raystep-cancel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("export.png");
+    // A large preview, then at once a small one and an export: the large one is stale.
+    w.submit(Effect::Render {
+        generation: 1,
+        settings: settings(1200),
+    });
+    w.submit(Effect::Render {
+        generation: 2,
+        settings: settings(30),
+    });
+    w.submit(Effect::Export {
+        txt: None,
+        png: png.clone(),
+        settings: settings(20),
+    });
+    let mut seen = Vec::new();
+    let mut exported = false;
+    while !(seen.contains(&2) && exported) {
+        match w.done.recv_timeout(Duration::from_secs(120)).unwrap() {
+            Msg::RenderFinished { generation, image } => {
+                if generation == 2 {
+                    assert_eq!(image.image, render(&world, &settings(30), None).image);
+                }
+                seen.push(generation);
+            }
+            Msg::ExportFinished(r) => {
+                r.unwrap();
+                exported = true;
+            }
+            _ => {}
+        }
+    }
+    // The stale preview never arrives after the newer one.
+    assert_eq!(seen.last(), Some(&2), "{seen:?}");
+    assert!(png.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

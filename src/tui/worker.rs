@@ -1,17 +1,18 @@
 //! The background thread that renders, so the interface never waits for the tracer.
 //!
-//! Jobs queue up while a render runs; when it finishes, only the newest preview request is
-//! rendered (older ones are stale: the pane was resized again or an option toggled again), and
-//! every export is carried out. A finished preview carries its generation; `update` drops any
-//! that is not the latest.
+//! Jobs queue up while a render runs. Submitting a preview also raises a cancel flag, so the
+//! preview being rendered gives up at its next row (it is stale: the pane was resized or an
+//! option toggled); then only the newest preview request is rendered, and every export is carried
+//! out (exports are never cancelled). A finished preview carries its generation; `update` drops
+//! any that is not the latest.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 use raystep::imageio::write_png_atomic;
-use raystep::render::{RenderSettings, render};
+use raystep::render::{RenderSettings, render, render_cancellable};
 use raystep::world::World;
 
 use super::app::{Effect, Msg};
@@ -35,6 +36,8 @@ pub struct Worker {
     pub done: Receiver<Msg>,
     /// Rows finished of the preview being rendered.
     pub progress: Arc<AtomicU64>,
+    /// Raised when a newer preview is queued: the current one gives up.
+    cancel: Arc<AtomicBool>,
 }
 
 impl Worker {
@@ -42,15 +45,17 @@ impl Worker {
         let (jobs, job_rx) = channel::<Job>();
         let (done_tx, done) = channel();
         let progress = Arc::new(AtomicU64::new(0));
-        let p = progress.clone();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (p, c) = (progress.clone(), cancel.clone());
         std::thread::Builder::new()
             .name("raystep-render".into())
-            .spawn(move || work(&world, &job_rx, &done_tx, &p))
+            .spawn(move || work(&world, &job_rx, &done_tx, &p, &c))
             .expect("cannot start the render thread");
         Worker {
             jobs,
             done,
             progress,
+            cancel,
         }
     }
 
@@ -67,8 +72,13 @@ impl Worker {
             Effect::Export { txt, png, settings } => Job::Export { txt, png, settings },
             Effect::MouseCapture(_) => return,
         };
+        let preview = matches!(job, Job::Preview { .. });
         // The thread only stops when this sender is dropped.
         let _ = self.jobs.send(job);
+        // Raised after the send, so that a render giving up finds the newer job queued.
+        if preview {
+            self.cancel.store(true, Ordering::Relaxed);
+        }
     }
 
     pub fn rows_done(&self) -> u64 {
@@ -76,37 +86,61 @@ impl Worker {
     }
 }
 
-fn work(world: &World, jobs: &Receiver<Job>, done: &Sender<Msg>, progress: &AtomicU64) {
-    while let Ok(first) = jobs.recv() {
-        let mut batch = vec![first];
+fn work(
+    world: &World,
+    jobs: &Receiver<Job>,
+    done: &Sender<Msg>,
+    progress: &AtomicU64,
+    cancel: &AtomicBool,
+) {
+    // The preview to render next: the newest one requested, kept across a cancelled attempt.
+    let mut pending: Option<(u64, RenderSettings)> = None;
+    loop {
+        let mut batch = Vec::new();
+        if pending.is_none() {
+            match jobs.recv() {
+                Ok(job) => batch.push(job),
+                Err(_) => return,
+            }
+        }
+        // Lowered before the queue is read: a preview queued from here on cancels this round.
+        cancel.store(false, Ordering::Relaxed);
         batch.extend(jobs.try_iter());
-        let newest_preview = batch.iter().rposition(|j| matches!(j, Job::Preview { .. }));
-        for (k, job) in batch.into_iter().enumerate() {
-            let msg = match job {
+        for job in batch {
+            match job {
                 Job::Preview {
                     generation,
                     settings,
-                } => {
-                    if Some(k) != newest_preview {
-                        continue;
-                    }
-                    progress.store(0, Ordering::Relaxed);
-                    let r = render(world, &settings, Some(progress));
-                    let image = PreviewImage {
-                        settings,
-                        image: r.image,
-                        counts: r.counts,
-                        elapsed: r.elapsed,
-                    };
-                    Msg::RenderFinished { generation, image }
-                }
+                } => pending = Some((generation, settings)),
                 Job::Export { txt, png, settings } => {
-                    Msg::ExportFinished(export(world, txt.as_ref(), &png, &settings))
+                    let msg = Msg::ExportFinished(export(world, txt.as_ref(), &png, &settings));
+                    if done.send(msg).is_err() {
+                        return;
+                    }
                 }
-            };
-            if done.send(msg).is_err() {
-                return;
             }
+        }
+        let Some((generation, settings)) = pending.take() else {
+            continue;
+        };
+        progress.store(0, Ordering::Relaxed);
+        match render_cancellable(world, &settings, Some(progress), Some(cancel)) {
+            Some(r) => {
+                let image = PreviewImage {
+                    settings,
+                    image: r.image,
+                    counts: r.counts,
+                    elapsed: r.elapsed,
+                };
+                if done
+                    .send(Msg::RenderFinished { generation, image })
+                    .is_err()
+                {
+                    return;
+                }
+            }
+            // A newer preview is queued (or was, and this one is the newest: rendered again).
+            None => pending = Some((generation, settings)),
         }
     }
 }
