@@ -8,13 +8,14 @@
 //!     Q <- ray(P, d) evaluated at t
 //!     I <- shade(scene, mtrl, Q, N, -d)
 //!     R <- reflectDirection(N, -d);       I <- I + mtrl.kr * traceRay(scene, Q, R)
-//!     if ray is entering: n_i = 1, n_t = mtrl.index  else: n_i = mtrl.index, n_t = 1
+//!     if ray is entering: n_i = n_air, n_t = mtrl.index  else: n_i = mtrl.index, n_t = n_air
 //!     if notTIR(): T <- refractDirection(); I <- I + mtrl.kt * traceRay(scene, Q, T)
 //! ```
 //!
 //! Conventions (each reproduces the course's sample solution; see `spec/trace-format.md` §1.12):
 //! - **Normals face the ray.** Whether a ray enters or leaves is decided once, from the sign of
 //!   `d . N`; a leaving ray's normal is negated before shading, reflection and refraction.
+//! - **Air has index 1.0003** ([`AIR_INDEX`]), not 1: an object of index 1 bends rays very slightly.
 //! - **Depth.** The primary ray has depth 0 and a ray spawns children while `depth < max_depth`:
 //!   depth 3 means up to three bounces, depth 0 local shading only.
 //! - **Epsilon policy.** The course starts secondary rays exactly at the hit point and accepts hits
@@ -423,6 +424,20 @@ pub fn spec_pow(x: f64, n: f64) -> f64 {
     }
 }
 
+/// The refractive index of the air around every object: the course's sample solution refracts
+/// with `n_air = 1.0003` (the physical value, 1.000293, rounded), not 1.
+///
+/// Measured against its renders (`ref-compare`, 300 px, depth 3). With air of index 1,
+/// `trimeshes/mess.ray` (three transmissive boxes of the default index 1) had 161 pixels off (99.82 %
+/// identical, 99.88 % within one level): shadow and silhouette edges seen through the boxes sat a
+/// fraction of a pixel away, as if the rays had bent at an index ratio of 0.9997 (giving the boxes
+/// index 0.9996, 0.99965, 0.9997, 0.99975, 0.9998 left 55, 30, 1, 24, 48 pixels off). With 1.0003
+/// all of mess.ray's pixels match, and so do the 16 that were off in `box_cyl_transp_shadow`
+/// (index 1), `cylinder_refract` and `sphere_refract` (index 1.5); `cube_transparent` goes from 4
+/// pixels off to 1 (a ray through a corner of the cube). 1.000293 leaves mess.ray 99.99 %
+/// identical, with a largest difference of 10.
+pub const AIR_INDEX: f64 = 1.0003;
+
 /// Mirror reflection of `d` about the unit normal `n`: `R = d - 2 (d . N) N`.
 #[inline]
 pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
@@ -591,12 +606,13 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         } else {
             // Why this node ends: children traced, or else TIR, or else the threshold.
             let (mut traced, mut tir, mut below) = (false, false, false);
-            // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
+            // Object versus air (of index AIR_INDEX, as the course's solution has it).
             let (n_i, n_t) = if leaving {
-                (m.index, 1.0)
+                (m.index, AIR_INDEX)
             } else {
-                (1.0, m.index)
+                (AIR_INDEX, m.index)
             };
+            // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
             let (kr, kt) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
             // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
             if reflects {

@@ -6,7 +6,7 @@
 use glam::DVec3;
 use raystep::parse::parse_scene;
 use raystep::render::{RenderSettings, Sampling, render, render_sampled};
-use raystep::trace::{Fresnel, RayCounts, TraceOptions};
+use raystep::trace::{AIR_INDEX, Fresnel, RayCounts, TraceOptions};
 use raystep::tree::record_pixel;
 use raystep::world::World;
 
@@ -91,7 +91,8 @@ fn depth_costs_nothing_without_kr_and_kt() {
 #[test]
 fn fresnel_at_normal_incidence_reflects_r0() {
     // A glass slab (box) seen head-on with an emissive backdrop behind the camera: with exact
-    // Fresnel and kr = 0, the reflected weight is F * kt = 0.04 * 1 at normal incidence.
+    // Fresnel and kr = 0, the reflected weight is F * kt = R0 * 1 at normal incidence, with
+    // R0 = ((1.5 - a) / (1.5 + a))^2 from the course's air of index a (0.04 if a were 1).
     let w = world(
         "SBT-raytracer 1.0\ncamera { position = (0,0,5); viewdir = (0,0,-1); updir = (0,1,0); }\n\
          scale(4, 4, 0.5, box { material = { transmissive = (1,1,1); index = 1.5; } })\n\
@@ -112,13 +113,14 @@ fn fresnel_at_normal_incidence_reflects_r0() {
         .unwrap()
         .reflect
         .expect("Fresnel reflects off glass");
+    let r0 = ((1.5 - AIR_INDEX) / (1.5 + AIR_INDEX)).powi(2);
     assert!(
-        (r.kr - DVec3::splat(0.04)).abs().max_element() < 1e-12,
+        (r.kr - DVec3::splat(r0)).abs().max_element() < 1e-12,
         "{}",
         r.kr
     );
     let tr = t.node("0").unwrap().refract.unwrap();
-    assert!((tr.kt - DVec3::splat(0.96)).abs().max_element() < 1e-12);
+    assert!((tr.kt - DVec3::splat(1.0 - r0)).abs().max_element() < 1e-12);
     // The course reflects nothing there.
     let s = RenderSettings::for_width(
         &w,

@@ -28,8 +28,8 @@
 //! | `opaque_shadow` | t = 5; N.L = 0.8, fdist = 1/25; blocked at t = 2, (1.2, 0, 1.6); ka I_a = (0.1, 0.2, 0.3); (25 51 76) |
 //! | `transparent_shadow` | t = 5; N.L = 0.8, N.H = 3/sqrt 10; crossings t = 2, 3, 5.5, 6.5, shadow = 0.5^2 (0.9, 0.8, 0.7)^2 = (0.2025, 0.16, 0.1225); 0.1 + shadow (0.64 + 0.2 * 0.9^5) = (0.253515, 0.221296, 0.192867); (64 56 49) |
 //! | `mirror_chain_depth3` / `_depth5` | t = sqrt 2 then 2 sqrt 2; points (±1, 0, -(2k+1)); N.L = 1/sqrt 26, 1/sqrt 18, ...; end depth limit at 0.R.R.R / 0.R.R.R.R.R; (0.224610, 0.087434, 0.202115) (57 22 51) / (0.252159, 0.097406, 0.224423) (64 24 57) |
-//! | `refract_sphere` | t = 5 - sqrt 0.75, sin²θt = 1/9; chord 2 sqrt(8/9), sin²θt = 1/4 leaving; inner ambient 0.018, inner shadow 0.9 (one crossing); wall t = 2.156142; (0.424048, 0.814234, 0.492365); (108 207 125) |
-//! | `tir_box` | t = 2 sqrt 2, sin²θt = 2/9, T = (sqrt 2, 0, -sqrt 7)/3; side t = 0.75 / (sqrt 2 / 3), sin²θt = 1.75: TIR; 0.T.R TIR again, light behind; 0.T.R.R back face, depth limit; (0.166189, 0.166189, 0.260069); (42 42 66) |
+//! | `refract_sphere` | air of index a = 1.0003: t = 5 - sqrt 0.75, sin²θt = (a/1.5)²/4 (1/9 for a = 1); chord 2 cos θt, sin²θt = 1/4 leaving; inner ambient 0.018, inner shadow 0.9 (one crossing); wall t = 2.156002; (0.424033, 0.814230, 0.492352); (108 207 125) |
+//! | `tir_box` | t = 2 sqrt 2, sin²θt = a²/4.5, T = (sin θt, 0, -cos θt) with sin θt = a sqrt 2 / 3; side t = 0.75 / sin θt, sin²θt = 2.25/a² - 0.5 > 1: TIR; 0.T.R TIR again, light behind; 0.T.R.R back face, depth limit; (0.166191, 0.166191, 0.260074); (42 42 66) |
 //! | `trimesh_normals` | t = 5, bary (0.25, 0.25, 0.5), ns = normalize(0.15, 0.15, 0.9); N.L = 0.927173; (1.190744, 1.190744, 0.677158); (255 255 172) |
 //! | `nonuniform_scale` | p = (0, 3, 5)/13, t = sqrt(3609)/13, n = normalize(0, 48, 5); N.L = 0.776562; (0.175343, 0.262999, 0.701280); (44 67 178) |
 //!
@@ -42,7 +42,7 @@ use std::path::Path;
 use glam::DVec3;
 use raystep::parse::parse_scene;
 use raystep::render::RenderSettings;
-use raystep::trace::{EndReason, RayKind, TraceOptions};
+use raystep::trace::{AIR_INDEX, EndReason, RayKind, TraceOptions};
 use raystep::tree::{Node, PixelTree, record_pixel, to_text};
 use raystep::world::World;
 
@@ -286,18 +286,20 @@ fn refraction_into_and_out_of_a_glass_sphere() {
     close3(p, DVec3::new(0.0, 0.0, z0));
     close3(n, DVec3::new(-0.5, 0.0, z0));
     assert!(!root.hit.unwrap().leaving);
+    // From the course's air (index AIR_INDEX = 1.0003) into glass of index 1.5.
+    let eta = AIR_INDEX / 1.5;
     let r = root.refract.unwrap();
-    assert_eq!((r.n_i, r.n_t), (1.0, 1.5));
+    assert_eq!((r.n_i, r.n_t), (AIR_INDEX, 1.5));
     close(r.cos_i, z0);
-    close(r.sin2_t, (1.0 / 1.5f64).powi(2) * 0.25); // 1/9
-    let t1 = snell(d0, n, 1.0 / 1.5).unwrap();
+    close(r.sin2_t, eta * eta * 0.25); // 1/9 with air of index 1
+    let t1 = snell(d0, n, eta).unwrap();
     close3(r.t.unwrap(), t1);
     assert!(root.reflect.is_none(), "the glass has kr = 0");
 
     // Leaving on the far side: the chord of a unit sphere at internal angle theta_t is 2 cos theta_t.
     let inner = node(&t, "0.T");
     let (th, p1, n1) = hit_of(inner);
-    let cos_t = (8.0f64 / 9.0).sqrt();
+    let cos_t = (1.0 - eta * eta * 0.25).sqrt(); // sqrt(8/9) with air of index 1
     close(th, 2.0 * cos_t);
     close3(p1, p + 2.0 * cos_t * t1);
     close((p1 - DVec3::new(0.5, 0.0, 0.0)).length(), 1.0);
@@ -306,10 +308,10 @@ fn refraction_into_and_out_of_a_glass_sphere() {
     close3(n1, -(p1 - DVec3::new(0.5, 0.0, 0.0))); // outward normal, flipped to face the ray
     close3(h1.hit.normal, p1 - DVec3::new(0.5, 0.0, 0.0));
     let r1 = inner.refract.unwrap();
-    assert_eq!((r1.n_i, r1.n_t), (1.5, 1.0));
+    assert_eq!((r1.n_i, r1.n_t), (1.5, AIR_INDEX));
     close(r1.cos_i, cos_t); // symmetric chord
-    close(r1.sin2_t, 0.25); // 1.5^2 * (1 - 8/9)
-    let t2 = snell(t1, n1, 1.5).unwrap();
+    close(r1.sin2_t, 0.25); // (1 / eta)^2 (1 - cos_t^2) = (1 / eta)^2 eta^2 / 4
+    let t2 = snell(t1, n1, 1.0 / eta).unwrap();
     close3(r1.t.unwrap(), t2);
     // Seen from inside, ka I_a is multiplied by kt (0.1 * 0.2 * 0.9).
     close3(inner.local.unwrap().1, DVec3::splat(0.018));
@@ -360,34 +362,37 @@ fn total_internal_reflection_in_a_glass_block() {
     close(th, 2.0 * s2);
     close3(p, DVec3::new(2.0, 0.0, 0.0));
     close3(n, DVec3::Z);
+    // From the course's air (index AIR_INDEX = 1.0003) into glass of index 1.5, at 45 degrees:
+    // sin theta_t = a sqrt(2) / 3 with a = AIR_INDEX (T = (sqrt 2, 0, -sqrt 7) / 3 when a = 1).
+    let a = AIR_INDEX;
+    let sin_t = a * s2 / 3.0;
+    let cos_t = (1.0 - sin_t * sin_t).sqrt();
     let r = root.refract.unwrap();
     close(r.cos_i, 1.0 / s2);
-    close(r.sin2_t, 0.5 / 2.25);
+    close(r.sin2_t, a * a * 0.5 / 2.25);
     let t1 = r.t.unwrap();
-    close3(t1, DVec3::new(s2 / 3.0, 0.0, -(7f64.sqrt()) / 3.0));
+    close3(t1, DVec3::new(sin_t, 0.0, -cos_t));
     assert_eq!(node(&t, "0.R").end, Some(EndReason::Miss));
 
-    // The side face x = 2.75, from inside: cos_i = sqrt(2)/3, sin^2 = 2.25 (1 - 2/9) = 1.75 > 1.
+    // The side face x = 2.75, from inside: cos_i = sin_t, sin^2 = (1.5 / a)^2 (1 - sin_t^2)
+    // = 2.25 / a^2 - 0.5 (1.75 when a = 1) > 1.
     let inner = node(&t, "0.T");
     let (th, p1, n1) = hit_of(inner);
-    close(th, 0.75 / (s2 / 3.0));
+    close(th, 0.75 / sin_t);
     close3(p1, p + th * t1);
     close(p1.x, 2.75);
     close3(n1, DVec3::NEG_X);
     assert!(inner.hit.unwrap().leaving);
     let r1 = inner.refract.unwrap();
-    assert_eq!((r1.n_i, r1.n_t), (1.5, 1.0));
-    close(r1.cos_i, s2 / 3.0);
-    close(r1.sin2_t, 1.75);
+    assert_eq!((r1.n_i, r1.n_t), (1.5, a));
+    close(r1.cos_i, sin_t);
+    close(r1.sin2_t, 2.25 / (a * a) - 0.5);
     assert!(r1.t.is_none(), "TIR: no transmitted direction");
-    assert!(snell(t1, n1, 1.5).is_none());
+    assert!(snell(t1, n1, 1.5 / a).is_none());
     assert!(t.node("0.T.T").is_none(), "no refracted ray after TIR");
     // The internally reflected ray (kr 0.1) is traced; TIR adds no transmitted term.
     let refl = node(&t, "0.T.R");
-    close3(
-        inner.reflect.unwrap().r,
-        DVec3::new(-s2 / 3.0, 0.0, -(7f64.sqrt()) / 3.0),
-    );
+    close3(inner.reflect.unwrap().r, DVec3::new(-sin_t, 0.0, -cos_t));
     close3(
         inner.color,
         inner.local.unwrap().1 + inner.lights[0].0.contribution + 0.1 * refl.color,

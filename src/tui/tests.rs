@@ -20,7 +20,7 @@ use ratatui::crossterm::event::{
 use ratatui::layout::Rect;
 use ratatui::widgets::Widget;
 use raystep::render::render;
-use raystep::trace::{EpsilonPolicy, RayKind, TraceOptions};
+use raystep::trace::{AIR_INDEX, EpsilonPolicy, RayKind, TraceOptions};
 use raystep::world::World;
 
 use super::app::{App, Effect, Mode, Msg, Side, update};
@@ -1195,7 +1195,7 @@ fn diagram_of_a_refracted_ray_inside_glass() {
     );
     // Glass to air: the critical angle matters.
     let c = ray("θc");
-    let theta_c = (1.0f64 / 1.5).asin();
+    let theta_c = (AIR_INDEX / 1.5).asin();
     assert!((c.dir.0 + theta_c.sin()).abs() < 1e-9 && (c.dir.1 - theta_c.cos()).abs() < 1e-9);
     assert!(
         d.notes.iter().any(|n| n.contains("n_i 1.5000 → n_t 1")),
