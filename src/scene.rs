@@ -143,6 +143,9 @@ pub struct Object {
     pub material: Material,
     /// Where the primitive's keyword is in the scene file.
     pub span: Span,
+    /// The object's `name = "..."`, if it has a non-empty one (the course parses and ignores it;
+    /// dumps show it beside the object's index).
+    pub name: Option<String>,
 }
 
 /// The lights of the format. Ambient light is not a light here: all ambient lights add up into

@@ -431,6 +431,7 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
                 "t": h.hit.t,
                 "object": h.hit.object,
                 "object_kind": world.scene.objects.get(h.hit.object as usize).map(|o| o.shape.kind_name()),
+                "object_name": world.scene.objects.get(h.hit.object as usize).and_then(|o| o.name.clone()),
                 "point": jv(h.hit.point),
                 "geometric_normal": jv(h.hit.geometric_normal),
                 "shading_normal": jv(h.normal),

@@ -45,3 +45,21 @@ fn builtin_scene_is_the_shipped_whitted_file() {
     // The sky, two spheres and a 16 x 20 checkerboard of squares.
     assert_eq!(scene.objects.len(), 1 + 2 + 16 * 20);
 }
+
+#[test]
+fn object_names_are_kept_and_dumped() {
+    let src = "SBT-raytracer 1.0\ncamera { position = (0,0,5); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+               directional_light { direction = (0,0,-1); color = (1,1,1); }\n\
+               sphere { name = \"glass ball\"; material = { diffuse = (1,1,1); } }\n\
+               translate(3, 0, 0, box { name = \"\"; })\n\
+               translate(-3, 0, 0, box { })";
+    let scene = raystep::parse::parse_scene(src, "t.ray", None).unwrap();
+    let names: Vec<Option<&str>> = scene.objects.iter().map(|o| o.name.as_deref()).collect();
+    // An empty name is no name.
+    assert_eq!(names, [Some("glass ball"), None, None]);
+    let w = World::new(scene);
+    let s = RenderSettings::for_width(&w, 21, TraceOptions::default());
+    let t = raystep::tree::record_pixel(&w, &s, 10, 10);
+    let j = raystep::tree::to_json(&w, &t);
+    assert_eq!(j["root"]["hit"]["object_name"], "glass ball");
+}

@@ -380,6 +380,11 @@ impl Builder<'_> {
             transform,
             material,
             span: p.span,
+            name: p
+                .name
+                .as_ref()
+                .map(|a| a.value.value.clone())
+                .filter(|n| !n.is_empty()),
         });
         Ok(())
     }
