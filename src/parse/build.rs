@@ -411,8 +411,11 @@ impl Builder<'_> {
         };
         let mut triangles = Vec::new();
         if let Some(faces) = &m.faces {
-            for face in &faces.value.value {
-                let idx = &face.value;
+            let faces = &faces.value.value;
+            triangles.reserve(faces.len().min(MAX_MESH_ELEMENTS));
+            let mut ints = Vec::new();
+            for face in faces.iter() {
+                let idx = face.value;
                 let shown = || {
                     let list: Vec<String> = idx.iter().take(8).map(|v| v.to_string()).collect();
                     let more = if idx.len() > 8 { ", ..." } else { "" };
@@ -428,7 +431,7 @@ impl Builder<'_> {
                         ),
                     );
                 }
-                let mut ints = Vec::with_capacity(idx.len());
+                ints.clear();
                 for &v in idx {
                     let i = v.trunc();
                     if i < 0.0 {

@@ -123,7 +123,7 @@ pub struct TrimeshDesc {
     pub points: Option<Attr<Vec<DVec3>>>,
     pub normals: Option<Attr<Vec<DVec3>>>,
     /// Each face is a list of scalar indices (validated later), with the position of its `(`.
-    pub faces: Option<Attr<Vec<Spanned<Vec<f64>>>>>,
+    pub faces: Option<Attr<FaceList>>,
     pub materials: Option<VertexMaterials>,
     pub texture_uv: Option<Attr<Vec<DVec2>>>,
     /// The `gennormals` keyword.
@@ -131,6 +131,53 @@ pub struct TrimeshDesc {
     /// `objfile = "file.obj";` (a raystep extension): points, faces, normals and texture
     /// coordinates read from a Wavefront OBJ file, relative to the scene's directory.
     pub objfile: Option<Attr<String>>,
+}
+
+/// The faces of a `faces = (...)` list, stored flat (one allocation for the whole list, not one per
+/// face: a big mesh has millions of faces).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FaceList {
+    /// The indices of every face, face after face, as written (scalars, validated later).
+    indices: Vec<f64>,
+    /// Per face: the position of its `(` and where its indices end in `indices`.
+    faces: Vec<(Span, usize)>,
+}
+
+impl FaceList {
+    /// The number of faces.
+    pub fn len(&self) -> usize {
+        self.faces.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.faces.is_empty()
+    }
+
+    /// Every face: its indices, with the position of its `(`.
+    pub fn iter(&self) -> impl Iterator<Item = Spanned<&[f64]>> + '_ {
+        let mut start = 0;
+        self.faces.iter().map(move |&(span, end)| {
+            let value = self.indices.get(start..end).unwrap_or_default();
+            start = end;
+            Spanned { span, value }
+        })
+    }
+
+    /// Adds an index to the face being read.
+    pub fn push_index(&mut self, v: f64) {
+        self.indices.push(v);
+    }
+
+    /// Ends the face being read (the indices pushed since the last face), whose `(` is at `span`.
+    pub fn close_face(&mut self, span: Span) {
+        self.faces.push((span, self.indices.len()));
+    }
+
+    /// Forgets the indices pushed since the last face.
+    pub fn drop_open_face(&mut self) {
+        let end = self.faces.last().map_or(0, |&(_, end)| end);
+        self.indices.truncate(end);
+    }
 }
 
 /// `materials = ( m0, m1, ... )`: per-vertex materials.

@@ -6,11 +6,13 @@
 //!   here: the parser compares unquoted words with the keywords it expects.
 //! * `"..."` is a quoted word: no escapes, no newline inside.
 //! * Scalars start with a digit, `-` or `.` and take every following character of `0-9 - . e`.
-//!   The lexeme is converted with Rust's `f64::from_str`. **Deviation from the 2014 reader:**
-//!   where C `atof` silently reads a prefix of a malformed lexeme (`1-2` is 1, `-` is 0), raystep
-//!   reports `malformed number '1-2'`; a lexeme that overflows to infinity (`1e999`) is reported as
-//!   `number '1e999' is out of range`. `+` is never part of a number, and `E` is not an exponent:
-//!   `1E6` is the scalar `1` followed by the word `E6`, as in the course's tokenizer.
+//!   The lexeme is converted with Rust's `f64::from_str` (correctly rounded; plainly written
+//!   lexemes take an exact shortcut to the same value, see `plain_number`). **Deviation from the
+//!   2014 reader:** where C `atof` silently reads a prefix of a malformed lexeme (`1-2` is 1, `-`
+//!   is 0), raystep reports `malformed number '1-2'`; a lexeme that overflows to infinity
+//!   (`1e999`) is reported as `number '1e999' is out of range`. `+` is never part of a number,
+//!   and `E` is not an exponent: `1E6` is the scalar `1` followed by the word `E6`, as in the
+//!   course's tokenizer.
 //! * Punctuation: `( ) { } , = ;`. Anything else is `unexpected character`.
 
 use crate::scene::Span;
@@ -84,20 +86,111 @@ pub(crate) fn clip(s: &str) -> String {
     }
 }
 
-struct Cursor<'s> {
+/// The tokenizer: a position in the source (byte offset, line and column). It is `Copy`, so a
+/// caller can try a read on a copy and keep the copy only when the read succeeded (the parser's
+/// fast path for big lists does that).
+#[derive(Debug, Clone, Copy)]
+pub struct Lexer<'s> {
     src: &'s str,
     pos: usize,
     line: u32,
     col: u32,
 }
 
-impl Cursor<'_> {
+fn err(span: Span, message: String) -> Located {
+    Located { span, message }
+}
+
+fn is_word_start(c: char) -> bool {
+    c.is_ascii_alphabetic() || c == '_'
+}
+
+fn is_word_byte(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_' || b == b'-'
+}
+
+fn is_scalar_byte(b: u8) -> bool {
+    b.is_ascii_digit() || b == b'-' || b == b'.' || b == b'e'
+}
+
+/// `10^k` for `k <= 15`: exact in `f64` (every power of ten up to 10^22 is).
+const POW10: [f64; 16] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+];
+
+/// Reads a number written plainly at the start of `text`: `-?digits[.digits]` (or `-?.digits`)
+/// with at least one and at most 15 digits, no exponent. Returns its value and its length in
+/// bytes, or `None` if `text` does not start so (the caller decides whether the lexeme ends there).
+///
+/// The value is `mantissa / 10^decimals`: both operands are exact in `f64` (below 2^53 and 10^22),
+/// so the one division rounds correctly and the result is the one `f64::from_str` gives
+/// (Clinger's fast path, which the standard library takes too, without its general set-up).
+fn plain_number(text: &[u8]) -> Option<(f64, usize)> {
+    let negative = text.first() == Some(&b'-');
+    let mut i = usize::from(negative);
+    let mut mantissa: u64 = 0;
+    let mut digits = 0usize;
+    let mut decimals = 0usize;
+    let mut seen_dot = false;
+    loop {
+        match text.get(i) {
+            Some(&b) if b.is_ascii_digit() => {
+                if digits == 15 {
+                    return None;
+                }
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+                digits += 1;
+                decimals += usize::from(seen_dot);
+            }
+            Some(b'.') if !seen_dot => seen_dot = true,
+            _ => break,
+        }
+        i += 1;
+    }
+    if digits == 0 {
+        return None;
+    }
+    // `mantissa < 10^15` fits `i64`, whose conversion is one instruction; `/ 1` is exact.
+    let m = mantissa as i64 as f64;
+    let v = if decimals == 0 {
+        m
+    } else {
+        m / POW10[decimals]
+    };
+    Some((if negative { -v } else { v }, i))
+}
+
+/// The value of a complete scalar lexeme, or `None` if `f64::from_str` rejects it.
+fn scalar_value(lexeme: &str) -> Option<f64> {
+    match plain_number(lexeme.as_bytes()) {
+        Some((v, len)) if len == lexeme.len() => Some(v),
+        _ => lexeme.parse().ok(),
+    }
+}
+
+impl<'s> Lexer<'s> {
+    pub fn new(src: &'s str) -> Self {
+        Lexer {
+            src,
+            pos: 0,
+            line: 1,
+            col: 1,
+        }
+    }
+
+    fn peek_byte(&self) -> Option<u8> {
+        self.src.as_bytes().get(self.pos).copied()
+    }
+
     fn peek(&self) -> Option<char> {
-        self.src[self.pos..].chars().next()
+        match self.peek_byte()? {
+            b if b.is_ascii() => Some(char::from(b)),
+            _ => self.src.get(self.pos..)?.chars().next(),
+        }
     }
 
     fn peek2(&self) -> Option<char> {
-        let mut it = self.src[self.pos..].chars();
+        let mut it = self.src.get(self.pos..)?.chars();
         it.next();
         it.next()
     }
@@ -114,61 +207,49 @@ impl Cursor<'_> {
         Some(c)
     }
 
+    /// Skips the ASCII bytes (none of them a newline) for which `keep` holds; returns where they
+    /// started.
+    fn skip_ascii_while(&mut self, keep: impl Fn(u8) -> bool) -> usize {
+        let start = self.pos;
+        let rest = &self.src.as_bytes()[start..];
+        let n = rest.iter().take_while(|&&b| keep(b)).count();
+        self.pos += n;
+        self.col = self
+            .col
+            .saturating_add(u32::try_from(n).unwrap_or(u32::MAX));
+        start
+    }
+
     fn span(&self) -> Span {
         Span {
             line: self.line,
             col: self.col,
         }
     }
-}
 
-fn err(span: Span, message: String) -> Located {
-    Located { span, message }
-}
-
-fn is_word_start(c: char) -> bool {
-    c.is_ascii_alphabetic() || c == '_'
-}
-
-fn is_word_char(c: char) -> bool {
-    c.is_ascii_alphanumeric() || c == '_' || c == '-'
-}
-
-fn is_scalar_char(c: char) -> bool {
-    c.is_ascii_digit() || c == '-' || c == '.' || c == 'e'
-}
-
-/// Splits `src` into tokens; the last token is always [`Kind::Eof`].
-pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
-    let mut cur = Cursor {
-        src,
-        pos: 0,
-        line: 1,
-        col: 1,
-    };
-    let mut out = Vec::new();
-    loop {
+    /// The next token; after the end of the text, [`Kind::Eof`] again and again.
+    pub fn next_token(&mut self) -> Result<Token, Located> {
         // Whitespace and comments.
         loop {
-            match cur.peek() {
+            match self.peek() {
                 Some(c) if c.is_whitespace() => {
-                    cur.bump();
+                    self.bump();
                 }
-                Some('/') if cur.peek2() == Some('/') => {
-                    while let Some(c) = cur.bump() {
+                Some('/') if self.peek2() == Some('/') => {
+                    while let Some(c) = self.bump() {
                         if c == '\n' {
                             break;
                         }
                     }
                 }
-                Some('/') if cur.peek2() == Some('*') => {
-                    let start = cur.span();
-                    cur.bump();
-                    cur.bump();
+                Some('/') if self.peek2() == Some('*') => {
+                    let start = self.span();
+                    self.bump();
+                    self.bump();
                     let mut closed = false;
-                    while let Some(c) = cur.bump() {
-                        if c == '*' && cur.peek() == Some('/') {
-                            cur.bump();
+                    while let Some(c) = self.bump() {
+                        if c == '*' && self.peek() == Some('/') {
+                            self.bump();
                             closed = true;
                             break;
                         }
@@ -180,16 +261,16 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
                 _ => break,
             }
         }
-        let span = cur.span();
-        let start = cur.pos;
-        let Some(c) = cur.peek() else {
-            out.push(Token {
-                kind: Kind::Eof,
-                span,
-                start,
-                end: start,
-            });
-            return Ok(out);
+        let span = self.span();
+        let start = self.pos;
+        let token = |kind, end| Token {
+            kind,
+            span,
+            start,
+            end,
+        };
+        let Some(c) = self.peek() else {
+            return Ok(token(Kind::Eof, start));
         };
         let punct = match c {
             '(' => Some(Kind::LParen),
@@ -202,72 +283,48 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
             _ => None,
         };
         if let Some(kind) = punct {
-            cur.bump();
-            out.push(Token {
-                kind,
-                span,
-                start,
-                end: cur.pos,
-            });
-            continue;
+            self.bump();
+            return Ok(token(kind, self.pos));
         }
         if is_word_start(c) {
-            while cur.peek().is_some_and(is_word_char) {
-                cur.bump();
-            }
-            out.push(Token {
-                kind: Kind::Word { quoted: false },
-                span,
-                start,
-                end: cur.pos,
-            });
-            continue;
+            self.skip_ascii_while(is_word_byte);
+            return Ok(token(Kind::Word { quoted: false }, self.pos));
         }
         if c == '"' {
-            cur.bump();
-            let text_start = cur.pos;
+            self.bump();
+            let text_start = self.pos;
             loop {
-                match cur.peek() {
+                match self.peek() {
                     Some('"') => break,
                     Some('\n') | Some('\r') | None => {
                         return Err(err(span, "unterminated string constant".into()));
                     }
                     Some(_) => {
-                        cur.bump();
+                        self.bump();
                     }
                 }
             }
-            let text_end = cur.pos;
-            cur.bump();
-            out.push(Token {
+            let text_end = self.pos;
+            self.bump();
+            return Ok(Token {
                 kind: Kind::Word { quoted: true },
                 span,
                 start: text_start,
                 end: text_end,
             });
-            continue;
         }
         if c.is_ascii_digit() || c == '-' || c == '.' {
-            while cur.peek().is_some_and(is_scalar_char) {
-                cur.bump();
-            }
-            let lexeme = &src[start..cur.pos];
-            let value: f64 = lexeme
-                .parse()
-                .map_err(|_| err(span, format!("malformed number '{}'", clip(lexeme))))?;
+            self.skip_ascii_while(is_scalar_byte);
+            let lexeme = &self.src[start..self.pos];
+            let value = scalar_value(lexeme)
+                .ok_or_else(|| err(span, format!("malformed number '{}'", clip(lexeme))))?;
             if !value.is_finite() {
                 return Err(err(
                     span,
                     format!("number '{}' is out of range", clip(lexeme)),
                 ));
             }
-            out.push(Token {
-                kind: Kind::Scalar(value),
-                span,
-                start,
-                end: cur.pos,
-            });
-            continue;
+            return Ok(token(Kind::Scalar(value), self.pos));
         }
         let shown = if c.is_control() {
             c.escape_default().to_string()
@@ -279,7 +336,70 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
         } else {
             ""
         };
-        return Err(err(span, format!("unexpected character '{shown}'{hint}")));
+        Err(err(span, format!("unexpected character '{shown}'{hint}")))
+    }
+
+    // ----- the plain-text fast path ----------------------------------------------------------
+    //
+    // These read the commonest spelling of a big trimesh list straight from the bytes, without
+    // making tokens. Each returns `false`/`None` on anything else (a comment, an exponent, a word,
+    // an error), possibly after consuming part of the text: callers run them on a copy of the
+    // lexer and keep the copy only on success, so that the general path reads the same text again
+    // and reports any error exactly.
+
+    /// Skips spaces, tabs, carriage returns and newlines.
+    fn skip_plain_space(&mut self) {
+        while let Some(b) = self.peek_byte() {
+            match b {
+                b' ' | b'\t' | b'\r' => self.col = self.col.saturating_add(1),
+                b'\n' => {
+                    self.line = self.line.saturating_add(1);
+                    self.col = 1;
+                }
+                _ => return,
+            }
+            self.pos += 1;
+        }
+    }
+
+    /// Skips plain whitespace, then consumes the punctuation byte `b` if it comes next.
+    pub(crate) fn eat_plain(&mut self, b: u8) -> bool {
+        self.skip_plain_space();
+        if self.peek_byte() == Some(b) {
+            self.pos += 1;
+            self.col = self.col.saturating_add(1);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Skips plain whitespace, then reads a scalar whose whole lexeme is plain (see
+    /// `plain_number`).
+    pub(crate) fn plain_scalar(&mut self) -> Option<f64> {
+        self.skip_plain_space();
+        let rest = self.src.as_bytes().get(self.pos..)?;
+        let (v, len) = plain_number(rest)?;
+        if rest.get(len).copied().is_some_and(is_scalar_byte) {
+            return None; // the lexeme goes on (`1e5`, `1-2`, `1.2.3`): not plain
+        }
+        self.pos += len;
+        self.col = self.col.saturating_add(len as u32);
+        Some(v)
+    }
+}
+
+/// Splits `src` into tokens; the last token is always [`Kind::Eof`]. (The parser reads tokens one
+/// at a time from a [`Lexer`] instead.)
+pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
+    let mut lexer = Lexer::new(src);
+    let mut out = Vec::new();
+    loop {
+        let t = lexer.next_token()?;
+        out.push(t);
+        if t.kind == Kind::Eof {
+            return Ok(out);
+        }
     }
 }
 
@@ -434,6 +554,84 @@ mod tests {
         assert_eq!((l, c), (2, 3));
         assert_eq!(m, "number '1e999' is out of range");
         assert_eq!(scalar("1e-999"), 0.0); // underflow to zero is harmless
+    }
+
+    #[test]
+    fn plain_numbers_are_read_as_from_str_reads_them() {
+        let mut lexemes: Vec<String> = [
+            "0",
+            "-0",
+            "0.0",
+            "-0.000",
+            "5.",
+            "-5.",
+            ".5",
+            "-.5",
+            "007",
+            "-0.0001",
+            "999999999999999",
+            "9999999999999999",
+            "0.999999999999999",
+            "1.000000000000001",
+            "123456789.012345",
+            "1234567890.123456",
+            ".000000000000001",
+            "-49.8586",
+            "0.1",
+            "0.3",
+            "2.675",
+            "1.005",
+            "8.589973e9",
+            "1.2.3",
+            "1-2",
+            "-",
+            ".",
+            "1e",
+            "-.",
+            "..5",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let mut x = 0x2545F4914F6CDD1Du64;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let digits = (x % 17) as usize + 1;
+            let mut s = String::new();
+            if x & (1 << 20) != 0 {
+                s.push('-');
+            }
+            let dot = ((x >> 24) % (digits as u64 + 2)) as usize;
+            let mut y = x >> 32;
+            for k in 0..digits {
+                if k == dot {
+                    s.push('.');
+                }
+                s.push(char::from(b'0' + (y % 10) as u8));
+                y = y / 10 + (x >> (k % 40)) % 7;
+            }
+            lexemes.push(s);
+        }
+        for l in &lexemes {
+            let expected: Option<f64> = l.parse().ok();
+            let got = scalar_value(l);
+            assert_eq!(
+                got.map(f64::to_bits),
+                expected.map(f64::to_bits),
+                "lexeme {l:?}"
+            );
+            let mut lx = Lexer::new(l);
+            if let Some(v) = lx.plain_scalar() {
+                assert_eq!(
+                    Some(v.to_bits()),
+                    expected.map(f64::to_bits),
+                    "lexeme {l:?}"
+                );
+                assert_eq!(lx.pos, l.len());
+            }
+        }
     }
 
     #[test]

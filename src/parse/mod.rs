@@ -3,7 +3,10 @@
 //!
 //! Two phases:
 //! 1. [`parse_description`]: text → tokens ([`lexer`]) → a description tree ([`desc::SceneDesc`])
-//!    that keeps the position of every keyword and value ([`parser`]);
+//!    that keeps the position of every keyword and value ([`parser`]). The parser asks the lexer
+//!    for one token at a time (and reads plainly written trimesh lists straight from the text),
+//!    but errors are those of tokenizing the whole file first: a lexical error anywhere wins over
+//!    a grammar error;
 //! 2. [`parse_scene`] / [`load_scene`]: the description → a [`Scene`] ([`build`]): transforms
 //!    composed, materials inherited and looked up, meshes checked and triangulated, textures read,
 //!    camera and lights built.
@@ -148,8 +151,7 @@ pub fn parse_scene(
 
 /// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
 pub fn parse_description(src: &str, file_name: &str) -> Result<desc::SceneDesc, SceneError> {
-    let toks = lexer::tokenize(src).map_err(|e| e.in_file(file_name))?;
-    parser::Parser::new(src, toks)
+    parser::Parser::new(src)
         .parse_file()
         .map_err(|e| e.in_file(file_name))
 }

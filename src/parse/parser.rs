@@ -17,7 +17,7 @@ use glam::{DVec2, DVec3, DVec4};
 use super::Located;
 use super::desc::*;
 use super::keywords::{extension_message, is_extension, is_keyword, suggest};
-use super::lexer::{Kind, Token, clip};
+use super::lexer::{Kind, Lexer, Token, clip};
 use crate::scene::Span;
 
 /// Maximum nesting of transforms and groups.
@@ -115,43 +115,63 @@ const TRIMESH_WORDS: &[&str] = &[
 
 pub struct Parser<'s> {
     src: &'s str,
-    toks: Vec<Token>,
-    pos: usize,
+    /// Where the token after `cur` starts.
+    lexer: Lexer<'s>,
+    /// The current token (one token of lookahead, read on demand: the file is never held as a
+    /// list of tokens).
+    cur: Token,
+    /// The first lexical error, if the lexer met one; `cur` is then a stand-in end of file.
+    lex_error: Option<Located>,
     depth: usize,
 }
 
 impl<'s> Parser<'s> {
-    /// `toks` must end with an [`Kind::Eof`] token (as [`super::lexer::tokenize`] guarantees).
-    pub fn new(src: &'s str, toks: Vec<Token>) -> Self {
-        let mut toks = toks;
-        if toks.last().is_none_or(|t| t.kind != Kind::Eof) {
-            let end = Token {
+    pub fn new(src: &'s str) -> Self {
+        let mut p = Parser {
+            src,
+            lexer: Lexer::new(src),
+            cur: Token {
                 kind: Kind::Eof,
                 span: Span::default(),
                 start: 0,
                 end: 0,
-            };
-            toks.push(end);
-        }
-        Parser {
-            src,
-            toks,
-            pos: 0,
+            },
+            lex_error: None,
             depth: 0,
-        }
+        };
+        p.advance();
+        p
     }
 
     // ----- token helpers -------------------------------------------------------------------
 
+    /// Reads the next token into `cur`. A lexical error is kept and read as the end of the file.
+    fn advance(&mut self) {
+        if self.lex_error.is_some() {
+            return;
+        }
+        match self.lexer.next_token() {
+            Ok(t) => self.cur = t,
+            Err(e) => {
+                self.cur = Token {
+                    kind: Kind::Eof,
+                    span: e.span,
+                    start: self.src.len(),
+                    end: self.src.len(),
+                };
+                self.lex_error = Some(e);
+            }
+        }
+    }
+
     fn peek(&self) -> Token {
-        let last = self.toks.len() - 1;
-        self.toks[self.pos.min(last)]
+        self.cur
     }
 
     fn next(&mut self) -> Token {
-        let t = self.peek();
+        let t = self.cur;
         if t.kind != Kind::Eof {
-            self.pos += 1;
+            self.advance();
         }
         t
     }
@@ -368,31 +388,115 @@ impl<'s> Parser<'s> {
         }
     }
 
-    /// `( item , item , ... )`, possibly empty.
-    fn list<T>(
+    /// `( item , item , ... )`, possibly empty: calls `item` for each item (it keeps what it
+    /// reads) and returns the position of the `(`.
+    fn list(
         &mut self,
         what: &str,
-        mut item: impl FnMut(&mut Self) -> PResult<T>,
-    ) -> PResult<Spanned<Vec<T>>> {
+        mut item: impl FnMut(&mut Self) -> PResult<()>,
+    ) -> PResult<Span> {
         let open = self.expect(Kind::LParen, "'('", &format!("to start the {what} list"))?;
-        let mut out = Vec::new();
         if self.eat(Kind::RParen) {
-            return Ok(Spanned {
-                span: open.span,
-                value: out,
-            });
+            return Ok(open.span);
         }
         loop {
-            out.push(item(self)?);
+            item(self)?;
             if self.eat(Kind::RParen) {
                 break;
             }
-            self.expect(Kind::Comma, "',' or ')'", &format!("in the {what} list"))?;
+            if !self.eat(Kind::Comma) {
+                return self.expected("',' or ')'", &format!("in the {what} list"));
+            }
         }
-        Ok(Spanned {
-            span: open.span,
-            value: out,
-        })
+        Ok(open.span)
+    }
+
+    // ----- the fast path for big lists -------------------------------------------------------
+    //
+    // A 1M-triangle trimesh is millions of `(x, y, z)` and `(i, j, k)` items. Reading them token
+    // by token costs a token, a `Vec` per face and a formatted error context per number; instead
+    // an item written plainly (ASCII whitespace, numbers without exponent and of at most 15
+    // digits, no comments) is read straight from the text into its value. Anything else, errors
+    // included, makes the fast path give up before it consumed anything, and the general path
+    // reads the item: same values (see `lexer::plain_number`), same errors.
+
+    /// `( n , n , ... )` with exactly `N` plain numbers, when the current token is its `(`.
+    fn plain_tuple<const N: usize>(&mut self) -> Option<[f64; N]> {
+        if self.cur.kind != Kind::LParen || self.lex_error.is_some() {
+            return None;
+        }
+        let mut lx = self.lexer;
+        let mut out = [0.0; N];
+        for (i, slot) in out.iter_mut().enumerate() {
+            if i > 0 && !lx.eat_plain(b',') {
+                return None;
+            }
+            *slot = lx.plain_scalar()?;
+        }
+        if !lx.eat_plain(b')') {
+            return None;
+        }
+        self.lexer = lx;
+        self.advance();
+        Some(out)
+    }
+
+    /// A face `( n , n , ... )` of plain numbers, when the current token is its `(`; true if it
+    /// was read and added to `faces`.
+    fn plain_face(&mut self, faces: &mut FaceList) -> bool {
+        if self.cur.kind != Kind::LParen || self.lex_error.is_some() {
+            return false;
+        }
+        let mut lx = self.lexer;
+        if !lx.eat_plain(b')') {
+            loop {
+                let Some(v) = lx.plain_scalar() else {
+                    faces.drop_open_face();
+                    return false;
+                };
+                faces.push_index(v);
+                if lx.eat_plain(b')') {
+                    break;
+                }
+                if !lx.eat_plain(b',') {
+                    faces.drop_open_face();
+                    return false;
+                }
+            }
+        }
+        faces.close_face(self.cur.span);
+        self.lexer = lx;
+        self.advance();
+        true
+    }
+
+    /// One `( x , y , z )` of a `points` or `normals` list.
+    fn list_vec3(&mut self, key: &str) -> PResult<DVec3> {
+        match self.plain_tuple::<3>() {
+            Some(v) => Ok(DVec3::from_array(v)),
+            None => Ok(self.vec3(&format!("a vertex of '{key}'"))?.value),
+        }
+    }
+
+    /// One `( u , v )` of a `texture_uv` list.
+    fn list_vec2(&mut self) -> PResult<DVec2> {
+        match self.plain_tuple::<2>() {
+            Some(v) => Ok(DVec2::from_array(v)),
+            None => Ok(self.vec2("an entry of 'texture_uv'")?.value),
+        }
+    }
+
+    /// One face of a `faces` list, added to `faces`.
+    fn list_face(&mut self, faces: &mut FaceList) -> PResult<()> {
+        if self.plain_face(faces) {
+            return Ok(());
+        }
+        let span = self.list("face index", |q| {
+            faces.push_index(q.scalar("as a face index")?.value);
+            Ok(())
+        })?;
+        faces.close_face(span);
+        Ok(())
     }
 
     fn close_block(&mut self, open: Token, what: &str) -> PResult<()> {
@@ -408,7 +512,23 @@ impl<'s> Parser<'s> {
 
     // ----- file and top level --------------------------------------------------------------
 
+    /// The whole file. Errors are those of tokenizing the whole file first: the first lexical
+    /// error anywhere in the file wins over a grammar error before it.
     pub fn parse_file(&mut self) -> PResult<SceneDesc> {
+        let result = self.file();
+        if result.is_err() {
+            // Read the rest of the file for a lexical error.
+            while self.lex_error.is_none() && self.cur.kind != Kind::Eof {
+                self.advance();
+            }
+        }
+        match self.lex_error.take() {
+            Some(e) => Err(e),
+            None => result,
+        }
+    }
+
+    fn file(&mut self) -> PResult<SceneDesc> {
         let head = self.peek();
         if !head.is_kw(self.src, "SBT-raytracer") {
             return self.expected("the header 'SBT-raytracer 1.0'", "at the start of the file");
@@ -705,11 +825,17 @@ impl<'s> Parser<'s> {
                 }
                 "points" | "normals" => {
                     let (k, _) = self.key_equals()?;
-                    let list =
-                        self.list(key, |p| Ok(p.vec3(&format!("a vertex of '{key}'"))?.value))?;
+                    let mut points = Vec::new();
+                    let span = self.list(key, |p| {
+                        points.push(p.list_vec3(key)?);
+                        Ok(())
+                    })?;
                     let attr = Some(Attr {
                         key: k,
-                        value: list,
+                        value: Spanned {
+                            span,
+                            value: points,
+                        },
                     });
                     if key == "points" {
                         m.points = attr;
@@ -719,31 +845,36 @@ impl<'s> Parser<'s> {
                 }
                 "texture_uv" => {
                     let (k, _) = self.key_equals()?;
-                    let list = self.list(key, |p| Ok(p.vec2("an entry of 'texture_uv'")?.value))?;
+                    let mut uvs = Vec::new();
+                    let span = self.list(key, |p| {
+                        uvs.push(p.list_vec2()?);
+                        Ok(())
+                    })?;
                     m.texture_uv = Some(Attr {
                         key: k,
-                        value: list,
+                        value: Spanned { span, value: uvs },
                     });
                 }
                 "faces" => {
                     let (k, _) = self.key_equals()?;
-                    let list = self.list("faces", |p| {
-                        let face =
-                            p.list("face index", |q| Ok(q.scalar("as a face index")?.value))?;
-                        Ok(face)
-                    })?;
+                    let mut faces = FaceList::default();
+                    let span = self.list("faces", |p| p.list_face(&mut faces))?;
                     m.faces = Some(Attr {
                         key: k,
-                        value: list,
+                        value: Spanned { span, value: faces },
                     });
                 }
                 _ => {
                     let (k, _) = self.key_equals()?;
-                    let list = self.list("materials", |p| p.material_value("in 'materials'"))?;
+                    let mut list = Vec::new();
+                    let span = self.list("materials", |p| {
+                        list.push(p.material_value("in 'materials'")?);
+                        Ok(())
+                    })?;
                     let parent = n_materials.checked_sub(1);
                     m.materials = Some(VertexMaterials {
                         key: k,
-                        list,
+                        list: Spanned { span, value: list },
                         parent,
                     });
                 }
@@ -968,5 +1099,81 @@ impl<'s> Parser<'s> {
             Ok(())
         })?;
         Ok(l)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::lexer::tokenize;
+
+    fn trimesh(src: &str) -> TrimeshDesc {
+        let d = Parser::new(src).parse_file().unwrap();
+        match &d.items[..] {
+            [TopItem::Node(Node::Primitive(p))] => match &p.shape {
+                ShapeDesc::Trimesh(m) => m.clone(),
+                s => panic!("not a trimesh: {s:?}"),
+            },
+            items => panic!("{items:?}"),
+        }
+    }
+
+    #[test]
+    fn a_lexical_error_anywhere_wins_over_a_grammar_error() {
+        // As if the whole file were tokenized first.
+        let src = "SBT-raytracer 1.0\nfoo { }\n  sphere { } #";
+        let e = Parser::new(src).parse_file().unwrap_err();
+        assert_eq!(Err(e.clone()), tokenize(src).map(|_| ()));
+        assert_eq!((e.span.line, e.span.col), (3, 14));
+        assert_eq!(e.message, "unexpected character '#'");
+        // Inside a list read by the fast path, and after it.
+        let src = "SBT-raytracer 1.0\ntrimesh { points = ((0, 0, 0), (1, 1-1, 1)); }";
+        let e = Parser::new(src).parse_file().unwrap_err();
+        assert_eq!(
+            (e.span.line, e.span.col, e.message.as_str()),
+            (2, 36, "malformed number '1-1'")
+        );
+        assert_eq!(Err(e), tokenize(src).map(|_| ()));
+        let src = "SBT-raytracer 1.0\ntrimesh { faces = ((0, 1, 2) (1, 2, 3)); } /* open";
+        let e = Parser::new(src).parse_file().unwrap_err();
+        assert_eq!((e.span.line, e.span.col), (2, 44));
+        assert_eq!(e.message, "unterminated comment '/*'");
+        assert_eq!(Err(e), tokenize(src).map(|_| ()));
+    }
+
+    #[test]
+    fn plain_and_general_reading_of_lists_agree() {
+        // The same numbers, once plainly, once with what the fast path leaves to the general one
+        // (comments, exponents, 16 digits, a form feed).
+        let plain = "SBT-raytracer 1.0\ntrimesh { points = ((0.5, -1, 2.), (-.25, 3, 0.1000000000000001), (7, 8, 9));\n\
+                     texture_uv = ((0, 1), (0.5, 0.5), (1, 0)); normals = ((0, 0, 1), (0, 0, 1), (0, 0, 1));\n\
+                     faces = ((0, 1, 2), (2, 1, 0, 1), ()); }";
+        let general = "SBT-raytracer 1.0\ntrimesh { points = ((5e-1, -1, 2.), (-.25 /* c */, 3, 0.1000000000000001000), (7, 8, 9e0));\n\
+                       texture_uv = ((0, 1), (0.5, 5e-1), (1, 0)); normals = ((0, 0, 1), (0, 0, 1) // c\n, (0, 0, 1e0));\n\
+                       faces = ((0, 1, 2), (2\x0c, 1, 0, 1), (/**/)); }";
+        let (a, b) = (trimesh(plain), trimesh(general));
+        let values = |m: &TrimeshDesc| {
+            let faces: Vec<Vec<f64>> = m
+                .faces
+                .as_ref()
+                .unwrap()
+                .value
+                .value
+                .iter()
+                .map(|f| f.value.to_vec())
+                .collect();
+            (
+                m.points.as_ref().unwrap().value.value.clone(),
+                m.normals.as_ref().unwrap().value.value.clone(),
+                m.texture_uv.as_ref().unwrap().value.value.clone(),
+                faces,
+            )
+        };
+        assert_eq!(values(&a), values(&b));
+        assert_eq!(
+            values(&a).3,
+            vec![vec![0.0, 1.0, 2.0], vec![2.0, 1.0, 0.0, 1.0], vec![]]
+        );
+        assert_eq!(values(&a).0[1].z.to_bits(), 0.1000000000000001f64.to_bits());
     }
 }
