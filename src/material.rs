@@ -85,22 +85,6 @@ impl Default for Material {
 }
 
 impl Material {
-    /// Whether any parameter is a texture map (evaluating it then needs texture coordinates).
-    pub fn reads_uv(&self) -> bool {
-        [
-            &self.emissive,
-            &self.ambient,
-            &self.specular,
-            &self.diffuse,
-            &self.reflective,
-            &self.transmissive,
-        ]
-        .iter()
-        .any(|c| c.is_map())
-            || matches!(self.shininess, ScalarParam::Map(_))
-            || matches!(self.index, ScalarParam::Map(_))
-    }
-
     /// Evaluates every parameter at `uv`. A texture-mapped shininess is `128 * luminance`, as in the
     /// course's `Material::shininess`.
     pub fn eval(&self, uv: DVec2) -> Shading {
@@ -122,6 +106,7 @@ impl Material {
         }
     }
 
+    /// Whether any parameter is a texture map (evaluating it then needs texture coordinates).
     pub fn uses_texture(&self) -> bool {
         [
             &self.emissive,

@@ -704,9 +704,9 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         color
     }
 
-    /// The reflected and transmitted weights `(kr, kt)` at a hit, and `F` when Fresnel is on: the material's constants, or,
-    /// with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see [`Fresnel`]). With Beer's law on the
-    /// interface itself is clear (`kt_i = 1`).
+    /// The reflected and transmitted weights `(kr, kt)` at a hit, and `F` when Fresnel is on: the
+    /// material's constants, or, with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see
+    /// [`Fresnel`]). With Beer's law on the interface itself is clear (`kt_i = 1`).
     #[inline]
     fn interface_weights(
         &self,
@@ -873,7 +873,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
             // An opaque object (kt = 0) zeroes the product, under Beer's law too: the loop ends
             // there, and its hit is only computed for a recorded tree.
             let hit = match blocker {
-                Blocker::Opaque { .. } => {
+                Blocker::Opaque => {
                     atten = DVec3::ZERO;
                     break;
                 }

@@ -29,12 +29,6 @@ struct BoundSphere {
 }
 
 impl BoundSphere {
-    /// The bound of an object without one (a mesh, whose own BVH culls): no ray misses it.
-    const EVERYTHING: BoundSphere = BoundSphere {
-        center: DVec3::ZERO,
-        radius: f64::INFINITY,
-    };
-
     /// True only when the ray `o + t d`, `t in (0, t_max)`, certainly misses the sphere.
     /// `inv_d2 = 1 / |d|^2`, `inv_len = 1 / |d|`.
     #[inline(always)]
@@ -58,7 +52,7 @@ impl BoundSphere {
     }
 }
 
-/// How the flat scan culls an object before its exact test: by the bounding sphere, or by the
+/// How a ray is culled from an object before its exact test: by the bounding sphere, or by the
 /// world box where that is tighter (a square's box is flat where its sphere is not; a mesh has
 /// only a box). Both are conservative: a ray they cull cannot hit the object.
 #[derive(Debug, Clone, Copy)]
@@ -136,10 +130,9 @@ pub struct World {
     pub scene: Scene,
     top: Bvh,
     meshes: Vec<Option<MeshAccel>>,
-    bounds: Vec<BoundSphere>,
-    /// Per object, the cull of the flat scan.
+    /// Per object, the conservative test that spares most rays its exact one.
     cull: Vec<Cull>,
-    /// Few objects: scan them in order (each behind its bounding sphere) instead of the top BVH.
+    /// Few objects: scan them in order (each behind its cull) instead of the top BVH.
     flat: bool,
     /// Whether any material can transmit light (decides how shadow rays are traced).
     pub has_transmissive: bool,
@@ -154,12 +147,12 @@ pub struct World {
 #[derive(Debug, Clone, Copy)]
 pub enum Blocker {
     /// An object that transmits nothing: the light is blocked, whatever the hit's details.
-    Opaque { object: u32 },
+    Opaque,
     /// A surface that may transmit light, with its full hit.
     Surface(Hit),
 }
 
-/// Up to this many objects, a linear scan behind bounding spheres beats the top-level BVH.
+/// Up to this many objects, a linear scan behind the culls beats the top-level BVH.
 const FLAT_MAX: usize = 12;
 
 /// Local-space bounds of a primitive.
@@ -288,11 +281,6 @@ impl World {
             .zip(&bounds)
             .map(|(o, b)| Cull::new(bound_sphere(o), *b))
             .collect();
-        let spheres = scene
-            .objects
-            .iter()
-            .map(|o| bound_sphere(o).unwrap_or(BoundSphere::EVERYTHING))
-            .collect();
         // The materials a hit on an object can evaluate: per-vertex ones replace the object's.
         fn materials(o: &Object) -> Vec<&Material> {
             match &o.shape {
@@ -300,23 +288,23 @@ impl World {
                 _ => vec![&o.material],
             }
         }
-        let opaque: Vec<bool> = scene
+        let (opaque, reads_uv): (Vec<bool>, Vec<bool>) = scene
             .objects
             .iter()
-            .map(|o| materials(o).iter().all(|m| m.transmissive.is_zero()))
-            .collect();
-        let reads_uv = scene
-            .objects
-            .iter()
-            .map(|o| materials(o).iter().any(|m| m.reads_uv()))
-            .collect();
+            .map(|o| {
+                let ms = materials(o);
+                (
+                    ms.iter().all(|m| m.transmissive.is_zero()),
+                    ms.iter().any(|m| m.uses_texture()),
+                )
+            })
+            .unzip();
         let has_transmissive = opaque.iter().any(|o| !o);
         let flat = scene.objects.len() <= FLAT_MAX;
         World {
             scene,
             top,
             meshes,
-            bounds: spheres,
             cull,
             flat,
             has_transmissive,
@@ -334,7 +322,6 @@ impl World {
     /// maps and the slot-ordered vertex indices (the meshes' own vertex data is not counted here).
     pub fn accel_bytes(&self) -> usize {
         self.top.memory_bytes()
-            + self.bounds.len() * std::mem::size_of::<BoundSphere>()
             + self.cull.len() * std::mem::size_of::<Cull>()
             + self
                 .meshes
@@ -390,22 +377,9 @@ impl World {
         t_max: f64,
     ) -> Option<Candidate> {
         let i = index as usize;
-        if self.bounds[i].misses(ray, pre.inv_d2, pre.inv_len, t_max) {
+        if self.cull[i].misses(ray, pre, t_max) {
             return None;
         }
-        self.candidate_unbounded(index, ray, t_min, t_max)
-    }
-
-    /// [`World::candidate`] past the bounding-sphere test.
-    #[inline]
-    fn candidate_unbounded(
-        &self,
-        index: u32,
-        ray: &Ray,
-        t_min: f64,
-        t_max: f64,
-    ) -> Option<Candidate> {
-        let i = index as usize;
         let obj = &self.scene.objects[i];
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
@@ -453,6 +427,9 @@ impl World {
         let Shape::Mesh(mesh) = &obj.shape else {
             return self.candidate(index, ray, pre, t_min, t_max).is_some();
         };
+        if self.cull[i].misses(ray, pre, t_max) {
+            return false;
+        }
         let Some(acc) = self.meshes[i].as_ref() else {
             return false;
         };
@@ -492,8 +469,8 @@ impl World {
     }
 
     /// Completes the winning candidate into a world-space [`Hit`]: the local normal and texture
-    /// coordinates (recomputed by the primitive's full routine, which finds the same `t`), then the
-    /// normal by `M^-T`.
+    /// coordinates (on the candidate's local ray, by the primitive's full routine, which finds the
+    /// same `t`; a sphere's normal is its hit point), then the normal by `M^-T`.
     ///
     /// Texture coordinates are computed when `full` is set or the object's material reads them;
     /// otherwise a sphere's `uv` (two inverse trigonometric calls) is left at zero.
@@ -582,7 +559,7 @@ impl World {
     pub fn first_blocker(&self, ray: &Ray, t_min: f64, t_max: f64, full: bool) -> Option<Blocker> {
         let c = self.closest(ray, t_min, t_max)?;
         if self.opaque[c.object as usize] && !full {
-            return Some(Blocker::Opaque { object: c.object });
+            return Some(Blocker::Opaque);
         }
         self.finish(ray, t_min, c, full).map(Blocker::Surface)
     }
@@ -593,11 +570,8 @@ impl World {
         let pre = Self::ray_pre(ray);
         if self.flat {
             let mut t_max = t_max;
-            for (i, cull) in self.cull.iter().enumerate() {
-                if cull.misses(ray, &pre, t_max) {
-                    continue;
-                }
-                if let Some(c) = self.candidate_unbounded(i as u32, ray, t_min, t_max) {
+            for i in 0..self.scene.objects.len() as u32 {
+                if let Some(c) = self.candidate(i, ray, &pre, t_min, t_max) {
                     if best.is_none_or(|b| c.t < b.t) {
                         best = Some(c);
                     }
@@ -622,10 +596,8 @@ impl World {
         let mut found = None;
         let pre = Self::ray_pre(ray);
         if self.flat {
-            return (0..self.scene.objects.len() as u32).find(|&i| {
-                !self.cull[i as usize].misses(ray, &pre, t_max)
-                    && self.blocks(i, ray, &pre, t_min, t_max)
-            });
+            return (0..self.scene.objects.len() as u32)
+                .find(|&i| self.blocks(i, ray, &pre, t_min, t_max));
         }
         self.top.any(ray.origin, ray.dir, t_max, |i| {
             if self.blocks(i, ray, &pre, t_min, t_max) {
