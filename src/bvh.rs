@@ -13,9 +13,20 @@
 //! - **Leaves are ranges.** Primitives are kept in leaf order ([`Bvh::indices`] maps a leaf slot to
 //!   the caller's primitive index). The mesh level stores its triangles in slot order, so a leaf
 //!   reads consecutive memory and nothing is duplicated.
-//! - **Binned SAH** (12 bins, all three axes in one pass over the primitives, the children's
-//!   bounds taken from the bin sweep, the centroid bounds from the partition pass): one thread
-//!   builds a million triangles in a fraction of a second.
+//! - **Binned SAH** (12 bins, all three axes in one pass over the primitives).
+//!
+//! How the build runs:
+//! - The primitives' rounded boxes are moved together with their indices, so every pass over a
+//!   node reads consecutive memory (no indirection into a box array).
+//! - Two passes per node: the binning pass, which also folds the node's own bounds, and a Lomuto
+//!   partition, which also bounds the children's centroids. Nothing is allocated per node.
+//! - Nodes of two primitives, and of three or four, are evaluated without bins ([`pair_sah`],
+//!   [`sparse_sah`]); larger ones sweep only their occupied bins ([`sweep`]). Both give exactly the
+//!   candidates, costs and choice of the full 12-bin sweep.
+//! - Bins are found for three axes at once ([`bins3`]) without float-to-integer conversions.
+//!
+//! The tree is the straightforward binned SAH's, bit for bit: the test module keeps that build as
+//! the reference and compares the trees.
 
 use glam::{DVec3, Vec3A};
 
@@ -122,12 +133,25 @@ impl Bounds {
     /// finite.
     #[inline(always)]
     fn centroid2(&self) -> Vec3A {
-        let big = Vec3A::splat(f32::MAX);
-        self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
+        self.centroid::<true>()
+    }
+
+    /// [`Bounds::centroid2`]; `CLAMP = false` when the caller knows the box is finite (a rounded
+    /// box's `min` is never `+inf` nor its `max` `-inf`), where the clamps change nothing.
+    #[inline(always)]
+    fn centroid<const CLAMP: bool>(&self) -> Vec3A {
+        if CLAMP {
+            let big = Vec3A::splat(f32::MAX);
+            self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
+        } else {
+            self.min * 0.5 + self.max * 0.5
+        }
     }
 }
 
-/// The largest `f32` not above `x` (`x` finite or infinite, not NaN).
+/// The largest `f32` not above `x` (`x` finite or infinite, not NaN): the reference for
+/// [`round_down_fast`].
+#[cfg(test)]
 fn round_down(x: f64) -> f32 {
     let f = x as f32;
     if (f as f64) > x {
@@ -138,10 +162,12 @@ fn round_down(x: f64) -> f32 {
 }
 
 /// The smallest `f32` not below `x`.
+#[cfg(test)]
 fn round_up(x: f64) -> f32 {
     -round_down(-x)
 }
 
+#[cfg(test)]
 fn next_toward_neg_inf(f: f32) -> f32 {
     if f.is_nan() || f == f32::NEG_INFINITY {
         f
@@ -154,47 +180,80 @@ fn next_toward_neg_inf(f: f32) -> f32 {
     }
 }
 
-struct Builder<'a> {
-    items: &'a [Bounds],
+/// Build-time state. Slot `s` holds the primitive `idx[s]` and its rounded box `prims[s]`; a node
+/// owns a range of slots, and partitioning permutes both arrays together, so that every pass over a
+/// node reads consecutive memory.
+struct Builder<'a, const CLAMP: bool> {
+    /// The caller's boxes, by primitive index (read again only by the rare median split).
+    input: &'a [Aabb],
+    prims: Vec<Bounds>,
+    idx: Vec<u32>,
     nodes: Vec<Node>,
+}
+
+/// [`round_down`] without branches (the build rounds six numbers per primitive, about half of them
+/// down by one step).
+#[inline(always)]
+fn round_down_fast(x: f64) -> f32 {
+    let f = x as f32;
+    let bits = f.to_bits();
+    let down = if bits & 0x7fff_ffff == 0 {
+        0x8000_0001 // the negative number nearest to zero
+    } else if bits >> 31 == 1 {
+        bits + 1
+    } else {
+        bits - 1
+    };
+    f32::from_bits(if (f as f64) > x { down } else { bits })
+}
+
+/// A primitive's box in `f32`, rounded outward.
+#[inline(always)]
+fn round_box(b: &Aabb) -> Bounds {
+    let up = |x: f64| -round_down_fast(-x);
+    Bounds {
+        min: Vec3A::new(
+            round_down_fast(b.min.x),
+            round_down_fast(b.min.y),
+            round_down_fast(b.min.z),
+        ),
+        max: Vec3A::new(up(b.max.x), up(b.max.y), up(b.max.z)),
+    }
 }
 
 impl Bvh {
     /// Builds over primitives with the given bounds. Primitives with empty or non-finite bounds are
     /// left out (they can never be hit).
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        let items: Vec<Bounds> = bounds
-            .iter()
-            .map(|b| Bounds {
-                min: Vec3A::new(
-                    round_down(b.min.x),
-                    round_down(b.min.y),
-                    round_down(b.min.z),
-                ),
-                max: Vec3A::new(round_up(b.max.x), round_up(b.max.y), round_up(b.max.z)),
-            })
-            .collect();
-        let mut indices: Vec<u32> = (0..bounds.len() as u32)
-            .filter(|&i| {
-                let b = &bounds[i as usize];
-                !b.is_empty() && b.min.is_finite() && b.max.is_finite()
-            })
-            .collect();
-        let mut b = Builder {
-            items: &items,
-            nodes: Vec::with_capacity(2 * indices.len() / 2 + 1),
+        let valid = |b: &Aabb| !b.is_empty() && b.min.is_finite() && b.max.is_finite();
+        let (prims, idx): (Vec<Bounds>, Vec<u32>) = if bounds.iter().all(valid) {
+            (
+                bounds.iter().map(round_box).collect(),
+                (0..bounds.len() as u32).collect(),
+            )
+        } else {
+            let idx: Vec<u32> = (0..bounds.len() as u32)
+                .filter(|&i| valid(&bounds[i as usize]))
+                .collect();
+            let prims = idx
+                .iter()
+                .map(|&i| round_box(&bounds[i as usize]))
+                .collect();
+            (prims, idx)
         };
-        if !indices.is_empty() {
-            let (mut nb, mut cb) = (Bounds::EMPTY, Bounds::EMPTY);
-            for &i in &indices {
-                let it = items[i as usize];
-                nb = nb.union(it);
-                cb = cb.grow(it.centroid2());
-            }
-            b.node(&mut indices, 0, nb, cb, 0);
+        // The centroid bounds, and whether every rounded box is finite (f64 bounds beyond the
+        // range of f32 round to infinity).
+        let mut cb = Bounds::EMPTY;
+        let mut finite = true;
+        for p in &prims {
+            cb = cb.grow(p.centroid2());
+            finite &= p.min.is_finite() & p.max.is_finite();
         }
-        let mut nodes = b.nodes;
-        nodes.shrink_to_fit();
+        let (nodes, indices) = if finite {
+            Builder::<false>::run(bounds, prims, idx, cb)
+        } else {
+            Builder::<true>::run(bounds, prims, idx, cb)
+        };
         Bvh { nodes, indices }
     }
 
@@ -425,103 +484,159 @@ impl Bvh {
     }
 }
 
-impl Builder<'_> {
-    /// Builds the subtree over `idx` (slots `start..start + idx.len()`), whose bounds `nb` and centroid
-    /// bounds `cb` the caller computed. Returns the node's index.
-    fn node(
-        &mut self,
-        idx: &mut [u32],
-        start: usize,
-        nb: Bounds,
+impl<'a, const CLAMP: bool> Builder<'a, CLAMP> {
+    fn run(
+        input: &'a [Aabb],
+        prims: Vec<Bounds>,
+        idx: Vec<u32>,
         cb: Bounds,
-        depth: usize,
-    ) -> usize {
-        let node_index = self.nodes.len();
+    ) -> (Vec<Node>, Vec<u32>) {
         let n = idx.len();
+        // A binary tree over `n` leaves of one primitive has `2n - 1` nodes: reserving that (only
+        // the touched pages cost anything) means the array never moves while it grows.
+        let mut b = Builder::<CLAMP> {
+            input,
+            prims,
+            idx,
+            nodes: Vec::with_capacity(2 * n),
+        };
+        if n > 0 {
+            b.node(0, n, cb, 0);
+        }
+        let Builder { mut nodes, idx, .. } = b;
+        nodes.shrink_to_fit();
+        (nodes, idx)
+    }
+
+    /// Builds the subtree over slots `start..end` (not empty), whose centroid bounds `cb` the caller
+    /// computed; the node's own bounds are folded here, in slot order. Returns the node's index.
+    fn node(&mut self, start: usize, end: usize, cb: Bounds, depth: usize) -> usize {
+        let node_index = self.nodes.len();
+        let n = end - start;
+        let (nb, split) = if n <= 1 {
+            (self.prims[start], Split::Leaf)
+        } else if depth < SAH_DEPTH {
+            self.find_split(start, end, &cb)
+        } else {
+            (self.fold(start, end), Split::Median)
+        };
         self.nodes.push(Node {
             min: nb.min.to_array(),
             max: nb.max.to_array(),
             offset: start as u32,
             count: n as u32,
         });
-        if n <= 1 {
-            return node_index;
-        }
-        let split = if depth < SAH_DEPTH {
-            self.find_split(idx, &nb, &cb)
-        } else {
-            Split::Median
-        };
-        let mid = match split {
+        let (mid, lcb, rcb) = match split {
             Split::Leaf => return node_index,
             Split::Sah {
                 axis,
                 bin,
                 lo,
                 scale,
-            } => {
-                // Partition by bin, as binned (the same arithmetic, so the counts agree).
-                let mut left = 0;
-                for k in 0..n {
-                    let c = self.items[idx[k] as usize].centroid2()[axis];
-                    if bin_of(c, lo, scale) < bin {
-                        idx.swap(k, left);
-                        left += 1;
-                    }
-                }
-                left
-            }
-            Split::Median => {
-                let e = cb.max - cb.min;
-                let axis = if e.x >= e.y && e.x >= e.z {
-                    0
-                } else if e.y >= e.z {
-                    1
-                } else {
-                    2
-                };
-                if e[axis] > 0.0 {
-                    let items = self.items;
-                    idx.select_nth_unstable_by(n / 2, |a, b| {
-                        items[*a as usize].centroid2()[axis]
-                            .total_cmp(&items[*b as usize].centroid2()[axis])
-                    });
-                }
-                n / 2
-            }
+            } => self.partition(start, end, axis, bin, lo, scale),
+            Split::Median => self.median(start, end, &cb),
         };
-        let (li, ri) = idx.split_at_mut(mid);
-        let (lb, lc) = self.bounds_of(li);
-        self.node(li, start, lb, lc, depth + 1);
-        let (rb, rc) = self.bounds_of(ri);
-        let right = self.node(ri, start + mid, rb, rc, depth + 1);
+        self.node(start, mid, lcb, depth + 1);
+        let right = self.node(mid, end, rcb, depth + 1);
         let nd = &mut self.nodes[node_index];
         nd.offset = right as u32;
         nd.count = 0;
         node_index
     }
 
-    fn bounds_of(&self, idx: &[u32]) -> (Bounds, Bounds) {
-        let (mut nb, mut cb) = (Bounds::EMPTY, Bounds::EMPTY);
-        for &i in idx {
-            let it = self.items[i as usize];
-            nb = nb.union(it);
-            cb = cb.grow(it.centroid2());
-        }
-        (nb, cb)
+    /// The bounds of slots `start..end`, folded in slot order.
+    fn fold(&self, start: usize, end: usize) -> Bounds {
+        self.prims[start..end]
+            .iter()
+            .fold(Bounds::EMPTY, |a, p| a.union(*p))
     }
 
-    /// Binned SAH over all three axes in one pass.
-    fn find_split(&self, idx: &[u32], nb: &Bounds, cb: &Bounds) -> Split {
-        let n = idx.len();
+    /// The centroid bounds of slots `start..end`.
+    fn fold_centroids(&self, start: usize, end: usize) -> Bounds {
+        self.prims[start..end]
+            .iter()
+            .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid::<CLAMP>()))
+    }
+
+    /// Moves the slots whose centroid falls in a bin below `bin` on `axis` to the front, in the
+    /// order of a Lomuto partition (left slots keep their order), and returns the boundary and the
+    /// centroid bounds of both sides.
+    fn partition(
+        &mut self,
+        start: usize,
+        end: usize,
+        axis: usize,
+        bin: usize,
+        lo: f32,
+        scale: f32,
+    ) -> (usize, Bounds, Bounds) {
+        // `bin_of(c, lo, scale) < bin` is `!((c - lo) * scale >= bin)`: the truncation of a value
+        // that is not negative is below an integer exactly when the value is, and NaN goes to bin 0.
+        let limit = Vec3A::splat(bin as f32);
+        let (lo, scale) = (Vec3A::splat(lo), Vec3A::splat(scale));
+        let bit = 1 << axis;
+        let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
+        let prims = &mut self.prims[start..end];
+        let idx = &mut self.idx[start..end];
+        let mut left = 0;
+        for k in 0..prims.len() {
+            let it = prims[k];
+            let c = it.centroid::<CLAMP>();
+            if ((c - lo) * scale).cmpge(limit).bitmask() & bit == 0 {
+                lcb = lcb.grow(c);
+                prims[k] = prims[left];
+                prims[left] = it;
+                idx.swap(k, left);
+                left += 1;
+            } else {
+                rcb = rcb.grow(c);
+            }
+        }
+        (start + left, lcb, rcb)
+    }
+
+    /// Object median on the widest centroid axis.
+    fn median(&mut self, start: usize, end: usize, cb: &Bounds) -> (usize, Bounds, Bounds) {
+        let n = end - start;
+        let e = cb.max - cb.min;
+        let axis = if e.x >= e.y && e.x >= e.z {
+            0
+        } else if e.y >= e.z {
+            1
+        } else {
+            2
+        };
+        if e[axis] > 0.0 {
+            let input = self.input;
+            let key = |i: u32| round_box(&input[i as usize]).centroid2()[axis];
+            self.idx[start..end].select_nth_unstable_by(n / 2, |a, b| key(*a).total_cmp(&key(*b)));
+            for s in start..end {
+                self.prims[s] = round_box(&input[self.idx[s] as usize]);
+            }
+        }
+        let mid = start + n / 2;
+        (
+            mid,
+            self.fold_centroids(start, mid),
+            self.fold_centroids(mid, end),
+        )
+    }
+
+    /// Binned SAH over all three axes in one pass, which also folds the node's bounds.
+    fn find_split(&self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
+        let n = end - start;
         let extent = cb.max - cb.min;
         if extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             // All centroids coincide (or are not comparable): no plane separates them.
-            return if n <= MAX_LEAF {
-                Split::Leaf
-            } else {
-                Split::Median
-            };
+            let nb = self.fold(start, end);
+            return (
+                nb,
+                if n <= MAX_LEAF {
+                    Split::Leaf
+                } else {
+                    Split::Median
+                },
+            );
         }
         let lo = cb.min;
         let scale = Vec3A::select(
@@ -529,71 +644,289 @@ impl Builder<'_> {
             Vec3A::splat(BINS as f32) / extent,
             Vec3A::ZERO,
         );
-        let mut bins = [[Bounds::EMPTY; BINS]; 3];
-        let mut counts = [[0u32; BINS]; 3];
-        for &i in idx {
-            let it = self.items[i as usize];
-            let c = it.centroid2();
-            for axis in 0..3 {
-                let b = bin_of(c[axis], lo[axis], scale[axis]);
-                bins[axis][b] = bins[axis][b].union(it);
-                counts[axis][b] += 1;
-            }
+        let prims = &self.prims[start..end];
+        let (nb, best) = if n == 2 {
+            pair_sah::<CLAMP>(prims[0], prims[1], lo, scale, extent)
+        } else if n <= SMALL {
+            sparse_sah::<CLAMP>(prims, lo, scale, extent)
+        } else {
+            dense_sah::<CLAMP, BINS>(prims, lo, scale, extent)
+        };
+        (nb, decide(n, &nb, best, lo, scale))
+    }
+}
+
+/// The bins of a centroid on the three axes among `NB` (at most 16): `(((c - lo) * scale) as
+/// usize).min(NB - 1)` for each coordinate, computed for the three lanes at once.
+/// `f = (c - lo) * scale` is not negative, or NaN (`c >= lo`); clamped to `[0, NB - 1]` (NaN to 0,
+/// as `as usize` does) it is truncated exactly: `f + 2^23` rounds it to the nearest integer `r`
+/// (the spacing of `f32` is 1 there), the truncation is `r - 1` when `r > f`, else `r`, and
+/// `2^23 + trunc(f)` holds `trunc(f)` in its low mantissa bits.
+#[inline(always)]
+fn bins3<const NB: usize>(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [usize; 3] {
+    const MAGIC: Vec3A = Vec3A::splat(8_388_608.0); // 2^23
+    // `min(NB - 1, f)` keeps a NaN `f` (the second operand), `max(.., 0)` then turns it into 0.
+    let f = Vec3A::splat((NB - 1) as f32)
+        .min((c - lo) * scale)
+        .max(Vec3A::ZERO);
+    let t = f + MAGIC;
+    let t = t - Vec3A::select((t - MAGIC).cmpgt(f), Vec3A::ONE, Vec3A::ZERO);
+    let t = t.to_array();
+    [
+        (t[0].to_bits() & 15) as usize,
+        (t[1].to_bits() & 15) as usize,
+        (t[2].to_bits() & 15) as usize,
+    ]
+}
+
+/// Nodes of at most this many primitives are evaluated by [`sparse_sah`].
+const SMALL: usize = 4;
+/// Nodes of at least this many primitives bin into two sets of bins (even and odd slots), which
+/// halves the chains of dependent updates when neighbouring primitives share a bin.
+const TWO_SETS: usize = 64;
+
+type Best = Option<(f32, usize, usize)>;
+
+/// Bins on three axes (16 per axis so that a 4-bit index needs no bounds check; `BINS` are used).
+#[derive(Clone, Copy)]
+struct BinSet {
+    bounds: [[Bounds; 16]; 3],
+    counts: [[u32; 16]; 3],
+}
+
+impl BinSet {
+    const EMPTY: BinSet = BinSet {
+        bounds: [[Bounds::EMPTY; 16]; 3],
+        counts: [[0; 16]; 3],
+    };
+
+    #[inline(always)]
+    fn add(&mut self, it: Bounds, b: [usize; 3]) {
+        for (axis, &b) in b.iter().enumerate() {
+            let b = b & 15;
+            self.bounds[axis][b] = self.bounds[axis][b].union(it);
+            self.counts[axis][b] += 1;
         }
-        let mut best: Option<(f32, usize, usize)> = None;
+    }
+
+    fn merge<const NB: usize>(&mut self, o: &BinSet) {
         for axis in 0..3 {
-            if extent[axis] <= 0.0 {
-                continue;
-            }
-            // Sweep from the right to get suffix areas and counts.
-            let mut right_area = [0.0f32; BINS];
-            let mut right_count = [0u32; BINS];
-            let mut acc = Bounds::EMPTY;
-            let mut cnt = 0;
-            for b in (1..BINS).rev() {
-                acc = acc.union(bins[axis][b]);
-                cnt += counts[axis][b];
-                right_area[b] = acc.half_area();
-                right_count[b] = cnt;
-            }
-            let mut acc = Bounds::EMPTY;
-            let mut cnt = 0;
-            for b in 0..BINS - 1 {
-                acc = acc.union(bins[axis][b]);
-                cnt += counts[axis][b];
-                if cnt == 0 || right_count[b + 1] == 0 {
-                    continue;
-                }
-                let cost =
-                    acc.half_area() * cnt as f32 + right_area[b + 1] * right_count[b + 1] as f32;
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, axis, b + 1));
-                }
+            for b in 0..NB {
+                self.bounds[axis][b] = self.bounds[axis][b].union(o.bounds[axis][b]);
+                self.counts[axis][b] += o.counts[axis][b];
             }
         }
-        let Some((cost, axis, bin)) = best else {
-            return if n <= MAX_LEAF {
-                Split::Leaf
-            } else {
-                Split::Median
-            };
-        };
-        let area = nb.half_area();
-        let split_cost = if area > 0.0 {
-            TRAVERSAL_COST + cost / area
-        } else {
-            TRAVERSAL_COST + cost
-        };
-        if split_cost < n as f32 || n > MAX_LEAF {
-            Split::Sah {
-                axis,
-                bin,
-                lo: lo[axis],
-                scale: scale[axis],
+    }
+}
+
+/// The binned SAH of a large node: the node's bounds (folded in slot order) and the best
+/// candidate.
+fn dense_sah<const CLAMP: bool, const NB: usize>(
+    prims: &[Bounds],
+    lo: Vec3A,
+    scale: Vec3A,
+    extent: Vec3A,
+) -> (Bounds, Best) {
+    let mut bins = BinSet::EMPTY;
+    let mut nb = Bounds::EMPTY;
+    if prims.len() >= TWO_SETS {
+        let mut odd = BinSet::EMPTY;
+        let mut pairs = prims.chunks_exact(2);
+        for p in &mut pairs {
+            let (a, b) = (p[0], p[1]);
+            nb = nb.union(a).union(b);
+            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+            odd.add(b, bins3::<NB>(b.centroid::<CLAMP>(), lo, scale));
+        }
+        for &a in pairs.remainder() {
+            nb = nb.union(a);
+            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+        }
+        bins.merge::<NB>(&odd);
+    } else {
+        for &a in prims {
+            nb = nb.union(a);
+            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+        }
+    }
+    let mut best: Best = None;
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let counts = &bins.counts[axis];
+        let mask = (0..NB).fold(0u32, |m, b| m | (((counts[b] > 0) as u32) << b));
+        sweep(&bins.bounds[axis], counts, mask, axis, &mut best);
+    }
+    (nb, best)
+}
+
+/// [`sparse_sah`] of two primitives: every axis that puts them in different bins offers the same
+/// candidate (one primitive on each side, cost `area(a) * 1 + area(b) * 1`, the same bits whichever
+/// comes first), so the first such axis is the one a sweep keeps, with the plane after the lower bin.
+#[inline(always)]
+fn pair_sah<const CLAMP: bool>(
+    a: Bounds,
+    b: Bounds,
+    lo: Vec3A,
+    scale: Vec3A,
+    extent: Vec3A,
+) -> (Bounds, Best) {
+    let nb = Bounds::EMPTY.union(a).union(b);
+    let (ba, bb) = (
+        bins3::<BINS>(a.centroid::<CLAMP>(), lo, scale),
+        bins3::<BINS>(b.centroid::<CLAMP>(), lo, scale),
+    );
+    for axis in 0..3 {
+        if extent[axis] > 0.0 && ba[axis] != bb[axis] {
+            let cost = a.half_area() * 1.0 + b.half_area() * 1.0;
+            return (nb, Some((cost, axis, ba[axis].min(bb[axis]) + 1)));
+        }
+    }
+    (nb, None)
+}
+
+/// The binned SAH of a small node (3 to [`SMALL`] primitives) without bins: per axis, the
+/// primitives sorted by bin (by a sorting network on `bin << 3 | slot`), and a plane after each
+/// last primitive of a bin. The candidates, their order and their costs are those of
+/// [`dense_sah`] (see [`sweep`]): the union of the primitives of some bins has the values of the
+/// union of those bins, whatever the order.
+fn sparse_sah<const CLAMP: bool>(
+    prims: &[Bounds],
+    lo: Vec3A,
+    scale: Vec3A,
+    extent: Vec3A,
+) -> (Bounds, Best) {
+    let n = prims.len();
+    let mut nb = Bounds::EMPTY;
+    // Unused keys sort last.
+    let mut keys = [[u8::MAX; SMALL]; 3];
+    for (k, &it) in prims.iter().enumerate() {
+        nb = nb.union(it);
+        let b3 = bins3::<BINS>(it.centroid::<CLAMP>(), lo, scale);
+        for axis in 0..3 {
+            keys[axis][k] = (b3[axis] as u8) << 3 | k as u8;
+        }
+    }
+    let mut best: Best = None;
+    for (axis, key) in keys.iter_mut().enumerate() {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        sort_network(key, &SORT4);
+        let bin = |j: usize| (key[j] >> 3) as usize;
+        let prim = |j: usize| prims[(key[j] & 7) as usize];
+        if bin(0) == bin(n - 1) {
+            continue;
+        }
+        // right_area[j]: the area of the primitives in sorted places j..n.
+        let mut right_area = [0.0f32; SMALL];
+        let mut acc = Bounds::EMPTY;
+        for j in (1..n).rev() {
+            acc = acc.union(prim(j));
+            right_area[j] = acc.half_area();
+        }
+        let mut acc = Bounds::EMPTY;
+        for j in 0..n - 1 {
+            acc = acc.union(prim(j));
+            let (cnt, right) = ((j + 1) as u32, (n - j - 1) as u32);
+            let cost = acc.half_area() * cnt as f32 + right_area[j + 1] * right as f32;
+            if bin(j) != bin(j + 1) && best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, bin(j) + 1));
             }
-        } else {
+        }
+    }
+    (nb, best)
+}
+
+/// A sorting network (compare-exchange pairs) for 4 keys.
+const SORT4: [(u8, u8); 5] = [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)];
+
+#[inline(always)]
+fn sort_network<const N: usize>(key: &mut [u8; SMALL], pairs: &[(u8, u8); N]) {
+    for &(i, j) in pairs {
+        let (a, b) = (key[i as usize], key[j as usize]);
+        key[i as usize] = a.min(b);
+        key[j as usize] = a.max(b);
+    }
+}
+
+/// The SAH sweep over the occupied bins `mask` of one axis, updating `best` with the cheapest
+/// `(cost, axis, first bin of the right side)`.
+///
+/// This evaluates exactly the candidates of a sweep over all `BINS` bins, in the same order: a
+/// plane between two empty bins, or between an occupied bin and the empty bins after it, has the
+/// cost of the plane right after the last occupied bin before it (the unions with empty bins change
+/// no bit), and only a strictly smaller cost replaces the best, so the first plane of such a run is
+/// the one a full sweep keeps. Planes with nothing on one side are skipped, as there.
+#[inline(always)]
+fn sweep(bins: &[Bounds; 16], counts: &[u32; 16], mask: u32, axis: usize, best: &mut Best) {
+    if mask.count_ones() < 2 {
+        return;
+    }
+    // Suffix areas and counts, at every occupied bin but the lowest.
+    let mut right_area = [0.0f32; 16];
+    let mut right_count = [0u32; 16];
+    let mut acc = Bounds::EMPTY;
+    let mut cnt = 0;
+    let mut rest = mask & (mask - 1);
+    while rest != 0 {
+        let b = 31 - rest.leading_zeros() as usize;
+        rest &= !(1 << b);
+        acc = acc.union(bins[b]);
+        cnt += counts[b];
+        right_area[b] = acc.half_area();
+        right_count[b] = cnt;
+    }
+    let mut acc = Bounds::EMPTY;
+    let mut cnt = 0;
+    let mut rest = mask;
+    loop {
+        let b = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        if rest == 0 {
+            break;
+        }
+        acc = acc.union(bins[b]);
+        cnt += counts[b];
+        let next = rest.trailing_zeros() as usize;
+        let cost = acc.half_area() * cnt as f32 + right_area[next] * right_count[next] as f32;
+        if best.is_none_or(|(c, _, _)| cost < c) {
+            *best = Some((cost, axis, b + 1));
+        }
+    }
+}
+
+/// The split (or leaf) the SAH chooses, given the best candidate `(cost, axis, bin)`.
+fn decide(
+    n: usize,
+    nb: &Bounds,
+    best: Option<(f32, usize, usize)>,
+    lo: Vec3A,
+    scale: Vec3A,
+) -> Split {
+    let Some((cost, axis, bin)) = best else {
+        return if n <= MAX_LEAF {
             Split::Leaf
+        } else {
+            Split::Median
+        };
+    };
+    let area = nb.half_area();
+    let split_cost = if area > 0.0 {
+        TRAVERSAL_COST + cost / area
+    } else {
+        TRAVERSAL_COST + cost
+    };
+    if split_cost < n as f32 || n > MAX_LEAF {
+        Split::Sah {
+            axis,
+            bin,
+            lo: lo[axis],
+            scale: scale[axis],
         }
+    } else {
+        Split::Leaf
     }
 }
 
@@ -610,14 +943,250 @@ enum Split {
     Median,
 }
 
-#[inline(always)]
-fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
-    (((c - lo) * scale) as usize).min(BINS - 1)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bin of centroid coordinate `c` (the reference build's arithmetic).
+    fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
+        (((c - lo) * scale) as usize).min(BINS - 1)
+    }
+
+    /// The build as it was before the optimized one (three passes per node over the primitives,
+    /// through the index array): the specification of [`Builder::node`], whose trees must be the
+    /// same bit for bit.
+    fn reference_build(bounds: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
+        struct Ref<'a> {
+            items: &'a [Bounds],
+            nodes: Vec<Node>,
+        }
+        enum S {
+            Leaf,
+            Sah(usize, usize, f32, f32),
+            Median,
+        }
+        impl Ref<'_> {
+            fn bounds_of(&self, idx: &[u32]) -> (Bounds, Bounds) {
+                let (mut nb, mut cb) = (Bounds::EMPTY, Bounds::EMPTY);
+                for &i in idx {
+                    let it = self.items[i as usize];
+                    nb = nb.union(it);
+                    cb = cb.grow(it.centroid2());
+                }
+                (nb, cb)
+            }
+
+            fn node(&mut self, idx: &mut [u32], start: usize, nb: Bounds, cb: Bounds, d: usize) {
+                let at = self.nodes.len();
+                let n = idx.len();
+                self.nodes.push(Node {
+                    min: nb.min.to_array(),
+                    max: nb.max.to_array(),
+                    offset: start as u32,
+                    count: n as u32,
+                });
+                if n <= 1 {
+                    return;
+                }
+                let split = if d < SAH_DEPTH {
+                    self.find_split(idx, &nb, &cb)
+                } else {
+                    S::Median
+                };
+                let mid = match split {
+                    S::Leaf => return,
+                    S::Sah(axis, bin, lo, scale) => {
+                        let mut left = 0;
+                        for k in 0..n {
+                            let c = self.items[idx[k] as usize].centroid2()[axis];
+                            if bin_of(c, lo, scale) < bin {
+                                idx.swap(k, left);
+                                left += 1;
+                            }
+                        }
+                        left
+                    }
+                    S::Median => {
+                        let e = cb.max - cb.min;
+                        let axis = if e.x >= e.y && e.x >= e.z {
+                            0
+                        } else if e.y >= e.z {
+                            1
+                        } else {
+                            2
+                        };
+                        if e[axis] > 0.0 {
+                            let items = self.items;
+                            idx.select_nth_unstable_by(n / 2, |a, b| {
+                                items[*a as usize].centroid2()[axis]
+                                    .total_cmp(&items[*b as usize].centroid2()[axis])
+                            });
+                        }
+                        n / 2
+                    }
+                };
+                let (li, ri) = idx.split_at_mut(mid);
+                let (lb, lc) = self.bounds_of(li);
+                self.node(li, start, lb, lc, d + 1);
+                let (rb, rc) = self.bounds_of(ri);
+                let right = self.nodes.len();
+                self.node(ri, start + mid, rb, rc, d + 1);
+                self.nodes[at].offset = right as u32;
+                self.nodes[at].count = 0;
+            }
+
+            fn find_split(&self, idx: &[u32], nb: &Bounds, cb: &Bounds) -> S {
+                let n = idx.len();
+                let leaf_or_median = if n <= MAX_LEAF { S::Leaf } else { S::Median };
+                let extent = cb.max - cb.min;
+                if extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return leaf_or_median;
+                }
+                let lo = cb.min;
+                let scale = Vec3A::select(
+                    extent.cmpgt(Vec3A::ZERO),
+                    Vec3A::splat(BINS as f32) / extent,
+                    Vec3A::ZERO,
+                );
+                let mut bins = [[Bounds::EMPTY; BINS]; 3];
+                let mut counts = [[0u32; BINS]; 3];
+                for &i in idx {
+                    let it = self.items[i as usize];
+                    let c = it.centroid2();
+                    for axis in 0..3 {
+                        let b = bin_of(c[axis], lo[axis], scale[axis]);
+                        bins[axis][b] = bins[axis][b].union(it);
+                        counts[axis][b] += 1;
+                    }
+                }
+                let mut best: Option<(f32, usize, usize)> = None;
+                for axis in 0..3 {
+                    if extent[axis] <= 0.0 {
+                        continue;
+                    }
+                    let mut right_area = [0.0f32; BINS];
+                    let mut right_count = [0u32; BINS];
+                    let (mut acc, mut cnt) = (Bounds::EMPTY, 0);
+                    for b in (1..BINS).rev() {
+                        acc = acc.union(bins[axis][b]);
+                        cnt += counts[axis][b];
+                        right_area[b] = acc.half_area();
+                        right_count[b] = cnt;
+                    }
+                    let (mut acc, mut cnt) = (Bounds::EMPTY, 0);
+                    for b in 0..BINS - 1 {
+                        acc = acc.union(bins[axis][b]);
+                        cnt += counts[axis][b];
+                        if cnt == 0 || right_count[b + 1] == 0 {
+                            continue;
+                        }
+                        let cost = acc.half_area() * cnt as f32
+                            + right_area[b + 1] * right_count[b + 1] as f32;
+                        if best.is_none_or(|(c, _, _)| cost < c) {
+                            best = Some((cost, axis, b + 1));
+                        }
+                    }
+                }
+                let Some((cost, axis, bin)) = best else {
+                    return leaf_or_median;
+                };
+                let area = nb.half_area();
+                let split_cost = if area > 0.0 {
+                    TRAVERSAL_COST + cost / area
+                } else {
+                    TRAVERSAL_COST + cost
+                };
+                if split_cost < n as f32 || n > MAX_LEAF {
+                    S::Sah(axis, bin, lo[axis], scale[axis])
+                } else {
+                    S::Leaf
+                }
+            }
+        }
+
+        let items: Vec<Bounds> = bounds
+            .iter()
+            .map(|b| Bounds {
+                min: Vec3A::new(
+                    round_down(b.min.x),
+                    round_down(b.min.y),
+                    round_down(b.min.z),
+                ),
+                max: Vec3A::new(round_up(b.max.x), round_up(b.max.y), round_up(b.max.z)),
+            })
+            .collect();
+        let mut indices: Vec<u32> = (0..bounds.len() as u32)
+            .filter(|&i| {
+                let b = &bounds[i as usize];
+                !b.is_empty() && b.min.is_finite() && b.max.is_finite()
+            })
+            .collect();
+        let mut r = Ref {
+            items: &items,
+            nodes: Vec::new(),
+        };
+        if !indices.is_empty() {
+            let (nb, cb) = r.bounds_of(&indices);
+            r.node(&mut indices, 0, nb, cb, 0);
+        }
+        (r.nodes, indices)
+    }
+
+    /// Whether two trees are the same, bit for bit.
+    fn same_tree(a: &Bvh, nodes: &[Node], indices: &[u32]) -> bool {
+        let bits = |n: &Node| {
+            (
+                n.min.map(f32::to_bits),
+                n.max.map(f32::to_bits),
+                n.offset,
+                n.count,
+            )
+        };
+        a.indices == indices
+            && a.nodes.len() == nodes.len()
+            && a.nodes.iter().zip(nodes).all(|(x, y)| bits(x) == bits(y))
+    }
+
+    /// Triangle bounds of an `n x n` heightfield over [-50, 50]^2 (y up), the shape of the
+    /// benchmark terrain, coordinates rounded to four decimals as written to its files.
+    fn terrain(n: usize) -> Vec<Aabb> {
+        let h = |x: f64, z: f64| {
+            3.0 * (0.11 * x + 0.3).sin() * (0.07 * z).cos()
+                + 1.5 * (0.23 * x + 0.31 * z).sin()
+                + 0.6 * (0.71 * x - 0.53 * z).sin()
+        };
+        let r = |v: f64| (v * 1e4).round() / 1e4;
+        let p = |i: usize, j: usize| {
+            let (x, z) = (
+                -50.0 + 100.0 * i as f64 / (n - 1) as f64,
+                -50.0 + 100.0 * j as f64 / (n - 1) as f64,
+            );
+            DVec3::new(r(x), r(h(x, z)), r(z))
+        };
+        let mut out = Vec::new();
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                for t in [
+                    [p(i, j), p(i, j + 1), p(i + 1, j)],
+                    [p(i + 1, j), p(i, j + 1), p(i + 1, j + 1)],
+                ] {
+                    out.push(t.iter().fold(Aabb::EMPTY, |b, &v| b.grow(v)));
+                }
+            }
+        }
+        out
+    }
+
+    /// A deterministic generator of numbers in [0, 1).
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
 
     fn unit_boxes(n: usize) -> Vec<Aabb> {
         // A deterministic scatter of small boxes.
@@ -757,5 +1326,228 @@ mod tests {
         assert!(!bvh.any(DVec3::ZERO, DVec3::X, 1.0, |_| true));
         let bvh = Bvh::build(&[Aabb::EMPTY, Aabb::new(DVec3::ZERO, DVec3::ONE)]);
         assert_eq!(bvh.indices, vec![1]);
+    }
+
+    /// Inputs of the exact build that exercise its paths: random boxes, a terrain (whose
+    /// coordinates include -0.0), coincident centroids (median splits, leaves of equal boxes),
+    /// boxes too large for `f32` (infinite rounded bounds), flat boxes, empty and non-finite
+    /// boxes (left out), and boxes spaced geometrically (the SAH splits one off at a time, down
+    /// past `SAH_DEPTH`, where median splits take over).
+    fn exact_inputs() -> Vec<(&'static str, Vec<Aabb>)> {
+        let mut r = rng(99);
+        let mut mixed: Vec<Aabb> = (0..3000)
+            .map(|_| {
+                let c = DVec3::new(r(), r(), r()) * 10.0;
+                let h = DVec3::new(r(), r(), r()) * r() * r() * 4.0;
+                Aabb::new(c - h, c + h)
+            })
+            .collect();
+        mixed.extend(vec![Aabb::new(DVec3::ONE, DVec3::splat(2.0)); 40]);
+        mixed.push(Aabb::EMPTY);
+        mixed.push(Aabb::new(DVec3::ZERO, DVec3::new(f64::INFINITY, 1.0, 1.0)));
+        mixed.push(Aabb::new(DVec3::splat(f64::NAN), DVec3::ONE));
+        let huge: Vec<Aabb> = (0..200)
+            .map(|i| {
+                let c = DVec3::new(i as f64, (i % 7) as f64, 0.0);
+                let big = if i % 3 == 0 { 1e39 } else { 0.5 };
+                Aabb::new(c - DVec3::new(big, 0.5, 0.5), c + 0.5)
+            })
+            .collect();
+        let flat: Vec<Aabb> = (0..500)
+            .map(|i| {
+                let c = DVec3::new((i % 25) as f64, (i / 25) as f64, 0.0);
+                Aabb::new(c, c + DVec3::new(0.9, 0.9, 0.0))
+            })
+            .collect();
+        let deep: Vec<Aabb> = (-44..36)
+            .flat_map(|k| {
+                let x = 13f64.powi(k);
+                [0.0, 1.0].map(|y| Aabb::new(DVec3::new(x, y, 0.0), DVec3::new(x, y, 0.0)))
+            })
+            .collect();
+        let mut dups = vec![Aabb::new(DVec3::ZERO, DVec3::ONE); 300];
+        dups.extend(unit_boxes(50));
+        vec![
+            ("unit boxes", unit_boxes(2000)),
+            ("terrain", terrain(60)),
+            ("mixed sizes, duplicates, invalid", mixed),
+            ("beyond f32", huge),
+            ("flat", flat),
+            ("deep", deep),
+            ("coincident", dups),
+            ("one", unit_boxes(1)),
+            ("two", unit_boxes(2)),
+            ("three", unit_boxes(3)),
+        ]
+    }
+
+    #[test]
+    fn exact_build_is_the_reference_tree_bit_for_bit() {
+        for (name, boxes) in exact_inputs() {
+            let bvh = Bvh::build(&boxes);
+            let (nodes, indices) = reference_build(&boxes);
+            assert!(same_tree(&bvh, &nodes, &indices), "{name}");
+        }
+        let deep = Bvh::build(&exact_inputs()[5].1);
+        assert!(
+            deep.depth() > SAH_DEPTH,
+            "the deep input reaches the median splits"
+        );
+    }
+
+    #[test]
+    fn small_node_evaluations_match_the_binned_sweep() {
+        // pair_sah and sparse_sah against dense_sah on the same primitives: the same node bounds
+        // (bit for bit) and the same best candidate (cost bits, axis, plane).
+        let mut r = rng(5);
+        for case in 0..4000 {
+            let n = 2 + case % (SMALL - 1);
+            let grid = [1.0, 4.0, 1e3][case % 3];
+            let prims: Vec<Bounds> = (0..n)
+                .map(|_| {
+                    let c = DVec3::new(r(), r(), r()) * grid;
+                    let c = c.round() / grid * 10.0;
+                    let h = DVec3::new(r(), r(), r()) * 2.0;
+                    round_box(&Aabb::new(c - h, c + h))
+                })
+                .collect();
+            let cb = prims
+                .iter()
+                .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid2()));
+            let extent = cb.max - cb.min;
+            if extent.max_element() <= 0.0 {
+                continue;
+            }
+            let scale = Vec3A::select(
+                extent.cmpgt(Vec3A::ZERO),
+                Vec3A::splat(BINS as f32) / extent,
+                Vec3A::ZERO,
+            );
+            let dense = dense_sah::<false, BINS>(&prims, cb.min, scale, extent);
+            let small = if n == 2 {
+                pair_sah::<false>(prims[0], prims[1], cb.min, scale, extent)
+            } else {
+                sparse_sah::<false>(&prims, cb.min, scale, extent)
+            };
+            let key = |(b, best): (Bounds, Best)| {
+                (
+                    b.min.to_array().map(f32::to_bits),
+                    b.max.to_array().map(f32::to_bits),
+                    best.map(|(c, a, p)| (c.to_bits(), a, p)),
+                )
+            };
+            assert_eq!(key(small), key(dense), "case {case}");
+        }
+    }
+
+    #[test]
+    fn fast_rounding_and_binning_match_their_definitions() {
+        let mut r = rng(17);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-50,
+            -1e-50,
+            1e-40,
+            -1e-40,
+            f32::MAX as f64,
+            -(f32::MAX as f64),
+            f32::MAX as f64 * (1.0 + 1e-12),
+            1e39,
+            -1e39,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.1,
+            -0.1,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE as f64,
+        ];
+        xs.extend((0..20000).map(|_| (r() - 0.5) * 10f64.powi((r() * 80.0) as i32 - 40)));
+        for &x in &xs {
+            let (a, b) = (round_down_fast(x), round_down(x));
+            assert_eq!(a.to_bits(), b.to_bits(), "{x:e}");
+            assert!((a as f64) <= x || x.is_nan());
+        }
+        // bins3 is bin_of on each lane, for centroids above `lo`, including overflowing scales.
+        for k in 0..20000 {
+            let lo = Vec3A::new(r() as f32, -(r() as f32), 0.0) * 100.0;
+            let c = lo + Vec3A::new(r() as f32, r() as f32, r() as f32) * [1e-3, 1.0, 1e3][k % 3];
+            let extent = Vec3A::new(r() as f32, r() as f32, 1e-44) * 50.0;
+            let scale = Vec3A::splat(BINS as f32) / extent;
+            let scale = if k % 5 == 0 {
+                Vec3A::new(f32::INFINITY, 0.0, scale.z)
+            } else {
+                scale
+            };
+            let want = [0, 1, 2].map(|a| bin_of(c[a], lo[a], scale[a]));
+            assert_eq!(bins3::<BINS>(c, lo, scale), want, "{c} {lo} {scale}");
+            assert_eq!(
+                bins3::<BINS>(lo, lo, scale),
+                [0, 1, 2].map(|a| bin_of(lo[a], lo[a], scale[a]))
+            );
+        }
+    }
+
+    #[test]
+    fn the_sorting_network_sorts() {
+        for code in 0..6u32.pow(4) {
+            let mut key = [u8::MAX; SMALL];
+            for (i, k) in key.iter_mut().enumerate() {
+                *k = (code / 6u32.pow(i as u32) % 6) as u8;
+            }
+            let mut want = key;
+            want.sort_unstable();
+            sort_network(&mut key, &SORT4);
+            assert_eq!(key, want);
+        }
+    }
+
+    /// Every slot in exactly one leaf, in order; every node's box contains its children's boxes and
+    /// its primitives' rounded boxes; the depth fits the traversal stack.
+    fn check_structure(bvh: &Bvh, boxes: &[Aabb]) {
+        let n = bvh.indices.len();
+        let mut seen = bvh.indices.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen.len(), n, "each primitive once");
+        fn walk(b: &Bvh, i: usize, boxes: &[Aabb], next_slot: &mut u32) -> Bounds {
+            let nd = &b.nodes[i];
+            let inner = if nd.count > 0 {
+                assert_eq!(nd.offset, *next_slot, "leaves cover the slots in order");
+                *next_slot += nd.count;
+                (nd.offset..nd.offset + nd.count).fold(Bounds::EMPTY, |a, s| {
+                    a.union(round_box(&boxes[b.indices[s as usize] as usize]))
+                })
+            } else {
+                assert!(nd.offset as usize > i + 1);
+                let l = walk(b, i + 1, boxes, next_slot);
+                l.union(walk(b, nd.offset as usize, boxes, next_slot))
+            };
+            let (mn, mx) = (Vec3A::from_array(nd.min), Vec3A::from_array(nd.max));
+            assert!(
+                mn.cmple(inner.min).all() && mx.cmpge(inner.max).all(),
+                "node {i}"
+            );
+            inner
+        }
+        let mut next = 0;
+        walk(bvh, 0, boxes, &mut next);
+        assert_eq!(next as usize, n);
+        assert!(bvh.depth() < STACK);
+    }
+
+    #[test]
+    fn exact_trees_are_well_formed() {
+        for (_, boxes) in exact_inputs() {
+            let bvh = Bvh::build(&boxes);
+            // Only valid boxes (finite, not empty) are kept.
+            let valid = boxes
+                .iter()
+                .filter(|b| !b.is_empty() && b.min.is_finite() && b.max.is_finite())
+                .count();
+            assert_eq!(bvh.indices.len(), valid);
+            check_structure(&bvh, &boxes);
+        }
     }
 }
