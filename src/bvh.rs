@@ -25,8 +25,12 @@
 //!   candidates, costs and choice of the full 12-bin sweep.
 //! - Bins are found for three axes at once ([`bins3`]) without float-to-integer conversions.
 //!
-//! The tree is the straightforward binned SAH's, bit for bit: the test module keeps that build as
-//! the reference and compares the trees.
+//! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
+//! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
+//! the splits of their upper levels on a sample ([`Builder::sampled_top`]): every fourth primitive,
+//! 16 bins, down to nodes of about 512 primitives, which are then built exactly. Their trees differ
+//! from the exact build's in the upper levels; the SAH cost stays within a few 1e-4 of it (better
+//! on some inputs, worse on others).
 
 use glam::{DVec3, Vec3A};
 
@@ -500,12 +504,202 @@ impl<'a, const CLAMP: bool> Builder<'a, CLAMP> {
             idx,
             nodes: Vec::with_capacity(2 * n),
         };
-        if n > 0 {
+        if n > SAMPLED_TOP_MIN {
+            b.sampled_top(cb);
+        } else if n > 0 {
             b.node(0, n, cb, 0);
         }
         let Builder { mut nodes, idx, .. } = b;
         nodes.shrink_to_fit();
         (nodes, idx)
+    }
+
+    /// The upper levels of a large input: their splits are chosen by the same binned SAH run on
+    /// every `SAMPLE_STRIDE`-th primitive only (a tree over the sample, down to nodes of about
+    /// `SAMPLED_LEAF` primitives), then every primitive is routed down that tree once and moved,
+    /// stably, to the range of its leaf; each leaf range is then built exactly by [`Builder::node`].
+    /// Upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
+    /// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
+    fn sampled_top(&mut self, cb: Bounds) {
+        let mut sample: Vec<Bounds> = self.prims.iter().step_by(SAMPLE_STRIDE).copied().collect();
+        let mut top = Vec::new();
+        let mut leaf_id = Vec::new();
+        let (mut leaves, mut levels) = (0, 0);
+        Self::sample_tree(
+            &mut sample,
+            cb,
+            0,
+            &mut top,
+            &mut leaf_id,
+            &mut leaves,
+            &mut levels,
+        );
+        drop(sample);
+        // Route every primitive to its leaf, eight at a time (the walks are independent chains of
+        // dependent loads), `levels` steps each (a leaf leads to itself); count the leaves'
+        // primitives and bound their centroids.
+        let n = self.prims.len();
+        let mut leaf_of = Vec::with_capacity(n);
+        let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
+        for chunk in self.prims.chunks(8) {
+            let mut c = [Vec3A::ZERO; 8];
+            let mut ca = [[0.0f32; 3]; 8];
+            for (i, p) in chunk.iter().enumerate() {
+                c[i] = p.centroid::<CLAMP>();
+                ca[i] = c[i].to_array();
+            }
+            let mut t = [0usize; 8];
+            for _ in 0..levels {
+                for i in 0..8 {
+                    let nd = &top[t[i]];
+                    let right = (ca[i][nd.axis as usize] - nd.lo) * nd.scale >= nd.limit;
+                    t[i] = nd.next[right as usize] as usize;
+                }
+            }
+            for i in 0..chunk.len() {
+                let leaf = leaf_id[t[i]] as usize;
+                leaf_of.push(leaf as u32);
+                let a = &mut agg[leaf];
+                a.0 += 1;
+                a.1 = a.1.grow(c[i]);
+            }
+        }
+        // Move the primitives to their leaves' ranges, keeping their order within a leaf:
+        // `order[s]` is the old slot of new slot `s` (a counting sort), then both arrays are gathered
+        // (written in order; the reads come in runs, as the leaves' primitives were neighbours).
+        let mut start = Vec::with_capacity(leaves + 1);
+        let mut at = 0;
+        for a in &agg {
+            start.push(at);
+            at += a.0 as usize;
+        }
+        start.push(at);
+        let mut next = start.clone();
+        let mut order = vec![0u32; n];
+        for (k, &leaf) in leaf_of.iter().enumerate() {
+            let to = &mut next[leaf as usize];
+            order[*to] = k as u32;
+            *to += 1;
+        }
+        drop(leaf_of);
+        self.prims = order.iter().map(|&k| self.prims[k as usize]).collect();
+        self.idx = order.iter().map(|&k| self.idx[k as usize]).collect();
+        drop(order);
+        self.emit_top(&top, &leaf_id, 0, 0, &start, &agg);
+    }
+
+    /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `top`; `leaf_id` gets
+    /// each node's leaf number (depth-first, counted in `leaves`; `u32::MAX` for planes) and
+    /// `levels` the number of planes on the longest path. Returns the root's index.
+    fn sample_tree(
+        s: &mut [Bounds],
+        cb: Bounds,
+        depth: usize,
+        top: &mut Vec<TopNode>,
+        leaf_id: &mut Vec<u32>,
+        leaves: &mut usize,
+        levels: &mut usize,
+    ) -> usize {
+        let at = top.len();
+        let extent = cb.max - cb.min;
+        let split = if s.len() <= SAMPLED_LEAF / SAMPLE_STRIDE
+            || depth >= SAMPLED_DEPTH
+            || extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        {
+            None
+        } else {
+            let lo = cb.min;
+            let scale = Vec3A::select(
+                extent.cmpgt(Vec3A::ZERO),
+                Vec3A::splat(TOP_BINS as f32) / extent,
+                Vec3A::ZERO,
+            );
+            dense_sah::<CLAMP, TOP_BINS>(s, lo, scale, extent)
+                .1
+                .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
+        };
+        let Some((axis, bin, lo, scale)) = split else {
+            // A leaf: its plane sends everything to itself.
+            top.push(TopNode {
+                lo: 0.0,
+                scale: 0.0,
+                limit: 1.0,
+                axis: 0,
+                next: [at as u32; 2],
+            });
+            leaf_id.push(*leaves as u32);
+            *leaves += 1;
+            return at;
+        };
+        *levels = (*levels).max(depth + 1);
+        let limit = bin as f32;
+        let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
+        let mut left = 0;
+        for k in 0..s.len() {
+            let c = s[k].centroid::<CLAMP>();
+            let right = (c.to_array()[axis] - lo) * scale >= limit;
+            if !right {
+                lcb = lcb.grow(c);
+                s.swap(k, left);
+                left += 1;
+            } else {
+                rcb = rcb.grow(c);
+            }
+        }
+        top.push(TopNode {
+            lo,
+            scale,
+            limit,
+            axis: axis as u32,
+            next: [0; 2],
+        });
+        leaf_id.push(u32::MAX);
+        let (ls, rs) = s.split_at_mut(left);
+        let l = Self::sample_tree(ls, lcb, depth + 1, top, leaf_id, leaves, levels);
+        let r = Self::sample_tree(rs, rcb, depth + 1, top, leaf_id, leaves, levels);
+        top[at].next = [l as u32, r as u32];
+        at
+    }
+
+    /// Emits the nodes of top node `t` (depth `depth`) and everything below it, in the array's
+    /// depth-first order; returns the bounds of its primitives.
+    fn emit_top(
+        &mut self,
+        top: &[TopNode],
+        leaf_id: &[u32],
+        t: usize,
+        depth: usize,
+        start: &[usize],
+        agg: &[(u32, Bounds)],
+    ) -> Bounds {
+        let nd = top[t];
+        if leaf_id[t] != u32::MAX {
+            let leaf = leaf_id[t] as usize;
+            let i = self.node(start[leaf], start[leaf + 1], agg[leaf].1, depth);
+            let n = &self.nodes[i];
+            return Bounds {
+                min: Vec3A::from_array(n.min),
+                max: Vec3A::from_array(n.max),
+            };
+        }
+        let at = self.nodes.len();
+        self.nodes.push(Node {
+            min: [0.0; 3],
+            max: [0.0; 3],
+            offset: 0,
+            count: 0,
+        });
+        let lb = self.emit_top(top, leaf_id, nd.next[0] as usize, depth + 1, start, agg);
+        let right = self.nodes.len();
+        let rb = self.emit_top(top, leaf_id, nd.next[1] as usize, depth + 1, start, agg);
+        let b = lb.union(rb);
+        self.nodes[at] = Node {
+            min: b.min.to_array(),
+            max: b.max.to_array(),
+            offset: right as u32,
+            count: 0,
+        };
+        b
     }
 
     /// Builds the subtree over slots `start..end` (not empty), whose centroid bounds `cb` the caller
@@ -677,6 +871,30 @@ fn bins3<const NB: usize>(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [usize; 3] {
         (t[1].to_bits() & 15) as usize,
         (t[2].to_bits() & 15) as usize,
     ]
+}
+
+/// Inputs of more primitives than this choose their upper levels' splits on a sample
+/// ([`Builder::sampled_top`]); smaller ones are built exactly, split by split.
+const SAMPLED_TOP_MIN: usize = 1 << 16;
+/// Every this many-th primitive is in the sample.
+const SAMPLE_STRIDE: usize = 4;
+/// Bins of the sampled levels (at most 16, the size of a [`BinSet`]).
+const TOP_BINS: usize = 16;
+/// The sampled levels stop at nodes of about this many primitives.
+const SAMPLED_LEAF: usize = 512;
+/// ... or at this depth.
+const SAMPLED_DEPTH: usize = 24;
+
+/// A node of the sampled upper tree: a plane, which sends a centroid `c` to `next[1]` when
+/// `(c[axis] - lo) * scale >= limit` (the test of [`Builder::partition`]), else to `next[0]`; a
+/// leaf leads to itself.
+#[derive(Clone, Copy)]
+struct TopNode {
+    lo: f32,
+    scale: f32,
+    limit: f32,
+    axis: u32,
+    next: [u32; 2],
 }
 
 /// Nodes of at most this many primitives are evaluated by [`sparse_sah`].
@@ -954,7 +1172,7 @@ mod tests {
 
     /// The build as it was before the optimized one (three passes per node over the primitives,
     /// through the index array): the specification of [`Builder::node`], whose trees must be the
-    /// same bit for bit.
+    /// same bit for bit on inputs of up to `SAMPLED_TOP_MIN` primitives.
     fn reference_build(bounds: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
         struct Ref<'a> {
             items: &'a [Bounds],
@@ -1145,6 +1363,27 @@ mod tests {
         a.indices == indices
             && a.nodes.len() == nodes.len()
             && a.nodes.iter().zip(nodes).all(|(x, y)| bits(x) == bits(y))
+    }
+
+    /// The SAH cost of a tree: the sum over nodes of area times (primitives in a leaf, or the
+    /// traversal cost), relative to the root's area.
+    fn sah_cost(nodes: &[Node]) -> f64 {
+        let area = |n: &Node| {
+            let e = [0, 1, 2].map(|a| n.max[a] as f64 - n.min[a] as f64);
+            e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+        };
+        let sum: f64 = nodes
+            .iter()
+            .map(|n| {
+                area(n)
+                    * if n.count > 0 {
+                        n.count as f64
+                    } else {
+                        TRAVERSAL_COST as f64
+                    }
+            })
+            .sum();
+        sum / area(&nodes[0])
     }
 
     /// Triangle bounds of an `n x n` heightfield over [-50, 50]^2 (y up), the shape of the
@@ -1384,6 +1623,7 @@ mod tests {
     #[test]
     fn exact_build_is_the_reference_tree_bit_for_bit() {
         for (name, boxes) in exact_inputs() {
+            assert!(boxes.len() <= SAMPLED_TOP_MIN);
             let bvh = Bvh::build(&boxes);
             let (nodes, indices) = reference_build(&boxes);
             assert!(same_tree(&bvh, &nodes, &indices), "{name}");
@@ -1548,6 +1788,75 @@ mod tests {
                 .count();
             assert_eq!(bvh.indices.len(), valid);
             check_structure(&bvh, &boxes);
+        }
+    }
+
+    #[test]
+    fn sampled_build_keeps_every_primitive_and_contains_it() {
+        let boxes = unit_boxes(SAMPLED_TOP_MIN + 4321);
+        let bvh = Bvh::build(&boxes);
+        assert_eq!(bvh.indices.len(), boxes.len());
+        check_structure(&bvh, &boxes);
+        let terrain = terrain(200);
+        assert!(terrain.len() > SAMPLED_TOP_MIN);
+        check_structure(&Bvh::build(&terrain), &terrain);
+        // Coincident centroids: the sample cannot split, the exact build takes all.
+        let same = vec![Aabb::new(DVec3::ZERO, DVec3::ONE); SAMPLED_TOP_MIN + 10];
+        let bvh = Bvh::build(&same);
+        check_structure(&bvh, &same);
+        let (nodes, indices) = reference_build(&same);
+        assert!(same_tree(&bvh, &nodes, &indices));
+    }
+
+    #[test]
+    fn sampled_build_is_as_good_by_the_sah() {
+        // A 100k-triangle terrain and the 100k random boxes of benches/accel.rs. Splits chosen on a
+        // sample are not always the exact build's: measured, the SAH cost moves by a few 1e-4 either
+        // way (here -0.017 % on the boxes, +0.028 % on the terrain), so this allows 0.1 %.
+        let mut r = rng(0x2545F4914F6CDD1D);
+        let boxes: Vec<Aabb> = (0..100_000)
+            .map(|_| {
+                let p = DVec3::new(r(), r(), r()) * 100.0;
+                Aabb::new(p, p + DVec3::splat(0.3))
+            })
+            .collect();
+        for (name, input) in [("terrain", terrain(224)), ("boxes", boxes)] {
+            assert!(input.len() > SAMPLED_TOP_MIN);
+            let new = sah_cost(&Bvh::build(&input).nodes);
+            let old = sah_cost(&reference_build(&input).0);
+            assert!(
+                new <= old * 1.001,
+                "{name}: SAH cost {new}, the exact build's {old}"
+            );
+        }
+    }
+
+    #[test]
+    fn sampled_tree_traversals_match_brute_force() {
+        let boxes = unit_boxes(SAMPLED_TOP_MIN + 1000);
+        let bvh = Bvh::build(&boxes);
+        for k in 0..60 {
+            let o = DVec3::new(
+                -10.0,
+                (k % 10) as f64 * 10.0 + 0.3,
+                (k / 10) as f64 * 15.0 + 0.7,
+            );
+            let d = DVec3::new(1.0, 0.03 * ((k % 7) as f64 - 3.0), 0.01).normalize();
+            let inv = d.recip();
+            let mut best: Option<f64> = None;
+            bvh.closest(o, d, f64::INFINITY, |p, tmax| {
+                let t = boxes[p as usize].hit(o, inv, tmax)?;
+                if best.is_none_or(|bt| t < bt) {
+                    best = Some(t);
+                }
+                Some(t)
+            });
+            let want = brute(&boxes, o, d);
+            assert_eq!(best, want.map(|b| b.1), "ray {k}");
+            let found = bvh.any(o, d, f64::INFINITY, |p| {
+                boxes[p as usize].hit(o, inv, f64::INFINITY).is_some()
+            });
+            assert_eq!(found, want.is_some(), "ray {k}");
         }
     }
 }
