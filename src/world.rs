@@ -376,10 +376,16 @@ impl World {
         t_min: f64,
         t_max: f64,
     ) -> Option<Candidate> {
-        let i = index as usize;
-        if self.cull[i].misses(ray, pre, t_max) {
+        if self.cull[index as usize].misses(ray, pre, t_max) {
             return None;
         }
+        self.exact_candidate(index, ray, t_min, t_max)
+    }
+
+    /// [`World::candidate`] without the cull.
+    #[inline(always)]
+    fn exact_candidate(&self, index: u32, ray: &Ray, t_min: f64, t_max: f64) -> Option<Candidate> {
+        let i = index as usize;
         let obj = &self.scene.objects[i];
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
@@ -622,5 +628,126 @@ impl World {
             }
         }
         obj.material.eval(hit.uv)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::parse_scene;
+
+    /// Ten objects, one per line: of every analytic kind, transformed (rotated, non-uniformly scaled, one
+    /// square flat in world space), plus a small mesh: flat scan.
+    const SCENE: &str = r#"SBT-raytracer 1.0
+camera { position = (0, 0, 10); look_at = (0, 0, 0); }
+sphere { material = { diffuse = (1, 0, 0); } }
+translate(2, 0.5, -1, scale(0.5, 1.5, 0.8, sphere { material = { diffuse = (1, 0, 0); } }))
+translate(-2, 1, 0, rotate(1, 1, 0, 0.7, box { material = { diffuse = (1, 0, 0); } }))
+translate(0, -2, 0, scale(6, rotate(1, 0, 0, -1.5707963267948966, square { material = { diffuse = (1, 0, 0); } })))
+translate(1, 2, 1, rotate(0, 1, 1, 0.4, cylinder { capped = false; material = { diffuse = (1, 0, 0); } }))
+translate(-1, -1, 2, scale(0.4, 0.4, 2, cylinder { material = { diffuse = (1, 0, 0); } }))
+translate(3, -1, 1, cone { height = 1.5; bottom_radius = 0.7; top_radius = 0.1; material = { diffuse = (1, 0, 0); } })
+translate(-3, -1, -2, scale(1.5, sphere { material = { diffuse = (1, 0, 0); } }))
+translate(0, 3, -2, scale(3, 0.2, 1, box { material = { diffuse = (1, 0, 0); } }))
+trimesh { points = ((0, 0, 3), (1, 0, 3), (0, 1, 3.5), (1, 1, 2.5)); faces = ((0, 1, 2), (1, 3, 2)); material = { diffuse = (1, 0, 0); } }
+"#;
+
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The nearest exact hit over every object, with no cull at all.
+    fn brute(w: &World, ray: &Ray, t_min: f64, t_max: f64) -> Option<(u32, f64)> {
+        let mut best: Option<(u32, f64)> = None;
+        let mut t_max = t_max;
+        for i in 0..w.scene.objects.len() as u32 {
+            if let Some(c) = w.exact_candidate(i, ray, t_min, t_max) {
+                best = Some((i, c.t));
+                t_max = c.t;
+            }
+        }
+        best
+    }
+
+    /// The flat scan's culls must never drop an object the exact test hits: closest and occluded
+    /// agree with the unculled brute force on rays from everywhere, in every direction
+    /// (including from on and inside the objects, and with finite `t_max` like shadow rays).
+    #[test]
+    fn flat_scan_culls_nothing_the_exact_test_hits() {
+        let w = World::new(parse_scene(SCENE, "t.ray", None).unwrap());
+        assert!(w.flat && w.scene.objects.len() == 10);
+        agrees_with_brute_force(&w);
+    }
+
+    /// The same through the top-level BVH: the scene twice, the copy shifted and turned, is too
+    /// many objects for the flat scan.
+    #[test]
+    fn top_bvh_culls_nothing_the_exact_test_hits() {
+        let (head, objects) = SCENE.split_at(SCENE.find("sphere {").unwrap());
+        let copy: String = objects
+            .lines()
+            .map(|o| format!("translate(0.3, -0.2, 0.5, rotate(0, 1, 0, 0.5, {o}))\n"))
+            .collect();
+        let src = format!("{head}{objects}{copy}");
+        let w = World::new(parse_scene(&src, "t.ray", None).unwrap());
+        assert!(!w.flat && w.scene.objects.len() == 20);
+        agrees_with_brute_force(&w);
+    }
+
+    fn agrees_with_brute_force(w: &World) {
+        let n = w.scene.objects.len();
+        // Both kinds of cull are exercised.
+        assert!(w.cull.iter().any(|c| matches!(c, Cull::Box(_))));
+        assert!(w.cull.iter().any(|c| matches!(c, Cull::Sphere(_))));
+        let mut r = rng(7);
+        let (mut hits, mut objects_hit) = (0, 0u32);
+        for k in 0..40_000 {
+            let o = DVec3::new(r() * 10.0 - 5.0, r() * 10.0 - 5.0, r() * 10.0 - 5.0);
+            let mut d = DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize();
+            let mut t_max = if k % 2 == 0 { f64::INFINITY } else { r() * 6.0 };
+            if k % 4 < 2 {
+                // Aimed at a point of an object's local bounding sphere (the sphere itself for
+                // spheres): silhouettes and grazing rays, ending just before or after the point.
+                let obj = &w.scene.objects[k % n];
+                if let Some((c, radius)) = local_sphere(&obj.shape) {
+                    let u = DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5).normalize();
+                    let p = obj.transform.point_to_world(c + radius * u);
+                    d = (p - o).normalize();
+                    if k % 4 == 1 {
+                        t_max = (p - o).length() * (1.0 + (r() - 0.5) * 1e-3);
+                    }
+                }
+            }
+            if k % 7 == 0 {
+                // Axis-parallel directions (infinite inverse components).
+                d = [DVec3::X, DVec3::NEG_Y, DVec3::Z][k % 3];
+            }
+            if k % 5 == 0 {
+                // A direction of length 3: the culls' 1/|d| path.
+                d *= 3.0;
+            }
+            let ray = Ray::new(o, d);
+            let want = brute(w, &ray, 1e-5, t_max);
+            let got = w.closest(&ray, 1e-5, t_max).map(|c| (c.object, c.t));
+            assert_eq!(got, want, "ray {k}: {ray:?} t_max {t_max}");
+            assert_eq!(
+                w.occluded(&ray, 1e-5, t_max).is_some(),
+                want.is_some(),
+                "ray {k}"
+            );
+            if let Some((i, _)) = want {
+                hits += 1;
+                objects_hit |= 1 << i;
+            }
+        }
+        // The rays do exercise the test: many hits, on every object.
+        assert!(hits > 10_000, "{hits}");
+        assert_eq!(objects_hit, (1 << n) - 1);
     }
 }
