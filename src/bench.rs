@@ -326,6 +326,12 @@ fn fmt_s(s: f64) -> String {
 // ----- the benchmark ---------------------------------------------------------------------------
 
 pub fn run(a: BenchArgs) -> Result<ExitCode> {
+    // Fail before minutes of timings, not after them.
+    if let Some(r) = &a.reference {
+        if !r.is_dir() {
+            bail!("--reference '{}' is not a directory", r.display());
+        }
+    }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let exe = std::env::current_exe().context("cannot find the raystep executable")?;
     let (dir, temporary) = match &a.keep {

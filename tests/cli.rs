@@ -272,3 +272,23 @@ fn tree_formats_and_pixel_bounds() {
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("digraph raytree {"));
     assert_one_line_error(&run(&["tree", "@whitted", "--pixel", "300,0"]), "outside");
 }
+
+#[test]
+fn bench_with_a_missing_reference_directory_fails_at_once() {
+    let d = tmp("bench-ref");
+    let keep = d.join("keep");
+    let o = run(&[
+        "bench",
+        "--no-povray",
+        "--reference",
+        "/nonexistent-raystep-reference",
+        "--keep",
+        keep.to_str().unwrap(),
+    ]);
+    assert_one_line_error(
+        &o,
+        "--reference '/nonexistent-raystep-reference' is not a directory",
+    );
+    // Nothing was generated: the check comes before the benchmark's scenes are written.
+    assert!(!keep.exists());
+}
