@@ -383,7 +383,7 @@ impl World {
     }
 
     /// [`World::candidate`] without the cull.
-    #[inline(always)]
+    #[inline(never)]
     fn exact_candidate(&self, index: u32, ray: &Ray, t_min: f64, t_max: f64) -> Option<Candidate> {
         let i = index as usize;
         let obj = &self.scene.objects[i];
@@ -576,8 +576,12 @@ impl World {
         let pre = Self::ray_pre(ray);
         if self.flat {
             let mut t_max = t_max;
-            for i in 0..self.scene.objects.len() as u32 {
-                if let Some(c) = self.candidate(i, ray, &pre, t_min, t_max) {
+            for (i, cull) in self.cull.iter().enumerate() {
+                // The cull inline, the exact test out of line: most objects stop at the cull.
+                if cull.misses(ray, &pre, t_max) {
+                    continue;
+                }
+                if let Some(c) = self.exact_candidate(i as u32, ray, t_min, t_max) {
                     if best.is_none_or(|b| c.t < b.t) {
                         best = Some(c);
                     }
