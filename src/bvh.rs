@@ -27,10 +27,15 @@
 //!
 //! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
 //! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
-//! the splits of their upper levels on a sample ([`Builder::sampled_top`]): every fourth primitive,
-//! 16 bins, down to nodes of about 512 primitives, which are then built exactly. Their trees differ
-//! from the exact build's in the upper levels; the SAH cost stays within a few 1e-4 of it (better
-//! on some inputs, worse on others).
+//! the splits of their upper levels on a sample ([`sampled_build`]): every fourth primitive, 16
+//! bins (a node of more than 4,096 sampled primitives bins an evenly strided 4,096 of them), down to
+//! nodes of about 512 primitives, which are then built exactly. The input is read in one pass that
+//! rounds, validates and routes each box to its leaf, and the rounded boxes are then gathered in
+//! leaf order. Their trees differ from the exact build's in the upper levels; the SAH cost stays
+//! within a few 1e-4 of it (better on some inputs, worse on others).
+//!
+//! Meshes build from their vertices and triangles ([`Bvh::build_triangles`]), so that no array of
+//! `f64` boxes (48 bytes per triangle) is made for the build to read once.
 
 use glam::{DVec3, Vec3A};
 
@@ -187,9 +192,9 @@ fn next_toward_neg_inf(f: f32) -> f32 {
 /// Build-time state. Slot `s` holds the primitive `idx[s]` and its rounded box `prims[s]`; a node
 /// owns a range of slots, and partitioning permutes both arrays together, so that every pass over a
 /// node reads consecutive memory.
-struct Builder<'a, const CLAMP: bool> {
+struct Builder<F, const CLAMP: bool> {
     /// The caller's boxes, by primitive index (read again only by the rare median split).
-    input: &'a [Aabb],
+    input: F,
     prims: Vec<Bounds>,
     idx: Vec<u32>,
     nodes: Vec<Node>,
@@ -211,6 +216,19 @@ fn round_down_fast(x: f64) -> f32 {
     f32::from_bits(if (f as f64) > x { down } else { bits })
 }
 
+/// Whether a primitive with these bounds can be hit (empty or non-finite ones are left out).
+#[inline(always)]
+fn valid(b: &Aabb) -> bool {
+    !b.is_empty() && b.min.is_finite() && b.max.is_finite()
+}
+
+/// A triangle's bounds: the box of its three vertices, in `f64`.
+#[inline(always)]
+pub fn triangle_box(positions: &[DVec3], t: [u32; 3]) -> Aabb {
+    t.iter()
+        .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
+}
+
 /// A primitive's box in `f32`, rounded outward.
 #[inline(always)]
 fn round_box(b: &Aabb) -> Bounds {
@@ -229,34 +247,43 @@ impl Bvh {
     /// Builds over primitives with the given bounds. Primitives with empty or non-finite bounds are
     /// left out (they can never be hit).
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        let valid = |b: &Aabb| !b.is_empty() && b.min.is_finite() && b.max.is_finite();
-        let (prims, idx): (Vec<Bounds>, Vec<u32>) = if bounds.iter().all(valid) {
-            (
-                bounds.iter().map(round_box).collect(),
-                (0..bounds.len() as u32).collect(),
-            )
-        } else {
-            let idx: Vec<u32> = (0..bounds.len() as u32)
-                .filter(|&i| valid(&bounds[i as usize]))
-                .collect();
-            let prims = idx
-                .iter()
-                .map(|&i| round_box(&bounds[i as usize]))
-                .collect();
-            (prims, idx)
-        };
+        Self::build_with(bounds.len(), |i| bounds[i])
+    }
+
+    /// [`Bvh::build`] over the triangles of a mesh, bounded by the `f64` boxes of their vertices
+    /// ([`triangle_box`]), without the caller's array of boxes (48 bytes per triangle).
+    pub fn build_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> Bvh {
+        Self::build_with(triangles.len(), |i| triangle_box(positions, triangles[i]))
+    }
+
+    /// The build over `n` primitives whose boxes `input(i)` gives (called once or twice per
+    /// primitive, and again by the rare median split).
+    fn build_with(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Bvh {
+        if n > SAMPLED_TOP_MIN {
+            if let Some(bvh) = sampled_build(n, input) {
+                return bvh;
+            }
+        }
+        let mut prims = Vec::with_capacity(n);
+        let mut idx = Vec::with_capacity(n);
         // The centroid bounds, and whether every rounded box is finite (f64 bounds beyond the
         // range of f32 round to infinity).
         let mut cb = Bounds::EMPTY;
         let mut finite = true;
-        for p in &prims {
-            cb = cb.grow(p.centroid2());
-            finite &= p.min.is_finite() & p.max.is_finite();
+        for i in 0..n {
+            let b = input(i);
+            if valid(&b) {
+                let p = round_box(&b);
+                cb = cb.grow(p.centroid2());
+                finite &= p.min.is_finite() & p.max.is_finite();
+                prims.push(p);
+                idx.push(i as u32);
+            }
         }
         let (nodes, indices) = if finite {
-            Builder::<false>::run(bounds, prims, idx, cb)
+            Builder::<_, false>::run(input, prims, idx, cb)
         } else {
-            Builder::<true>::run(bounds, prims, idx, cb)
+            Builder::<_, true>::run(input, prims, idx, cb)
         };
         Bvh { nodes, indices }
     }
@@ -488,177 +515,255 @@ impl Bvh {
     }
 }
 
-impl<'a, const CLAMP: bool> Builder<'a, CLAMP> {
-    fn run(
-        input: &'a [Aabb],
-        prims: Vec<Bounds>,
-        idx: Vec<u32>,
-        cb: Bounds,
-    ) -> (Vec<Node>, Vec<u32>) {
-        let n = idx.len();
+/// The build of a large input ([`Bvh::build_with`] of more than `SAMPLED_TOP_MIN` primitives):
+/// the splits of its upper levels are chosen by the binned SAH run on every `SAMPLE_STRIDE`-th
+/// primitive only (a tree over the sample, [`sample_tree`], down to nodes of about `SAMPLED_LEAF`
+/// primitives). Then every primitive is routed down that tree once, and in a second pass written,
+/// in input order, to the range of its leaf; each leaf range is then built exactly by
+/// [`Builder::node`], and the upper nodes' bounds are the unions of their leaves' bounds. The sample
+/// and every primitive take the same side of each plane (the same test on the same centroid), so
+/// no leaf is empty. The rounded boxes exist only in leaf order: no copy in input order is made
+/// and gathered. `None` when few enough primitives are valid for the exact build.
+fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> {
+    let mut sample = Vec::with_capacity(n / SAMPLE_STRIDE + 1);
+    let mut scb = Bounds::EMPTY;
+    for i in (0..n).step_by(SAMPLE_STRIDE) {
+        let b = input(i);
+        if valid(&b) {
+            let p = round_box(&b);
+            scb = scb.grow(p.centroid2());
+            sample.push(p);
+        }
+    }
+    if sample.is_empty() {
+        return None;
+    }
+    let mut top = Vec::new();
+    let mut leaf_id = Vec::new();
+    let (mut leaves, mut levels) = (0, 0);
+    let mut scratch = Vec::new();
+    sample_tree(
+        &mut sample,
+        scb,
+        0,
+        &mut TopTree {
+            nodes: &mut top,
+            leaf_id: &mut leaf_id,
+            leaves: &mut leaves,
+            levels: &mut levels,
+            scratch: &mut scratch,
+        },
+    );
+    drop(sample);
+    drop(scratch);
+    // Route every primitive to its leaf, eight at a time (the walks are independent chains of
+    // dependent loads), `levels` steps each (a leaf leads to itself); count the leaves' primitives
+    // and bound their centroids. Centroids are clamped (`centroid2`), which changes no finite box's.
+    let mut leaf_of: Vec<u32> = Vec::with_capacity(n);
+    let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
+    let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
+    let mut finite = true;
+    let mut at = 0;
+    while at < n {
+        let len = (n - at).min(8);
+        let mut c = [Vec3A::ZERO; 8];
+        let mut ok = [false; 8];
+        for k in 0..len {
+            let b = input(at + k);
+            let p = if valid(&b) {
+                let p = round_box(&b);
+                finite &= p.min.is_finite() & p.max.is_finite();
+                c[k] = p.centroid2();
+                ok[k] = true;
+                p
+            } else {
+                Bounds::EMPTY
+            };
+            rounded.push(p);
+        }
+        let ca = c.map(|c| c.to_array());
+        let mut t = [0usize; 8];
+        for _ in 0..levels {
+            for k in 0..8 {
+                let nd = &top[t[k]];
+                let right = (ca[k][nd.axis as usize] - nd.lo) * nd.scale >= nd.limit;
+                t[k] = nd.next[right as usize] as usize;
+            }
+        }
+        for k in 0..len {
+            if ok[k] {
+                let leaf = leaf_id[t[k]];
+                leaf_of.push(leaf);
+                let a = &mut agg[leaf as usize];
+                a.0 += 1;
+                a.1 = a.1.grow(c[k]);
+            } else {
+                leaf_of.push(u32::MAX);
+            }
+        }
+        at += len;
+    }
+    let mut start = Vec::with_capacity(leaves + 1);
+    let mut m = 0;
+    for a in &agg {
+        start.push(m);
+        m += a.0 as usize;
+    }
+    start.push(m);
+    if m <= SAMPLED_TOP_MIN {
+        return None;
+    }
+    // Move the primitives to their leaves' ranges, keeping their order within a leaf (a counting
+    // sort): `idx[s]` is the input index of slot `s`, and the boxes are gathered (written in order;
+    // the reads come in runs, as the leaves' primitives were neighbours).
+    let mut next = start.clone();
+    let mut idx = vec![0u32; m];
+    for (i, &leaf) in leaf_of.iter().enumerate() {
+        if leaf != u32::MAX {
+            let to = &mut next[leaf as usize];
+            idx[*to] = i as u32;
+            *to += 1;
+        }
+    }
+    let prims = idx.iter().map(|&i| rounded[i as usize]).collect();
+    drop(rounded);
+    drop(leaf_of);
+    let (nodes, indices) = if finite {
+        Builder::<_, false>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+    } else {
+        Builder::<_, true>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+    };
+    Some(Bvh { nodes, indices })
+}
+
+/// The output of [`sample_tree`].
+struct TopTree<'a> {
+    nodes: &'a mut Vec<TopNode>,
+    /// Each node's leaf number (depth-first, counted in `leaves`; `u32::MAX` for planes).
+    leaf_id: &'a mut Vec<u32>,
+    leaves: &'a mut usize,
+    /// The number of planes on the longest path.
+    levels: &'a mut usize,
+    /// Room for the strided subsample of a large node.
+    scratch: &'a mut Vec<Bounds>,
+}
+
+/// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `out`. Nodes of more than
+/// `TOP_BIN_MAX` sampled primitives choose their plane on an evenly strided subsample of at most
+/// that many (and partition all of them). Returns the root's index.
+fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) -> usize {
+    let at = out.nodes.len();
+    let extent = cb.max - cb.min;
+    let split = if s.len() <= SAMPLED_LEAF / SAMPLE_STRIDE
+        || depth >= SAMPLED_DEPTH
+        || extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+    {
+        None
+    } else {
+        let lo = cb.min;
+        let scale = Vec3A::select(
+            extent.cmpgt(Vec3A::ZERO),
+            Vec3A::splat(TOP_BINS as f32) / extent,
+            Vec3A::ZERO,
+        );
+        let binned: &[Bounds] = if s.len() > TOP_BIN_MAX {
+            let step = s.len().div_ceil(TOP_BIN_MAX);
+            out.scratch.clear();
+            out.scratch.extend(s.iter().step_by(step));
+            out.scratch
+        } else {
+            s
+        };
+        dense_sah::<true, TOP_BINS>(binned, lo, scale, extent)
+            .1
+            .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
+    };
+    let Some((axis, bin, lo, scale)) = split else {
+        // A leaf: its plane sends everything to itself.
+        out.nodes.push(TopNode {
+            lo: 0.0,
+            scale: 0.0,
+            limit: 1.0,
+            axis: 0,
+            next: [at as u32; 2],
+        });
+        out.leaf_id.push(*out.leaves as u32);
+        *out.leaves += 1;
+        return at;
+    };
+    *out.levels = (*out.levels).max(depth + 1);
+    let limit = bin as f32;
+    let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
+    let mut left = 0;
+    for k in 0..s.len() {
+        let c = s[k].centroid2();
+        let right = (c.to_array()[axis] - lo) * scale >= limit;
+        if !right {
+            lcb = lcb.grow(c);
+            s.swap(k, left);
+            left += 1;
+        } else {
+            rcb = rcb.grow(c);
+        }
+    }
+    out.nodes.push(TopNode {
+        lo,
+        scale,
+        limit,
+        axis: axis as u32,
+        next: [0; 2],
+    });
+    out.leaf_id.push(u32::MAX);
+    let (ls, rs) = s.split_at_mut(left);
+    let l = sample_tree(ls, lcb, depth + 1, out);
+    let r = sample_tree(rs, rcb, depth + 1, out);
+    out.nodes[at].next = [l as u32, r as u32];
+    at
+}
+
+impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
+    fn new(input: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
         // A binary tree over `n` leaves of one primitive has `2n - 1` nodes: reserving that (only
         // the touched pages cost anything) means the array never moves while it grows.
-        let mut b = Builder::<CLAMP> {
+        let n = idx.len();
+        Builder {
             input,
             prims,
             idx,
             nodes: Vec::with_capacity(2 * n),
-        };
-        if n > SAMPLED_TOP_MIN {
-            b.sampled_top(cb);
-        } else if n > 0 {
-            b.node(0, n, cb, 0);
         }
-        let Builder { mut nodes, idx, .. } = b;
+    }
+
+    fn finish(self) -> (Vec<Node>, Vec<u32>) {
+        let Builder { mut nodes, idx, .. } = self;
         nodes.shrink_to_fit();
         (nodes, idx)
     }
 
-    /// The upper levels of a large input: their splits are chosen by the same binned SAH run on
-    /// every `SAMPLE_STRIDE`-th primitive only (a tree over the sample, down to nodes of about
-    /// `SAMPLED_LEAF` primitives), then every primitive is routed down that tree once and moved,
-    /// stably, to the range of its leaf; each leaf range is then built exactly by [`Builder::node`].
-    /// Upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
-    /// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
-    fn sampled_top(&mut self, cb: Bounds) {
-        let mut sample: Vec<Bounds> = self.prims.iter().step_by(SAMPLE_STRIDE).copied().collect();
-        let mut top = Vec::new();
-        let mut leaf_id = Vec::new();
-        let (mut leaves, mut levels) = (0, 0);
-        Self::sample_tree(
-            &mut sample,
-            cb,
-            0,
-            &mut top,
-            &mut leaf_id,
-            &mut leaves,
-            &mut levels,
-        );
-        drop(sample);
-        // Route every primitive to its leaf, eight at a time (the walks are independent chains of
-        // dependent loads), `levels` steps each (a leaf leads to itself); count the leaves'
-        // primitives and bound their centroids.
-        let n = self.prims.len();
-        let mut leaf_of = Vec::with_capacity(n);
-        let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
-        for chunk in self.prims.chunks(8) {
-            let mut c = [Vec3A::ZERO; 8];
-            let mut ca = [[0.0f32; 3]; 8];
-            for (i, p) in chunk.iter().enumerate() {
-                c[i] = p.centroid::<CLAMP>();
-                ca[i] = c[i].to_array();
-            }
-            let mut t = [0usize; 8];
-            for _ in 0..levels {
-                for i in 0..8 {
-                    let nd = &top[t[i]];
-                    let right = (ca[i][nd.axis as usize] - nd.lo) * nd.scale >= nd.limit;
-                    t[i] = nd.next[right as usize] as usize;
-                }
-            }
-            for i in 0..chunk.len() {
-                let leaf = leaf_id[t[i]] as usize;
-                leaf_of.push(leaf as u32);
-                let a = &mut agg[leaf];
-                a.0 += 1;
-                a.1 = a.1.grow(c[i]);
-            }
+    /// The exact build over all of `prims` (centroid bounds `cb`).
+    fn run(input: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
+        let n = idx.len();
+        let mut b = Self::new(input, prims, idx);
+        if n > 0 {
+            b.node(0, n, cb, 0);
         }
-        // Move the primitives to their leaves' ranges, keeping their order within a leaf:
-        // `order[s]` is the old slot of new slot `s` (a counting sort), then both arrays are gathered
-        // (written in order; the reads come in runs, as the leaves' primitives were neighbours).
-        let mut start = Vec::with_capacity(leaves + 1);
-        let mut at = 0;
-        for a in &agg {
-            start.push(at);
-            at += a.0 as usize;
-        }
-        start.push(at);
-        let mut next = start.clone();
-        let mut order = vec![0u32; n];
-        for (k, &leaf) in leaf_of.iter().enumerate() {
-            let to = &mut next[leaf as usize];
-            order[*to] = k as u32;
-            *to += 1;
-        }
-        drop(leaf_of);
-        self.prims = order.iter().map(|&k| self.prims[k as usize]).collect();
-        self.idx = order.iter().map(|&k| self.idx[k as usize]).collect();
-        drop(order);
-        self.emit_top(&top, &leaf_id, 0, 0, &start, &agg);
+        b.finish()
     }
 
-    /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `top`; `leaf_id` gets
-    /// each node's leaf number (depth-first, counted in `leaves`; `u32::MAX` for planes) and
-    /// `levels` the number of planes on the longest path. Returns the root's index.
-    fn sample_tree(
-        s: &mut [Bounds],
-        cb: Bounds,
-        depth: usize,
-        top: &mut Vec<TopNode>,
-        leaf_id: &mut Vec<u32>,
-        leaves: &mut usize,
-        levels: &mut usize,
-    ) -> usize {
-        let at = top.len();
-        let extent = cb.max - cb.min;
-        let split = if s.len() <= SAMPLED_LEAF / SAMPLE_STRIDE
-            || depth >= SAMPLED_DEPTH
-            || extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-        {
-            None
-        } else {
-            let lo = cb.min;
-            let scale = Vec3A::select(
-                extent.cmpgt(Vec3A::ZERO),
-                Vec3A::splat(TOP_BINS as f32) / extent,
-                Vec3A::ZERO,
-            );
-            dense_sah::<CLAMP, TOP_BINS>(s, lo, scale, extent)
-                .1
-                .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
-        };
-        let Some((axis, bin, lo, scale)) = split else {
-            // A leaf: its plane sends everything to itself.
-            top.push(TopNode {
-                lo: 0.0,
-                scale: 0.0,
-                limit: 1.0,
-                axis: 0,
-                next: [at as u32; 2],
-            });
-            leaf_id.push(*leaves as u32);
-            *leaves += 1;
-            return at;
-        };
-        *levels = (*levels).max(depth + 1);
-        let limit = bin as f32;
-        let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
-        let mut left = 0;
-        for k in 0..s.len() {
-            let c = s[k].centroid::<CLAMP>();
-            let right = (c.to_array()[axis] - lo) * scale >= limit;
-            if !right {
-                lcb = lcb.grow(c);
-                s.swap(k, left);
-                left += 1;
-            } else {
-                rcb = rcb.grow(c);
-            }
-        }
-        top.push(TopNode {
-            lo,
-            scale,
-            limit,
-            axis: axis as u32,
-            next: [0; 2],
-        });
-        leaf_id.push(u32::MAX);
-        let (ls, rs) = s.split_at_mut(left);
-        let l = Self::sample_tree(ls, lcb, depth + 1, top, leaf_id, leaves, levels);
-        let r = Self::sample_tree(rs, rcb, depth + 1, top, leaf_id, leaves, levels);
-        top[at].next = [l as u32, r as u32];
-        at
+    /// The nodes of a sampled top (`top`, whose leaf `l` owns slots `start[l]..start[l + 1]`, with
+    /// the counts and centroid bounds `agg[l]`) and of the exact builds below it.
+    fn run_top(
+        input: F,
+        prims: Vec<Bounds>,
+        idx: Vec<u32>,
+        top: &[TopNode],
+        leaf_id: &[u32],
+        start: &[usize],
+        agg: &[(u32, Bounds)],
+    ) -> (Vec<Node>, Vec<u32>) {
+        let mut b = Self::new(input, prims, idx);
+        b.emit_top(top, leaf_id, 0, 0, start, agg);
+        b.finish()
     }
 
     /// Emits the nodes of top node `t` (depth `depth`) and everything below it, in the array's
@@ -801,11 +906,11 @@ impl<'a, const CLAMP: bool> Builder<'a, CLAMP> {
             2
         };
         if e[axis] > 0.0 {
-            let input = self.input;
-            let key = |i: u32| round_box(&input[i as usize]).centroid2()[axis];
+            let input = &self.input;
+            let key = |i: u32| round_box(&input(i as usize)).centroid2()[axis];
             self.idx[start..end].select_nth_unstable_by(n / 2, |a, b| key(*a).total_cmp(&key(*b)));
             for s in start..end {
-                self.prims[s] = round_box(&input[self.idx[s] as usize]);
+                self.prims[s] = round_box(&input(self.idx[s] as usize));
             }
         }
         let mid = start + n / 2;
@@ -884,6 +989,8 @@ const TOP_BINS: usize = 16;
 const SAMPLED_LEAF: usize = 512;
 /// ... or at this depth.
 const SAMPLED_DEPTH: usize = 24;
+/// Nodes of the sampled tree bin at most this many of their sampled primitives.
+const TOP_BIN_MAX: usize = 4096;
 
 /// A node of the sampled upper tree: a plane, which sends a centroid `c` to `next[1]` when
 /// `(c[axis] - lo) * scale >= limit` (the test of [`Builder::partition`]), else to `next[0]`; a
@@ -1161,6 +1268,38 @@ enum Split {
     Median,
 }
 
+/// The SAH cost of a tree: the sum over nodes of area times (primitives in a leaf, or the
+/// traversal cost), relative to the root's area (tests and build statistics).
+fn sah_cost(nodes: &[Node]) -> f64 {
+    let area = |n: &Node| {
+        let e = [0, 1, 2].map(|a| n.max[a] as f64 - n.min[a] as f64);
+        e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+    };
+    let sum: f64 = nodes
+        .iter()
+        .map(|n| {
+            area(n)
+                * if n.count > 0 {
+                    n.count as f64
+                } else {
+                    TRAVERSAL_COST as f64
+                }
+        })
+        .sum();
+    sum / area(&nodes[0])
+}
+
+impl Bvh {
+    /// The tree's SAH cost ([`sah_cost`]; 0 for an empty tree), to compare builds.
+    pub fn sah_cost(&self) -> f64 {
+        if self.nodes.is_empty() {
+            0.0
+        } else {
+            sah_cost(&self.nodes)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1363,27 +1502,6 @@ mod tests {
         a.indices == indices
             && a.nodes.len() == nodes.len()
             && a.nodes.iter().zip(nodes).all(|(x, y)| bits(x) == bits(y))
-    }
-
-    /// The SAH cost of a tree: the sum over nodes of area times (primitives in a leaf, or the
-    /// traversal cost), relative to the root's area.
-    fn sah_cost(nodes: &[Node]) -> f64 {
-        let area = |n: &Node| {
-            let e = [0, 1, 2].map(|a| n.max[a] as f64 - n.min[a] as f64);
-            e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
-        };
-        let sum: f64 = nodes
-            .iter()
-            .map(|n| {
-                area(n)
-                    * if n.count > 0 {
-                        n.count as f64
-                    } else {
-                        TRAVERSAL_COST as f64
-                    }
-            })
-            .sum();
-        sum / area(&nodes[0])
     }
 
     /// Triangle bounds of an `n x n` heightfield over [-50, 50]^2 (y up), the shape of the
@@ -1829,6 +1947,78 @@ mod tests {
                 "{name}: SAH cost {new}, the exact build's {old}"
             );
         }
+    }
+
+    /// The bits of a tree, for comparing builds.
+    fn tree_bits(b: &Bvh) -> Vec<([u32; 3], [u32; 3], u32, u32)> {
+        b.nodes
+            .iter()
+            .map(|n| {
+                (
+                    n.min.map(f32::to_bits),
+                    n.max.map(f32::to_bits),
+                    n.offset,
+                    n.count,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn triangle_builds_are_the_box_builds() {
+        // A mesh with an infinite vertex (its triangles are left out), small (exact) and large
+        // (sampled).
+        for n in [40, 200] {
+            let mut r = rng(n as u64);
+            let mut pos: Vec<DVec3> = (0..n * n)
+                .map(|k| DVec3::new((k % n) as f64, r() * 3.0 - 1.5, (k / n) as f64))
+                .collect();
+            pos[7] = DVec3::new(f64::INFINITY, 0.0, 0.0);
+            let tris: Vec<[u32; 3]> = (0..(n - 1) * (n - 1))
+                .flat_map(|k| {
+                    let a = (k / (n - 1) * n + k % (n - 1)) as u32;
+                    let n = n as u32;
+                    [[a, a + n, a + 1], [a + 1, a + n, a + n + 1]]
+                })
+                .collect();
+            let boxes: Vec<Aabb> = tris.iter().map(|&t| triangle_box(&pos, t)).collect();
+            let (a, b) = (Bvh::build_triangles(&pos, &tris), Bvh::build(&boxes));
+            assert_eq!(a.indices, b.indices, "{n}");
+            assert_eq!(tree_bits(&a), tree_bits(&b), "{n}");
+            assert_eq!(
+                a.indices.len(),
+                tris.len() - 3,
+                "{n}: the infinite vertex's triangles"
+            );
+            check_structure(&a, &boxes);
+        }
+    }
+
+    #[test]
+    fn sampled_build_leaves_out_invalid_boxes() {
+        // Invalid boxes everywhere, also in the sample (every fourth input), and so many that only
+        // few valid ones remain: then the build is the exact one.
+        let mut boxes = unit_boxes(SAMPLED_TOP_MIN + 25_000);
+        for (k, b) in boxes.iter_mut().enumerate() {
+            if k % 7 == 0 {
+                *b = Aabb::EMPTY;
+            } else if k % 11 == 0 {
+                *b = Aabb::new(DVec3::splat(f64::NAN), DVec3::ONE);
+            }
+        }
+        let valid = boxes.iter().filter(|b| valid(b)).count();
+        assert!(valid > SAMPLED_TOP_MIN);
+        let bvh = Bvh::build(&boxes);
+        assert_eq!(bvh.indices.len(), valid);
+        check_structure(&bvh, &boxes);
+        for b in boxes.iter_mut().skip(SAMPLED_TOP_MIN / 2) {
+            *b = Aabb::EMPTY;
+        }
+        let bvh = Bvh::build(&boxes);
+        let (nodes, indices) = reference_build(&boxes);
+        assert!(same_tree(&bvh, &nodes, &indices));
+        // Nothing valid at all.
+        assert!(Bvh::build(&vec![Aabb::EMPTY; SAMPLED_TOP_MIN + 1]).is_empty());
     }
 
     #[test]
