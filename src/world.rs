@@ -235,15 +235,7 @@ fn world_bounds(o: &Object, mesh: Option<&MeshAccel>) -> Aabb {
 }
 
 fn build_mesh(m: &Mesh) -> MeshAccel {
-    let bounds: Vec<Aabb> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            t.iter()
-                .fold(Aabb::EMPTY, |b, &i| b.grow(m.positions[i as usize]))
-        })
-        .collect();
-    let bvh = Bvh::build(&bounds);
+    let bvh = Bvh::build_triangles(&m.positions, &m.triangles);
     let tris = bvh
         .indices()
         .iter()
