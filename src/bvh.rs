@@ -274,6 +274,19 @@ impl Bvh {
         &self.indices
     }
 
+    /// Node `i` as `(min, max, offset, count)`, for [`crate::bvh4`], which collapses this tree:
+    /// a leaf when `count > 0` (slots `offset..offset + count`), otherwise an interior node whose
+    /// children are `i + 1` and `offset`.
+    pub(crate) fn node_parts(&self, i: usize) -> ([f32; 3], [f32; 3], u32, u32) {
+        let n = &self.nodes[i];
+        (n.min, n.max, n.offset, n.count)
+    }
+
+    /// The slot-to-primitive map, dropping the nodes.
+    pub(crate) fn into_indices(self) -> Vec<u32> {
+        self.indices
+    }
+
     /// Bytes used by nodes and indices.
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<Node>() + self.indices.len() * 4

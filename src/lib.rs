@@ -9,6 +9,7 @@
 
 pub mod builtin;
 pub mod bvh;
+pub mod bvh4;
 pub mod cost;
 pub mod geometry;
 pub mod imageio;

@@ -6,17 +6,18 @@
 use glam::{DVec2, DVec3};
 
 use crate::bvh::Bvh;
+use crate::bvh4::Bvh4;
 use crate::geometry::{self, Aabb, LocalHit, Ray, TriangleHit, TriangleRay};
 use crate::material::{Material, Shading};
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Shape};
 
-/// The bottom level of a mesh: its BVH and its triangles in the BVH's slot order (vertex indices
-/// into the mesh's own positions, which are not copied). `bvh.indices()[slot]` is the triangle's
-/// index in [`Mesh::triangles`].
+/// The bottom level of a mesh: its 4-wide BVH and its triangles in the BVH's slot order (vertex
+/// indices into the mesh's own positions, which are not copied). `bvh.indices()[slot]` is the
+/// triangle's index in [`Mesh::triangles`].
 #[derive(Debug, Clone, Default)]
 struct MeshAccel {
-    bvh: Bvh,
+    bvh: Bvh4,
     tris: Vec<[u32; 3]>,
 }
 
@@ -243,7 +244,7 @@ fn build_mesh(m: &Mesh) -> MeshAccel {
                 .fold(Aabb::EMPTY, |b, &i| b.grow(m.positions[i as usize]))
         })
         .collect();
-    let bvh = Bvh::build(&bounds);
+    let bvh = Bvh4::from_binary(Bvh::build(&bounds));
     let tris = bvh
         .indices()
         .iter()

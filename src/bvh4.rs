@@ -1,0 +1,598 @@
+//! A 4-wide BVH for meshes: the binary tree of [`Bvh`] collapsed into nodes of up to four
+//! children, whose boxes are tested together.
+//!
+//! Why: a mesh ray spent most of its time in the binary tree's box tests, one dependent load and
+//! one unpredictable branch per node (the terrain: about 47 box tests per primary ray, 57 per
+//! shadow ray, against 2-4 triangle tests). A wide node holds its children's boxes side by side
+//! (structure of arrays, 128 bytes, two cache lines), so one visit tests four boxes with
+//! straight-line code that the compiler vectorizes, and the tree is about half as deep.
+//!
+//! What stays exactly as in [`Bvh`]:
+//! - **The boxes and the arithmetic.** A child's box is its binary node's `f32` box (rounded
+//!   outward from the primitives' `f64` bounds), and each lane runs the same `f64` slab test as
+//!   the binary node test: every box admits exactly the rays it admitted in the binary tree. The
+//!   collapsed tree skips some of the binary tree's intermediate boxes, so it can offer *more*
+//!   leaves to the caller, never fewer; the caller's exact primitive test decides.
+//! - **Leaves are slot ranges** into the same slot order ([`Bvh4::indices`]).
+//!
+//! The collapse takes a binary node's two children and repeatedly opens the interior child of
+//! largest surface area until four children are collected (the usual greedy rule; it keeps the
+//! wide tree close to the binary tree's SAH cost).
+
+use std::cell::RefCell;
+
+use glam::DVec3;
+
+use crate::bvh::Bvh;
+
+/// The binary tree's depth is at most 80 (see `bvh.rs`), and the collapse never makes a path
+/// longer; a traversal holds at most three pending children per level plus four at the bottom.
+const MAX_DEPTH: usize = 80;
+const STACK: usize = 3 * MAX_DEPTH + 4;
+
+/// The slack of the binary node test: flat boxes are never culled by rounding.
+const SLACK: f64 = 1.0 + 4.0 * f64::EPSILON;
+
+/// A wide node (128 bytes). Lane `i` is a child: `count[i] > 0` a leaf of slots
+/// `child[i]..child[i] + count[i]`, `count[i] == 0` an interior node `child[i]`; lanes at and past
+/// `len` are unused (their boxes are zero and never tested).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Node4 {
+    /// `bounds[0]` the minima, `bounds[1]` the maxima, per axis, per lane.
+    bounds: [[[f32; 4]; 3]; 2],
+    child: [u32; 4],
+    count: [u32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<Node4>() == 128);
+
+/// Per-ray constants of the wide slab test.
+#[derive(Clone, Copy)]
+struct RayBox {
+    origin: [f64; 3],
+    inv: [f64; 3],
+    /// Per axis, which bound (`0` min, `1` max) the ray meets first: `inv < 0` enters at the max.
+    near: [usize; 3],
+}
+
+impl RayBox {
+    fn new(origin: DVec3, inv: DVec3) -> RayBox {
+        RayBox {
+            origin: origin.to_array(),
+            inv: inv.to_array(),
+            near: [0, 1, 2].map(|a| (inv[a] < 0.0) as usize),
+        }
+    }
+}
+
+impl Node4 {
+    /// The slab test of the binary node ([`Bvh`]'s `Node::hit`) on the four lanes: each lane's
+    /// entry distance and whether it is hit within `t_max`, as a bit mask over `len` lanes.
+    ///
+    /// `FINITE` (every component of `inv` finite, so no `0 * inf` NaN): with a box's min not above
+    /// its max, `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0` (rounding is
+    /// monotone) and not below it for `inv < 0`, so the near bound by the direction's sign gives
+    /// exactly the `min`/`max` of the two slab distances, without comparing them.
+    #[inline(always)]
+    fn hit<const FINITE: bool>(&self, r: &RayBox, t_max: f64, len: usize) -> ([f64; 4], u32) {
+        let mut enter = [0.0f64; 4];
+        let mut exit = [t_max; 4];
+        if FINITE {
+            for a in 0..3 {
+                let near = &self.bounds[r.near[a]][a];
+                let far = &self.bounds[1 - r.near[a]][a];
+                for i in 0..4 {
+                    let t0 = (near[i] as f64 - r.origin[a]) * r.inv[a];
+                    let t1 = (far[i] as f64 - r.origin[a]) * r.inv[a];
+                    enter[i] = if enter[i] > t0 { enter[i] } else { t0 };
+                    exit[i] = if exit[i] < t1 { exit[i] } else { t1 };
+                }
+            }
+        } else {
+            // The NaN-aware path of the binary test (`f64::min`/`max` ignore a NaN operand).
+            let mut lo = [[0.0f64; 4]; 3];
+            let mut hi = [[0.0f64; 4]; 3];
+            for a in 0..3 {
+                for i in 0..4 {
+                    let t0 = (self.bounds[0][a][i] as f64 - r.origin[a]) * r.inv[a];
+                    let t1 = (self.bounds[1][a][i] as f64 - r.origin[a]) * r.inv[a];
+                    lo[a][i] = t0.min(t1);
+                    hi[a][i] = t0.max(t1);
+                }
+            }
+            for i in 0..4 {
+                enter[i] = lo[0][i].max(lo[1][i]).max(lo[2][i]).max(0.0);
+                exit[i] = hi[0][i].min(hi[1][i]).min(hi[2][i]).min(t_max);
+            }
+        }
+        let mut mask = 0;
+        for i in 0..4 {
+            mask |= ((enter[i] <= exit[i] * SLACK) as u32) << i;
+        }
+        (enter, mask & ((1 << len) - 1))
+    }
+
+    fn len(&self) -> usize {
+        self.child.iter().take_while(|&&c| c != u32::MAX).count()
+    }
+}
+
+/// A 4-wide BVH over a mesh's triangles (or any primitives), made from a binary [`Bvh`].
+#[derive(Debug, Clone)]
+pub struct Bvh4 {
+    nodes: Vec<Node4>,
+    /// Number of used lanes per node (kept apart so that a node stays two cache lines).
+    lens: Vec<u8>,
+    indices: Vec<u32>,
+    bounds: crate::geometry::Aabb,
+}
+
+impl Default for Bvh4 {
+    fn default() -> Bvh4 {
+        Bvh4 {
+            nodes: Vec::new(),
+            lens: Vec::new(),
+            indices: Vec::new(),
+            bounds: crate::geometry::Aabb::EMPTY,
+        }
+    }
+}
+
+/// Traversal stacks, one per thread, reused by every ray (a fresh array per ray would be cleared
+/// per ray: 4 KB of stores).
+struct Stack {
+    refs: [(u32, u32); STACK],
+    dist: [f64; STACK],
+}
+
+thread_local! {
+    static STACKS: RefCell<Stack> = const {
+        RefCell::new(Stack { refs: [(0, 0); STACK], dist: [0.0; STACK] })
+    };
+}
+
+/// Runs `f` with this thread's stack, or with a fresh one if it is in use (a traversal started
+/// from inside another one's callback).
+#[inline(always)]
+fn with_stack<T>(f: impl FnOnce(&mut Stack) -> T) -> T {
+    STACKS.with(|s| match s.try_borrow_mut() {
+        Ok(mut st) => f(&mut st),
+        Err(_) => f(&mut Box::new(Stack {
+            refs: [(0, 0); STACK],
+            dist: [0.0; STACK],
+        })),
+    })
+}
+
+impl Bvh4 {
+    /// Collapses a binary tree (consumed: its nodes are dropped, its slot order kept).
+    pub fn from_binary(bin: Bvh) -> Bvh4 {
+        let bounds = bin.bounds();
+        let mut nodes = Vec::new();
+        if !bin.is_empty() {
+            let (mn, mx, offset, count) = bin.node_parts(0);
+            if count > 0 {
+                // A single leaf: one node with one lane.
+                let mut n = empty_node();
+                set_lane(&mut n, 0, mn, mx, offset, count);
+                nodes.push(n);
+            } else {
+                collapse(&bin, 0, &mut nodes, 1);
+            }
+        }
+        nodes.shrink_to_fit();
+        let lens = nodes.iter().map(|n| n.len() as u8).collect();
+        Bvh4 {
+            nodes,
+            lens,
+            indices: bin.into_indices(),
+            bounds,
+        }
+    }
+
+    pub fn build(bounds: &[crate::geometry::Aabb]) -> Bvh4 {
+        Bvh4::from_binary(Bvh::build(bounds))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Primitive indices in slot order: leaf ranges index this array.
+    pub fn indices(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// Bytes used by nodes and indices.
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * (std::mem::size_of::<Node4>() + 1) + self.indices.len() * 4
+    }
+
+    /// The bounds of everything in the tree (widened to `f32`).
+    pub fn bounds(&self) -> crate::geometry::Aabb {
+        self.bounds
+    }
+
+    /// Closest-hit traversal, as [`Bvh::closest_slots`]: `hit(slot, t_max)` intersects the
+    /// primitive in leaf slot `slot` and returns its distance if nearer than `t_max`; children are
+    /// visited nearest entry first, and pending ones beyond the nearest hit are skipped.
+    #[inline]
+    pub fn closest_slots(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        hit: impl FnMut(usize, f64) -> Option<f64>,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let inv = dir.recip();
+        let r = RayBox::new(origin, inv);
+        with_stack(|st| {
+            if inv.is_finite() {
+                self.closest_impl::<true>(&r, t_max, hit, st);
+            } else {
+                self.closest_impl::<false>(&r, t_max, hit, st);
+            }
+        })
+    }
+
+    #[inline(always)]
+    fn closest_impl<const FINITE: bool>(
+        &self,
+        r: &RayBox,
+        mut t_max: f64,
+        mut hit: impl FnMut(usize, f64) -> Option<f64>,
+        st: &mut Stack,
+    ) {
+        let nodes = &self.nodes[..];
+        let lens = &self.lens[..];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        loop {
+            let n = &nodes[node];
+            let (enter, mut mask) = n.hit::<FINITE>(r, t_max, lens[node] as usize);
+            // Push the hit lanes farthest first (so the nearest is on top); of equal distances the
+            // lower lane (the binary tree's left) is on top.
+            let base = sp;
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let e = enter[i];
+                let mut k = sp;
+                while k > base && st.dist[k - 1] <= e {
+                    st.refs[k] = st.refs[k - 1];
+                    st.dist[k] = st.dist[k - 1];
+                    k -= 1;
+                }
+                st.refs[k] = (n.child[i], n.count[i]);
+                st.dist[k] = e;
+                sp += 1;
+            }
+            // Pop until an interior node; leaves are intersected on the way. A pending child
+            // entered beyond the nearest hit is skipped: the same decision as testing its box
+            // again with the shorter `t_max` (it passed with a longer one).
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                if st.dist[sp] > t_max * SLACK {
+                    continue;
+                }
+                let (c, count) = st.refs[sp];
+                if count == 0 {
+                    node = c as usize;
+                    break;
+                }
+                let start = c as usize;
+                for slot in start..start + count as usize {
+                    if let Some(t) = hit(slot, t_max) {
+                        t_max = t_max.min(t);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Any-hit traversal, as [`Bvh::any_slots`]: calls `visit(slot)` for primitives whose leaf
+    /// the ray reaches within `t_max`, until `visit` returns `true`. Returns whether it stopped.
+    #[inline]
+    pub fn any_slots(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let inv = dir.recip();
+        let r = RayBox::new(origin, inv);
+        with_stack(|st| {
+            if inv.is_finite() {
+                self.any_impl::<true>(&r, t_max, visit, st)
+            } else {
+                self.any_impl::<false>(&r, t_max, visit, st)
+            }
+        })
+    }
+
+    #[inline(always)]
+    fn any_impl<const FINITE: bool>(
+        &self,
+        r: &RayBox,
+        t_max: f64,
+        mut visit: impl FnMut(usize) -> bool,
+        st: &mut Stack,
+    ) -> bool {
+        let nodes = &self.nodes[..];
+        let lens = &self.lens[..];
+        let mut sp = 0usize;
+        let mut node = 0usize;
+        loop {
+            let n = &nodes[node];
+            let (_, mut mask) = n.hit::<FINITE>(r, t_max, lens[node] as usize);
+            // Leaves at once (a blocker ends the search); interior children onto the stack.
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let (c, count) = (n.child[i], n.count[i]);
+                if count == 0 {
+                    st.refs[sp] = (c, 0);
+                    sp += 1;
+                } else {
+                    let start = c as usize;
+                    for slot in start..start + count as usize {
+                        if visit(slot) {
+                            return true;
+                        }
+                    }
+                }
+            }
+            if sp == 0 {
+                return false;
+            }
+            sp -= 1;
+            node = st.refs[sp].0 as usize;
+        }
+    }
+
+    /// Depth of the tree in wide nodes (for tests and statistics).
+    pub fn depth(&self) -> usize {
+        fn go(b: &Bvh4, i: usize) -> usize {
+            let n = &b.nodes[i];
+            1 + (0..b.lens[i] as usize)
+                .filter(|&k| n.count[k] == 0)
+                .map(|k| go(b, n.child[k] as usize))
+                .max()
+                .unwrap_or(0)
+        }
+        if self.nodes.is_empty() {
+            0
+        } else {
+            go(self, 0)
+        }
+    }
+}
+
+fn empty_node() -> Node4 {
+    Node4 {
+        bounds: [[[0.0; 4]; 3]; 2],
+        child: [u32::MAX; 4],
+        count: [0; 4],
+    }
+}
+
+fn set_lane(n: &mut Node4, i: usize, mn: [f32; 3], mx: [f32; 3], child: u32, count: u32) {
+    for a in 0..3 {
+        n.bounds[0][a][i] = mn[a];
+        n.bounds[1][a][i] = mx[a];
+    }
+    n.child[i] = child;
+    n.count[i] = count;
+}
+
+/// Half the surface area of a binary node's box.
+fn half_area(bin: &Bvh, i: usize) -> f32 {
+    let (mn, mx, _, _) = bin.node_parts(i);
+    let e = [0, 1, 2].map(|a| (mx[a] - mn[a]).max(0.0));
+    e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+}
+
+/// Emits the wide node for the binary interior node `i` (and, depth first, its subtree); returns
+/// its index.
+fn collapse(bin: &Bvh, i: usize, out: &mut Vec<Node4>, depth: usize) -> u32 {
+    assert!(depth <= MAX_DEPTH, "BVH deeper than the traversal stack");
+    let at = out.len();
+    out.push(empty_node());
+    let (_, _, right, _) = bin.node_parts(i);
+    // The children, in the binary tree's left-to-right order.
+    let mut kids = [i + 1, right as usize, 0, 0];
+    let mut len = 2;
+    while len < 4 {
+        let open = (0..len)
+            .filter(|&k| bin.node_parts(kids[k]).3 == 0)
+            .max_by(|&a, &b| half_area(bin, kids[a]).total_cmp(&half_area(bin, kids[b])));
+        let Some(k) = open else { break };
+        let j = kids[k];
+        let (_, _, r, _) = bin.node_parts(j);
+        kids.copy_within(k + 1..len, k + 2);
+        kids[k] = j + 1;
+        kids[k + 1] = r as usize;
+        len += 1;
+    }
+    let mut node = empty_node();
+    for (lane, &k) in kids[..len].iter().enumerate() {
+        let (mn, mx, offset, count) = bin.node_parts(k);
+        let child = if count > 0 {
+            offset
+        } else {
+            collapse(bin, k, out, depth + 1)
+        };
+        set_lane(&mut node, lane, mn, mx, child, count);
+    }
+    out[at] = node;
+    at as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Aabb;
+
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Random boxes of mixed sizes, some flat, a few duplicates, at scale `scale` around `shift`.
+    fn boxes(n: usize, seed: u64, scale: f64, shift: f64) -> Vec<Aabb> {
+        let mut r = rng(seed);
+        (0..n)
+            .map(|k| {
+                let c = DVec3::new(r(), r(), r()) * 10.0;
+                let mut h = DVec3::new(r(), r(), r()) * r() * r() * 2.0;
+                if k % 7 == 0 {
+                    h.z = 0.0;
+                }
+                let c = if k % 50 == 1 { DVec3::splat(5.0) } else { c };
+                Aabb::new((c - h) * scale + shift, (c + h) * scale + shift)
+            })
+            .collect()
+    }
+
+    /// Rays from outside and inside, some axis-parallel (infinite inverse components), some
+    /// starting on a box face.
+    fn rays(n: usize, seed: u64, scale: f64, shift: f64) -> Vec<(DVec3, DVec3)> {
+        let mut r = rng(seed);
+        (0..n)
+            .map(|k| {
+                let o = DVec3::new(r() * 14.0 - 2.0, r() * 14.0 - 2.0, r() * 14.0 - 2.0);
+                let mut d = DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5);
+                match k % 9 {
+                    0 => d.x = 0.0,
+                    1 => d = DVec3::new(0.0, 0.0, -1.0),
+                    2 => d = DVec3::new(1.0, 0.0, 0.0),
+                    _ => {}
+                }
+                (o * scale + shift, d.normalize())
+            })
+            .collect()
+    }
+
+    fn leaves_reached_binary(b: &Bvh, o: DVec3, d: DVec3, t_max: f64) -> Vec<u32> {
+        let mut v = Vec::new();
+        b.any_slots(o, d, t_max, |s| {
+            v.push(s as u32);
+            false
+        });
+        v.sort_unstable();
+        v
+    }
+
+    fn leaves_reached_wide(b: &Bvh4, o: DVec3, d: DVec3, t_max: f64) -> Vec<u32> {
+        let mut v = Vec::new();
+        b.any_slots(o, d, t_max, |s| {
+            v.push(s as u32);
+            false
+        });
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn wide_traversals_find_what_the_binary_tree_and_brute_force_find() {
+        for (scale, shift) in [(1.0, 0.0), (1e-7, 3e-6), (1e6, -2e8), (3.0, 1e5)] {
+            for (n, seed) in [(1, 1), (2, 2), (5, 3), (17, 4), (300, 5), (3000, 6)] {
+                let bx = boxes(n, seed, scale, shift);
+                let bin = Bvh::build(&bx);
+                let wide = Bvh4::build(&bx);
+                assert_eq!(wide.indices(), bin.indices());
+                assert!(wide.depth() <= bin.depth());
+                for (k, (o, d)) in rays(400, seed * 31, scale, shift).into_iter().enumerate() {
+                    let t_max = if k % 3 == 0 {
+                        f64::INFINITY
+                    } else {
+                        4.0 * scale
+                    };
+                    let inv = d.recip();
+                    // Every slot the binary tree offers, the wide one offers too (it skips
+                    // some intermediate boxes, so it may offer more).
+                    let a = leaves_reached_binary(&bin, o, d, t_max);
+                    let w = leaves_reached_wide(&wide, o, d, t_max);
+                    assert!(a.iter().all(|s| w.binary_search(s).is_ok()), "{n} {k}");
+                    // Closest hit: the box nearest by entry distance, against brute force.
+                    let prim_t = |s: usize, tm: f64| bx[wide.indices()[s] as usize].hit(o, inv, tm);
+                    let mut best: Option<(f64, usize)> = None;
+                    wide.closest_slots(o, d, t_max, |s, tm| {
+                        let t = prim_t(s, tm)?;
+                        if best.is_none_or(|b| t < b.0) {
+                            best = Some((t, s));
+                        }
+                        Some(t)
+                    });
+                    let brute = (0..bx.len())
+                        .filter_map(|s| prim_t(s, t_max))
+                        .min_by(f64::total_cmp);
+                    assert_eq!(best.map(|b| b.0), brute, "{n} {k}");
+                    // Any hit: a blocker is found iff one exists.
+                    let found = wide.any_slots(o, d, t_max, |s| prim_t(s, t_max).is_some());
+                    assert_eq!(found, brute.is_some(), "{n} {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_wide_tree_keeps_every_slot_once_inside_its_boxes() {
+        let bx = boxes(5000, 9, 1.0, 0.0);
+        let wide = Bvh4::build(&bx);
+        let mut covered = vec![0u32; bx.len()];
+        fn walk(b: &Bvh4, i: usize, bx: &[Aabb], covered: &mut [u32]) {
+            let n = &b.nodes[i];
+            for k in 0..b.lens[i] as usize {
+                let mn = DVec3::from_array([0, 1, 2].map(|a| n.bounds[0][a][k] as f64));
+                let mx = DVec3::from_array([0, 1, 2].map(|a| n.bounds[1][a][k] as f64));
+                let inside = |p: Aabb| mn.cmple(p.min).all() && mx.cmpge(p.max).all();
+                if n.count[k] > 0 {
+                    for s in n.child[k]..n.child[k] + n.count[k] {
+                        covered[s as usize] += 1;
+                        assert!(inside(bx[b.indices[s as usize] as usize]));
+                    }
+                } else {
+                    let c = &b.nodes[n.child[k] as usize];
+                    for j in 0..b.lens[n.child[k] as usize] as usize {
+                        let cmn = DVec3::from_array([0, 1, 2].map(|a| c.bounds[0][a][j] as f64));
+                        let cmx = DVec3::from_array([0, 1, 2].map(|a| c.bounds[1][a][j] as f64));
+                        assert!(inside(Aabb::new(cmn, cmx)));
+                    }
+                    walk(b, n.child[k] as usize, bx, covered);
+                }
+            }
+        }
+        walk(&wide, 0, &bx, &mut covered);
+        assert!(covered.iter().all(|&c| c == 1));
+        // Most nodes are full: the wide tree has about a third of the binary interior nodes.
+        let bin = Bvh::build(&bx);
+        assert!(
+            wide.node_count() * 2 < bin.node_count() / 2,
+            "{}",
+            wide.node_count()
+        );
+        assert!(Bvh4::build(&[]).is_empty());
+        assert!(!Bvh4::build(&[]).any_slots(DVec3::ZERO, DVec3::X, 1.0, |_| true));
+    }
+}
