@@ -30,6 +30,13 @@ use crate::bvh::Bvh;
 const MAX_DEPTH: usize = 80;
 const STACK: usize = 3 * MAX_DEPTH + 4;
 
+/// Which lane test a traversal runs: `f32` ([`Node4::hit32`]), or the binary tree's `f64` test
+/// for rays outside the `f32` test's range, with the NaN-aware general path for directions with
+/// a zero component.
+const F32: u8 = 0;
+const F64: u8 = 1;
+const GENERAL: u8 = 2;
+
 /// The slack of the binary node test: flat boxes are never culled by rounding.
 const SLACK: f64 = 1.0 + 4.0 * f64::EPSILON;
 
@@ -47,35 +54,87 @@ struct Node4 {
 
 const _: () = assert!(std::mem::size_of::<Node4>() == 128);
 
-/// Per-ray constants of the wide slab test.
+/// Per-ray constants of the wide slab tests.
 #[derive(Clone, Copy)]
 struct RayBox {
     origin: [f64; 3],
     inv: [f64; 3],
     /// Per axis, which bound (`0` min, `1` max) the ray meets first: `inv < 0` enters at the max.
     near: [usize; 3],
+    /// The `f32` test's origin and inverse direction (rounded to nearest), and its absolute
+    /// slack `2.1 max_a |o_a - o32_a| |inv_a|` plus a hair for underflow (see [`Node4::hit32`]).
+    o32: [f32; 3],
+    inv32: [f32; 3],
+    err2: f32,
 }
+
+/// `1 - 2^-20` and `2^-20`: the relative slack of the `f32` test (16 units of `f32` rounding, of
+/// which the proof in [`Node4::hit32`] needs under 5).
+const K_LO: f32 = 1.0 - 1.0 / (1 << 20) as f32;
+const K_REL: f32 = 1.0 / (1 << 20) as f32;
+
+/// The `f32` test is used when its inputs are comfortably inside the normal range of `f32`.
+const F32_LIMIT: f64 = 1e30;
 
 impl RayBox {
     fn new(origin: DVec3, inv: DVec3) -> RayBox {
+        let o32 = origin.to_array().map(|x| x as f32);
+        let inv32 = inv.to_array().map(|x| x as f32);
+        let mut a = 0.0f64;
+        for k in 0..3 {
+            a = a.max((origin[k] - o32[k] as f64).abs() * inv[k].abs());
+        }
         RayBox {
             origin: origin.to_array(),
             inv: inv.to_array(),
             near: [0, 1, 2].map(|a| (inv[a] < 0.0) as usize),
+            o32,
+            inv32,
+            err2: (2.1 * a) as f32 * (1.0 + 1e-6) + 1e-44,
         }
+    }
+
+    /// Whether the `f32` test applies: a finite origin and inverse direction of moderate size.
+    fn f32_ok(&self) -> bool {
+        (0..3).all(|k| {
+            let (o, i) = (self.origin[k].abs(), self.inv[k].abs());
+            o <= F32_LIMIT && (1.0 / F32_LIMIT..=F32_LIMIT).contains(&i)
+        })
+    }
+
+    /// The right-hand side of the `f32` test for an exit distance (see [`Node4::hit32`]).
+    #[inline(always)]
+    fn hi32(&self, exit: f32) -> f32 {
+        exit + exit.abs() * K_REL + self.err2
+    }
+}
+
+/// The smallest `f32` not below `x` (not NaN).
+fn round_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) >= x {
+        f
+    } else if f == 0.0 {
+        f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
     }
 }
 
 impl Node4 {
     /// The slab test of the binary node ([`Bvh`]'s `Node::hit`) on the four lanes: each lane's
-    /// entry distance and whether it is hit within `t_max`, as a bit mask over `len` lanes.
+    /// entry distance and whether it is hit within `t_max`, as a bit mask. Unused lanes hold an
+    /// inverted infinite box, which the `FINITE` path always misses (the entry is `+inf` or the
+    /// exit `-inf`); the general path masks them.
     ///
     /// `FINITE` (every component of `inv` finite, so no `0 * inf` NaN): with a box's min not above
     /// its max, `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0` (rounding is
     /// monotone) and not below it for `inv < 0`, so the near bound by the direction's sign gives
     /// exactly the `min`/`max` of the two slab distances, without comparing them.
     #[inline(always)]
-    fn hit<const FINITE: bool>(&self, r: &RayBox, t_max: f64, len: usize) -> ([f64; 4], u32) {
+    fn hit<const FINITE: bool>(&self, r: &RayBox, t_max: f64) -> ([f64; 4], u32) {
         let mut enter = [0.0f64; 4];
         let mut exit = [t_max; 4];
         if FINITE {
@@ -110,11 +169,57 @@ impl Node4 {
         for i in 0..4 {
             mask |= ((enter[i] <= exit[i] * SLACK) as u32) << i;
         }
-        (enter, mask & ((1 << len) - 1))
+        if !FINITE {
+            for i in 0..4 {
+                if self.child[i] == u32::MAX {
+                    mask &= !(1 << i);
+                }
+            }
+        }
+        (enter, mask)
     }
 
-    fn len(&self) -> usize {
-        self.child.iter().take_while(|&&c| c != u32::MAX).count()
+    /// The slab test in `f32`, four lanes in one vector, admitting every ray the `f64` test
+    /// ([`Node4::hit`]) admits: a conservative bound on each side.
+    ///
+    /// With `u = 2^-24`, the computed `t~ = fl(fl(b - o32) * inv32)` of the true
+    /// `t = (b - o) inv` satisfies `|t~ - t| <= 3.01 u |t~| + A` per axis, where
+    /// `A = 1.01 |o - o32| |inv|` comes from rounding the origin (the subtraction, the product and
+    /// the rounded `inv` give the relative part; products below the normal range add at most
+    /// `2^-149`). Maxima and minima of such values keep the bound, so with `enter` and `exit`
+    /// computed as in the `f64` test, the true ones satisfy
+    /// `enter_true >= enter (1 - 3.01 u) - A` and `exit_true <= exit + 3.01 u |exit| + A`, and a
+    /// lane is kept when `fl(enter K_LO) <= fl(fl(exit + fl(|exit| K_REL)) + err2)` (`K_REL`
+    /// is 16 u, `err2 >= 2.1 A`: the rounding of this comparison itself is inside the margins).
+    /// So every lane whose exact slab interval is not empty is kept, and also every lane the `f64`
+    /// test keeps (its own error is a few `2^-52`). Returns the kept lanes' lower bounds
+    /// `fl(enter K_LO)`, which the closest-hit traversal compares with [`RayBox::hi32`] of a
+    /// shorter `t_max`.
+    ///
+    /// Needs [`RayBox::f32_ok`]. No NaN arises but one: an exit of `-inf` gives `-inf + inf`,
+    /// which fails the comparison, as it should (the true exit is below `-3e38`). Unused lanes
+    /// (inverted infinite boxes) enter at `+inf` and exit at `-inf`: never kept.
+    #[inline(always)]
+    fn hit32(&self, r: &RayBox, t_max32: f32) -> ([f32; 4], u32) {
+        let mut enter = [0.0f32; 4];
+        let mut exit = [t_max32; 4];
+        for a in 0..3 {
+            let near = &self.bounds[r.near[a]][a];
+            let far = &self.bounds[1 - r.near[a]][a];
+            for i in 0..4 {
+                let t0 = (near[i] - r.o32[a]) * r.inv32[a];
+                let t1 = (far[i] - r.o32[a]) * r.inv32[a];
+                enter[i] = if enter[i] > t0 { enter[i] } else { t0 };
+                exit[i] = if exit[i] < t1 { exit[i] } else { t1 };
+            }
+        }
+        let mut lo = [0.0f32; 4];
+        let mut mask = 0;
+        for i in 0..4 {
+            lo[i] = enter[i] * K_LO;
+            mask |= ((lo[i] <= r.hi32(exit[i])) as u32) << i;
+        }
+        (lo, mask)
     }
 }
 
@@ -122,8 +227,6 @@ impl Node4 {
 #[derive(Debug, Clone)]
 pub struct Bvh4 {
     nodes: Vec<Node4>,
-    /// Number of used lanes per node (kept apart so that a node stays two cache lines).
-    lens: Vec<u8>,
     indices: Vec<u32>,
     bounds: crate::geometry::Aabb,
 }
@@ -132,7 +235,6 @@ impl Default for Bvh4 {
     fn default() -> Bvh4 {
         Bvh4 {
             nodes: Vec::new(),
-            lens: Vec::new(),
             indices: Vec::new(),
             bounds: crate::geometry::Aabb::EMPTY,
         }
@@ -182,10 +284,8 @@ impl Bvh4 {
             }
         }
         nodes.shrink_to_fit();
-        let lens = nodes.iter().map(|n| n.len() as u8).collect();
         Bvh4 {
             nodes,
-            lens,
             indices: bin.into_indices(),
             bounds,
         }
@@ -210,7 +310,7 @@ impl Bvh4 {
 
     /// Bytes used by nodes and indices.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * (std::mem::size_of::<Node4>() + 1) + self.indices.len() * 4
+        self.nodes.len() * std::mem::size_of::<Node4>() + self.indices.len() * 4
     }
 
     /// The bounds of everything in the tree (widened to `f32`).
@@ -235,16 +335,31 @@ impl Bvh4 {
         let inv = dir.recip();
         let r = RayBox::new(origin, inv);
         with_stack(|st| {
-            if inv.is_finite() {
-                self.closest_impl::<true>(&r, t_max, hit, st);
+            if !inv.is_finite() {
+                self.closest_impl::<GENERAL>(&r, t_max, hit, st);
+            } else if r.f32_ok() {
+                self.closest_impl::<F32>(&r, t_max, hit, st);
             } else {
-                self.closest_impl::<false>(&r, t_max, hit, st);
+                self.closest_impl::<F64>(&r, t_max, hit, st);
             }
         })
     }
 
+    /// The four lanes' entry bounds and hit mask by the test `MODE` selects.
     #[inline(always)]
-    fn closest_impl<const FINITE: bool>(
+    fn test<const MODE: u8>(n: &Node4, r: &RayBox, t_max: f64, t_max32: f32) -> ([f64; 4], u32) {
+        match MODE {
+            F32 => {
+                let (lo, mask) = n.hit32(r, t_max32);
+                (lo.map(f64::from), mask)
+            }
+            F64 => n.hit::<true>(r, t_max),
+            _ => n.hit::<false>(r, t_max),
+        }
+    }
+
+    #[inline(always)]
+    fn closest_impl<const MODE: u8>(
         &self,
         r: &RayBox,
         mut t_max: f64,
@@ -252,12 +367,18 @@ impl Bvh4 {
         st: &mut Stack,
     ) {
         let nodes = &self.nodes[..];
-        let lens = &self.lens[..];
+        let mut t_max32 = round_up(t_max);
+        // A pending child is skipped when its entry bound exceeds this (see the pop below).
+        let mut limit = if MODE == F32 {
+            r.hi32(t_max32) as f64
+        } else {
+            t_max * SLACK
+        };
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
             let n = &nodes[node];
-            let (enter, mut mask) = n.hit::<FINITE>(r, t_max, lens[node] as usize);
+            let (enter, mut mask) = Self::test::<MODE>(n, r, t_max, t_max32);
             // Push the hit lanes farthest first (so the nearest is on top); of equal distances the
             // lower lane (the binary tree's left) is on top.
             let base = sp;
@@ -277,13 +398,14 @@ impl Bvh4 {
             }
             // Pop until an interior node; leaves are intersected on the way. A pending child
             // entered beyond the nearest hit is skipped: the same decision as testing its box
-            // again with the shorter `t_max` (it passed with a longer one).
+            // again with the shorter `t_max` (it passed with a longer one, and both tests are
+            // monotone in `t_max`).
             loop {
                 if sp == 0 {
                     return;
                 }
                 sp -= 1;
-                if st.dist[sp] > t_max * SLACK {
+                if st.dist[sp] > limit {
                     continue;
                 }
                 let (c, count) = st.refs[sp];
@@ -292,10 +414,19 @@ impl Bvh4 {
                     break;
                 }
                 let start = c as usize;
+                let before = t_max;
                 for slot in start..start + count as usize {
                     if let Some(t) = hit(slot, t_max) {
                         t_max = t_max.min(t);
                     }
+                }
+                if t_max != before {
+                    t_max32 = round_up(t_max);
+                    limit = if MODE == F32 {
+                        r.hi32(t_max32) as f64
+                    } else {
+                        t_max * SLACK
+                    };
                 }
             }
         }
@@ -317,16 +448,18 @@ impl Bvh4 {
         let inv = dir.recip();
         let r = RayBox::new(origin, inv);
         with_stack(|st| {
-            if inv.is_finite() {
-                self.any_impl::<true>(&r, t_max, visit, st)
+            if !inv.is_finite() {
+                self.any_impl::<GENERAL>(&r, t_max, visit, st)
+            } else if r.f32_ok() {
+                self.any_impl::<F32>(&r, t_max, visit, st)
             } else {
-                self.any_impl::<false>(&r, t_max, visit, st)
+                self.any_impl::<F64>(&r, t_max, visit, st)
             }
         })
     }
 
     #[inline(always)]
-    fn any_impl<const FINITE: bool>(
+    fn any_impl<const MODE: u8>(
         &self,
         r: &RayBox,
         t_max: f64,
@@ -334,12 +467,16 @@ impl Bvh4 {
         st: &mut Stack,
     ) -> bool {
         let nodes = &self.nodes[..];
-        let lens = &self.lens[..];
+        let t_max32 = round_up(t_max);
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
             let n = &nodes[node];
-            let (_, mut mask) = n.hit::<FINITE>(r, t_max, lens[node] as usize);
+            let mut mask = match MODE {
+                F32 => n.hit32(r, t_max32).1,
+                F64 => n.hit::<true>(r, t_max).1,
+                _ => n.hit::<false>(r, t_max).1,
+            };
             // Leaves at once (a blocker ends the search); interior children onto the stack.
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
@@ -369,8 +506,8 @@ impl Bvh4 {
     pub fn depth(&self) -> usize {
         fn go(b: &Bvh4, i: usize) -> usize {
             let n = &b.nodes[i];
-            1 + (0..b.lens[i] as usize)
-                .filter(|&k| n.count[k] == 0)
+            1 + (0..4)
+                .filter(|&k| n.count[k] == 0 && n.child[k] != u32::MAX)
                 .map(|k| go(b, n.child[k] as usize))
                 .max()
                 .unwrap_or(0)
@@ -383,9 +520,10 @@ impl Bvh4 {
     }
 }
 
+/// A node whose four lanes are unused: inverted infinite boxes, no child.
 fn empty_node() -> Node4 {
     Node4 {
-        bounds: [[[0.0; 4]; 3]; 2],
+        bounds: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
         child: [u32::MAX; 4],
         count: [0; 4],
     }
@@ -557,13 +695,82 @@ mod tests {
     }
 
     #[test]
+    fn the_f32_lane_test_keeps_every_lane_the_f64_test_keeps() {
+        // Boxes at many scales and offsets (flat ones, ones far from the origin); rays from
+        // origins not representable in f32, aimed at box corners, edge points and face points
+        // (grazing), and at random. Wherever the f64 test keeps a lane, the f32 test must too.
+        let mut r = rng(77);
+        let mut kept = [0usize; 2];
+        for case in 0..20000 {
+            let scale = 10f64.powi((r() * 16.0) as i32 - 8);
+            let shift = (r() - 0.5) * 10f64.powi((r() * 14.0) as i32 - 4);
+            let mut n = empty_node();
+            for lane in 0..4 {
+                let c = DVec3::new(r(), r(), r()) * scale + shift;
+                let mut h = DVec3::new(r(), r(), r()) * scale * 0.3;
+                if (case + lane) % 5 == 0 {
+                    h[lane % 3] = 0.0;
+                }
+                let (lo, hi) = (c - h, c + h);
+                let mn = [0, 1, 2].map(|a| -round_up(-lo[a]));
+                let mx = [0, 1, 2].map(|a| round_up(hi[a]));
+                set_lane(&mut n, lane, mn, mx, lane as u32, 1);
+            }
+            let lane = case % 4;
+            let b = |k: usize, a: usize| n.bounds[k][a][lane] as f64;
+            // A target on the lane's box: a corner, a point on an edge or on a face.
+            let f = [r(), r(), r()];
+            let target = DVec3::from_array([0, 1, 2].map(|a| match (case / 4) % 3 {
+                0 => b((f[a] < 0.5) as usize, a),
+                1 if a == 0 => b(0, a) + f[a] * (b(1, a) - b(0, a)),
+                1 => b((f[a] < 0.5) as usize, a),
+                _ if a == 2 => b((f[a] < 0.5) as usize, a),
+                _ => b(0, a) + f[a] * (b(1, a) - b(0, a)),
+            }));
+            let o = shift
+                + DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * scale * [3.0, 1e3, 1e6][case % 3]
+                + DVec3::splat(1e-9 * scale * r());
+            let d = if case % 7 == 0 {
+                DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5)
+            } else {
+                target - o
+            };
+            let Some(d) = d.try_normalize() else { continue };
+            let inv = d.recip();
+            if !inv.is_finite() {
+                continue;
+            }
+            let ray = RayBox::new(o, inv);
+            if !ray.f32_ok() {
+                continue;
+            }
+            for t_max in [
+                f64::INFINITY,
+                (target - o).length(),
+                (target - o).length() * 0.5,
+            ] {
+                let (_, m64) = n.hit::<true>(&ray, t_max);
+                let (_, m32) = n.hit32(&ray, round_up(t_max));
+                assert_eq!(m64 & !m32, 0, "case {case}: f64 {m64:b} f32 {m32:b}");
+                kept[0] += m64.count_ones() as usize;
+                kept[1] += m32.count_ones() as usize;
+            }
+        }
+        // Conservative, and not much looser than the f64 test even on these grazing rays from
+        // up to 1e6 box sizes away (measured: 17 % more lanes kept, from the origin's rounding).
+        assert!(kept[1] < kept[0] + kept[0] / 4, "{kept:?}");
+        assert!(round_up(0.1) as f64 >= 0.1 && round_up(-0.1) as f64 >= -0.1);
+        assert_eq!(round_up(1e300), f32::INFINITY);
+    }
+
+    #[test]
     fn the_wide_tree_keeps_every_slot_once_inside_its_boxes() {
         let bx = boxes(5000, 9, 1.0, 0.0);
         let wide = Bvh4::build(&bx);
         let mut covered = vec![0u32; bx.len()];
         fn walk(b: &Bvh4, i: usize, bx: &[Aabb], covered: &mut [u32]) {
             let n = &b.nodes[i];
-            for k in 0..b.lens[i] as usize {
+            for k in (0..4).filter(|&k| n.child[k] != u32::MAX) {
                 let mn = DVec3::from_array([0, 1, 2].map(|a| n.bounds[0][a][k] as f64));
                 let mx = DVec3::from_array([0, 1, 2].map(|a| n.bounds[1][a][k] as f64));
                 let inside = |p: Aabb| mn.cmple(p.min).all() && mx.cmpge(p.max).all();
@@ -574,7 +781,7 @@ mod tests {
                     }
                 } else {
                     let c = &b.nodes[n.child[k] as usize];
-                    for j in 0..b.lens[n.child[k] as usize] as usize {
+                    for j in (0..4).filter(|&j| c.child[j] != u32::MAX) {
                         let cmn = DVec3::from_array([0, 1, 2].map(|a| c.bounds[0][a][j] as f64));
                         let cmx = DVec3::from_array([0, 1, 2].map(|a| c.bounds[1][a][j] as f64));
                         assert!(inside(Aabb::new(cmn, cmx)));

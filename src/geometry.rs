@@ -462,7 +462,11 @@ impl TriangleRay {
 
     /// The hit on triangle `abc` with `t_min < t < t_max`: `(t, beta, gamma)` with the hit point
     /// `a + beta (b - a) + gamma (c - a)`. Edges and vertices count as inside.
-    #[inline]
+    ///
+    /// Always inlined: called out of line from the BVH leaves, its three vertices went through
+    /// the stack (measured: the copies' store-forwarding stalls were the hottest instructions of
+    /// the shadow traversal).
+    #[inline(always)]
     pub fn intersect(
         &self,
         a: DVec3,
