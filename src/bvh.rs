@@ -48,6 +48,8 @@ const TRAVERSAL_COST: f32 = 1.0;
 /// Below this depth the build stops using the SAH and splits at the median, which halves the count:
 /// the tree's depth is then at most `SAH_DEPTH + 32`, and traversal stacks of `STACK` entries suffice.
 const SAH_DEPTH: usize = 48;
+/// The deepest a built tree can be (the wide BVH's traversal stack is sized from it).
+pub(crate) const MAX_DEPTH: usize = SAH_DEPTH + 32;
 const STACK: usize = SAH_DEPTH + 40;
 
 /// A flattened node (32 bytes). For an interior node the left child is the next node in the array
@@ -299,6 +301,19 @@ impl Bvh {
     /// Primitive indices in slot order: leaf ranges index this array.
     pub fn indices(&self) -> &[u32] {
         &self.indices
+    }
+
+    /// Node `i` as `(min, max, offset, count)`, for [`crate::bvh4`], which collapses this tree:
+    /// a leaf when `count > 0` (slots `offset..offset + count`), otherwise an interior node whose
+    /// children are `i + 1` and `offset`.
+    pub(crate) fn node_parts(&self, i: usize) -> ([f32; 3], [f32; 3], u32, u32) {
+        let n = &self.nodes[i];
+        (n.min, n.max, n.offset, n.count)
+    }
+
+    /// The slot-to-primitive map, dropping the nodes.
+    pub(crate) fn into_indices(self) -> Vec<u32> {
+        self.indices
     }
 
     /// Bytes used by nodes and indices.
@@ -1736,6 +1751,19 @@ mod tests {
             ("two", unit_boxes(2)),
             ("three", unit_boxes(3)),
         ]
+    }
+
+    /// The wide BVH's traversal stack is sized by `MAX_DEPTH`: no build may go deeper, the
+    /// deep input (median splits below `SAH_DEPTH`) and a sampled build included.
+    #[test]
+    fn no_build_is_deeper_than_max_depth() {
+        let mut inputs = exact_inputs();
+        inputs.push(("sampled terrain", terrain(200)));
+        assert!(inputs.last().unwrap().1.len() > SAMPLED_TOP_MIN);
+        for (name, boxes) in inputs {
+            let d = Bvh::build(&boxes).depth();
+            assert!(d <= MAX_DEPTH, "{name}: depth {d}");
+        }
     }
 
     #[test]

@@ -6,17 +6,18 @@
 use glam::{DVec2, DVec3};
 
 use crate::bvh::Bvh;
+use crate::bvh4::Bvh4;
 use crate::geometry::{self, Aabb, LocalHit, Ray, TriangleHit, TriangleRay};
 use crate::material::{Material, Shading};
 use crate::mesh::Mesh;
 use crate::scene::{Object, Scene, Shape};
 
-/// The bottom level of a mesh: its BVH and its triangles in the BVH's slot order (vertex indices
-/// into the mesh's own positions, which are not copied). `bvh.indices()[slot]` is the triangle's
-/// index in [`Mesh::triangles`].
+/// The bottom level of a mesh: its 4-wide BVH and its triangles in the BVH's slot order (vertex
+/// indices into the mesh's own positions, which are not copied). `bvh.indices()[slot]` is the
+/// triangle's index in [`Mesh::triangles`].
 #[derive(Debug, Clone, Default)]
 struct MeshAccel {
-    bvh: Bvh,
+    bvh: Bvh4,
     tris: Vec<[u32; 3]>,
 }
 
@@ -235,7 +236,7 @@ fn world_bounds(o: &Object, mesh: Option<&MeshAccel>) -> Aabb {
 }
 
 fn build_mesh(m: &Mesh) -> MeshAccel {
-    let bvh = Bvh::build_triangles(&m.positions, &m.triangles);
+    let bvh = Bvh4::from_binary(Bvh::build_triangles(&m.positions, &m.triangles));
     let tris = bvh
         .indices()
         .iter()
