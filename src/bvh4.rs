@@ -8,11 +8,12 @@
 //! straight-line code that the compiler vectorizes, and the tree is about half as deep.
 //!
 //! What stays exactly as in [`Bvh`]:
-//! - **The boxes and the arithmetic.** A child's box is its binary node's `f32` box (rounded
-//!   outward from the primitives' `f64` bounds), and each lane runs the same `f64` slab test as
-//!   the binary node test: every box admits exactly the rays it admitted in the binary tree. The
-//!   collapsed tree skips some of the binary tree's intermediate boxes, so it can offer *more*
-//!   leaves to the caller, never fewer; the caller's exact primitive test decides.
+//! - **The boxes.** A child's box is its binary node's `f32` box (rounded outward from the
+//!   primitives' `f64` bounds). Each lane runs either the binary node's own `f64` slab test or,
+//!   for rays of moderate size, an `f32` test four lanes at a time whose error bound is proved in
+//!   [`Node4::hit32`]: it admits every ray the `f64` test admits, and a few more. The collapsed
+//!   tree also skips some of the binary tree's intermediate boxes, so it can offer *more* leaves
+//!   to the caller, never fewer; the caller's exact primitive test decides.
 //! - **Leaves are slot ranges** into the same slot order ([`Bvh4::indices`]).
 //!
 //! The collapse takes a binary node's two children and repeatedly opens the interior child of
