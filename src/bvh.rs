@@ -39,7 +39,7 @@
 
 use glam::{DVec3, Vec3A};
 
-use crate::geometry::Aabb;
+use crate::geometry::{Aabb, SLAB_SLACK};
 
 const BINS: usize = 12;
 const MAX_LEAF: usize = 4;
@@ -93,8 +93,7 @@ impl Node {
                 tmax.x.min(tmax.y).min(tmax.z).min(t_max),
             )
         };
-        // A little slack so that flat boxes (a square's, a planar mesh's) are never culled by rounding.
-        (enter <= exit * (1.0 + 4.0 * f64::EPSILON)).then_some(enter)
+        (enter <= exit * SLAB_SLACK).then_some(enter)
     }
 }
 
@@ -216,6 +215,13 @@ fn round_down_fast(x: f64) -> f32 {
         bits - 1
     };
     f32::from_bits(if (f as f64) > x { down } else { bits })
+}
+
+/// The smallest `f32` not below `x` (not NaN), by [`round_down_fast`]: also the wide BVH's
+/// rounding of a ray's `t_max`.
+#[inline(always)]
+pub(crate) fn round_up_fast(x: f64) -> f32 {
+    -round_down_fast(-x)
 }
 
 /// Whether a primitive with these bounds can be hit (empty or non-finite ones are left out).
@@ -1854,6 +1860,9 @@ mod tests {
             let (a, b) = (round_down_fast(x), round_down(x));
             assert_eq!(a.to_bits(), b.to_bits(), "{x:e}");
             assert!((a as f64) <= x || x.is_nan());
+            let (a, b) = (round_up_fast(x), round_up(x));
+            assert_eq!(a.to_bits(), b.to_bits(), "{x:e}");
+            assert!((a as f64) >= x || x.is_nan());
         }
         // bins3 is bin_of on each lane, for centroids above `lo`, including overflowing scales.
         for k in 0..20000 {

@@ -24,7 +24,8 @@ use std::cell::RefCell;
 
 use glam::DVec3;
 
-use crate::bvh::{Bvh, MAX_DEPTH};
+use crate::bvh::{Bvh, MAX_DEPTH, round_up_fast};
+use crate::geometry::SLAB_SLACK;
 
 /// The binary tree's depth is at most [`MAX_DEPTH`], and the collapse never makes a path
 /// longer; a traversal holds at most three pending children per level plus four at the bottom.
@@ -36,9 +37,6 @@ const STACK: usize = 3 * MAX_DEPTH + 4;
 const F32: u8 = 0;
 const F64: u8 = 1;
 const GENERAL: u8 = 2;
-
-/// The slack of the binary node test: flat boxes are never culled by rounding.
-const SLACK: f64 = 1.0 + 4.0 * f64::EPSILON;
 
 /// A wide node (128 bytes). Lane `i` is a child: `count[i] > 0` a leaf of slots
 /// `child[i]..child[i] + count[i]`, `count[i] == 0` an interior node `child[i]`; lanes at and past
@@ -109,20 +107,6 @@ impl RayBox {
     }
 }
 
-/// The smallest `f32` not below `x` (not NaN).
-fn round_up(x: f64) -> f32 {
-    let f = x as f32;
-    if (f as f64) >= x {
-        f
-    } else if f == 0.0 {
-        f32::from_bits(1)
-    } else if f > 0.0 {
-        f32::from_bits(f.to_bits() + 1)
-    } else {
-        f32::from_bits(f.to_bits() - 1)
-    }
-}
-
 impl Node4 {
     /// The slab test of the binary node ([`Bvh`]'s `Node::hit`) on the four lanes: each lane's
     /// entry distance and whether it is hit within `t_max`, as a bit mask. Unused lanes hold an
@@ -167,7 +151,7 @@ impl Node4 {
         }
         let mut mask = 0;
         for i in 0..4 {
-            mask |= ((enter[i] <= exit[i] * SLACK) as u32) << i;
+            mask |= ((enter[i] <= exit[i] * SLAB_SLACK) as u32) << i;
         }
         if !FINITE {
             for i in 0..4 {
@@ -367,12 +351,12 @@ impl Bvh4 {
         st: &mut Stack,
     ) {
         let nodes = &self.nodes[..];
-        let mut t_max32 = round_up(t_max);
+        let mut t_max32 = round_up_fast(t_max);
         // A pending child is skipped when its entry bound exceeds this (see the pop below).
         let mut limit = if MODE == F32 {
             r.hi32(t_max32) as f64
         } else {
-            t_max * SLACK
+            t_max * SLAB_SLACK
         };
         let mut sp = 0usize;
         let mut node = 0usize;
@@ -421,11 +405,11 @@ impl Bvh4 {
                     }
                 }
                 if t_max != before {
-                    t_max32 = round_up(t_max);
+                    t_max32 = round_up_fast(t_max);
                     limit = if MODE == F32 {
                         r.hi32(t_max32) as f64
                     } else {
-                        t_max * SLACK
+                        t_max * SLAB_SLACK
                     };
                 }
             }
@@ -467,7 +451,7 @@ impl Bvh4 {
         st: &mut Stack,
     ) -> bool {
         let nodes = &self.nodes[..];
-        let t_max32 = round_up(t_max);
+        let t_max32 = round_up_fast(t_max);
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
@@ -712,8 +696,8 @@ mod tests {
                     h[lane % 3] = 0.0;
                 }
                 let (lo, hi) = (c - h, c + h);
-                let mn = [0, 1, 2].map(|a| -round_up(-lo[a]));
-                let mx = [0, 1, 2].map(|a| round_up(hi[a]));
+                let mn = [0, 1, 2].map(|a| -round_up_fast(-lo[a]));
+                let mx = [0, 1, 2].map(|a| round_up_fast(hi[a]));
                 set_lane(&mut n, lane, mn, mx, lane as u32, 1);
             }
             let lane = case % 4;
@@ -750,7 +734,7 @@ mod tests {
                 (target - o).length() * 0.5,
             ] {
                 let (_, m64) = n.hit::<true>(&ray, t_max);
-                let (_, m32) = n.hit32(&ray, round_up(t_max));
+                let (_, m32) = n.hit32(&ray, round_up_fast(t_max));
                 assert_eq!(m64 & !m32, 0, "case {case}: f64 {m64:b} f32 {m32:b}");
                 kept[0] += m64.count_ones() as usize;
                 kept[1] += m32.count_ones() as usize;
@@ -759,8 +743,8 @@ mod tests {
         // Conservative, and not much looser than the f64 test even on these grazing rays from
         // up to 1e6 box sizes away (measured: 17 % more lanes kept, from the origin's rounding).
         assert!(kept[1] < kept[0] + kept[0] / 4, "{kept:?}");
-        assert!(round_up(0.1) as f64 >= 0.1 && round_up(-0.1) as f64 >= -0.1);
-        assert_eq!(round_up(1e300), f32::INFINITY);
+        assert!(round_up_fast(0.1) as f64 >= 0.1 && round_up_fast(-0.1) as f64 >= -0.1);
+        assert_eq!(round_up_fast(1e300), f32::INFINITY);
     }
 
     #[test]

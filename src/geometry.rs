@@ -36,6 +36,10 @@ impl Ray {
     }
 }
 
+/// The relative slack of every slab test (here, and in the BVH nodes): flat boxes (a square's, a
+/// planar mesh's) are never culled by rounding.
+pub const SLAB_SLACK: f64 = 1.0 + 4.0 * f64::EPSILON;
+
 /// An axis-aligned bounding box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {
@@ -105,8 +109,7 @@ impl Aabb {
         let tmax = t0.max(t1);
         let enter = tmin.x.max(tmin.y).max(tmin.z).max(0.0);
         let exit = tmax.x.min(tmax.y).min(tmax.z).min(t_max);
-        // A little slack so that flat boxes (a square's, a planar mesh's) are never culled by rounding.
-        (enter <= exit * (1.0 + 4.0 * f64::EPSILON)).then_some(enter)
+        (enter <= exit * SLAB_SLACK).then_some(enter)
     }
 }
 
