@@ -601,7 +601,7 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
         for _ in 0..levels {
             for k in 0..8 {
                 let nd = &top[t[k]];
-                let right = (ca[k][nd.axis as usize] - nd.lo) * nd.scale >= nd.limit;
+                let right = ca[k][nd.axis as usize] >= nd.thr;
                 t[k] = nd.next[right as usize] as usize;
             }
         }
@@ -696,9 +696,7 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
     let Some((axis, bin, lo, scale)) = split else {
         // A leaf: its plane sends everything to itself.
         out.nodes.push(TopNode {
-            lo: 0.0,
-            scale: 0.0,
-            limit: 1.0,
+            thr: f32::INFINITY,
             axis: 0,
             next: [at as u32; 2],
         });
@@ -707,12 +705,12 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
         return at;
     };
     *out.levels = (*out.levels).max(depth + 1);
-    let limit = bin as f32;
+    let thr = threshold(lo, scale, bin as f32);
     let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
     let mut left = 0;
     for k in 0..s.len() {
         let c = s[k].centroid2();
-        let right = (c.to_array()[axis] - lo) * scale >= limit;
+        let right = c.to_array()[axis] >= thr;
         if !right {
             lcb = lcb.grow(c);
             s.swap(k, left);
@@ -722,9 +720,7 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
         }
     }
     out.nodes.push(TopNode {
-        lo,
-        scale,
-        limit,
+        thr,
         axis: axis as u32,
         next: [0; 2],
     });
@@ -1008,15 +1004,45 @@ const SAMPLED_DEPTH: usize = 24;
 const TOP_BIN_MAX: usize = 4096;
 
 /// A node of the sampled upper tree: a plane, which sends a centroid `c` to `next[1]` when
-/// `(c[axis] - lo) * scale >= limit` (the test of [`Builder::partition`]), else to `next[0]`; a
-/// leaf leads to itself.
+/// `c[axis] >= thr`, else to `next[0]`; a leaf leads to itself. `thr` is the [`threshold`] of the
+/// binned test `(c[axis] - lo) * scale >= bin` (that of [`Builder::partition`]), so the split is
+/// the one the bins chose, at the cost of one comparison per level when routing.
 #[derive(Clone, Copy)]
 struct TopNode {
-    lo: f32,
-    scale: f32,
-    limit: f32,
+    thr: f32,
     axis: u32,
     next: [u32; 2],
+}
+
+/// The smallest `f32` `x` for which `(x - lo) * scale >= limit` holds (`-inf` if every finite `x`
+/// passes, `+inf` if none does), so that `x >= threshold(..)` is that test for every finite `x` and
+/// for NaN. The test is monotone in `x` (both roundings are, and `scale > 0`), so a binary search
+/// over the `f32`s in order finds it.
+fn threshold(lo: f32, scale: f32, limit: f32) -> f32 {
+    let pass = |x: f32| (x - lo) * scale >= limit;
+    // The `f32`s that are not NaN, in order, as `u32` keys (-0 just below +0).
+    let key = |x: f32| {
+        let b = x.to_bits();
+        if b >> 31 == 1 { !b } else { b | 1 << 31 }
+    };
+    let value = |k: u32| f32::from_bits(if k >> 31 == 1 { k & !(1 << 31) } else { !k });
+    let (mut fail, mut ok) = (key(-f32::MAX), key(f32::MAX));
+    if !pass(value(ok)) {
+        return f32::INFINITY;
+    }
+    if pass(value(fail)) {
+        return f32::NEG_INFINITY;
+    }
+    // `pass(value(fail))` is false and `pass(value(ok))` true.
+    while ok - fail > 1 {
+        let mid = fail + (ok - fail) / 2;
+        if pass(value(mid)) {
+            ok = mid;
+        } else {
+            fail = mid;
+        }
+    }
+    value(ok)
 }
 
 /// Nodes of at most this many primitives are evaluated by [`sparse_sah`].
@@ -2075,6 +2101,52 @@ mod tests {
                 boxes[p as usize].hit(o, inv, f64::INFINITY).is_some()
             });
             assert_eq!(found, want.is_some(), "ray {k}");
+        }
+    }
+
+    /// The routing threshold is the binned test it replaces, on every kind of coordinate.
+    #[test]
+    fn threshold_is_the_binned_test() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MAX,
+            -f32::MAX,
+            1e-40,
+            -1e-40,
+            3.5,
+        ];
+        for _ in 0..2000 {
+            let r = next();
+            let lo = f32::from_bits(r as u32 & 0x7fff_ffff | (r as u32 & 1) << 31) % 1e4;
+            let extent = (((r >> 32) as u32 % 1_000_000) as f32 + 1.0) * 1e-3;
+            let scale = [16.0 / extent, f32::INFINITY, 1e30][(r >> 60) as usize % 3];
+            let limit = ((r >> 40) % 15 + 1) as f32;
+            let t = threshold(lo, scale, limit);
+            let near = |x: f32| [x, x.next_up(), x.next_down()];
+            let mut xs: Vec<f32> = specials.to_vec();
+            xs.extend(near(t).iter().filter(|v| v.is_finite()));
+            xs.extend(near(lo + limit / scale));
+            xs.extend(near(lo));
+            for _ in 0..8 {
+                xs.push(lo + (next() % 2000) as f32 * extent / 1000.0 - extent / 2.0);
+            }
+            for x in xs.into_iter().filter(|x| x.is_finite()) {
+                assert_eq!(
+                    x >= t,
+                    (x - lo) * scale >= limit,
+                    "{lo} {scale} {limit} {x}"
+                );
+            }
         }
     }
 }
