@@ -200,6 +200,8 @@ struct Builder<F, const CLAMP: bool> {
     prims: Vec<Bounds>,
     idx: Vec<u32>,
     nodes: Vec<Node>,
+    /// Empty bins for [`dense_sah`], which leaves them empty.
+    bins: Box<BinSet>,
 }
 
 /// [`round_down`] without branches (the build rounds six numbers per primitive, about half of them
@@ -689,7 +691,8 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
         } else {
             s
         };
-        dense_sah::<true, TOP_BINS>(binned, lo, scale, extent)
+        let mut bins = BinSet::EMPTY;
+        dense_sah::<true, TOP_BINS>(&mut bins, binned, lo, scale, extent)
             .1
             .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
     };
@@ -742,6 +745,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
             prims,
             idx,
             nodes: Vec::with_capacity(2 * n),
+            bins: Box::new(BinSet::EMPTY),
         }
     }
 
@@ -933,7 +937,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     }
 
     /// Binned SAH over all three axes in one pass, which also folds the node's bounds.
-    fn find_split(&self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
+    fn find_split(&mut self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
         let n = end - start;
         let extent = cb.max - cb.min;
         if extent.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
@@ -960,7 +964,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         } else if n <= SMALL {
             sparse_sah::<CLAMP>(prims, lo, scale, extent)
         } else {
-            dense_sah::<CLAMP, BINS>(prims, lo, scale, extent)
+            dense_sah::<CLAMP, BINS>(&mut self.bins, prims, lo, scale, extent)
         };
         (nb, decide(n, &nb, best, lo, scale))
     }
@@ -1075,6 +1079,15 @@ impl BinSet {
         }
     }
 
+    /// Empties the first `NB` bins of each axis (the only ones [`bins3`] among `NB` fills).
+    #[inline(always)]
+    fn clear<const NB: usize>(&mut self) {
+        for axis in 0..3 {
+            self.bounds[axis][..NB].fill(Bounds::EMPTY);
+            self.counts[axis][..NB].fill(0);
+        }
+    }
+
     fn merge<const NB: usize>(&mut self, o: &BinSet) {
         for axis in 0..3 {
             for b in 0..NB {
@@ -1086,14 +1099,15 @@ impl BinSet {
 }
 
 /// The binned SAH of a large node: the node's bounds (folded in slot order) and the best
-/// candidate.
+/// candidate. `bins` is empty (in its first `NB` bins) and is left so: clearing `NB` bins costs
+/// a fraction of copying a fresh [`BinSet`] (1.7 kB) per node.
 fn dense_sah<const CLAMP: bool, const NB: usize>(
+    bins: &mut BinSet,
     prims: &[Bounds],
     lo: Vec3A,
     scale: Vec3A,
     extent: Vec3A,
 ) -> (Bounds, Best) {
-    let mut bins = BinSet::EMPTY;
     let mut nb = Bounds::EMPTY;
     if prims.len() >= TWO_SETS {
         let mut odd = BinSet::EMPTY;
@@ -1124,6 +1138,7 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
         let mask = (0..NB).fold(0u32, |m, b| m | (((counts[b] > 0) as u32) << b));
         sweep(&bins.bounds[axis], counts, mask, axis, &mut best);
     }
+    bins.clear::<NB>();
     (nb, best)
 }
 
@@ -1835,7 +1850,8 @@ mod tests {
                 Vec3A::splat(BINS as f32) / extent,
                 Vec3A::ZERO,
             );
-            let dense = dense_sah::<false, BINS>(&prims, cb.min, scale, extent);
+            let mut bins = BinSet::EMPTY;
+            let dense = dense_sah::<false, BINS>(&mut bins, &prims, cb.min, scale, extent);
             let small = if n == 2 {
                 pair_sah::<false>(prims[0], prims[1], cb.min, scale, extent)
             } else {
