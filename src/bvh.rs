@@ -20,14 +20,14 @@
 //!   node reads consecutive memory (no indirection into a box array).
 //! - Two passes per node: the binning pass, which also folds the node's own bounds, and a Lomuto
 //!   partition, which also bounds the children's centroids. Nothing is allocated per node.
-//! - Nodes of two primitives, and of three or four, are evaluated without bins ([`pair_sah`],
-//!   [`sparse_sah`]); larger ones sweep only their occupied bins ([`sweep`]). Both give exactly the
+//! - Nodes of two primitives, and of three or four, are evaluated without bins (`pair_sah`,
+//!   `sparse_sah`); larger ones sweep only their occupied bins (`sweep`). Both give exactly the
 //!   candidates, costs and choice of the full 12-bin sweep.
-//! - Bins are found for three axes at once ([`bins3`]) without float-to-integer conversions.
+//! - Bins are found for three axes at once (`bins3`) without float-to-integer conversions.
 //!
 //! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
 //! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
-//! the splits of their upper levels on a sample ([`sampled_build`]): every fourth primitive, 16
+//! the splits of their upper levels on a sample (`sampled_build`): every fourth primitive, 16
 //! bins (a node of more than 4,096 sampled primitives bins an evenly strided 4,096 of them), down to
 //! nodes of about 512 primitives, which are then built exactly. The input is read in one pass that
 //! rounds, validates and routes each box to its leaf, and the rounded boxes are then gathered in
@@ -1352,7 +1352,7 @@ fn sah_cost(nodes: &[Node]) -> f64 {
 }
 
 impl Bvh {
-    /// The tree's SAH cost ([`sah_cost`]; 0 for an empty tree), to compare builds.
+    /// The tree's SAH cost (the free function `sah_cost`; 0 for an empty tree), to compare builds.
     pub fn sah_cost(&self) -> f64 {
         if self.nodes.is_empty() {
             0.0

@@ -11,7 +11,7 @@
 //! - **The boxes.** A child's box is its binary node's `f32` box (rounded outward from the
 //!   primitives' `f64` bounds). Each lane runs either the binary node's own `f64` slab test or,
 //!   for rays of moderate size, an `f32` test four lanes at a time whose error bound is proved in
-//!   [`Node4::hit32`]: it admits every ray the `f64` test admits, and a few more. The collapsed
+//!   `Node4::hit32`: it admits every ray the `f64` test admits, and a few more. The collapsed
 //!   tree also skips some of the binary tree's intermediate boxes, so it can offer *more* leaves
 //!   to the caller, never fewer; the caller's exact primitive test decides.
 //! - **Leaves are slot ranges** into the same slot order ([`Bvh4::indices`]).
