@@ -38,23 +38,6 @@ fn main() {
         })
         .expect("a mesh");
     let mtri = mesh.triangles.len() as f64 / 1e6;
-    if reps == 0 {
-        // One build only, for instruction counting (`valgrind --tool=callgrind`).
-        let bounds: Vec<Aabb> = mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                t.iter()
-                    .fold(Aabb::EMPTY, |b, &i| b.grow(mesh.positions[i as usize]))
-            })
-            .collect();
-        let bvh = Bvh::build(&bounds);
-        println!("SAH {:.6}, nodes {}", bvh.sah_cost(), bvh.node_count());
-        return;
-    }
-    let tw = best(reps, || {
-        drop(std::hint::black_box(World::new(scene.clone())))
-    });
     let bounds: Vec<Aabb> = mesh
         .triangles
         .iter()
@@ -63,6 +46,15 @@ fn main() {
                 .fold(Aabb::EMPTY, |b, &i| b.grow(mesh.positions[i as usize]))
         })
         .collect();
+    if reps == 0 {
+        // One build only, for instruction counting (`valgrind --tool=callgrind`).
+        let bvh = Bvh::build(&bounds);
+        println!("SAH {:.6}, nodes {}", bvh.sah_cost(), bvh.node_count());
+        return;
+    }
+    let tw = best(reps, || {
+        drop(std::hint::black_box(World::new(scene.clone())))
+    });
     let tb = best(reps, || drop(std::hint::black_box(Bvh::build(&bounds))));
     let bvh = Bvh::build(&bounds);
     println!(

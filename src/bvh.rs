@@ -1365,6 +1365,7 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::rng;
 
     /// The bin of centroid coordinate `c` (the reference build's arithmetic).
     fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
@@ -1594,17 +1595,6 @@ mod tests {
             }
         }
         out
-    }
-
-    /// A deterministic generator of numbers in [0, 1).
-    fn rng(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        }
     }
 
     fn unit_boxes(n: usize) -> Vec<Aabb> {

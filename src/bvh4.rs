@@ -275,6 +275,7 @@ impl Bvh4 {
         }
     }
 
+    #[cfg(test)]
     pub fn build(bounds: &[crate::geometry::Aabb]) -> Bvh4 {
         Bvh4::from_binary(Bvh::build(bounds))
     }
@@ -569,16 +570,7 @@ fn collapse(bin: &Bvh, i: usize, out: &mut Vec<Node4>, depth: usize) -> u32 {
 mod tests {
     use super::*;
     use crate::geometry::Aabb;
-
-    fn rng(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_rng::rng;
 
     /// Random boxes of mixed sizes, some flat, a few duplicates, at scale `scale` around `shift`.
     fn boxes(n: usize, seed: u64, scale: f64, shift: f64) -> Vec<Aabb> {

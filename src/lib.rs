@@ -23,3 +23,18 @@ pub mod summary;
 pub mod trace;
 pub mod tree;
 pub mod world;
+
+/// Test support shared by the unit tests of several modules.
+#[cfg(test)]
+mod test_rng {
+    /// A deterministic xorshift generator of numbers in [0, 1).
+    pub fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+}

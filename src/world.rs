@@ -632,6 +632,7 @@ impl World {
 mod tests {
     use super::*;
     use crate::parse::parse_scene;
+    use crate::test_rng::rng;
 
     /// Ten objects, one per line: of every analytic kind, transformed (rotated, non-uniformly scaled, one
     /// square flat in world space), plus a small mesh: flat scan.
@@ -648,16 +649,6 @@ translate(-3, -1, -2, scale(1.5, sphere { material = { diffuse = (1, 0, 0); } })
 translate(0, 3, -2, scale(3, 0.2, 1, box { material = { diffuse = (1, 0, 0); } }))
 trimesh { points = ((0, 0, 3), (1, 0, 3), (0, 1, 3.5), (1, 1, 2.5)); faces = ((0, 1, 2), (1, 3, 2)); material = { diffuse = (1, 0, 0); } }
 "#;
-
-    fn rng(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
 
     /// The nearest exact hit over every object, with no cull at all.
     fn brute(w: &World, ray: &Ray, t_min: f64, t_max: f64) -> Option<(u32, f64)> {
