@@ -120,6 +120,11 @@ fn render_in(pool: &rayon::ThreadPool, world: &World, width: u32, depth: u32) ->
 
 /// Runs a command to completion, silently; an error if it fails.
 fn run_quiet(cmd: &mut Command) -> Result<()> {
+    run_stderr(cmd).map(drop)
+}
+
+/// [`run_quiet`], returning what the command wrote to stderr.
+fn run_stderr(cmd: &mut Command) -> Result<String> {
     let out = cmd
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -133,7 +138,17 @@ fn run_quiet(cmd: &mut Command) -> Result<()> {
             tail.into_iter().rev().collect::<Vec<_>>().join(" / ")
         );
     }
-    Ok(())
+    Ok(String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// The seconds of POV-Ray's own `Trace Time:` statistic (its render without start-up and
+/// parsing), from its stderr: `  Trace Time:       0 hours  0 minutes  0 seconds (0.805 seconds)`.
+fn povray_trace_seconds(stderr: &str) -> Option<f64> {
+    let line = stderr
+        .lines()
+        .find(|l| l.trim_start().starts_with("Trace Time:"))?;
+    let inner = line.rsplit_once('(')?.1.strip_suffix("seconds)")?;
+    inner.trim().parse().ok()
 }
 
 /// POV-Ray's executable, installing the Debian package when it is missing and we are root.
@@ -189,7 +204,9 @@ fn povray_cmd(pov: &Path, file: &Path, out: &Path, w: u32, h: u32, threads: usiz
             "-A".into(),
             format!("+WT{threads}"),
         ])
-        .args(["+MV3.7", "-GA", "+FN"]);
+        // Quiet (no debug, render-progress or warning streams) but for the statistics, whose
+        // `Trace Time` the table reports.
+        .args(["+MV3.7", "-GD", "-GR", "-GW", "+GS", "+FN"]);
     c
 }
 
@@ -415,16 +432,43 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
     if let Some(pov) = &pov {
         let pfile = dir.join("spheres5.pov");
         let pout = dir.join("spheres5-pov.png");
-        let pov_time = |t: usize| -> Result<f64> {
+        // Wall-clock of the process, and the least of POV-Ray's own trace times.
+        let pov_time = |t: usize| -> Result<(f64, Option<f64>)> {
             let mut c = povray_cmd(pov, &pfile, &pout, a.width, height, t);
-            Ok(best_of(a.runs, || run_quiet(&mut c))?.0)
+            let mut trace: Option<f64> = None;
+            let (wall, _) = best_of(a.runs, || {
+                let tt = povray_trace_seconds(&run_stderr(&mut c)?);
+                trace = match (trace, tt) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                };
+                Ok(())
+            })?;
+            Ok((wall, trace))
         };
-        let (v1, vn) = (pov_time(1)?, pov_time(nt)?);
+        let ((v1, tr1), (vn, trn)) = (pov_time(1)?, pov_time(nt)?);
         r.add(
             format!("spheres: POV-Ray 3.7 process wall, 1 / {nt} threads"),
             format!("{} / {}", fmt_s(v1), fmt_s(vn)),
             "",
         );
+        if let (Some(tr1), Some(trn)) = (tr1, trn) {
+            r.add(
+                format!(
+                    "spheres: trace only (POV-Ray's Trace Time / raystep in-process), 1 / {nt} threads"
+                ),
+                format!(
+                    "{} / {} = {:.1}x, {} / {} = {:.1}x",
+                    fmt_s(tr1),
+                    fmt_s(t1),
+                    tr1 / t1,
+                    fmt_s(trn),
+                    fmt_s(tn),
+                    trn / tn
+                ),
+                "",
+            );
+        }
         r.add(
             format!("spheres: POV-Ray / raystep, {nt} threads"),
             format!("{:.1}x", vn / pn),
@@ -614,4 +658,32 @@ fn collect_rays(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::povray_trace_seconds;
+
+    #[test]
+    fn reads_povrays_trace_time() {
+        // The statistics block as POV-Ray 3.7.0.10 prints it on stderr (copied from a real run).
+        let stderr = "Render Statistics\nImage Resolution 1920 x 1080\n\
+            Render Time:\n  Photon Time:      No photons\n  Radiosity Time:   No radiosity\n\
+            \x20 Trace Time:       0 hours  0 minutes  0 seconds (0.805 seconds)\n\
+            \x20             using 2 thread(s) with 1.577 CPU-seconds total\n";
+        assert_eq!(povray_trace_seconds(stderr), Some(0.805));
+        let long = "  Trace Time:       0 hours  1 minutes  2 seconds (62.125 seconds)";
+        assert_eq!(povray_trace_seconds(long), Some(62.125));
+        // The parse time is not the trace time, and no statistics give nothing.
+        assert_eq!(
+            povray_trace_seconds(
+                "  Parse Time:       0 hours  0 minutes  0 seconds (0.001 seconds)"
+            ),
+            None
+        );
+        assert_eq!(
+            povray_trace_seconds("Rendered 1024 of 2073600 pixels"),
+            None
+        );
+    }
 }
