@@ -47,9 +47,11 @@ fn main() {
         })
         .collect();
     if reps == 0 {
-        // One build only, for instruction counting (`valgrind --tool=callgrind`).
+        // One build of each only, for instruction counting (`valgrind --tool=callgrind`, whose
+        // inclusive counts of `Bvh::build` and `World::new` are the two figures).
         let bvh = Bvh::build(&bounds);
         println!("SAH {:.6}, nodes {}", bvh.sah_cost(), bvh.node_count());
+        drop(std::hint::black_box(World::new(scene)));
         return;
     }
     let tw = best(reps, || {

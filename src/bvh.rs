@@ -30,9 +30,10 @@
 //! the splits of their upper levels on a sample (`sampled_build`): every fourth primitive, 16
 //! bins (a node of more than 4,096 sampled primitives bins an evenly strided 4,096 of them), down to
 //! nodes of about 512 primitives, which are then built exactly. The input is read in one pass that
-//! rounds, validates and routes each box to its leaf, and the rounded boxes are then gathered in
-//! leaf order. Their trees differ from the exact build's in the upper levels; the SAH cost stays
-//! within a few 1e-4 of it (better on some inputs, worse on others).
+//! rounds and validates each box; the sample is taken from those, each box is routed to its leaf
+//! (trying its predecessor's leaf first) and the boxes are gathered in leaf order. Their trees
+//! differ from the exact build's in the upper levels; the SAH cost stays within a few 1e-4 of it
+//! (better on some inputs, worse on others).
 //!
 //! Meshes build from their vertices and triangles ([`Bvh::build_triangles`]), so that no array of
 //! `f64` boxes (48 bytes per triangle) is made for the build to read once.
@@ -204,19 +205,15 @@ struct Builder<F, const CLAMP: bool> {
 }
 
 /// [`round_down`] without branches (the build rounds six numbers per primitive, about half of them
-/// down by one step).
+/// down by one step). The step is taken on the `f32`s as integers in their order (`flip`: -0 just
+/// below +0, so one step below -0 is the negative number nearest to zero); `+0` never steps, as
+/// an `x < 0` converts to `-0` or below.
 #[inline(always)]
 fn round_down_fast(x: f64) -> f32 {
     let f = x as f32;
-    let bits = f.to_bits();
-    let down = if bits & 0x7fff_ffff == 0 {
-        0x8000_0001 // the negative number nearest to zero
-    } else if bits >> 31 == 1 {
-        bits + 1
-    } else {
-        bits - 1
-    };
-    f32::from_bits(if (f as f64) > x { down } else { bits })
+    let step = ((f as f64) > x) as u32;
+    let flip = |b: u32| b ^ (((b as i32) >> 31) as u32 >> 1);
+    f32::from_bits(flip(flip(f.to_bits()).wrapping_sub(step)))
 }
 
 /// The smallest `f32` not below `x` (not NaN), by [`round_down_fast`]: also the wide BVH's
@@ -226,10 +223,13 @@ pub(crate) fn round_up_fast(x: f64) -> f32 {
     -round_down_fast(-x)
 }
 
-/// Whether a primitive with these bounds can be hit (empty or non-finite ones are left out).
+/// Whether a primitive with these bounds can be hit (empty or non-finite ones are left out):
+/// `!b.is_empty() && b.min.is_finite() && b.max.is_finite()`, in fewer instructions: for bounds
+/// that are not NaN, not empty is `min <= max`, and `x * 0 + y * 0` is (plus or minus) zero
+/// exactly when `x` and `y` are finite (`inf * 0` and NaN give NaN).
 #[inline(always)]
 fn valid(b: &Aabb) -> bool {
-    !b.is_empty() && b.min.is_finite() && b.max.is_finite()
+    b.min.cmple(b.max).all() & (b.min * 0.0 + b.max * 0.0).cmpeq(DVec3::ZERO).all()
 }
 
 /// A triangle's bounds: the box of its three vertices, in `f64`.
@@ -239,17 +239,14 @@ pub fn triangle_box(positions: &[DVec3], t: [u32; 3]) -> Aabb {
         .fold(Aabb::EMPTY, |b, &i| b.grow(positions[i as usize]))
 }
 
-/// A primitive's box in `f32`, rounded outward.
+/// A primitive's box in `f32`, rounded outward (`max` as `-round_down(-max)`; the six roundings
+/// as one array, which the compiler can vectorize).
 #[inline(always)]
 fn round_box(b: &Aabb) -> Bounds {
-    let up = |x: f64| -round_down_fast(-x);
+    let r = [b.min.x, b.min.y, b.min.z, -b.max.x, -b.max.y, -b.max.z].map(round_down_fast);
     Bounds {
-        min: Vec3A::new(
-            round_down_fast(b.min.x),
-            round_down_fast(b.min.y),
-            round_down_fast(b.min.z),
-        ),
-        max: Vec3A::new(up(b.max.x), up(b.max.y), up(b.max.z)),
+        min: Vec3A::new(r[0], r[1], r[2]),
+        max: Vec3A::new(-r[3], -r[4], -r[5]),
     }
 }
 
@@ -541,29 +538,45 @@ impl Bvh {
 /// The build of a large input ([`Bvh::build_with`] of more than `SAMPLED_TOP_MIN` primitives):
 /// the splits of its upper levels are chosen by the binned SAH run on every `SAMPLE_STRIDE`-th
 /// primitive only (a tree over the sample, [`sample_tree`], down to nodes of about `SAMPLED_LEAF`
-/// primitives). Then every primitive is routed down that tree once, and in a second pass written,
-/// in input order, to the range of its leaf; each leaf range is then built exactly by
-/// [`Builder::node`], and the upper nodes' bounds are the unions of their leaves' bounds. The sample
-/// and every primitive take the same side of each plane (the same test on the same centroid), so
-/// no leaf is empty. The rounded boxes exist only in leaf order: no copy in input order is made
-/// and gathered. `None` when few enough primitives are valid for the exact build.
+/// primitives). The input is read once, into rounded boxes in input order, from which the sample is
+/// taken; then every primitive is routed down that tree, and in a second pass written, in input
+/// order, to the range of its leaf; each leaf range is then built exactly by [`Builder::node`], and
+/// the upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
+/// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
+/// `None` when few enough primitives are valid for the exact build.
 fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> {
+    // Every box, rounded, in input order (`Bounds::EMPTY` for an invalid one: a rounded valid box
+    // has `min <= max`, as rounding is monotone), read from the input once.
+    let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
+    let mut finite = true;
+    for i in 0..n {
+        let b = input(i);
+        rounded.push(if valid(&b) {
+            let p = round_box(&b);
+            finite &= p.min.is_finite() & p.max.is_finite();
+            p
+        } else {
+            Bounds::EMPTY
+        });
+    }
+    let is_valid = |p: &Bounds| p.min.x <= p.max.x;
     let mut sample = Vec::with_capacity(n / SAMPLE_STRIDE + 1);
     let mut scb = Bounds::EMPTY;
-    for i in (0..n).step_by(SAMPLE_STRIDE) {
-        let b = input(i);
-        if valid(&b) {
-            let p = round_box(&b);
-            scb = scb.grow(p.centroid2());
-            sample.push(p);
-        }
+    for p in rounded
+        .iter()
+        .step_by(SAMPLE_STRIDE)
+        .filter(|p| is_valid(p))
+    {
+        scb = scb.grow(p.centroid2());
+        sample.push(*p);
     }
     if sample.is_empty() {
         return None;
     }
     let mut top = Vec::new();
     let mut leaf_id = Vec::new();
-    let (mut leaves, mut levels) = (0, 0);
+    let mut cells = Vec::new();
+    let mut leaves = 0;
     let mut scratch = Vec::new();
     sample_tree(
         &mut sample,
@@ -573,58 +586,43 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
             nodes: &mut top,
             leaf_id: &mut leaf_id,
             leaves: &mut leaves,
-            levels: &mut levels,
+            cells: &mut cells,
             scratch: &mut scratch,
+        },
+        Bounds {
+            min: Vec3A::NEG_INFINITY,
+            max: Vec3A::INFINITY,
         },
     );
     drop(sample);
     drop(scratch);
-    // Route every primitive to its leaf, eight at a time (the walks are independent chains of
-    // dependent loads), `levels` steps each (a leaf leads to itself); count the leaves' primitives
-    // and bound their centroids. Centroids are clamped (`centroid2`), which changes no finite box's.
+    // Route every primitive to its leaf, count the leaves' primitives and bound their centroids.
+    // Neighbouring primitives mostly share a leaf, so the previous primitive's leaf cell is tried
+    // first (one vector test, exactly the walk's decision: see `TopTree::cells`); the walk down
+    // the tree is the fallback. Centroids are clamped (`centroid2`), which changes no finite box's.
     let mut leaf_of: Vec<u32> = Vec::with_capacity(n);
-    let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
     let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
-    let mut finite = true;
-    let mut at = 0;
-    while at < n {
-        let len = (n - at).min(8);
-        let mut c = [Vec3A::ZERO; 8];
-        let mut ok = [false; 8];
-        for k in 0..len {
-            let b = input(at + k);
-            let p = if valid(&b) {
-                let p = round_box(&b);
-                finite &= p.min.is_finite() & p.max.is_finite();
-                c[k] = p.centroid2();
-                ok[k] = true;
-                p
-            } else {
-                Bounds::EMPTY
-            };
-            rounded.push(p);
+    let mut last = 0;
+    for p in &rounded {
+        if !is_valid(p) {
+            leaf_of.push(u32::MAX);
+            continue;
         }
-        let ca = c.map(|c| c.to_array());
-        let mut t = [0usize; 8];
-        for _ in 0..levels {
-            for k in 0..8 {
-                let nd = &top[t[k]];
-                let right = ca[k][nd.axis as usize] >= nd.thr;
-                t[k] = nd.next[right as usize] as usize;
+        let c = p.centroid2();
+        let cell = &cells[last];
+        if !(c.cmpge(cell.min) & c.cmplt(cell.max)).all() {
+            let ca = c.to_array();
+            let mut t = 0;
+            while leaf_id[t] == u32::MAX {
+                let nd = &top[t];
+                t = nd.next[(ca[nd.axis as usize] >= nd.thr) as usize] as usize;
             }
+            last = leaf_id[t] as usize;
         }
-        for k in 0..len {
-            if ok[k] {
-                let leaf = leaf_id[t[k]];
-                leaf_of.push(leaf);
-                let a = &mut agg[leaf as usize];
-                a.0 += 1;
-                a.1 = a.1.grow(c[k]);
-            } else {
-                leaf_of.push(u32::MAX);
-            }
-        }
-        at += len;
+        leaf_of.push(last as u32);
+        let a = &mut agg[last];
+        a.0 += 1;
+        a.1 = a.1.grow(c);
     }
     let mut start = Vec::with_capacity(leaves + 1);
     let mut m = 0;
@@ -665,16 +663,27 @@ struct TopTree<'a> {
     /// Each node's leaf number (depth-first, counted in `leaves`; `u32::MAX` for planes).
     leaf_id: &'a mut Vec<u32>,
     leaves: &'a mut usize,
-    /// The number of planes on the longest path.
-    levels: &'a mut usize,
+    /// Each leaf's cell (by leaf number): a centroid `c` reaches leaf `l` exactly when
+    /// `c >= cells[l].min && c < cells[l].max` on every axis. A walk sends `c` right at a plane
+    /// when `c[axis] >= thr`, else left (`c < thr`, as centroids are not NaN), so the path to a leaf
+    /// is the intersection of those half-lines: `min` is the largest threshold of a right turn on
+    /// each axis, `max` the smallest of a left turn.
+    cells: &'a mut Vec<Bounds>,
     /// Room for the strided subsample of a large node.
     scratch: &'a mut Vec<Bounds>,
 }
 
 /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `out`. Nodes of more than
 /// `TOP_BIN_MAX` sampled primitives choose their plane on an evenly strided subsample of at most
-/// that many (and partition all of them). Returns the root's index.
-fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) -> usize {
+/// that many (and partition all of them). `cell` is the node's cell ([`TopTree::cells`]). Returns
+/// the root's index.
+fn sample_tree(
+    s: &mut [Bounds],
+    cb: Bounds,
+    depth: usize,
+    out: &mut TopTree,
+    cell: Bounds,
+) -> usize {
     let at = out.nodes.len();
     let extent = cb.max - cb.min;
     let split = if s.len() <= SAMPLED_LEAF / SAMPLE_STRIDE
@@ -710,19 +719,25 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
             next: [at as u32; 2],
         });
         out.leaf_id.push(*out.leaves as u32);
+        out.cells.push(cell);
         *out.leaves += 1;
         return at;
     };
-    *out.levels = (*out.levels).max(depth + 1);
     let thr = threshold(lo, scale, bin as f32);
     let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
     let mut left = 0;
+    // `c[axis] >= thr` as a lane of a vector comparison (no store and reload of the lane).
+    let (thr4, bit) = (Vec3A::splat(thr), 1 << axis);
     for k in 0..s.len() {
-        let c = s[k].centroid2();
-        let right = c.to_array()[axis] >= thr;
-        if !right {
+        let it = s[k];
+        let c = it.centroid2();
+        if c.cmpge(thr4).bitmask() & bit == 0 {
             lcb = lcb.grow(c);
-            s.swap(k, left);
+            // Until the first right slot, the swap would change nothing.
+            if left < k {
+                s[k] = s[left];
+                s[left] = it;
+            }
             left += 1;
         } else {
             rcb = rcb.grow(c);
@@ -735,8 +750,12 @@ fn sample_tree(s: &mut [Bounds], cb: Bounds, depth: usize, out: &mut TopTree) ->
     });
     out.leaf_id.push(u32::MAX);
     let (ls, rs) = s.split_at_mut(left);
-    let l = sample_tree(ls, lcb, depth + 1, out);
-    let r = sample_tree(rs, rcb, depth + 1, out);
+    let (mut lcell, mut rcell) = (cell, cell);
+    let (lmax, rmin) = (&mut lcell.max[axis], &mut rcell.min[axis]);
+    *lmax = lmax.min(thr);
+    *rmin = rmin.max(thr);
+    let l = sample_tree(ls, lcb, depth + 1, out, lcell);
+    let r = sample_tree(rs, rcb, depth + 1, out, rcell);
     out.nodes[at].next = [l as u32, r as u32];
     at
 }
@@ -898,15 +917,20 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         let (mut lcb, mut rcb) = (Bounds::EMPTY, Bounds::EMPTY);
         let prims = &mut self.prims[start..end];
         let idx = &mut self.idx[start..end];
+        // Lets the compiler drop the bounds checks of `idx.swap`.
+        assert_eq!(prims.len(), idx.len());
         let mut left = 0;
         for k in 0..prims.len() {
             let it = prims[k];
             let c = it.centroid::<CLAMP>();
             if ((c - lo) * scale).cmpge(limit).bitmask() & bit == 0 {
                 lcb = lcb.grow(c);
-                prims[k] = prims[left];
-                prims[left] = it;
-                idx.swap(k, left);
+                // Until the first right slot, the swap would change nothing.
+                if left < k {
+                    prims[k] = prims[left];
+                    prims[left] = it;
+                    idx.swap(k, left);
+                }
                 left += 1;
             } else {
                 rcb = rcb.grow(c);
@@ -1151,26 +1175,27 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
 /// [`sparse_sah`] of two primitives: every axis that puts them in different bins offers the same
 /// candidate (one primitive on each side, cost `area(a) * 1 + area(b) * 1`, the same bits whichever
 /// comes first), so the first such axis is the one a sweep keeps, with the plane after the lower bin.
+///
+/// That is the first axis whose centroid extent `e` is positive and finite, with the plane 1: the
+/// lower centroid is `lo` (bin 0), the upper one is at `lo + e` exactly, so its `(c - lo) * scale`
+/// is `e * (BINS / e)`, within two roundings of `BINS` (bin `BINS - 1`), or `+inf` when `BINS / e`
+/// overflows (bin `BINS - 1` too); an infinite `e` gives a zero `scale` and `inf * 0`, NaN, which
+/// [`bins3`] puts in bin 0, as a zero `e` does. (`lo` and `scale` are those of the bins.)
 #[inline(always)]
 fn pair_sah<const CLAMP: bool>(
     a: Bounds,
     b: Bounds,
-    lo: Vec3A,
-    scale: Vec3A,
+    _lo: Vec3A,
+    _scale: Vec3A,
     extent: Vec3A,
 ) -> (Bounds, Best) {
     let nb = Bounds::EMPTY.union(a).union(b);
-    let (ba, bb) = (
-        bins3::<BINS>(a.centroid::<CLAMP>(), lo, scale),
-        bins3::<BINS>(b.centroid::<CLAMP>(), lo, scale),
-    );
-    for axis in 0..3 {
-        if extent[axis] > 0.0 && ba[axis] != bb[axis] {
-            let cost = a.half_area() * 1.0 + b.half_area() * 1.0;
-            return (nb, Some((cost, axis, ba[axis].min(bb[axis]) + 1)));
-        }
+    let apart = (extent.cmpgt(Vec3A::ZERO) & extent.cmplt(Vec3A::INFINITY)).bitmask();
+    if apart == 0 {
+        return (nb, None);
     }
-    (nb, None)
+    let cost = a.half_area() * 1.0 + b.half_area() * 1.0;
+    (nb, Some((cost, apart.trailing_zeros() as usize, 1)))
 }
 
 /// The binned SAH of a small node (3 to [`SMALL`] primitives) without bins: per axis, the
@@ -1184,11 +1209,28 @@ fn sparse_sah<const CLAMP: bool>(
     scale: Vec3A,
     extent: Vec3A,
 ) -> (Bounds, Best) {
-    let n = prims.len();
+    // One copy per count, so that the loops unroll; the primitives in an array of `SMALL`
+    // (padded with the last) so that a slot from a key needs no bounds check.
+    let p: [Bounds; SMALL] = std::array::from_fn(|k| prims[k.min(prims.len() - 1)]);
+    if prims.len() == 3 {
+        sparse_n::<CLAMP, 3>(&p, lo, scale, extent)
+    } else {
+        sparse_n::<CLAMP, SMALL>(&p, lo, scale, extent)
+    }
+}
+
+/// [`sparse_sah`] of the first `N` of `prims`.
+#[inline(always)]
+fn sparse_n<const CLAMP: bool, const N: usize>(
+    prims: &[Bounds; SMALL],
+    lo: Vec3A,
+    scale: Vec3A,
+    extent: Vec3A,
+) -> (Bounds, Best) {
     let mut nb = Bounds::EMPTY;
     // Unused keys sort last.
     let mut keys = [[u8::MAX; SMALL]; 3];
-    for (k, &it) in prims.iter().enumerate() {
+    for (k, &it) in prims[..N].iter().enumerate() {
         nb = nb.union(it);
         let b3 = bins3::<BINS>(it.centroid::<CLAMP>(), lo, scale);
         for axis in 0..3 {
@@ -1202,21 +1244,21 @@ fn sparse_sah<const CLAMP: bool>(
         }
         sort_network(key, &SORT4);
         let bin = |j: usize| (key[j] >> 3) as usize;
-        let prim = |j: usize| prims[(key[j] & 7) as usize];
-        if bin(0) == bin(n - 1) {
+        let prim = |j: usize| prims[(key[j] & 3) as usize];
+        if bin(0) == bin(N - 1) {
             continue;
         }
-        // right_area[j]: the area of the primitives in sorted places j..n.
+        // right_area[j]: the area of the primitives in sorted places j..N.
         let mut right_area = [0.0f32; SMALL];
         let mut acc = Bounds::EMPTY;
-        for j in (1..n).rev() {
+        for j in (1..N).rev() {
             acc = acc.union(prim(j));
             right_area[j] = acc.half_area();
         }
         let mut acc = Bounds::EMPTY;
-        for j in 0..n - 1 {
+        for j in 0..N - 1 {
             acc = acc.union(prim(j));
-            let (cnt, right) = ((j + 1) as u32, (n - j - 1) as u32);
+            let (cnt, right) = ((j + 1) as u32, (N - j - 1) as u32);
             let cost = acc.half_area() * cnt as f32 + right_area[j + 1] * right as f32;
             if bin(j) != bin(j + 1) && best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, axis, bin(j) + 1));

@@ -552,7 +552,7 @@ fn collapse(bin: &Bvh, i: usize, out: &mut Vec<Node4>, depth: usize) -> u32 {
         kids[k + 1] = r as usize;
         len += 1;
     }
-    let mut node = empty_node();
+    // Lanes are written in place (children are pushed after `at`, so it does not move).
     for (lane, &k) in kids[..len].iter().enumerate() {
         let (mn, mx, offset, count) = bin.node_parts(k);
         let child = if count > 0 {
@@ -560,9 +560,8 @@ fn collapse(bin: &Bvh, i: usize, out: &mut Vec<Node4>, depth: usize) -> u32 {
         } else {
             collapse(bin, k, out, depth + 1)
         };
-        set_lane(&mut node, lane, mn, mx, child, count);
+        set_lane(&mut out[at], lane, mn, mx, child, count);
     }
-    out[at] = node;
     at as u32
 }
 
