@@ -22,7 +22,7 @@
 
 use std::cell::RefCell;
 
-use glam::DVec3;
+use glam::{DVec3, Vec4};
 
 use crate::bvh::{Bvh, MAX_DEPTH, round_up_fast};
 use crate::geometry::SLAB_SLACK;
@@ -57,12 +57,12 @@ const _: () = assert!(std::mem::size_of::<Node4>() == 128);
 struct RayBox {
     origin: [f64; 3],
     inv: [f64; 3],
-    /// Per axis, which bound (`0` min, `1` max) the ray meets first: `inv < 0` enters at the max.
-    near: [usize; 3],
-    /// The `f32` test's origin and inverse direction (rounded to nearest), and its absolute
-    /// slack `2.1 max_a |o_a - o32_a| |inv_a|` plus a hair for underflow (see [`Node4::hit32`]).
-    o32: [f32; 3],
-    inv32: [f32; 3],
+    /// The `f32` test's origin and inverse direction (rounded to nearest), each repeated for the
+    /// four lanes (so a node's test loads them as vectors instead of broadcasting them anew),
+    /// and its absolute slack `2.1 max_a |o_a - o32_a| |inv_a|` plus a hair for underflow (see
+    /// [`Node4::hit32`]).
+    o32: [Vec4; 3],
+    inv32: [Vec4; 3],
     err2: f32,
 }
 
@@ -85,9 +85,8 @@ impl RayBox {
         RayBox {
             origin: origin.to_array(),
             inv: inv.to_array(),
-            near: [0, 1, 2].map(|a| (inv[a] < 0.0) as usize),
-            o32,
-            inv32,
+            o32: o32.map(Vec4::splat),
+            inv32: inv32.map(Vec4::splat),
             err2: (2.1 * a) as f32 * (1.0 + 1e-6) + 1e-44,
         }
     }
@@ -109,27 +108,29 @@ impl RayBox {
 
 impl Node4 {
     /// The slab test of the binary node ([`Bvh`]'s `Node::hit`) on the four lanes: each lane's
-    /// entry distance and whether it is hit within `t_max`, as a bit mask. Unused lanes hold an
-    /// inverted infinite box, which the `FINITE` path always misses (the entry is `+inf` or the
-    /// exit `-inf`); the general path masks them.
+    /// entry distance and whether it is hit within `t_max`, as a bit mask. Unused lanes hold a
+    /// NaN box, which the `FINITE` path always misses (every comparison with NaN fails, so the
+    /// entry and exit become NaN); the general path masks them.
     ///
-    /// `FINITE` (every component of `inv` finite, so no `0 * inf` NaN): with a box's min not above
-    /// its max, `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0` (rounding is
-    /// monotone) and not below it for `inv < 0`, so the near bound by the direction's sign gives
-    /// exactly the `min`/`max` of the two slab distances, without comparing them.
+    /// `FINITE` (every component of `inv` finite, so no `0 * inf` NaN): a lane's near and far
+    /// distances per axis are the `min`/`max` of its two slab distances, which is what the
+    /// binary test computes (there by the direction's sign: with a box's min not above its max,
+    /// `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0`, rounding being monotone,
+    /// and not below it for `inv < 0`). A comparison per lane costs less than choosing the near
+    /// bound per axis and ray (index arithmetic and bounds checks on every node).
     #[inline(always)]
     fn hit<const FINITE: bool>(&self, r: &RayBox, t_max: f64) -> ([f64; 4], u32) {
         let mut enter = [0.0f64; 4];
         let mut exit = [t_max; 4];
         if FINITE {
             for a in 0..3 {
-                let near = &self.bounds[r.near[a]][a];
-                let far = &self.bounds[1 - r.near[a]][a];
                 for i in 0..4 {
-                    let t0 = (near[i] as f64 - r.origin[a]) * r.inv[a];
-                    let t1 = (far[i] as f64 - r.origin[a]) * r.inv[a];
-                    enter[i] = if enter[i] > t0 { enter[i] } else { t0 };
-                    exit[i] = if exit[i] < t1 { exit[i] } else { t1 };
+                    let t0 = (self.bounds[0][a][i] as f64 - r.origin[a]) * r.inv[a];
+                    let t1 = (self.bounds[1][a][i] as f64 - r.origin[a]) * r.inv[a];
+                    let near = if t0 < t1 { t0 } else { t1 };
+                    let far = if t0 > t1 { t0 } else { t1 };
+                    enter[i] = if enter[i] > near { enter[i] } else { near };
+                    exit[i] = if exit[i] < far { exit[i] } else { far };
                 }
             }
         } else {
@@ -180,30 +181,31 @@ impl Node4 {
     /// `fl(enter K_LO)`, which the closest-hit traversal compares with [`RayBox::hi32`] of a
     /// shorter `t_max`.
     ///
-    /// Needs [`RayBox::f32_ok`]. No NaN arises but one: an exit of `-inf` gives `-inf + inf`,
-    /// which fails the comparison, as it should (the true exit is below `-3e38`). Unused lanes
-    /// (inverted infinite boxes) enter at `+inf` and exit at `-inf`: never kept.
+    /// Needs [`RayBox::f32_ok`]. No NaN arises from a used lane but one: an exit of `-inf`
+    /// gives `-inf + inf`, which fails the comparison, as it should (the true exit is below
+    /// `-3e38`). Unused lanes (NaN boxes) enter and exit at NaN: never kept. The near and far
+    /// distances are the `min`/`max` of the two slab distances, as in [`Node4::hit`].
+    ///
+    /// Written with [`Vec4`] (SSE2 on x86-64): the same loop over plain arrays vectorized well on
+    /// its own, but inlined into the traversals the compiler regrouped it into shuffled pairs of
+    /// lanes (measured: 40 % more instructions per node). `a.min(b)` is `if a < b { a } else { b }`
+    /// (`minps`) and `a.max(b)` likewise, so a NaN lane ends NaN; on a target without SSE2 glam's
+    /// `min`/`max` would ignore the NaN and enter unused lanes (the tests on sparse trees would
+    /// index past the nodes).
     #[inline(always)]
-    fn hit32(&self, r: &RayBox, t_max32: f32) -> ([f32; 4], u32) {
-        let mut enter = [0.0f32; 4];
-        let mut exit = [t_max32; 4];
+    fn hit32(&self, r: &RayBox, t_max32: f32) -> (Vec4, u32) {
+        let mut enter = Vec4::ZERO;
+        let mut exit = Vec4::splat(t_max32);
         for a in 0..3 {
-            let near = &self.bounds[r.near[a]][a];
-            let far = &self.bounds[1 - r.near[a]][a];
-            for i in 0..4 {
-                let t0 = (near[i] - r.o32[a]) * r.inv32[a];
-                let t1 = (far[i] - r.o32[a]) * r.inv32[a];
-                enter[i] = if enter[i] > t0 { enter[i] } else { t0 };
-                exit[i] = if exit[i] < t1 { exit[i] } else { t1 };
-            }
+            let t0 = (Vec4::from_array(self.bounds[0][a]) - r.o32[a]) * r.inv32[a];
+            let t1 = (Vec4::from_array(self.bounds[1][a]) - r.o32[a]) * r.inv32[a];
+            enter = enter.max(t0.min(t1));
+            exit = exit.min(t0.max(t1));
         }
-        let mut lo = [0.0f32; 4];
-        let mut mask = 0;
-        for i in 0..4 {
-            lo[i] = enter[i] * K_LO;
-            mask |= ((lo[i] <= r.hi32(exit[i])) as u32) << i;
-        }
-        (lo, mask)
+        let lo = enter * K_LO;
+        // `RayBox::hi32` on the four lanes, in the same order of operations.
+        let hi = exit + exit.abs() * K_REL + Vec4::splat(r.err2);
+        (lo, lo.cmple(hi).bitmask())
     }
 }
 
@@ -336,7 +338,7 @@ impl Bvh4 {
         match MODE {
             F32 => {
                 let (lo, mask) = n.hit32(r, t_max32);
-                (lo.map(f64::from), mask)
+                (lo.to_array().map(f64::from), mask)
             }
             F64 => n.hit::<true>(r, t_max),
             _ => n.hit::<false>(r, t_max),
@@ -505,16 +507,25 @@ impl Bvh4 {
     }
 }
 
-/// A node whose four lanes are unused: inverted infinite boxes, no child.
+/// A node whose four lanes are unused: NaN boxes (missed by every lane test), no child.
 fn empty_node() -> Node4 {
     Node4 {
-        bounds: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+        bounds: [[[f32::NAN; 4]; 3]; 2],
         child: [u32::MAX; 4],
         count: [0; 4],
     }
 }
 
+/// Fills lane `i`. A box inverted on some axis (empty: it bounds no primitive that can be hit) is
+/// stored as NaN, which the lane tests miss; as it is, their `min`/`max` of the slab distances
+/// would turn it inside out and enter it.
 fn set_lane(n: &mut Node4, i: usize, mn: [f32; 3], mx: [f32; 3], child: u32, count: u32) {
+    let empty = (0..3).any(|a| mn[a] > mx[a] || mn[a].is_nan() || mx[a].is_nan());
+    let (mn, mx) = if empty {
+        ([f32::NAN; 3], [f32::NAN; 3])
+    } else {
+        (mn, mx)
+    };
     for a in 0..3 {
         n.bounds[0][a][i] = mn[a];
         n.bounds[1][a][i] = mx[a];

@@ -465,10 +465,6 @@ impl TriangleRay {
 
     /// The hit on triangle `abc` with `t_min < t < t_max`: `(t, beta, gamma)` with the hit point
     /// `a + beta (b - a) + gamma (c - a)`. Edges and vertices count as inside.
-    ///
-    /// Always inlined: called out of line from the BVH leaves, its three vertices went through
-    /// the stack (measured: the copies' store-forwarding stalls were the hottest instructions of
-    /// the shadow traversal).
     #[inline(always)]
     pub fn intersect(
         &self,
@@ -478,12 +474,38 @@ impl TriangleRay {
         t_min: f64,
         t_max: f64,
     ) -> Option<(f64, f64, f64)> {
+        self.intersect_refs(a.as_ref(), b.as_ref(), c.as_ref(), t_min, t_max)
+    }
+
+    /// [`TriangleRay::intersect`] on vertices read in place (a mesh's positions).
+    ///
+    /// Each permuted coordinate is one indexed load, `v[k]`: with the vertices in registers the
+    /// compiler picked each `v[k]` by a chain of branches on `k` (about 60 of the test's 210
+    /// instructions, and mispredicted where consecutive rays differ in their dominant axis, as
+    /// shadow rays toward two lights do). The arithmetic is the same, operation for operation,
+    /// as translating the vertices first: `(v - o)[k]` is `v[k] - o[k]`.
+    ///
+    /// Always inlined: called out of line from the BVH leaves, its three vertices went through
+    /// the stack (measured: the copies' store-forwarding stalls were the hottest instructions of
+    /// the shadow traversal).
+    #[inline(always)]
+    pub fn intersect_refs(
+        &self,
+        a: &[f64; 3],
+        b: &[f64; 3],
+        c: &[f64; 3],
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(f64, f64, f64)> {
         let [kx, ky, kz] = self.k;
         let s = self.shear;
-        let (a, b, c) = (a - self.origin, b - self.origin, c - self.origin);
-        let (ax, ay) = (a[kx] - s.x * a[kz], a[ky] - s.y * a[kz]);
-        let (bx, by) = (b[kx] - s.x * b[kz], b[ky] - s.y * b[kz]);
-        let (cx, cy) = (c[kx] - s.x * c[kz], c[ky] - s.y * c[kz]);
+        let o = self.origin.as_ref();
+        let (ax, ay, az) = (a[kx] - o[kx], a[ky] - o[ky], a[kz] - o[kz]);
+        let (bx, by, bz) = (b[kx] - o[kx], b[ky] - o[ky], b[kz] - o[kz]);
+        let (cx, cy, cz) = (c[kx] - o[kx], c[ky] - o[ky], c[kz] - o[kz]);
+        let (ax, ay) = (ax - s.x * az, ay - s.y * az);
+        let (bx, by) = (bx - s.x * bz, by - s.y * bz);
+        let (cx, cy) = (cx - s.x * cz, cy - s.y * cz);
         // Edge functions: twice the signed areas of the projected ray point with each edge.
         let u = edge_function(cx, by, cy, bx);
         let v = edge_function(ax, cy, ay, cx);
@@ -495,7 +517,7 @@ impl TriangleRay {
         if det == 0.0 || !det.is_finite() {
             return None;
         }
-        let t = (u * a[kz] + v * b[kz] + w * c[kz]) * s.z / det;
+        let t = (u * az + v * bz + w * cz) * s.z / det;
         (t > t_min && t < t_max).then(|| (t, v / det, w / det))
     }
 }

@@ -392,8 +392,8 @@ impl World {
                 let tray = TriangleRay::new(o, d);
                 let mut best: Option<(f64, usize, f64, f64)> = None;
                 acc.bvh.closest_slots(o, d, t_max * len, |s, tmax| {
-                    let [a, b, c] = triangle_vertices(pos, tris[s]);
-                    let (t, b, g) = tray.intersect(a, b, c, t_min, tmax)?;
+                    let [a, b, c] = tris[s].map(|i| pos[i as usize].as_ref());
+                    let (t, b, g) = tray.intersect_refs(a, b, c, t_min, tmax)?;
                     if best.is_none_or(|bb| t < bb.0) {
                         best = Some((t, s, b, g));
                     }
@@ -441,8 +441,8 @@ impl World {
         let tray = TriangleRay::new(o, d);
         // Blocked iff some triangle is hit within both bounds: the closest one then is too.
         acc.bvh.any_slots(o, d, t_max_local, |s| {
-            let [a, b, c] = triangle_vertices(pos, tris[s]);
-            tray.intersect(a, b, c, t_min, t_max_local)
+            let [a, b, c] = tris[s].map(|i| pos[i as usize].as_ref());
+            tray.intersect_refs(a, b, c, t_min, t_max_local)
                 .is_some_and(|(t, _, _)| t / len < t_max)
         })
     }
