@@ -751,6 +751,48 @@ mod tests {
     }
 
     #[test]
+    fn unused_and_empty_lanes_are_never_entered() {
+        // Lane 0 a unit box, lane 1 a box inverted in x (empty), lanes 2 and 3 unused: NaN boxes,
+        // which the lane tests' min/max must never turn into a hit (an entered unused lane would
+        // be followed to node `u32::MAX`).
+        let mut n = empty_node();
+        set_lane(&mut n, 0, [0.0; 3], [1.0; 3], 0, 1);
+        set_lane(&mut n, 1, [2.0, 0.0, 0.0], [1.0, 1.0, 1.0], 1, 1);
+        let mut r = rng(5);
+        let mut kept = 0;
+        for k in 0..20000 {
+            let o = DVec3::new(r() * 4.0 - 1.5, r() * 4.0 - 1.5, r() * 4.0 - 1.5);
+            let mut d = DVec3::new(r() - 0.5, r() - 0.5, r() - 0.5);
+            if k % 3 == 0 {
+                // Aimed into the used lane's box.
+                d = DVec3::new(r(), r(), r()) - o;
+            }
+            if k % 5 == 0 {
+                d.y = 0.0;
+            }
+            let inv = d.normalize().recip();
+            let ray = RayBox::new(o, inv);
+            let t_max = if k % 2 == 0 { f64::INFINITY } else { r() * 3.0 };
+            if !inv.is_finite() {
+                // The general path masks unused lanes (and may enter the empty one: its leaf's
+                // exact test decides).
+                assert_eq!(n.hit::<false>(&ray, t_max).1 & 0b1100, 0, "ray {k}");
+                continue;
+            }
+            let m64 = n.hit::<true>(&ray, t_max).1;
+            assert_eq!(m64 & !1, 0, "ray {k}");
+            if ray.f32_ok() {
+                let m32 = n.hit32(&ray, round_up_fast(t_max)).1;
+                assert_eq!(m32 & !1, 0, "ray {k}");
+                assert_eq!(m64 & !m32, 0, "ray {k}");
+            }
+            kept += m64 as usize;
+        }
+        // The rays do reach the used lane.
+        assert!(kept > 3000, "{kept}");
+    }
+
+    #[test]
     fn the_wide_tree_keeps_every_slot_once_inside_its_boxes() {
         let bx = boxes(5000, 9, 1.0, 0.0);
         let wide = Bvh4::build(&bx);
