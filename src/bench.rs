@@ -437,11 +437,9 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
             let mut c = povray_cmd(pov, &pfile, &pout, a.width, height, t);
             let mut trace: Option<f64> = None;
             let (wall, _) = best_of(a.runs, || {
-                let tt = povray_trace_seconds(&run_stderr(&mut c)?);
-                trace = match (trace, tt) {
-                    (Some(a), Some(b)) => Some(a.min(b)),
-                    (a, b) => a.or(b),
-                };
+                if let Some(tt) = povray_trace_seconds(&run_stderr(&mut c)?) {
+                    trace = Some(trace.map_or(tt, |t| t.min(tt)));
+                }
                 Ok(())
             })?;
             Ok((wall, trace))

@@ -990,7 +990,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         );
         let prims = &self.prims[start..end];
         let (nb, best) = if n == 2 {
-            pair_sah::<CLAMP>(prims[0], prims[1], lo, scale, extent)
+            pair_sah(prims[0], prims[1], extent)
         } else if n <= SMALL {
             sparse_sah::<CLAMP>(prims, lo, scale, extent)
         } else {
@@ -1081,6 +1081,10 @@ fn threshold(lo: f32, scale: f32, limit: f32) -> f32 {
 
 /// Nodes of at most this many primitives are evaluated by [`sparse_sah`].
 const SMALL: usize = 4;
+/// A slot in a sorting key of [`sparse_sah`] (`bin << 3 | slot`): masked, it indexes the padded
+/// array of `SMALL` primitives without a bounds check.
+const SLOT_MASK: u8 = (SMALL - 1) as u8;
+const _: () = assert!(SMALL.is_power_of_two() && SMALL <= 8);
 /// Nodes of at least this many primitives bin into two sets of bins (even and odd slots), which
 /// halves the chains of dependent updates when neighbouring primitives share a bin.
 const TWO_SETS: usize = 64;
@@ -1180,15 +1184,10 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
 /// lower centroid is `lo` (bin 0), the upper one is at `lo + e` exactly, so its `(c - lo) * scale`
 /// is `e * (BINS / e)`, within two roundings of `BINS` (bin `BINS - 1`), or `+inf` when `BINS / e`
 /// overflows (bin `BINS - 1` too); an infinite `e` gives a zero `scale` and `inf * 0`, NaN, which
-/// [`bins3`] puts in bin 0, as a zero `e` does. (`lo` and `scale` are those of the bins.)
+/// [`bins3`] puts in bin 0, as a zero `e` does. (`lo` and `scale` are the node's bins; the
+/// decision needs neither, so they are not passed.)
 #[inline(always)]
-fn pair_sah<const CLAMP: bool>(
-    a: Bounds,
-    b: Bounds,
-    _lo: Vec3A,
-    _scale: Vec3A,
-    extent: Vec3A,
-) -> (Bounds, Best) {
+fn pair_sah(a: Bounds, b: Bounds, extent: Vec3A) -> (Bounds, Best) {
     let nb = Bounds::EMPTY.union(a).union(b);
     let apart = (extent.cmpgt(Vec3A::ZERO) & extent.cmplt(Vec3A::INFINITY)).bitmask();
     if apart == 0 {
@@ -1244,7 +1243,7 @@ fn sparse_n<const CLAMP: bool, const N: usize>(
         }
         sort_network(key, &SORT4);
         let bin = |j: usize| (key[j] >> 3) as usize;
-        let prim = |j: usize| prims[(key[j] & 3) as usize];
+        let prim = |j: usize| prims[(key[j] & SLOT_MASK) as usize];
         if bin(0) == bin(N - 1) {
             continue;
         }
@@ -1891,7 +1890,7 @@ mod tests {
             let mut bins = BinSet::EMPTY;
             let dense = dense_sah::<false, BINS>(&mut bins, &prims, cb.min, scale, extent);
             let small = if n == 2 {
-                pair_sah::<false>(prims[0], prims[1], cb.min, scale, extent)
+                pair_sah(prims[0], prims[1], extent)
             } else {
                 sparse_sah::<false>(&prims, cb.min, scale, extent)
             };

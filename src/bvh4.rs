@@ -102,7 +102,24 @@ impl RayBox {
     /// The right-hand side of the `f32` test for an exit distance (see [`Node4::hit32`]).
     #[inline(always)]
     fn hi32(&self, exit: f32) -> f32 {
-        exit + exit.abs() * K_REL + self.err2
+        self.hi32x4(Vec4::splat(exit)).x
+    }
+
+    /// [`RayBox::hi32`] on four lanes (the one place its formula is written).
+    #[inline(always)]
+    fn hi32x4(&self, exit: Vec4) -> Vec4 {
+        exit + exit.abs() * K_REL + Vec4::splat(self.err2)
+    }
+
+    /// The bound beyond which a pending child of a closest-hit traversal is skipped, for the
+    /// current `t_max` (and its `f32` rounding up, `t_max32`).
+    #[inline(always)]
+    fn limit<const MODE: u8>(&self, t_max: f64, t_max32: f32) -> f64 {
+        if MODE == F32 {
+            self.hi32(t_max32) as f64
+        } else {
+            t_max * SLAB_SLACK
+        }
     }
 }
 
@@ -203,9 +220,7 @@ impl Node4 {
             exit = exit.min(t0.max(t1));
         }
         let lo = enter * K_LO;
-        // `RayBox::hi32` on the four lanes, in the same order of operations.
-        let hi = exit + exit.abs() * K_REL + Vec4::splat(r.err2);
-        (lo, lo.cmple(hi).bitmask())
+        (lo, lo.cmple(r.hi32x4(exit)).bitmask())
     }
 }
 
@@ -356,11 +371,7 @@ impl Bvh4 {
         let nodes = &self.nodes[..];
         let mut t_max32 = round_up_fast(t_max);
         // A pending child is skipped when its entry bound exceeds this (see the pop below).
-        let mut limit = if MODE == F32 {
-            r.hi32(t_max32) as f64
-        } else {
-            t_max * SLAB_SLACK
-        };
+        let mut limit = r.limit::<MODE>(t_max, t_max32);
         let mut sp = 0usize;
         let mut node = 0usize;
         loop {
@@ -409,11 +420,7 @@ impl Bvh4 {
                 }
                 if t_max != before {
                     t_max32 = round_up_fast(t_max);
-                    limit = if MODE == F32 {
-                        r.hi32(t_max32) as f64
-                    } else {
-                        t_max * SLAB_SLACK
-                    };
+                    limit = r.limit::<MODE>(t_max, t_max32);
                 }
             }
         }

@@ -251,6 +251,12 @@ fn triangle_vertices(pos: &[DVec3], t: [u32; 3]) -> [DVec3; 3] {
     t.map(|i| pos[i as usize])
 }
 
+/// The vertices of triangle `t`, read in place (for [`TriangleRay::intersect_refs`]).
+#[inline(always)]
+fn triangle_refs(pos: &[DVec3], t: [u32; 3]) -> [&[f64; 3]; 3] {
+    t.map(|i| pos[i as usize].as_ref())
+}
+
 impl World {
     pub fn new(scene: Scene) -> World {
         let meshes: Vec<Option<MeshAccel>> = scene
@@ -392,7 +398,7 @@ impl World {
                 let tray = TriangleRay::new(o, d);
                 let mut best: Option<(f64, usize, f64, f64)> = None;
                 acc.bvh.closest_slots(o, d, t_max * len, |s, tmax| {
-                    let [a, b, c] = tris[s].map(|i| pos[i as usize].as_ref());
+                    let [a, b, c] = triangle_refs(pos, tris[s]);
                     let (t, b, g) = tray.intersect_refs(a, b, c, t_min, tmax)?;
                     if best.is_none_or(|bb| t < bb.0) {
                         best = Some((t, s, b, g));
@@ -441,7 +447,7 @@ impl World {
         let tray = TriangleRay::new(o, d);
         // Blocked iff some triangle is hit within both bounds: the closest one then is too.
         acc.bvh.any_slots(o, d, t_max_local, |s| {
-            let [a, b, c] = tris[s].map(|i| pos[i as usize].as_ref());
+            let [a, b, c] = triangle_refs(pos, tris[s]);
             tray.intersect_refs(a, b, c, t_min, t_max_local)
                 .is_some_and(|(t, _, _)| t / len < t_max)
         })
