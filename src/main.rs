@@ -15,7 +15,11 @@ macro_rules! out {
 mod bench;
 mod cli;
 mod cmd_cost;
+mod huge_pages;
 mod tui;
+
+#[global_allocator]
+static ALLOCATOR: huge_pages::HugePages = huge_pages::HugePages;
 
 use std::process::ExitCode;
 
