@@ -1,10 +1,12 @@
-//! Whole-image rendering: one primary ray per pixel through the pixel's corner, rows in parallel.
+//! Whole-image rendering: one primary ray per pixel through the pixel's corner, bands of rows in
+//! parallel.
 //!
 //! The course samples pixel `(i, j)` at the image-plane point `(i / W, j / H)`, its lower-left
 //! **corner**, not its centre, with `j = 0` the **bottom** row; the PNG is written top row first.
 //! Colours are clamped to `[0, 1]` and truncated to bytes, no gamma ([`crate::imageio::to_byte`]).
-//! Rows are rendered in parallel with rayon; each pixel depends only on its coordinates, so the
-//! bytes are the same for any number of threads.
+//! Bands of rows are rendered in parallel with rayon, in 8x8 tiles within a band; each pixel
+//! depends only on its coordinates, so the bytes are the same for any number of threads and any
+//! order.
 //!
 //! **Antialiasing** (beyond the course, off by default): [`render_sampled`] with a [`Sampling`]
 //! other than [`Sampling::Corner`] averages several primary rays per pixel over the pixel's
