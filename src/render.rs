@@ -278,9 +278,9 @@ pub fn render_cancellable(
 
 /// Rows per parallel work item, and columns per tile within it: pixels are traced in 8x8 tiles,
 /// so that neighbouring rays (which visit mostly the same BVH nodes and triangles) follow each
-/// other in both directions, not only along a row. Measured on the 1M-triangle terrain: about 5 %
-/// less traversal time than row order. The order cannot change a pixel: each is traced on its
-/// own.
+/// other in both directions, not only along a row. Measured on the 1M-triangle terrain against
+/// row order: 3-4 % less render time (3-8 % on its shadow rays; 16x16 and 32x32 tiles did no
+/// better). The order cannot change a pixel: each is traced on its own.
 const TILE: usize = 8;
 
 /// The shared body of [`render`] and [`render_sampled`]: bands of [`TILE`] rows in parallel, one
