@@ -2,6 +2,8 @@
 //! CPU seconds of the calling thread (from `/proc/thread-self/schedstat`, so other processes on a
 //! shared machine do not count) for `World::new` (what `raystep bench` times) and for `Bvh::build`
 //! alone on the first mesh's triangle bounds, best of REPS; plus the tree's SAH cost and size.
+//! This example runs on the system allocator, without the binary's huge-page advice
+//! (`src/huge_pages.rs`), so its first build takes more page faults than `raystep bench`'s.
 
 use std::path::Path;
 
