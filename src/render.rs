@@ -258,7 +258,7 @@ pub fn to_rgb8(c: DVec3) -> [u8; 3] {
     [to_byte(c.x), to_byte(c.y), to_byte(c.z)]
 }
 
-/// Renders the whole image. `progress` counts finished rows (a band of [`TILE`] rows at a time).
+/// Renders the whole image. `progress` counts finished rows (a band of 8 rows at a time).
 pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -> Render {
     render_cancellable(world, s, progress, None).expect("a render without a cancel flag finishes")
 }
