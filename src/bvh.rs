@@ -36,7 +36,10 @@
 //! (better on some inputs, worse on others).
 //!
 //! Meshes build from their vertices and triangles ([`Bvh::build_triangles`]), so that no array of
-//! `f64` boxes (48 bytes per triangle) is made for the build to read once.
+//! `f64` boxes (48 bytes per triangle) is made for the build to read once. Each vertex is rounded
+//! once, and a triangle's rounded box is the union of its three rounded vertices: the same bits as
+//! rounding its `f64` box, unless a coordinate is infinite, NaN or a nonzero below 2^-149 in
+//! magnitude, when the triangles' boxes are rounded instead (`rounded_vertices`).
 
 use glam::{DVec3, Vec3A};
 
@@ -195,8 +198,8 @@ fn next_toward_neg_inf(f: f32) -> f32 {
 /// owns a range of slots, and partitioning permutes both arrays together, so that every pass over a
 /// node reads consecutive memory.
 struct Builder<F, const CLAMP: bool> {
-    /// The caller's boxes, by primitive index (read again only by the rare median split).
-    input: F,
+    /// The caller's rounded boxes, by primitive index (read again only by the rare median split).
+    round: F,
     prims: Vec<Bounds>,
     idx: Vec<u32>,
     nodes: Vec<Node>,
@@ -250,24 +253,94 @@ fn round_box(b: &Aabb) -> Bounds {
     }
 }
 
+/// A primitive's rounded box, or `None` if it can never be hit ([`valid`]).
+#[inline(always)]
+fn rounded(b: &Aabb) -> Option<Bounds> {
+    valid(b).then(|| round_box(b))
+}
+
+/// Each vertex rounded outward (a box around the point), for [`Bvh::build_triangles`]; `None`
+/// unless every coordinate is finite and none is a nonzero that rounds to a zero (below 2^-149
+/// in magnitude), which is what makes the union of a triangle's three rounded vertices the
+/// rounding of its box, bit for bit:
+///
+/// - Rounding down (`g`) is monotone, and `f64` and `f32` minima pick alike: [`DVec3::min`] and
+///   [`Vec3A::min`] are both `if a < b { a } else { b }` per lane, and [`triangle_box`] and the
+///   union fold in the same order. So `g(min(a, b))` is `min(g(a), g(b))`, except where
+///   `a < b` but `g(a) == g(b)`: the same value, and the same bits unless they are zeros of
+///   opposite signs. `g(x)` is `-0` only for `x = -0` and `+0` only for `+0` or `0 < x < 2^-149`:
+///   with `a = -0 < b` that needs such a tiny `b`. Rounding up and maxima mirror this.
+/// - Finite vertices make every triangle's box valid (not empty, finite), as [`rounded`] requires.
+fn rounded_vertices(positions: &[DVec3]) -> Option<Vec<Bounds>> {
+    // Not NaN, not infinite, and zero or at least 2^-149 in magnitude (`&`, not `&&`: no branches).
+    let plain =
+        |x: f64| (x == 0.0) | ((x.abs() >= f32::from_bits(1) as f64) & (x.abs() <= f64::MAX));
+    let ok = positions
+        .iter()
+        .fold(true, |ok, p| ok & plain(p.x) & plain(p.y) & plain(p.z));
+    ok.then(|| positions.iter().map(|&p| round_point(p)).collect())
+}
+
+/// `round_box` of the box `p..p`, rounding each coordinate to nearest once: with `f` the nearest
+/// `f32` to `x`, [`round_down_fast`] steps `f` down when `f > x`, and [`round_up_fast`] (the
+/// mirror image: `-x` rounds to `-f`, and negation reverses the order of the `f32`s) steps it up
+/// when `f < x`, one step in the order of the `f32`s either way.
+#[inline(always)]
+fn round_point(p: DVec3) -> Bounds {
+    let flip = |b: u32| b ^ (((b as i32) >> 31) as u32 >> 1);
+    let r = p.to_array().map(|x| {
+        let f = x as f32;
+        let key = flip(f.to_bits());
+        let (down, up) = (((f as f64) > x) as u32, ((f as f64) < x) as u32);
+        (
+            f32::from_bits(flip(key.wrapping_sub(down))),
+            f32::from_bits(flip(key.wrapping_add(up))),
+        )
+    });
+    Bounds {
+        min: Vec3A::new(r[0].0, r[1].0, r[2].0),
+        max: Vec3A::new(r[0].1, r[1].1, r[2].1),
+    }
+}
+
 impl Bvh {
     /// Builds over primitives with the given bounds. Primitives with empty or non-finite bounds are
     /// left out (they can never be hit).
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        Self::build_with(bounds.len(), |i| bounds[i])
+        Self::build_with(
+            bounds.len(),
+            // Called in two places (the pass over the input and the median split), the closure was
+            // otherwise left out of line in the pass (+18 M instructions on the terrain).
+            #[inline(always)]
+            |i| rounded(&bounds[i]),
+        )
     }
 
     /// [`Bvh::build`] over the triangles of a mesh, bounded by the `f64` boxes of their vertices
     /// ([`triangle_box`]), without the caller's array of boxes (48 bytes per triangle).
+    ///
+    /// When [`rounded_vertices`] can round the vertices instead (almost always), a triangle's
+    /// rounded box is the union of its vertices' rounded points: the same bits as rounding its
+    /// `f64` box, for a fraction of the work (each vertex is rounded once, not once per
+    /// triangle, and no triangle's box is validated).
     pub fn build_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> Bvh {
-        Self::build_with(triangles.len(), |i| triangle_box(positions, triangles[i]))
+        if let Some(v) = rounded_vertices(positions) {
+            Self::build_with(triangles.len(), |i| {
+                let [a, b, c] = triangles[i].map(|k| v[k as usize]);
+                Some(a.union(b).union(c))
+            })
+        } else {
+            Self::build_with(triangles.len(), |i| {
+                rounded(&triangle_box(positions, triangles[i]))
+            })
+        }
     }
 
-    /// The build over `n` primitives whose boxes `input(i)` gives (called once or twice per
-    /// primitive, and again by the rare median split).
-    fn build_with(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Bvh {
+    /// The build over `n` primitives whose rounded boxes `round(i)` gives (`None` for a primitive
+    /// that is left out; called once per primitive, and again by the rare median split).
+    fn build_with(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Bvh {
         if n > SAMPLED_TOP_MIN {
-            if let Some(bvh) = sampled_build(n, input) {
+            if let Some(bvh) = sampled_build(n, round) {
                 return bvh;
             }
         }
@@ -278,9 +351,7 @@ impl Bvh {
         let mut cb = Bounds::EMPTY;
         let mut finite = true;
         for i in 0..n {
-            let b = input(i);
-            if valid(&b) {
-                let p = round_box(&b);
+            if let Some(p) = round(i) {
                 cb = cb.grow(p.centroid2());
                 finite &= p.min.is_finite() & p.max.is_finite();
                 prims.push(p);
@@ -288,9 +359,9 @@ impl Bvh {
             }
         }
         let (nodes, indices) = if finite {
-            Builder::<_, false>::run(input, prims, idx, cb)
+            Builder::<_, false>::run(round, prims, idx, cb)
         } else {
-            Builder::<_, true>::run(input, prims, idx, cb)
+            Builder::<_, true>::run(round, prims, idx, cb)
         };
         Bvh { nodes, indices }
     }
@@ -544,15 +615,13 @@ impl Bvh {
 /// the upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
 /// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
 /// `None` when few enough primitives are valid for the exact build.
-fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> {
+fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Option<Bvh> {
     // Every box, rounded, in input order (`Bounds::EMPTY` for an invalid one: a rounded valid box
     // has `min <= max`, as rounding is monotone), read from the input once.
     let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
     let mut finite = true;
     for i in 0..n {
-        let b = input(i);
-        rounded.push(if valid(&b) {
-            let p = round_box(&b);
+        rounded.push(if let Some(p) = round(i) {
             finite &= p.min.is_finite() & p.max.is_finite();
             p
         } else {
@@ -650,9 +719,9 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
     drop(rounded);
     drop(leaf_of);
     let (nodes, indices) = if finite {
-        Builder::<_, false>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+        Builder::<_, false>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     } else {
-        Builder::<_, true>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+        Builder::<_, true>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     };
     Some(Bvh { nodes, indices })
 }
@@ -760,13 +829,13 @@ fn sample_tree(
     at
 }
 
-impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
-    fn new(input: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
+impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
+    fn new(round: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
         // A binary tree over `n` leaves of one primitive has `2n - 1` nodes: reserving that (only
         // the touched pages cost anything) means the array never moves while it grows.
         let n = idx.len();
         Builder {
-            input,
+            round,
             prims,
             idx,
             nodes: Vec::with_capacity(2 * n),
@@ -781,9 +850,9 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     }
 
     /// The exact build over all of `prims` (centroid bounds `cb`).
-    fn run(input: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
+    fn run(round: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
         let n = idx.len();
-        let mut b = Self::new(input, prims, idx);
+        let mut b = Self::new(round, prims, idx);
         if n > 0 {
             b.node(0, n, cb, 0);
         }
@@ -793,7 +862,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     /// The nodes of a sampled top (`top`, whose leaf `l` owns slots `start[l]..start[l + 1]`, with
     /// the counts and centroid bounds `agg[l]`) and of the exact builds below it.
     fn run_top(
-        input: F,
+        round: F,
         prims: Vec<Bounds>,
         idx: Vec<u32>,
         top: &[TopNode],
@@ -801,7 +870,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         start: &[usize],
         agg: &[(u32, Bounds)],
     ) -> (Vec<Node>, Vec<u32>) {
-        let mut b = Self::new(input, prims, idx);
+        let mut b = Self::new(round, prims, idx);
         b.emit_top(top, leaf_id, 0, 0, start, agg);
         b.finish()
     }
@@ -951,11 +1020,12 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
             2
         };
         if e[axis] > 0.0 {
-            let input = &self.input;
-            let key = |i: u32| round_box(&input(i as usize)).centroid2()[axis];
+            // Only valid primitives are in the tree, so `round` gives their boxes.
+            let round = |i: u32| (self.round)(i as usize).unwrap_or(Bounds::EMPTY);
+            let key = |i: u32| round(i).centroid2()[axis];
             self.idx[start..end].select_nth_unstable_by(n / 2, |a, b| key(*a).total_cmp(&key(*b)));
             for s in start..end {
-                self.prims[s] = round_box(&input(self.idx[s] as usize));
+                self.prims[s] = round(self.idx[s]);
             }
         }
         let mid = start + n / 2;
@@ -1936,6 +2006,23 @@ mod tests {
             let (a, b) = (round_up_fast(x), round_up(x));
             assert_eq!(a.to_bits(), b.to_bits(), "{x:e}");
             assert!((a as f64) >= x || x.is_nan());
+            if !x.is_nan() {
+                let p = round_point(DVec3::new(x, -x, x * 0.3));
+                let want = round_box(&Aabb::new(
+                    DVec3::new(x, -x, x * 0.3),
+                    DVec3::new(x, -x, x * 0.3),
+                ));
+                assert_eq!(
+                    p.min.to_array().map(f32::to_bits),
+                    want.min.to_array().map(f32::to_bits),
+                    "{x:e}"
+                );
+                assert_eq!(
+                    p.max.to_array().map(f32::to_bits),
+                    want.max.to_array().map(f32::to_bits),
+                    "{x:e}"
+                );
+            }
         }
         // bins3 is bin_of on each lane, for centroids above `lo`, including overflowing scales.
         for k in 0..20000 {
@@ -2076,31 +2163,43 @@ mod tests {
 
     #[test]
     fn triangle_builds_are_the_box_builds() {
-        // A mesh with an infinite vertex (its triangles are left out), small (exact) and large
-        // (sampled).
+        // Small (exact) and large (sampled) meshes: with an infinite vertex (its triangles are
+        // left out; the vertices are not rounded alone), with heights of both signed zeros among
+        // others (rounded alone), and with a tiny height as well (not rounded alone).
         for n in [40, 200] {
-            let mut r = rng(n as u64);
-            let mut pos: Vec<DVec3> = (0..n * n)
-                .map(|k| DVec3::new((k % n) as f64, r() * 3.0 - 1.5, (k / n) as f64))
-                .collect();
-            pos[7] = DVec3::new(f64::INFINITY, 0.0, 0.0);
-            let tris: Vec<[u32; 3]> = (0..(n - 1) * (n - 1))
-                .flat_map(|k| {
-                    let a = (k / (n - 1) * n + k % (n - 1)) as u32;
-                    let n = n as u32;
-                    [[a, a + n, a + 1], [a + 1, a + n, a + n + 1]]
-                })
-                .collect();
-            let boxes: Vec<Aabb> = tris.iter().map(|&t| triangle_box(&pos, t)).collect();
-            let (a, b) = (Bvh::build_triangles(&pos, &tris), Bvh::build(&boxes));
-            assert_eq!(a.indices, b.indices, "{n}");
-            assert_eq!(tree_bits(&a), tree_bits(&b), "{n}");
-            assert_eq!(
-                a.indices.len(),
-                tris.len() - 3,
-                "{n}: the infinite vertex's triangles"
-            );
-            check_structure(&a, &boxes);
+            for case in ["infinite vertex", "signed zeros", "tiny"] {
+                let mut r = rng(n as u64);
+                let mut pos: Vec<DVec3> = (0..n * n)
+                    .map(|k| {
+                        let y = match (case, k % 5) {
+                            ("infinite vertex", _) | (_, 0 | 1) => r() * 3.0 - 1.5,
+                            (_, 2 | 3) => 0.0,
+                            _ => -0.0,
+                        };
+                        DVec3::new((k % n) as f64, y, (k / n) as f64)
+                    })
+                    .collect();
+                match case {
+                    "infinite vertex" => pos[7] = DVec3::new(f64::INFINITY, 0.0, 0.0),
+                    "tiny" => pos[n + 3].y = 1e-300,
+                    _ => {}
+                }
+                assert_eq!(rounded_vertices(&pos).is_some(), case == "signed zeros");
+                let tris: Vec<[u32; 3]> = (0..(n - 1) * (n - 1))
+                    .flat_map(|k| {
+                        let a = (k / (n - 1) * n + k % (n - 1)) as u32;
+                        let n = n as u32;
+                        [[a, a + n, a + 1], [a + 1, a + n, a + n + 1]]
+                    })
+                    .collect();
+                let boxes: Vec<Aabb> = tris.iter().map(|&t| triangle_box(&pos, t)).collect();
+                let (a, b) = (Bvh::build_triangles(&pos, &tris), Bvh::build(&boxes));
+                assert_eq!(a.indices, b.indices, "{n} {case}");
+                assert_eq!(tree_bits(&a), tree_bits(&b), "{n} {case}");
+                let left_out = if case == "infinite vertex" { 3 } else { 0 };
+                assert_eq!(a.indices.len(), tris.len() - left_out, "{n} {case}");
+                check_structure(&a, &boxes);
+            }
         }
     }
 
