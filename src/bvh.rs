@@ -253,6 +253,15 @@ fn round_box(b: &Aabb) -> Bounds {
     }
 }
 
+/// Whether every rounded box in the union `all` of rounded valid boxes is finite (`f64` bounds
+/// beyond the range of `f32` round to infinity). Such a box's `min` is never `+inf` (nor NaN) and
+/// its `max` never `-inf`, so it is infinite exactly when its `min` is `-inf` or its `max` `+inf`,
+/// which the union keeps; two comparisons per build instead of per box.
+#[inline(always)]
+fn all_finite(all: &Bounds) -> bool {
+    all.min.cmpgt(Vec3A::NEG_INFINITY).all() & all.max.cmplt(Vec3A::INFINITY).all()
+}
+
 /// A primitive's rounded box, or `None` if it can never be hit ([`valid`]).
 #[inline(always)]
 fn rounded(b: &Aabb) -> Option<Bounds> {
@@ -346,19 +355,18 @@ impl Bvh {
         }
         let mut prims = Vec::with_capacity(n);
         let mut idx = Vec::with_capacity(n);
-        // The centroid bounds, and whether every rounded box is finite (f64 bounds beyond the
-        // range of f32 round to infinity).
+        // The centroid bounds, and the union of the rounded boxes (for [`all_finite`]).
         let mut cb = Bounds::EMPTY;
-        let mut finite = true;
+        let mut all = Bounds::EMPTY;
         for i in 0..n {
             if let Some(p) = round(i) {
                 cb = cb.grow(p.centroid2());
-                finite &= p.min.is_finite() & p.max.is_finite();
+                all = all.union(p);
                 prims.push(p);
                 idx.push(i as u32);
             }
         }
-        let (nodes, indices) = if finite {
+        let (nodes, indices) = if all_finite(&all) {
             Builder::<_, false>::run(round, prims, idx, cb)
         } else {
             Builder::<_, true>::run(round, prims, idx, cb)
@@ -619,10 +627,10 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     // Every box, rounded, in input order (`Bounds::EMPTY` for an invalid one: a rounded valid box
     // has `min <= max`, as rounding is monotone), read from the input once.
     let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
-    let mut finite = true;
+    let mut all = Bounds::EMPTY;
     for i in 0..n {
         rounded.push(if let Some(p) = round(i) {
-            finite &= p.min.is_finite() & p.max.is_finite();
+            all = all.union(p);
             p
         } else {
             Bounds::EMPTY
@@ -669,30 +677,32 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     // Neighbouring primitives mostly share a leaf, so the previous primitive's leaf cell is tried
     // first (one vector test, exactly the walk's decision: see `TopTree::cells`); the walk down
     // the tree is the fallback. Centroids are clamped (`centroid2`), which changes no finite box's.
-    let mut leaf_of: Vec<u32> = Vec::with_capacity(n);
+    // (The leaf's cell is kept at hand, and `leaf_of` is collected from the pass, not pushed to.)
     let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
-    let mut last = 0;
-    for p in &rounded {
-        if !is_valid(p) {
-            leaf_of.push(u32::MAX);
-            continue;
-        }
-        let c = p.centroid2();
-        let cell = &cells[last];
-        if !(c.cmpge(cell.min) & c.cmplt(cell.max)).all() {
-            let ca = c.to_array();
-            let mut t = 0;
-            while leaf_id[t] == u32::MAX {
-                let nd = &top[t];
-                t = nd.next[(ca[nd.axis as usize] >= nd.thr) as usize] as usize;
+    let (mut last, mut cell) = (0, cells[0]);
+    let leaf_of: Vec<u32> = rounded
+        .iter()
+        .map(|p| {
+            if !is_valid(p) {
+                return u32::MAX;
             }
-            last = leaf_id[t] as usize;
-        }
-        leaf_of.push(last as u32);
-        let a = &mut agg[last];
-        a.0 += 1;
-        a.1 = a.1.grow(c);
-    }
+            let c = p.centroid2();
+            if !(c.cmpge(cell.min) & c.cmplt(cell.max)).all() {
+                let ca = c.to_array();
+                let mut t = 0;
+                while leaf_id[t] == u32::MAX {
+                    let nd = &top[t];
+                    t = nd.next[(ca[nd.axis as usize] >= nd.thr) as usize] as usize;
+                }
+                last = leaf_id[t] as usize;
+                cell = cells[last];
+            }
+            let a = &mut agg[last];
+            a.0 += 1;
+            a.1 = a.1.grow(c);
+            last as u32
+        })
+        .collect();
     let mut start = Vec::with_capacity(leaves + 1);
     let mut m = 0;
     for a in &agg {
@@ -718,7 +728,7 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     let prims = idx.iter().map(|&i| rounded[i as usize]).collect();
     drop(rounded);
     drop(leaf_of);
-    let (nodes, indices) = if finite {
+    let (nodes, indices) = if all_finite(&all) {
         Builder::<_, false>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     } else {
         Builder::<_, true>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
@@ -1218,15 +1228,24 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
         let mut pairs = prims.chunks_exact(2);
         for p in &mut pairs {
             let (a, b) = (p[0], p[1]);
-            nb = nb.union(a).union(b);
             bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
             odd.add(b, bins3::<NB>(b.centroid::<CLAMP>(), lo, scale));
         }
         for &a in pairs.remainder() {
-            nb = nb.union(a);
             bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
         }
         bins.merge::<NB>(&odd);
+        // The node's bounds, as the union of one axis's bins (each axis's bins hold every
+        // primitive): out of the loop above, which then keeps its values in registers (113
+        // instead of 127 instructions per pair on the terrain). Only a bound of zero can depend on
+        // the order of the fold (the last zero's sign is kept, and the bins' order is not the
+        // slot order); such a node folds its primitives in slot order.
+        nb = bins.bounds[0][..NB]
+            .iter()
+            .fold(Bounds::EMPTY, |a, b| a.union(*b));
+        if (nb.min.cmpeq(Vec3A::ZERO) | nb.max.cmpeq(Vec3A::ZERO)).any() {
+            nb = prims.iter().fold(Bounds::EMPTY, |a, p| a.union(*p));
+        }
     } else {
         for &a in prims {
             nb = nb.union(a);
@@ -1885,6 +1904,18 @@ mod tests {
                 [0.0, 1.0].map(|y| Aabb::new(DVec3::new(x, y, 0.0), DVec3::new(x, y, 0.0)))
             })
             .collect();
+        // Bounds of both signed zeros in the same nodes (for the order of folds).
+        let signed_zeros: Vec<Aabb> = (0..4000)
+            .map(|k| {
+                let c = DVec3::new(r(), 0.0, r()) * 10.0;
+                let z = |s: bool| if s { -0.0 } else { 0.0 };
+                let top = if k % 3 == 0 { z(k % 5 < 2) } else { r() };
+                Aabb::new(
+                    DVec3::new(c.x, z(k % 2 == 0), c.z),
+                    DVec3::new(c.x + r(), top, c.z + r()),
+                )
+            })
+            .collect();
         let mut dups = vec![Aabb::new(DVec3::ZERO, DVec3::ONE); 300];
         dups.extend(unit_boxes(50));
         vec![
@@ -1898,6 +1929,7 @@ mod tests {
             ("one", unit_boxes(1)),
             ("two", unit_boxes(2)),
             ("three", unit_boxes(3)),
+            ("signed zeros", signed_zeros),
         ]
     }
 
