@@ -655,7 +655,13 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     let mut cells = Vec::new();
     let mut leaves = 0;
     let mut scratch = Vec::new();
-    sample_tree(
+    // Finite boxes need no clamped centroids (the same values, two instructions fewer).
+    let tree = if all_finite(&all) {
+        sample_tree::<false>
+    } else {
+        sample_tree::<true>
+    };
+    tree(
         &mut sample,
         scb,
         0,
@@ -755,8 +761,8 @@ struct TopTree<'a> {
 /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `out`. Nodes of more than
 /// `TOP_BIN_MAX` sampled primitives choose their plane on an evenly strided subsample of at most
 /// that many (and partition all of them). `cell` is the node's cell ([`TopTree::cells`]). Returns
-/// the root's index.
-fn sample_tree(
+/// the root's index. `CLAMP` as in [`Bounds::centroid`].
+fn sample_tree<const CLAMP: bool>(
     s: &mut [Bounds],
     cb: Bounds,
     depth: usize,
@@ -786,7 +792,7 @@ fn sample_tree(
             s
         };
         let mut bins = BinSet::EMPTY;
-        dense_sah::<true, TOP_BINS>(&mut bins, binned, lo, scale, extent)
+        dense_sah::<CLAMP, TOP_BINS>(&mut bins, binned, lo, scale, extent)
             .1
             .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
     };
@@ -809,7 +815,7 @@ fn sample_tree(
     let (thr4, bit) = (Vec3A::splat(thr), 1 << axis);
     for k in 0..s.len() {
         let it = s[k];
-        let c = it.centroid2();
+        let c = it.centroid::<CLAMP>();
         if c.cmpge(thr4).bitmask() & bit == 0 {
             lcb = lcb.grow(c);
             // Until the first right slot, the swap would change nothing.
@@ -833,8 +839,8 @@ fn sample_tree(
     let (lmax, rmin) = (&mut lcell.max[axis], &mut rcell.min[axis]);
     *lmax = lmax.min(thr);
     *rmin = rmin.max(thr);
-    let l = sample_tree(ls, lcb, depth + 1, out, lcell);
-    let r = sample_tree(rs, rcb, depth + 1, out, rcell);
+    let l = sample_tree::<CLAMP>(ls, lcb, depth + 1, out, lcell);
+    let r = sample_tree::<CLAMP>(rs, rcb, depth + 1, out, rcell);
     out.nodes[at].next = [l as u32, r as u32];
     at
 }
