@@ -147,20 +147,44 @@ impl Bounds {
     /// finite.
     #[inline(always)]
     fn centroid2(&self) -> Vec3A {
-        self.centroid::<true>()
+        self.centroid::<CLAMPED>()
     }
 
-    /// [`Bounds::centroid2`]; `CLAMP = false` when the caller knows the box is finite (a rounded
-    /// box's `min` is never `+inf` nor its `max` `-inf`), where the clamps change nothing.
+    /// [`Bounds::centroid2`], computed as `C` says ([`CLAMPED`], [`HALVES`] or [`SUM`]); the three
+    /// give the same values where the caller may use them.
     #[inline(always)]
-    fn centroid<const CLAMP: bool>(&self) -> Vec3A {
-        if CLAMP {
-            let big = Vec3A::splat(f32::MAX);
-            self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
-        } else {
-            self.min * 0.5 + self.max * 0.5
+    fn centroid<const C: u8>(&self) -> Vec3A {
+        match C {
+            CLAMPED => {
+                let big = Vec3A::splat(f32::MAX);
+                self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
+            }
+            HALVES => self.min * 0.5 + self.max * 0.5,
+            _ => (self.min + self.max) * 0.5,
         }
     }
+}
+
+/// How [`Bounds::centroid`] computes, for any box: with infinite bounds (objects too large for
+/// `f32`) clamped.
+const CLAMPED: u8 = 0;
+/// `min * 0.5 + max * 0.5`: for finite boxes (a rounded box's `min` is never `+inf` nor its `max`
+/// `-inf`), where the clamps change nothing.
+const HALVES: u8 = 1;
+/// `(min + max) * 0.5`, two instructions fewer than [`HALVES`], whose bits it gives when every
+/// coordinate is zero or between 2^-100 and 2^100 in magnitude ([`sum_centroids`]): then `a * 0.5`
+/// and `b * 0.5` are exact, so `HALVES` is `(a + b) / 2` rounded once; `a + b` is a multiple of
+/// 2^-123 (as `a` and `b` are) below 2^101, so it rounds to zero or to a normal number of at least
+/// 2^-123, which halves exactly and rounds alike: `round(a + b) / 2 = round((a + b) / 2)`. A zero
+/// sum is `-0` exactly when both are `-0` either way.
+const SUM: u8 = 2;
+
+/// Whether `x` allows [`SUM`] centroids: zero, or between 2^-100 and 2^100 in magnitude (the
+/// `f32` roundings of such an `f64` stay in that range, as both ends are `f32`s).
+#[inline(always)]
+fn sum_centroids(x: f64) -> bool {
+    let a = x.abs();
+    (x == 0.0) | ((a >= 2f64.powi(-100)) & (a <= 2f64.powi(100)))
 }
 
 /// The largest `f32` not above `x` (`x` finite or infinite, not NaN): the reference for
@@ -197,7 +221,7 @@ fn next_toward_neg_inf(f: f32) -> f32 {
 /// Build-time state. Slot `s` holds the primitive `idx[s]` and its rounded box `prims[s]`; a node
 /// owns a range of slots, and partitioning permutes both arrays together, so that every pass over a
 /// node reads consecutive memory.
-struct Builder<F, const CLAMP: bool> {
+struct Builder<F, const C: u8> {
     /// The caller's rounded boxes, by primitive index (read again only by the rare median split).
     round: F,
     prims: Vec<Bounds>,
@@ -280,14 +304,20 @@ fn rounded(b: &Aabb) -> Option<Bounds> {
 ///   opposite signs. `g(x)` is `-0` only for `x = -0` and `+0` only for `+0` or `0 < x < 2^-149`:
 ///   with `a = -0 < b` that needs such a tiny `b`. Rounding up and maxima mirror this.
 /// - Finite vertices make every triangle's box valid (not empty, finite), as [`rounded`] requires.
-fn rounded_vertices(positions: &[DVec3]) -> Option<Vec<Bounds>> {
+///
+/// With them, whether every coordinate allows [`SUM`] centroids (then so do the triangles' boxes,
+/// whose coordinates are the vertices').
+fn rounded_vertices(positions: &[DVec3]) -> Option<(Vec<Bounds>, bool)> {
     // Not NaN, not infinite, and zero or at least 2^-149 in magnitude (`&`, not `&&`: no branches).
     let plain =
         |x: f64| (x == 0.0) | ((x.abs() >= f32::from_bits(1) as f64) & (x.abs() <= f64::MAX));
-    let ok = positions
-        .iter()
-        .fold(true, |ok, p| ok & plain(p.x) & plain(p.y) & plain(p.z));
-    ok.then(|| positions.iter().map(|&p| round_point(p)).collect())
+    let (ok, sum) = positions.iter().fold((true, true), |(ok, sum), p| {
+        (
+            ok & plain(p.x) & plain(p.y) & plain(p.z),
+            sum & sum_centroids(p.x) & sum_centroids(p.y) & sum_centroids(p.z),
+        )
+    });
+    ok.then(|| (positions.iter().map(|&p| round_point(p)).collect(), sum))
 }
 
 /// `round_box` of the box `p..p`, rounding each coordinate to nearest once: with `f` the nearest
@@ -316,7 +346,7 @@ impl Bvh {
     /// Builds over primitives with the given bounds. Primitives with empty or non-finite bounds are
     /// left out (they can never be hit).
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        Self::build_with(
+        Self::build_with::<HALVES>(
             bounds.len(),
             // Called in two places (the pass over the input and the median split), the closure was
             // otherwise left out of line in the pass (+18 M instructions on the terrain).
@@ -333,23 +363,33 @@ impl Bvh {
     /// `f64` box, for a fraction of the work (each vertex is rounded once, not once per
     /// triangle, and no triangle's box is validated).
     pub fn build_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> Bvh {
-        if let Some(v) = rounded_vertices(positions) {
-            Self::build_with(triangles.len(), |i| {
+        if let Some((v, sum)) = rounded_vertices(positions) {
+            let round = |i: usize| {
                 let [a, b, c] = triangles[i].map(|k| v[k as usize]);
                 Some(a.union(b).union(c))
-            })
+            };
+            if sum {
+                Self::build_with::<SUM>(triangles.len(), round)
+            } else {
+                Self::build_with::<HALVES>(triangles.len(), round)
+            }
         } else {
-            Self::build_with(triangles.len(), |i| {
+            Self::build_with::<HALVES>(triangles.len(), |i| {
                 rounded(&triangle_box(positions, triangles[i]))
             })
         }
     }
 
     /// The build over `n` primitives whose rounded boxes `round(i)` gives (`None` for a primitive
-    /// that is left out; called once per primitive, and again by the rare median split).
-    fn build_with(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Bvh {
+    /// that is left out; called once per primitive, and again by the rare median split). `FINITE`
+    /// is how finite boxes compute their centroids ([`HALVES`], or [`SUM`] if the caller knows it
+    /// gives the same values); boxes of which some are infinite use [`CLAMPED`].
+    fn build_with<const FINITE: u8>(
+        n: usize,
+        round: impl Fn(usize) -> Option<Bounds> + Copy,
+    ) -> Bvh {
         if n > SAMPLED_TOP_MIN {
-            if let Some(bvh) = sampled_build(n, round) {
+            if let Some(bvh) = sampled_build::<FINITE>(n, round) {
                 return bvh;
             }
         }
@@ -367,9 +407,9 @@ impl Bvh {
             }
         }
         let (nodes, indices) = if all_finite(&all) {
-            Builder::<_, false>::run(round, prims, idx, cb)
+            Builder::<_, FINITE>::run(round, prims, idx, cb)
         } else {
-            Builder::<_, true>::run(round, prims, idx, cb)
+            Builder::<_, CLAMPED>::run(round, prims, idx, cb)
         };
         Bvh { nodes, indices }
     }
@@ -623,7 +663,10 @@ impl Bvh {
 /// the upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
 /// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
 /// `None` when few enough primitives are valid for the exact build.
-fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Option<Bvh> {
+fn sampled_build<const FINITE: u8>(
+    n: usize,
+    round: impl Fn(usize) -> Option<Bounds> + Copy,
+) -> Option<Bvh> {
     // Every box, rounded, in input order (`Bounds::EMPTY` for an invalid one: a rounded valid box
     // has `min <= max`, as rounding is monotone), read from the input once.
     let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
@@ -655,11 +698,11 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     let mut cells = Vec::new();
     let mut leaves = 0;
     let mut scratch = Vec::new();
-    // Finite boxes need no clamped centroids (the same values, two instructions fewer).
+    // Finite boxes need no clamped centroids (the same values, in fewer instructions).
     let tree = if all_finite(&all) {
-        sample_tree::<false>
+        sample_tree::<FINITE>
     } else {
-        sample_tree::<true>
+        sample_tree::<CLAMPED>
     };
     tree(
         &mut sample,
@@ -735,9 +778,9 @@ fn sampled_build(n: usize, round: impl Fn(usize) -> Option<Bounds> + Copy) -> Op
     drop(rounded);
     drop(leaf_of);
     let (nodes, indices) = if all_finite(&all) {
-        Builder::<_, false>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
+        Builder::<_, FINITE>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     } else {
-        Builder::<_, true>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
+        Builder::<_, CLAMPED>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     };
     Some(Bvh { nodes, indices })
 }
@@ -761,8 +804,8 @@ struct TopTree<'a> {
 /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `out`. Nodes of more than
 /// `TOP_BIN_MAX` sampled primitives choose their plane on an evenly strided subsample of at most
 /// that many (and partition all of them). `cell` is the node's cell ([`TopTree::cells`]). Returns
-/// the root's index. `CLAMP` as in [`Bounds::centroid`].
-fn sample_tree<const CLAMP: bool>(
+/// the root's index. `C` as in [`Bounds::centroid`].
+fn sample_tree<const C: u8>(
     s: &mut [Bounds],
     cb: Bounds,
     depth: usize,
@@ -792,7 +835,7 @@ fn sample_tree<const CLAMP: bool>(
             s
         };
         let mut bins = BinSet::EMPTY;
-        dense_sah::<CLAMP, TOP_BINS>(&mut bins, binned, lo, scale, extent)
+        dense_sah::<C, TOP_BINS>(&mut bins, binned, lo, scale, extent)
             .1
             .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
     };
@@ -815,7 +858,7 @@ fn sample_tree<const CLAMP: bool>(
     let (thr4, bit) = (Vec3A::splat(thr), 1 << axis);
     for k in 0..s.len() {
         let it = s[k];
-        let c = it.centroid::<CLAMP>();
+        let c = it.centroid::<C>();
         if c.cmpge(thr4).bitmask() & bit == 0 {
             lcb = lcb.grow(c);
             // Until the first right slot, the swap would change nothing.
@@ -839,13 +882,13 @@ fn sample_tree<const CLAMP: bool>(
     let (lmax, rmin) = (&mut lcell.max[axis], &mut rcell.min[axis]);
     *lmax = lmax.min(thr);
     *rmin = rmin.max(thr);
-    let l = sample_tree::<CLAMP>(ls, lcb, depth + 1, out, lcell);
-    let r = sample_tree::<CLAMP>(rs, rcb, depth + 1, out, rcell);
+    let l = sample_tree::<C>(ls, lcb, depth + 1, out, lcell);
+    let r = sample_tree::<C>(rs, rcb, depth + 1, out, rcell);
     out.nodes[at].next = [l as u32, r as u32];
     at
 }
 
-impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
+impl<F: Fn(usize) -> Option<Bounds>, const C: u8> Builder<F, C> {
     fn new(round: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
         // A binary tree over `n` leaves of one primitive has `2n - 1` nodes: reserving that (only
         // the touched pages cost anything) means the array never moves while it grows.
@@ -979,7 +1022,7 @@ impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
     fn fold_centroids(&self, start: usize, end: usize) -> Bounds {
         self.prims[start..end]
             .iter()
-            .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid::<CLAMP>()))
+            .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid::<C>()))
     }
 
     /// Moves the slots whose centroid falls in a bin below `bin` on `axis` to the front, in the
@@ -1007,7 +1050,7 @@ impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
         let mut left = 0;
         for k in 0..prims.len() {
             let it = prims[k];
-            let c = it.centroid::<CLAMP>();
+            let c = it.centroid::<C>();
             if ((c - lo) * scale).cmpge(limit).bitmask() & bit == 0 {
                 lcb = lcb.grow(c);
                 // Until the first right slot, the swap would change nothing.
@@ -1053,6 +1096,12 @@ impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
     }
 
     /// Binned SAH over all three axes in one pass, which also folds the node's bounds.
+    ///
+    /// (The inlining here and of [`dense_sah`] and [`sparse_sah`] is fixed because the compiler's
+    /// choice moved with the number of builder instances: with `dense_sah` and `sparse_sah` inlined
+    /// into an out-of-line `find_split`, `node` and the sweeps took about 36 M more instructions
+    /// on the terrain.)
+    #[inline(always)]
     fn find_split(&mut self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
         let n = end - start;
         let extent = cb.max - cb.min;
@@ -1078,9 +1127,9 @@ impl<F: Fn(usize) -> Option<Bounds>, const CLAMP: bool> Builder<F, CLAMP> {
         let (nb, best) = if n == 2 {
             pair_sah(prims[0], prims[1], extent)
         } else if n <= SMALL {
-            sparse_sah::<CLAMP>(prims, lo, scale, extent)
+            sparse_sah::<C>(prims, lo, scale, extent)
         } else {
-            dense_sah::<CLAMP, BINS>(&mut self.bins, prims, lo, scale, extent)
+            dense_sah::<C, BINS>(&mut self.bins, prims, lo, scale, extent)
         };
         (nb, decide(n, &nb, best, lo, scale))
     }
@@ -1221,7 +1270,8 @@ impl BinSet {
 /// The binned SAH of a large node: the node's bounds (folded in slot order) and the best
 /// candidate. `bins` is empty (in its first `NB` bins) and is left so: clearing `NB` bins costs
 /// a fraction of copying a fresh [`BinSet`] (1.7 kB) per node.
-fn dense_sah<const CLAMP: bool, const NB: usize>(
+#[inline(never)]
+fn dense_sah<const C: u8, const NB: usize>(
     bins: &mut BinSet,
     prims: &[Bounds],
     lo: Vec3A,
@@ -1234,11 +1284,11 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
         let mut pairs = prims.chunks_exact(2);
         for p in &mut pairs {
             let (a, b) = (p[0], p[1]);
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
-            odd.add(b, bins3::<NB>(b.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
+            odd.add(b, bins3::<NB>(b.centroid::<C>(), lo, scale));
         }
         for &a in pairs.remainder() {
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
         }
         bins.merge::<NB>(&odd);
         // The node's bounds, as the union of one axis's bins (each axis's bins hold every
@@ -1255,7 +1305,7 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
     } else {
         for &a in prims {
             nb = nb.union(a);
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
         }
     }
     let mut best: Best = None;
@@ -1297,7 +1347,8 @@ fn pair_sah(a: Bounds, b: Bounds, extent: Vec3A) -> (Bounds, Best) {
 /// last primitive of a bin. The candidates, their order and their costs are those of
 /// [`dense_sah`] (see [`sweep`]): the union of the primitives of some bins has the values of the
 /// union of those bins, whatever the order.
-fn sparse_sah<const CLAMP: bool>(
+#[inline(never)]
+fn sparse_sah<const C: u8>(
     prims: &[Bounds],
     lo: Vec3A,
     scale: Vec3A,
@@ -1307,15 +1358,15 @@ fn sparse_sah<const CLAMP: bool>(
     // (padded with the last) so that a slot from a key needs no bounds check.
     let p: [Bounds; SMALL] = std::array::from_fn(|k| prims[k.min(prims.len() - 1)]);
     if prims.len() == 3 {
-        sparse_n::<CLAMP, 3>(&p, lo, scale, extent)
+        sparse_n::<C, 3>(&p, lo, scale, extent)
     } else {
-        sparse_n::<CLAMP, SMALL>(&p, lo, scale, extent)
+        sparse_n::<C, SMALL>(&p, lo, scale, extent)
     }
 }
 
 /// [`sparse_sah`] of the first `N` of `prims`.
 #[inline(always)]
-fn sparse_n<const CLAMP: bool, const N: usize>(
+fn sparse_n<const C: u8, const N: usize>(
     prims: &[Bounds; SMALL],
     lo: Vec3A,
     scale: Vec3A,
@@ -1326,7 +1377,7 @@ fn sparse_n<const CLAMP: bool, const N: usize>(
     let mut keys = [[u8::MAX; SMALL]; 3];
     for (k, &it) in prims[..N].iter().enumerate() {
         nb = nb.union(it);
-        let b3 = bins3::<BINS>(it.centroid::<CLAMP>(), lo, scale);
+        let b3 = bins3::<BINS>(it.centroid::<C>(), lo, scale);
         for axis in 0..3 {
             keys[axis][k] = (b3[axis] as u8) << 3 | k as u8;
         }
@@ -1996,11 +2047,11 @@ mod tests {
                 Vec3A::ZERO,
             );
             let mut bins = BinSet::EMPTY;
-            let dense = dense_sah::<false, BINS>(&mut bins, &prims, cb.min, scale, extent);
+            let dense = dense_sah::<HALVES, BINS>(&mut bins, &prims, cb.min, scale, extent);
             let small = if n == 2 {
                 pair_sah(prims[0], prims[1], extent)
             } else {
-                sparse_sah::<false>(&prims, cb.min, scale, extent)
+                sparse_sah::<HALVES>(&prims, cb.min, scale, extent)
             };
             let key = |(b, best): (Bounds, Best)| {
                 (
@@ -2062,6 +2113,32 @@ mod tests {
                 );
             }
         }
+        // SUM centroids are HALVES centroids where `sum_centroids` allows them: magnitudes from
+        // 2^-100 to 2^100 (and their ends), both signs, zeros of both signs.
+        let mut coords = vec![
+            0.0,
+            -0.0,
+            2f64.powi(-100),
+            -(2f64.powi(100)),
+            2f64.powi(100),
+        ];
+        coords.extend((0..4000).map(|_| {
+            let x = (1.0 + r()) * 2f64.powi((r() * 200.0) as i32 - 100);
+            if r() < 0.5 { -x } else { x }
+        }));
+        for (k, &a) in coords.iter().enumerate() {
+            for &b in &coords[k.saturating_sub(40)..k + 1] {
+                assert!(sum_centroids(a) && sum_centroids(b));
+                // Rounded as the build rounds them, in either order.
+                let (p, q) = (round_point(DVec3::splat(a)), round_point(DVec3::splat(b)));
+                for (lo, hi) in [(p.min, q.max), (q.min, p.max), (p.min, p.max)] {
+                    let bx = Bounds { min: lo, max: hi };
+                    let (sum, halves) = (bx.centroid::<SUM>(), bx.centroid::<HALVES>());
+                    assert_eq!(sum.x.to_bits(), halves.x.to_bits(), "{a:e} {b:e}");
+                }
+            }
+        }
+        assert!(!sum_centroids(2f64.powi(-101)) && !sum_centroids(2f64.powi(101)));
         // bins3 is bin_of on each lane, for centroids above `lo`, including overflowing scales.
         for k in 0..20000 {
             let lo = Vec3A::new(r() as f32, -(r() as f32), 0.0) * 100.0;
