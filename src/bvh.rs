@@ -18,12 +18,16 @@
 //! How the build runs:
 //! - The primitives' rounded boxes are moved together with their indices, so every pass over a
 //!   node reads consecutive memory (no indirection into a box array).
-//! - Two passes per node: the binning pass, which also folds the node's own bounds, and a Lomuto
-//!   partition, which also bounds the children's centroids. Nothing is allocated per node.
+//! - Two passes per node: the binning pass, which also folds the node's own bounds (nodes binned
+//!   into two sets of bins take them from the bins instead: `dense_sah`), and a Lomuto partition,
+//!   which also bounds the children's centroids. Nothing is allocated per node.
 //! - Nodes of two primitives, and of three or four, are evaluated without bins (`pair_sah`,
 //!   `sparse_sah`); larger ones sweep only their occupied bins (`sweep`). Both give exactly the
 //!   candidates, costs and choice of the full 12-bin sweep.
 //! - Bins are found for three axes at once (`bins3`) without float-to-integer conversions.
+//! - Centroids are `min * 0.5 + max * 0.5`, clamped only if some box is infinite (read off the
+//!   union of all boxes: `all_finite`); meshes whose coordinates are all zero or between 2^-100
+//!   and 2^100 in magnitude take `(min + max) * 0.5`, the same bits in fewer instructions (`SUM`).
 //!
 //! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
 //! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
