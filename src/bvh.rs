@@ -18,9 +18,8 @@
 //! How the build runs:
 //! - The primitives' rounded boxes are moved together with their indices, so every pass over a
 //!   node reads consecutive memory (no indirection into a box array).
-//! - Two passes per node: the binning pass, which also folds the node's own bounds (nodes binned
-//!   into two sets of bins take them from the bins instead: `dense_sah`), and a Lomuto partition,
-//!   which also bounds the children's centroids. Nothing is allocated per node.
+//! - Two passes per node: the binning pass, which also folds the node's own bounds, and a Lomuto
+//!   partition, which also bounds the children's centroids. Nothing is allocated per node.
 //! - Nodes of two primitives, and of three or four, are evaluated without bins (`pair_sah`,
 //!   `sparse_sah`); larger ones sweep only their occupied bins (`sweep`). Both give exactly the
 //!   candidates, costs and choice of the full 12-bin sweep.
@@ -1288,24 +1287,17 @@ fn dense_sah<const C: u8, const NB: usize>(
         let mut pairs = prims.chunks_exact(2);
         for p in &mut pairs {
             let (a, b) = (p[0], p[1]);
+            // (Taking `nb` from the bins after the loop instead saves 14 of 127 instructions per
+            // pair, but took about a quarter more CPU time in this function: not done.)
+            nb = nb.union(a).union(b);
             bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
             odd.add(b, bins3::<NB>(b.centroid::<C>(), lo, scale));
         }
         for &a in pairs.remainder() {
+            nb = nb.union(a);
             bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
         }
         bins.merge::<NB>(&odd);
-        // The node's bounds, as the union of one axis's bins (each axis's bins hold every
-        // primitive): out of the loop above, which then keeps its values in registers (113
-        // instead of 127 instructions per pair on the terrain). Only a bound of zero can depend on
-        // the order of the fold (the last zero's sign is kept, and the bins' order is not the
-        // slot order); such a node folds its primitives in slot order.
-        nb = bins.bounds[0][..NB]
-            .iter()
-            .fold(Bounds::EMPTY, |a, b| a.union(*b));
-        if (nb.min.cmpeq(Vec3A::ZERO) | nb.max.cmpeq(Vec3A::ZERO)).any() {
-            nb = prims.iter().fold(Bounds::EMPTY, |a, p| a.union(*p));
-        }
     } else {
         for &a in prims {
             nb = nb.union(a);
