@@ -1102,7 +1102,7 @@ impl<F: Fn(usize) -> Option<Bounds>, const C: u8> Builder<F, C> {
     ///
     /// (The inlining here and of [`dense_sah`] and [`sparse_sah`] is fixed because the compiler's
     /// choice moved with the number of builder instances: with `dense_sah` and `sparse_sah` inlined
-    /// into an out-of-line `find_split`, `node` and the sweeps took about 36 M more instructions
+    /// into an out-of-line `find_split`, `World::new` took about 28 M more instructions
     /// on the terrain.)
     #[inline(always)]
     fn find_split(&mut self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
