@@ -24,6 +24,9 @@
 //!   `sparse_sah`); larger ones sweep only their occupied bins (`sweep`). Both give exactly the
 //!   candidates, costs and choice of the full 12-bin sweep.
 //! - Bins are found for three axes at once (`bins3`) without float-to-integer conversions.
+//! - Centroids are `min * 0.5 + max * 0.5`, clamped only if some box is infinite (read off the
+//!   union of all boxes: `all_finite`); meshes whose coordinates are all zero or between 2^-100
+//!   and 2^100 in magnitude take `(min + max) * 0.5`, the same bits in fewer instructions (`SUM`).
 //!
 //! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
 //! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
@@ -36,7 +39,10 @@
 //! (better on some inputs, worse on others).
 //!
 //! Meshes build from their vertices and triangles ([`Bvh::build_triangles`]), so that no array of
-//! `f64` boxes (48 bytes per triangle) is made for the build to read once.
+//! `f64` boxes (48 bytes per triangle) is made for the build to read once. Each vertex is rounded
+//! once, and a triangle's rounded box is the union of its three rounded vertices: the same bits as
+//! rounding its `f64` box, unless a coordinate is infinite, NaN or a nonzero below 2^-149 in
+//! magnitude, when the triangles' boxes are rounded instead (`rounded_vertices`).
 
 use glam::{DVec3, Vec3A};
 
@@ -144,20 +150,44 @@ impl Bounds {
     /// finite.
     #[inline(always)]
     fn centroid2(&self) -> Vec3A {
-        self.centroid::<true>()
+        self.centroid::<CLAMPED>()
     }
 
-    /// [`Bounds::centroid2`]; `CLAMP = false` when the caller knows the box is finite (a rounded
-    /// box's `min` is never `+inf` nor its `max` `-inf`), where the clamps change nothing.
+    /// [`Bounds::centroid2`], computed as `C` says ([`CLAMPED`], [`HALVES`] or [`SUM`]); the three
+    /// give the same values where the caller may use them.
     #[inline(always)]
-    fn centroid<const CLAMP: bool>(&self) -> Vec3A {
-        if CLAMP {
-            let big = Vec3A::splat(f32::MAX);
-            self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
-        } else {
-            self.min * 0.5 + self.max * 0.5
+    fn centroid<const C: u8>(&self) -> Vec3A {
+        match C {
+            CLAMPED => {
+                let big = Vec3A::splat(f32::MAX);
+                self.min.max(-big) * 0.5 + self.max.min(big) * 0.5
+            }
+            HALVES => self.min * 0.5 + self.max * 0.5,
+            _ => (self.min + self.max) * 0.5,
         }
     }
+}
+
+/// How [`Bounds::centroid`] computes, for any box: with infinite bounds (objects too large for
+/// `f32`) clamped.
+const CLAMPED: u8 = 0;
+/// `min * 0.5 + max * 0.5`: for finite boxes (a rounded box's `min` is never `+inf` nor its `max`
+/// `-inf`), where the clamps change nothing.
+const HALVES: u8 = 1;
+/// `(min + max) * 0.5`, two instructions fewer than [`HALVES`], whose bits it gives when every
+/// coordinate is zero or between 2^-100 and 2^100 in magnitude ([`sum_centroids`]): then `a * 0.5`
+/// and `b * 0.5` are exact, so `HALVES` is `(a + b) / 2` rounded once; `a + b` is a multiple of
+/// 2^-123 (as `a` and `b` are) below 2^101, so it rounds to zero or to a normal number of at least
+/// 2^-123, which halves exactly and rounds alike: `round(a + b) / 2 = round((a + b) / 2)`. A zero
+/// sum is `-0` exactly when both are `-0` either way.
+const SUM: u8 = 2;
+
+/// Whether `x` allows [`SUM`] centroids: zero, or between 2^-100 and 2^100 in magnitude (the
+/// `f32` roundings of such an `f64` stay in that range, as both ends are `f32`s).
+#[inline(always)]
+fn sum_centroids(x: f64) -> bool {
+    let a = x.abs();
+    (x == 0.0) | ((a >= 2f64.powi(-100)) & (a <= 2f64.powi(100)))
 }
 
 /// The largest `f32` not above `x` (`x` finite or infinite, not NaN): the reference for
@@ -194,9 +224,9 @@ fn next_toward_neg_inf(f: f32) -> f32 {
 /// Build-time state. Slot `s` holds the primitive `idx[s]` and its rounded box `prims[s]`; a node
 /// owns a range of slots, and partitioning permutes both arrays together, so that every pass over a
 /// node reads consecutive memory.
-struct Builder<F, const CLAMP: bool> {
-    /// The caller's boxes, by primitive index (read again only by the rare median split).
-    input: F,
+struct Builder<F, const C: u8> {
+    /// The caller's rounded boxes, by primitive index (read again only by the rare median split).
+    round: F,
     prims: Vec<Bounds>,
     idx: Vec<u32>,
     nodes: Vec<Node>,
@@ -250,47 +280,139 @@ fn round_box(b: &Aabb) -> Bounds {
     }
 }
 
+/// Whether every rounded box in the union `all` of rounded valid boxes is finite (`f64` bounds
+/// beyond the range of `f32` round to infinity). Such a box's `min` is never `+inf` (nor NaN) and
+/// its `max` never `-inf`, so it is infinite exactly when its `min` is `-inf` or its `max` `+inf`,
+/// which the union keeps; two comparisons per build instead of per box.
+#[inline(always)]
+fn all_finite(all: &Bounds) -> bool {
+    all.min.cmpgt(Vec3A::NEG_INFINITY).all() & all.max.cmplt(Vec3A::INFINITY).all()
+}
+
+/// A primitive's rounded box, or `None` if it can never be hit ([`valid`]).
+#[inline(always)]
+fn rounded(b: &Aabb) -> Option<Bounds> {
+    valid(b).then(|| round_box(b))
+}
+
+/// Each vertex rounded outward (a box around the point), for [`Bvh::build_triangles`]; `None`
+/// unless every coordinate is finite and none is a nonzero that rounds to a zero (below 2^-149
+/// in magnitude), which is what makes the union of a triangle's three rounded vertices the
+/// rounding of its box, bit for bit:
+///
+/// - Rounding down (`g`) is monotone, and `f64` and `f32` minima pick alike: [`DVec3::min`] and
+///   [`Vec3A::min`] are both `if a < b { a } else { b }` per lane, and [`triangle_box`] and the
+///   union fold in the same order. So `g(min(a, b))` is `min(g(a), g(b))`, except where
+///   `a < b` but `g(a) == g(b)`: the same value, and the same bits unless they are zeros of
+///   opposite signs. `g(x)` is `-0` only for `x = -0` and `+0` only for `+0` or `0 < x < 2^-149`:
+///   with `a = -0 < b` that needs such a tiny `b`. Rounding up and maxima mirror this.
+/// - Finite vertices make every triangle's box valid (not empty, finite), as [`rounded`] requires.
+///
+/// With them, whether every coordinate allows [`SUM`] centroids (then so do the triangles' boxes,
+/// whose coordinates are the vertices').
+fn rounded_vertices(positions: &[DVec3]) -> Option<(Vec<Bounds>, bool)> {
+    // Not NaN, not infinite, and zero or at least 2^-149 in magnitude (`&`, not `&&`: no branches).
+    let plain =
+        |x: f64| (x == 0.0) | ((x.abs() >= f32::from_bits(1) as f64) & (x.abs() <= f64::MAX));
+    let (ok, sum) = positions.iter().fold((true, true), |(ok, sum), p| {
+        (
+            ok & plain(p.x) & plain(p.y) & plain(p.z),
+            sum & sum_centroids(p.x) & sum_centroids(p.y) & sum_centroids(p.z),
+        )
+    });
+    ok.then(|| (positions.iter().map(|&p| round_point(p)).collect(), sum))
+}
+
+/// `round_box` of the box `p..p`, rounding each coordinate to nearest once: with `f` the nearest
+/// `f32` to `x`, [`round_down_fast`] steps `f` down when `f > x`, and [`round_up_fast`] (the
+/// mirror image: `-x` rounds to `-f`, and negation reverses the order of the `f32`s) steps it up
+/// when `f < x`, one step in the order of the `f32`s either way.
+#[inline(always)]
+fn round_point(p: DVec3) -> Bounds {
+    let flip = |b: u32| b ^ (((b as i32) >> 31) as u32 >> 1);
+    let r = p.to_array().map(|x| {
+        let f = x as f32;
+        let key = flip(f.to_bits());
+        let (down, up) = (((f as f64) > x) as u32, ((f as f64) < x) as u32);
+        (
+            f32::from_bits(flip(key.wrapping_sub(down))),
+            f32::from_bits(flip(key.wrapping_add(up))),
+        )
+    });
+    Bounds {
+        min: Vec3A::new(r[0].0, r[1].0, r[2].0),
+        max: Vec3A::new(r[0].1, r[1].1, r[2].1),
+    }
+}
+
 impl Bvh {
     /// Builds over primitives with the given bounds. Primitives with empty or non-finite bounds are
     /// left out (they can never be hit).
     pub fn build(bounds: &[Aabb]) -> Bvh {
-        Self::build_with(bounds.len(), |i| bounds[i])
+        Self::build_with::<HALVES>(
+            bounds.len(),
+            // Called in two places (the pass over the input and the median split), the closure was
+            // otherwise left out of line in the pass (+18 M instructions on the terrain).
+            #[inline(always)]
+            |i| rounded(&bounds[i]),
+        )
     }
 
     /// [`Bvh::build`] over the triangles of a mesh, bounded by the `f64` boxes of their vertices
     /// ([`triangle_box`]), without the caller's array of boxes (48 bytes per triangle).
+    ///
+    /// When [`rounded_vertices`] can round the vertices instead (almost always), a triangle's
+    /// rounded box is the union of its vertices' rounded points: the same bits as rounding its
+    /// `f64` box, for a fraction of the work (each vertex is rounded once, not once per
+    /// triangle, and no triangle's box is validated).
     pub fn build_triangles(positions: &[DVec3], triangles: &[[u32; 3]]) -> Bvh {
-        Self::build_with(triangles.len(), |i| triangle_box(positions, triangles[i]))
+        if let Some((v, sum)) = rounded_vertices(positions) {
+            let round = |i: usize| {
+                let [a, b, c] = triangles[i].map(|k| v[k as usize]);
+                Some(a.union(b).union(c))
+            };
+            if sum {
+                Self::build_with::<SUM>(triangles.len(), round)
+            } else {
+                Self::build_with::<HALVES>(triangles.len(), round)
+            }
+        } else {
+            Self::build_with::<HALVES>(triangles.len(), |i| {
+                rounded(&triangle_box(positions, triangles[i]))
+            })
+        }
     }
 
-    /// The build over `n` primitives whose boxes `input(i)` gives (called once or twice per
-    /// primitive, and again by the rare median split).
-    fn build_with(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Bvh {
+    /// The build over `n` primitives whose rounded boxes `round(i)` gives (`None` for a primitive
+    /// that is left out; called once per primitive, and again by the rare median split). `FINITE`
+    /// is how finite boxes compute their centroids ([`HALVES`], or [`SUM`] if the caller knows it
+    /// gives the same values); boxes of which some are infinite use [`CLAMPED`].
+    fn build_with<const FINITE: u8>(
+        n: usize,
+        round: impl Fn(usize) -> Option<Bounds> + Copy,
+    ) -> Bvh {
         if n > SAMPLED_TOP_MIN {
-            if let Some(bvh) = sampled_build(n, input) {
+            if let Some(bvh) = sampled_build::<FINITE>(n, round) {
                 return bvh;
             }
         }
         let mut prims = Vec::with_capacity(n);
         let mut idx = Vec::with_capacity(n);
-        // The centroid bounds, and whether every rounded box is finite (f64 bounds beyond the
-        // range of f32 round to infinity).
+        // The centroid bounds, and the union of the rounded boxes (for [`all_finite`]).
         let mut cb = Bounds::EMPTY;
-        let mut finite = true;
+        let mut all = Bounds::EMPTY;
         for i in 0..n {
-            let b = input(i);
-            if valid(&b) {
-                let p = round_box(&b);
+            if let Some(p) = round(i) {
                 cb = cb.grow(p.centroid2());
-                finite &= p.min.is_finite() & p.max.is_finite();
+                all = all.union(p);
                 prims.push(p);
                 idx.push(i as u32);
             }
         }
-        let (nodes, indices) = if finite {
-            Builder::<_, false>::run(input, prims, idx, cb)
+        let (nodes, indices) = if all_finite(&all) {
+            Builder::<_, FINITE>::run(round, prims, idx, cb)
         } else {
-            Builder::<_, true>::run(input, prims, idx, cb)
+            Builder::<_, CLAMPED>::run(round, prims, idx, cb)
         };
         Bvh { nodes, indices }
     }
@@ -544,16 +666,17 @@ impl Bvh {
 /// the upper nodes' bounds are the unions of their leaves' bounds. The sample and every primitive
 /// take the same side of each plane (the same test on the same centroid), so no leaf is empty.
 /// `None` when few enough primitives are valid for the exact build.
-fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> {
+fn sampled_build<const FINITE: u8>(
+    n: usize,
+    round: impl Fn(usize) -> Option<Bounds> + Copy,
+) -> Option<Bvh> {
     // Every box, rounded, in input order (`Bounds::EMPTY` for an invalid one: a rounded valid box
     // has `min <= max`, as rounding is monotone), read from the input once.
     let mut rounded: Vec<Bounds> = Vec::with_capacity(n);
-    let mut finite = true;
+    let mut all = Bounds::EMPTY;
     for i in 0..n {
-        let b = input(i);
-        rounded.push(if valid(&b) {
-            let p = round_box(&b);
-            finite &= p.min.is_finite() & p.max.is_finite();
+        rounded.push(if let Some(p) = round(i) {
+            all = all.union(p);
             p
         } else {
             Bounds::EMPTY
@@ -578,7 +701,13 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
     let mut cells = Vec::new();
     let mut leaves = 0;
     let mut scratch = Vec::new();
-    sample_tree(
+    // Finite boxes need no clamped centroids (the same values, in fewer instructions).
+    let tree = if all_finite(&all) {
+        sample_tree::<FINITE>
+    } else {
+        sample_tree::<CLAMPED>
+    };
+    tree(
         &mut sample,
         scb,
         0,
@@ -600,30 +729,32 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
     // Neighbouring primitives mostly share a leaf, so the previous primitive's leaf cell is tried
     // first (one vector test, exactly the walk's decision: see `TopTree::cells`); the walk down
     // the tree is the fallback. Centroids are clamped (`centroid2`), which changes no finite box's.
-    let mut leaf_of: Vec<u32> = Vec::with_capacity(n);
+    // (The leaf's cell is kept at hand, and `leaf_of` is collected from the pass, not pushed to.)
     let mut agg = vec![(0u32, Bounds::EMPTY); leaves];
-    let mut last = 0;
-    for p in &rounded {
-        if !is_valid(p) {
-            leaf_of.push(u32::MAX);
-            continue;
-        }
-        let c = p.centroid2();
-        let cell = &cells[last];
-        if !(c.cmpge(cell.min) & c.cmplt(cell.max)).all() {
-            let ca = c.to_array();
-            let mut t = 0;
-            while leaf_id[t] == u32::MAX {
-                let nd = &top[t];
-                t = nd.next[(ca[nd.axis as usize] >= nd.thr) as usize] as usize;
+    let (mut last, mut cell) = (0, cells[0]);
+    let leaf_of: Vec<u32> = rounded
+        .iter()
+        .map(|p| {
+            if !is_valid(p) {
+                return u32::MAX;
             }
-            last = leaf_id[t] as usize;
-        }
-        leaf_of.push(last as u32);
-        let a = &mut agg[last];
-        a.0 += 1;
-        a.1 = a.1.grow(c);
-    }
+            let c = p.centroid2();
+            if !(c.cmpge(cell.min) & c.cmplt(cell.max)).all() {
+                let ca = c.to_array();
+                let mut t = 0;
+                while leaf_id[t] == u32::MAX {
+                    let nd = &top[t];
+                    t = nd.next[(ca[nd.axis as usize] >= nd.thr) as usize] as usize;
+                }
+                last = leaf_id[t] as usize;
+                cell = cells[last];
+            }
+            let a = &mut agg[last];
+            a.0 += 1;
+            a.1 = a.1.grow(c);
+            last as u32
+        })
+        .collect();
     let mut start = Vec::with_capacity(leaves + 1);
     let mut m = 0;
     for a in &agg {
@@ -649,10 +780,10 @@ fn sampled_build(n: usize, input: impl Fn(usize) -> Aabb + Copy) -> Option<Bvh> 
     let prims = idx.iter().map(|&i| rounded[i as usize]).collect();
     drop(rounded);
     drop(leaf_of);
-    let (nodes, indices) = if finite {
-        Builder::<_, false>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+    let (nodes, indices) = if all_finite(&all) {
+        Builder::<_, FINITE>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     } else {
-        Builder::<_, true>::run_top(input, prims, idx, &top, &leaf_id, &start, &agg)
+        Builder::<_, CLAMPED>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     };
     Some(Bvh { nodes, indices })
 }
@@ -676,8 +807,8 @@ struct TopTree<'a> {
 /// The tree over the sample `s` (centroid bounds `cb`, depth `depth`), in `out`. Nodes of more than
 /// `TOP_BIN_MAX` sampled primitives choose their plane on an evenly strided subsample of at most
 /// that many (and partition all of them). `cell` is the node's cell ([`TopTree::cells`]). Returns
-/// the root's index.
-fn sample_tree(
+/// the root's index. `C` as in [`Bounds::centroid`].
+fn sample_tree<const C: u8>(
     s: &mut [Bounds],
     cb: Bounds,
     depth: usize,
@@ -707,7 +838,7 @@ fn sample_tree(
             s
         };
         let mut bins = BinSet::EMPTY;
-        dense_sah::<true, TOP_BINS>(&mut bins, binned, lo, scale, extent)
+        dense_sah::<C, TOP_BINS>(&mut bins, binned, lo, scale, extent)
             .1
             .map(|(_, axis, bin)| (axis, bin, lo[axis], scale[axis]))
     };
@@ -730,7 +861,7 @@ fn sample_tree(
     let (thr4, bit) = (Vec3A::splat(thr), 1 << axis);
     for k in 0..s.len() {
         let it = s[k];
-        let c = it.centroid2();
+        let c = it.centroid::<C>();
         if c.cmpge(thr4).bitmask() & bit == 0 {
             lcb = lcb.grow(c);
             // Until the first right slot, the swap would change nothing.
@@ -754,19 +885,19 @@ fn sample_tree(
     let (lmax, rmin) = (&mut lcell.max[axis], &mut rcell.min[axis]);
     *lmax = lmax.min(thr);
     *rmin = rmin.max(thr);
-    let l = sample_tree(ls, lcb, depth + 1, out, lcell);
-    let r = sample_tree(rs, rcb, depth + 1, out, rcell);
+    let l = sample_tree::<C>(ls, lcb, depth + 1, out, lcell);
+    let r = sample_tree::<C>(rs, rcb, depth + 1, out, rcell);
     out.nodes[at].next = [l as u32, r as u32];
     at
 }
 
-impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
-    fn new(input: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
+impl<F: Fn(usize) -> Option<Bounds>, const C: u8> Builder<F, C> {
+    fn new(round: F, prims: Vec<Bounds>, idx: Vec<u32>) -> Self {
         // A binary tree over `n` leaves of one primitive has `2n - 1` nodes: reserving that (only
         // the touched pages cost anything) means the array never moves while it grows.
         let n = idx.len();
         Builder {
-            input,
+            round,
             prims,
             idx,
             nodes: Vec::with_capacity(2 * n),
@@ -781,9 +912,9 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     }
 
     /// The exact build over all of `prims` (centroid bounds `cb`).
-    fn run(input: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
+    fn run(round: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
         let n = idx.len();
-        let mut b = Self::new(input, prims, idx);
+        let mut b = Self::new(round, prims, idx);
         if n > 0 {
             b.node(0, n, cb, 0);
         }
@@ -793,7 +924,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     /// The nodes of a sampled top (`top`, whose leaf `l` owns slots `start[l]..start[l + 1]`, with
     /// the counts and centroid bounds `agg[l]`) and of the exact builds below it.
     fn run_top(
-        input: F,
+        round: F,
         prims: Vec<Bounds>,
         idx: Vec<u32>,
         top: &[TopNode],
@@ -801,7 +932,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         start: &[usize],
         agg: &[(u32, Bounds)],
     ) -> (Vec<Node>, Vec<u32>) {
-        let mut b = Self::new(input, prims, idx);
+        let mut b = Self::new(round, prims, idx);
         b.emit_top(top, leaf_id, 0, 0, start, agg);
         b.finish()
     }
@@ -894,7 +1025,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     fn fold_centroids(&self, start: usize, end: usize) -> Bounds {
         self.prims[start..end]
             .iter()
-            .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid::<CLAMP>()))
+            .fold(Bounds::EMPTY, |a, p| a.grow(p.centroid::<C>()))
     }
 
     /// Moves the slots whose centroid falls in a bin below `bin` on `axis` to the front, in the
@@ -922,7 +1053,7 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         let mut left = 0;
         for k in 0..prims.len() {
             let it = prims[k];
-            let c = it.centroid::<CLAMP>();
+            let c = it.centroid::<C>();
             if ((c - lo) * scale).cmpge(limit).bitmask() & bit == 0 {
                 lcb = lcb.grow(c);
                 // Until the first right slot, the swap would change nothing.
@@ -951,11 +1082,12 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
             2
         };
         if e[axis] > 0.0 {
-            let input = &self.input;
-            let key = |i: u32| round_box(&input(i as usize)).centroid2()[axis];
+            // Only valid primitives are in the tree, so `round` gives their boxes.
+            let round = |i: u32| (self.round)(i as usize).unwrap_or(Bounds::EMPTY);
+            let key = |i: u32| round(i).centroid2()[axis];
             self.idx[start..end].select_nth_unstable_by(n / 2, |a, b| key(*a).total_cmp(&key(*b)));
             for s in start..end {
-                self.prims[s] = round_box(&input(self.idx[s] as usize));
+                self.prims[s] = round(self.idx[s]);
             }
         }
         let mid = start + n / 2;
@@ -967,6 +1099,12 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
     }
 
     /// Binned SAH over all three axes in one pass, which also folds the node's bounds.
+    ///
+    /// (The inlining here and of [`dense_sah`] and [`sparse_sah`] is fixed because the compiler's
+    /// choice moved with the number of builder instances: with `dense_sah` and `sparse_sah` inlined
+    /// into an out-of-line `find_split`, `World::new` took about 28 M more instructions
+    /// on the terrain.)
+    #[inline(always)]
     fn find_split(&mut self, start: usize, end: usize, cb: &Bounds) -> (Bounds, Split) {
         let n = end - start;
         let extent = cb.max - cb.min;
@@ -992,9 +1130,9 @@ impl<F: Fn(usize) -> Aabb, const CLAMP: bool> Builder<F, CLAMP> {
         let (nb, best) = if n == 2 {
             pair_sah(prims[0], prims[1], extent)
         } else if n <= SMALL {
-            sparse_sah::<CLAMP>(prims, lo, scale, extent)
+            sparse_sah::<C>(prims, lo, scale, extent)
         } else {
-            dense_sah::<CLAMP, BINS>(&mut self.bins, prims, lo, scale, extent)
+            dense_sah::<C, BINS>(&mut self.bins, prims, lo, scale, extent)
         };
         (nb, decide(n, &nb, best, lo, scale))
     }
@@ -1135,7 +1273,8 @@ impl BinSet {
 /// The binned SAH of a large node: the node's bounds (folded in slot order) and the best
 /// candidate. `bins` is empty (in its first `NB` bins) and is left so: clearing `NB` bins costs
 /// a fraction of copying a fresh [`BinSet`] (1.7 kB) per node.
-fn dense_sah<const CLAMP: bool, const NB: usize>(
+#[inline(never)]
+fn dense_sah<const C: u8, const NB: usize>(
     bins: &mut BinSet,
     prims: &[Bounds],
     lo: Vec3A,
@@ -1148,19 +1287,21 @@ fn dense_sah<const CLAMP: bool, const NB: usize>(
         let mut pairs = prims.chunks_exact(2);
         for p in &mut pairs {
             let (a, b) = (p[0], p[1]);
+            // (Taking `nb` from the bins after the loop instead saves 14 of 127 instructions per
+            // pair, but took about a quarter more CPU time in this function: not done.)
             nb = nb.union(a).union(b);
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
-            odd.add(b, bins3::<NB>(b.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
+            odd.add(b, bins3::<NB>(b.centroid::<C>(), lo, scale));
         }
         for &a in pairs.remainder() {
             nb = nb.union(a);
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
         }
         bins.merge::<NB>(&odd);
     } else {
         for &a in prims {
             nb = nb.union(a);
-            bins.add(a, bins3::<NB>(a.centroid::<CLAMP>(), lo, scale));
+            bins.add(a, bins3::<NB>(a.centroid::<C>(), lo, scale));
         }
     }
     let mut best: Best = None;
@@ -1202,7 +1343,8 @@ fn pair_sah(a: Bounds, b: Bounds, extent: Vec3A) -> (Bounds, Best) {
 /// last primitive of a bin. The candidates, their order and their costs are those of
 /// [`dense_sah`] (see [`sweep`]): the union of the primitives of some bins has the values of the
 /// union of those bins, whatever the order.
-fn sparse_sah<const CLAMP: bool>(
+#[inline(never)]
+fn sparse_sah<const C: u8>(
     prims: &[Bounds],
     lo: Vec3A,
     scale: Vec3A,
@@ -1212,15 +1354,15 @@ fn sparse_sah<const CLAMP: bool>(
     // (padded with the last) so that a slot from a key needs no bounds check.
     let p: [Bounds; SMALL] = std::array::from_fn(|k| prims[k.min(prims.len() - 1)]);
     if prims.len() == 3 {
-        sparse_n::<CLAMP, 3>(&p, lo, scale, extent)
+        sparse_n::<C, 3>(&p, lo, scale, extent)
     } else {
-        sparse_n::<CLAMP, SMALL>(&p, lo, scale, extent)
+        sparse_n::<C, SMALL>(&p, lo, scale, extent)
     }
 }
 
 /// [`sparse_sah`] of the first `N` of `prims`.
 #[inline(always)]
-fn sparse_n<const CLAMP: bool, const N: usize>(
+fn sparse_n<const C: u8, const N: usize>(
     prims: &[Bounds; SMALL],
     lo: Vec3A,
     scale: Vec3A,
@@ -1231,7 +1373,7 @@ fn sparse_n<const CLAMP: bool, const N: usize>(
     let mut keys = [[u8::MAX; SMALL]; 3];
     for (k, &it) in prims[..N].iter().enumerate() {
         nb = nb.union(it);
-        let b3 = bins3::<BINS>(it.centroid::<CLAMP>(), lo, scale);
+        let b3 = bins3::<BINS>(it.centroid::<C>(), lo, scale);
         for axis in 0..3 {
             keys[axis][k] = (b3[axis] as u8) << 3 | k as u8;
         }
@@ -1815,6 +1957,18 @@ mod tests {
                 [0.0, 1.0].map(|y| Aabb::new(DVec3::new(x, y, 0.0), DVec3::new(x, y, 0.0)))
             })
             .collect();
+        // Bounds of both signed zeros in the same nodes (for the order of folds).
+        let signed_zeros: Vec<Aabb> = (0..4000)
+            .map(|k| {
+                let c = DVec3::new(r(), 0.0, r()) * 10.0;
+                let z = |s: bool| if s { -0.0 } else { 0.0 };
+                let top = if k % 3 == 0 { z(k % 5 < 2) } else { r() };
+                Aabb::new(
+                    DVec3::new(c.x, z(k % 2 == 0), c.z),
+                    DVec3::new(c.x + r(), top, c.z + r()),
+                )
+            })
+            .collect();
         let mut dups = vec![Aabb::new(DVec3::ZERO, DVec3::ONE); 300];
         dups.extend(unit_boxes(50));
         vec![
@@ -1828,6 +1982,7 @@ mod tests {
             ("one", unit_boxes(1)),
             ("two", unit_boxes(2)),
             ("three", unit_boxes(3)),
+            ("signed zeros", signed_zeros),
         ]
     }
 
@@ -1888,11 +2043,11 @@ mod tests {
                 Vec3A::ZERO,
             );
             let mut bins = BinSet::EMPTY;
-            let dense = dense_sah::<false, BINS>(&mut bins, &prims, cb.min, scale, extent);
+            let dense = dense_sah::<HALVES, BINS>(&mut bins, &prims, cb.min, scale, extent);
             let small = if n == 2 {
                 pair_sah(prims[0], prims[1], extent)
             } else {
-                sparse_sah::<false>(&prims, cb.min, scale, extent)
+                sparse_sah::<HALVES>(&prims, cb.min, scale, extent)
             };
             let key = |(b, best): (Bounds, Best)| {
                 (
@@ -1936,7 +2091,50 @@ mod tests {
             let (a, b) = (round_up_fast(x), round_up(x));
             assert_eq!(a.to_bits(), b.to_bits(), "{x:e}");
             assert!((a as f64) >= x || x.is_nan());
+            if !x.is_nan() {
+                let p = round_point(DVec3::new(x, -x, x * 0.3));
+                let want = round_box(&Aabb::new(
+                    DVec3::new(x, -x, x * 0.3),
+                    DVec3::new(x, -x, x * 0.3),
+                ));
+                assert_eq!(
+                    p.min.to_array().map(f32::to_bits),
+                    want.min.to_array().map(f32::to_bits),
+                    "{x:e}"
+                );
+                assert_eq!(
+                    p.max.to_array().map(f32::to_bits),
+                    want.max.to_array().map(f32::to_bits),
+                    "{x:e}"
+                );
+            }
         }
+        // SUM centroids are HALVES centroids where `sum_centroids` allows them: magnitudes from
+        // 2^-100 to 2^100 (and their ends), both signs, zeros of both signs.
+        let mut coords = vec![
+            0.0,
+            -0.0,
+            2f64.powi(-100),
+            -(2f64.powi(100)),
+            2f64.powi(100),
+        ];
+        coords.extend((0..4000).map(|_| {
+            let x = (1.0 + r()) * 2f64.powi((r() * 200.0) as i32 - 100);
+            if r() < 0.5 { -x } else { x }
+        }));
+        for (k, &a) in coords.iter().enumerate() {
+            for &b in &coords[k.saturating_sub(40)..k + 1] {
+                assert!(sum_centroids(a) && sum_centroids(b));
+                // Rounded as the build rounds them, in either order.
+                let (p, q) = (round_point(DVec3::splat(a)), round_point(DVec3::splat(b)));
+                for (lo, hi) in [(p.min, q.max), (q.min, p.max), (p.min, p.max)] {
+                    let bx = Bounds { min: lo, max: hi };
+                    let (sum, halves) = (bx.centroid::<SUM>(), bx.centroid::<HALVES>());
+                    assert_eq!(sum.x.to_bits(), halves.x.to_bits(), "{a:e} {b:e}");
+                }
+            }
+        }
+        assert!(!sum_centroids(2f64.powi(-101)) && !sum_centroids(2f64.powi(101)));
         // bins3 is bin_of on each lane, for centroids above `lo`, including overflowing scales.
         for k in 0..20000 {
             let lo = Vec3A::new(r() as f32, -(r() as f32), 0.0) * 100.0;
@@ -2076,31 +2274,43 @@ mod tests {
 
     #[test]
     fn triangle_builds_are_the_box_builds() {
-        // A mesh with an infinite vertex (its triangles are left out), small (exact) and large
-        // (sampled).
+        // Small (exact) and large (sampled) meshes: with an infinite vertex (its triangles are
+        // left out; the vertices are not rounded alone), with heights of both signed zeros among
+        // others (rounded alone), and with a tiny height as well (not rounded alone).
         for n in [40, 200] {
-            let mut r = rng(n as u64);
-            let mut pos: Vec<DVec3> = (0..n * n)
-                .map(|k| DVec3::new((k % n) as f64, r() * 3.0 - 1.5, (k / n) as f64))
-                .collect();
-            pos[7] = DVec3::new(f64::INFINITY, 0.0, 0.0);
-            let tris: Vec<[u32; 3]> = (0..(n - 1) * (n - 1))
-                .flat_map(|k| {
-                    let a = (k / (n - 1) * n + k % (n - 1)) as u32;
-                    let n = n as u32;
-                    [[a, a + n, a + 1], [a + 1, a + n, a + n + 1]]
-                })
-                .collect();
-            let boxes: Vec<Aabb> = tris.iter().map(|&t| triangle_box(&pos, t)).collect();
-            let (a, b) = (Bvh::build_triangles(&pos, &tris), Bvh::build(&boxes));
-            assert_eq!(a.indices, b.indices, "{n}");
-            assert_eq!(tree_bits(&a), tree_bits(&b), "{n}");
-            assert_eq!(
-                a.indices.len(),
-                tris.len() - 3,
-                "{n}: the infinite vertex's triangles"
-            );
-            check_structure(&a, &boxes);
+            for case in ["infinite vertex", "signed zeros", "tiny"] {
+                let mut r = rng(n as u64);
+                let mut pos: Vec<DVec3> = (0..n * n)
+                    .map(|k| {
+                        let y = match (case, k % 5) {
+                            ("infinite vertex", _) | (_, 0 | 1) => r() * 3.0 - 1.5,
+                            (_, 2 | 3) => 0.0,
+                            _ => -0.0,
+                        };
+                        DVec3::new((k % n) as f64, y, (k / n) as f64)
+                    })
+                    .collect();
+                match case {
+                    "infinite vertex" => pos[7] = DVec3::new(f64::INFINITY, 0.0, 0.0),
+                    "tiny" => pos[n + 3].y = 1e-300,
+                    _ => {}
+                }
+                assert_eq!(rounded_vertices(&pos).is_some(), case == "signed zeros");
+                let tris: Vec<[u32; 3]> = (0..(n - 1) * (n - 1))
+                    .flat_map(|k| {
+                        let a = (k / (n - 1) * n + k % (n - 1)) as u32;
+                        let n = n as u32;
+                        [[a, a + n, a + 1], [a + 1, a + n, a + n + 1]]
+                    })
+                    .collect();
+                let boxes: Vec<Aabb> = tris.iter().map(|&t| triangle_box(&pos, t)).collect();
+                let (a, b) = (Bvh::build_triangles(&pos, &tris), Bvh::build(&boxes));
+                assert_eq!(a.indices, b.indices, "{n} {case}");
+                assert_eq!(tree_bits(&a), tree_bits(&b), "{n} {case}");
+                let left_out = if case == "infinite vertex" { 3 } else { 0 };
+                assert_eq!(a.indices.len(), tris.len() - left_out, "{n} {case}");
+                check_structure(&a, &boxes);
+            }
         }
     }
 
