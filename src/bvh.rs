@@ -361,7 +361,7 @@ impl Bvh {
     /// [`Bvh::build`] over the triangles of a mesh, bounded by the `f64` boxes of their vertices
     /// ([`triangle_box`]), without the caller's array of boxes (48 bytes per triangle).
     ///
-    /// When [`rounded_vertices`] can round the vertices instead (almost always), a triangle's
+    /// When `rounded_vertices` can round the vertices instead (almost always), a triangle's
     /// rounded box is the union of its vertices' rounded points: the same bits as rounding its
     /// `f64` box, for a fraction of the work (each vertex is rounded once, not once per
     /// triangle, and no triangle's box is validated).
