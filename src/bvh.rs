@@ -702,7 +702,8 @@ fn sampled_build<const FINITE: u8>(
     let mut leaves = 0;
     let mut scratch = Vec::new();
     // Finite boxes need no clamped centroids (the same values, in fewer instructions).
-    let tree = if all_finite(&all) {
+    let finite = all_finite(&all);
+    let tree = if finite {
         sample_tree::<FINITE>
     } else {
         sample_tree::<CLAMPED>
@@ -780,7 +781,7 @@ fn sampled_build<const FINITE: u8>(
     let prims = idx.iter().map(|&i| rounded[i as usize]).collect();
     drop(rounded);
     drop(leaf_of);
-    let (nodes, indices) = if all_finite(&all) {
+    let (nodes, indices) = if finite {
         Builder::<_, FINITE>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)
     } else {
         Builder::<_, CLAMPED>::run_top(round, prims, idx, &top, &leaf_id, &start, &agg)

@@ -62,7 +62,9 @@ unsafe impl GlobalAlloc for HugePages {
         // A large block: a new advised one, then the copy (the trait's default `realloc`).
         // `System.realloc` would copy first, into pages that the advice afterwards comes too
         // late for (measured: 28,000 of the terrain's 41,000 remaining page faults were that
-        // copy).
+        // copy). Large shrinks take this path too: leaving them to `System.realloc` measured
+        // 20,000 faults on the terrain against 12,000-13,000 (the system moves such blocks into
+        // fresh pages, presumably: not traced further).
         // SAFETY: the caller guarantees `new_size`, rounded up to `layout.align()`, does not
         // overflow `isize`, which is what `Layout` requires.
         let new_layout = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
