@@ -5,7 +5,10 @@ Timings are not gated: the CI machine is shared and noisy, and issue 6 asks for 
 run, reported in docs/PERFORMANCE.md. What does not depend on the machine's load is gated here:
 - the terrain's ray counts at -r 0 and -r 10 are equal (nothing is traced for effects the scene
   does not call for);
-- geometry + BVH take at most 100 bytes per triangle.
+- geometry + BVH take at most 100 bytes per triangle;
+- raystep and Embree 3 traced the same terrain rays (when the Embree rows are there): the same
+  primary hits within 0.1 % and blocked shadow rays within 10 % (Embree works in float, so a few
+  shadow rays start just below the rounded surface and hit it).
 
 usage: bench-gate.py BENCH_OUTPUT
 """
@@ -28,8 +31,20 @@ if not m:
 elif float(m.group(1)) > 100:
     failures.append(f"{m.group(1)} bytes per triangle (target <= 100)")
 
+m = re.search(r"^\| [^|]*primary hits, blocked shadow rays[^|]*\| (\d+) / (\d+), (\d+) / (\d+)", text, re.M)
+if m:
+    hr, he, br, be = map(int, m.groups())
+    if abs(hr - he) > 0.001 * max(hr, 1):
+        failures.append(f"primary hits differ between raystep and Embree: {hr} vs {he}")
+    if abs(br - be) > 0.1 * max(br, 1):
+        failures.append(f"blocked shadow rays differ between raystep and Embree: {br} vs {be}")
+elif re.search(r"^\| terrain: Embree 3 \| skipped", text, re.M):
+    print("bench gate: note: Embree 3 was not installed; the same-rays comparison was skipped")
+else:
+    failures.append("no Embree row in the bench output (run without --no-embree)")
+
 for f in failures:
     print(f"bench gate: FAIL: {f}")
 if failures:
     sys.exit(1)
-print("bench gate: ok (equal ray counts at -r 0 / -r 10, <= 100 bytes per triangle)")
+print("bench gate: ok (equal ray counts at -r 0 / -r 10, <= 100 bytes per triangle, same rays as Embree)")

@@ -5,7 +5,10 @@
 //!    wall-clock of whole processes, raystep against POV-Ray, on 1 thread and on all threads.
 //! 2. **A 1M-triangle terrain** generated here (a deterministic heightfield written as a `.ray`
 //!    trimesh, as an `.obj` loaded by `objfile`, and as a POV-Ray `mesh2`): parse speed, BVH build
-//!    time, bytes per triangle, M rays per second per core on 1 and on all threads.
+//!    time, bytes per triangle, M rays per second per core on 1 and on all threads; and the
+//!    terrain's own rays traced by raystep and by Embree 3's single-ray kernel (the fastest
+//!    kernel the targets were set by; `benches/embree/rays.c`, compiled here against Debian's
+//!    libembree-dev) in one run, traversal only, one thread each: the same queries side by side.
 //! 3. **Course scenes**: every `.ray` of the reference directory at 300 pixels wide, depth 3,
 //!    in-process (load + build + render) and as processes.
 //! 4. **Nothing for effects a scene does not call for**: the terrain (no kr, no kt) casts the same
@@ -21,14 +24,17 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+use raystep::geometry::Ray;
 use raystep::render::{self, Render, RenderSettings};
-use raystep::scene::{Scene, Shape};
+use raystep::scene::{Light, Scene, Shape};
 use raystep::trace::TraceOptions;
 use raystep::world::World;
 
 const SPHERES_RAY: &str = include_str!("../scenes/bench/spheres5.ray");
 const SPHERES_POV: &str = include_str!("../scenes/bench/spheres5.pov");
 const CHECKER_PNG: &[u8] = include_bytes!("../scenes/bench/checker.png");
+/// The harness that traces the terrain's rays with Embree 3 (compiled at run time).
+const EMBREE_RAYS_C: &str = include_str!("../benches/embree/rays.c");
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -44,6 +50,10 @@ pub struct BenchArgs {
     /// Skip POV-Ray (otherwise it is run, and installed with apt-get when missing and root).
     #[arg(long)]
     no_povray: bool,
+    /// Skip Embree 3 (otherwise the terrain's rays are also traced by Embree's single-ray kernel,
+    /// and libembree-dev is installed with apt-get when missing and root).
+    #[arg(long)]
+    no_embree: bool,
     /// Directory of the course's reference scenes (default: ../shared/reference if it exists).
     #[arg(long)]
     reference: Option<PathBuf>,
@@ -151,46 +161,44 @@ fn povray_trace_seconds(stderr: &str) -> Option<f64> {
     inner.trim().parse().ok()
 }
 
-/// POV-Ray's executable, installing the Debian package when it is missing and we are root.
-fn find_povray() -> Option<PathBuf> {
-    let which = |name: &str| -> Option<PathBuf> {
-        std::env::var_os("PATH")?
-            .to_str()?
-            .split(':')
-            .map(|d| Path::new(d).join(name))
-            .find(|p| p.is_file())
-    };
-    if let Some(p) = which("povray") {
-        return Some(p);
-    }
+/// The first `name` on `PATH`.
+fn which(name: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH")?
+        .to_str()?
+        .split(':')
+        .map(|d| Path::new(d).join(name))
+        .find(|p| p.is_file())
+}
+
+/// Installs a Debian package with apt-get when we are root (after an `apt-get update` if the
+/// first attempt fails); whether it worked.
+fn apt_install(package: &str) -> bool {
     let root = Command::new("id")
         .arg("-u")
         .output()
         .ok()
         .is_some_and(|o| o.stdout.starts_with(b"0"));
-    if root && which("apt-get").is_some() {
-        eprintln!(
-            "povray not found: installing the Debian package (apt-get install -y povray) ..."
-        );
-        let env = [("DEBIAN_FRONTEND", "noninteractive")];
-        let ok = run_quiet(
+    if !root || which("apt-get").is_none() {
+        return false;
+    }
+    eprintln!("installing the Debian package {package} (apt-get install -y {package}) ...");
+    let env = [("DEBIAN_FRONTEND", "noninteractive")];
+    let install = || {
+        run_quiet(
             Command::new("apt-get")
-                .args(["install", "-y", "-qq", "povray"])
+                .args(["install", "-y", "-qq", package])
                 .envs(env),
         )
         .is_ok()
-            || (run_quiet(Command::new("apt-get").args(["update", "-qq"]).envs(env)).is_ok()
-                && run_quiet(
-                    Command::new("apt-get")
-                        .args(["install", "-y", "-qq", "povray"])
-                        .envs(env),
-                )
-                .is_ok());
-        if ok {
-            return which("povray");
-        }
-    }
-    None
+    };
+    install()
+        || (run_quiet(Command::new("apt-get").args(["update", "-qq"]).envs(env)).is_ok()
+            && install())
+}
+
+/// POV-Ray's executable, installing the Debian package when it is missing and we are root.
+fn find_povray() -> Option<PathBuf> {
+    which("povray").or_else(|| apt_install("povray").then(|| which("povray")).flatten())
 }
 
 fn povray_cmd(pov: &Path, file: &Path, out: &Path, w: u32, h: u32, threads: usize) -> Command {
@@ -208,6 +216,262 @@ fn povray_cmd(pov: &Path, file: &Path, out: &Path, w: u32, h: u32, threads: usiz
         // `Trace Time` the table reports.
         .args(["+MV3.7", "-GD", "-GR", "-GW", "+GS", "+FN"]);
     c
+}
+
+// ----- Embree on the terrain's rays ---------------------------------------------------------
+
+/// The terrain's ray queries, as its render makes them (it reflects and transmits nothing, so
+/// these are all its rays): a primary ray per pixel, and from every primary hit a shadow ray
+/// toward each point light the surface faces (`N.L > 0`, `N` facing the ray), all with the
+/// tracer's `t_min`.
+struct RaySet {
+    t_min: f64,
+    primary: Vec<Ray>,
+    /// Each shadow ray with the distance to its light.
+    shadow: Vec<(Ray, f64)>,
+}
+
+fn terrain_rays(world: &World, width: u32) -> RaySet {
+    let t_min = TraceOptions::default().epsilon.t_min();
+    let height = world.scene.camera.height_for_width(width);
+    let eye = world.scene.camera.eye;
+    let mut primary = Vec::with_capacity(width as usize * height as usize);
+    let mut shadow = Vec::new();
+    for y in 0..height {
+        for x in 0..width {
+            let ray = Ray::new(eye, render::primary_direction(world, width, height, x, y));
+            if let Some(h) = world.intersect_detail(&ray, t_min, f64::INFINITY, false) {
+                let n = if ray.dir.dot(h.normal) > 0.0 {
+                    -h.normal
+                } else {
+                    h.normal
+                };
+                for light in &world.scene.lights {
+                    if let Light::Point { position, .. } = *light {
+                        let to = position - h.point;
+                        let dist = to.length();
+                        if dist > 0.0 && n.dot(to / dist) > 0.0 {
+                            shadow.push((Ray::new(h.point, to / dist), dist));
+                        }
+                    }
+                }
+            }
+            primary.push(ray);
+        }
+    }
+    RaySet {
+        t_min,
+        primary,
+        shadow,
+    }
+}
+
+/// A C compiler and Embree 3's headers, installing libembree-dev when missing and root.
+fn find_embree() -> Option<PathBuf> {
+    let header = Path::new("/usr/include/embree3/rtcore.h");
+    if !header.is_file() && !apt_install("libembree-dev") {
+        return None;
+    }
+    header
+        .is_file()
+        .then(|| which("cc").or_else(|| which("gcc")))?
+}
+
+/// Writes the terrain mesh (rounded to `f32`) and its rays in the harness's formats (see
+/// `benches/embree/rays.c`).
+fn write_embree_inputs(dir: &Path, world: &World, set: &RaySet) -> Result<()> {
+    use std::io::Write as _;
+    let [obj] = &world.scene.objects[..] else {
+        bail!("the terrain scene has more than one object");
+    };
+    let Shape::Mesh(mesh) = &obj.shape else {
+        bail!("the terrain is not a mesh");
+    };
+    if !obj.transform.is_identity {
+        bail!("the terrain mesh is transformed");
+    }
+    let mut m = std::io::BufWriter::new(std::fs::File::create(dir.join("mesh.bin"))?);
+    m.write_all(&(mesh.positions.len() as u64).to_le_bytes())?;
+    m.write_all(&(mesh.triangles.len() as u64).to_le_bytes())?;
+    for p in &mesh.positions {
+        for c in p.to_array() {
+            m.write_all(&(c as f32).to_le_bytes())?;
+        }
+    }
+    for t in &mesh.triangles {
+        for i in t {
+            m.write_all(&i.to_le_bytes())?;
+        }
+    }
+    m.flush()?;
+    let mut r = std::io::BufWriter::new(std::fs::File::create(dir.join("rays.bin"))?);
+    r.write_all(&(set.primary.len() as u64).to_le_bytes())?;
+    r.write_all(&(set.shadow.len() as u64).to_le_bytes())?;
+    let rays = set.primary.iter().map(|ray| (ray, f64::INFINITY));
+    for (ray, t_max) in rays.chain(set.shadow.iter().map(|(ray, d)| (ray, *d))) {
+        let o = ray.origin.to_array();
+        let d = ray.dir.to_array();
+        for v in [o[0], o[1], o[2], set.t_min, d[0], d[1], d[2], t_max] {
+            r.write_all(&(v as f32).to_le_bytes())?;
+        }
+    }
+    r.flush()?;
+    Ok(())
+}
+
+/// What the harness printed: `build S primary S shadow S hits N blocked N`.
+#[derive(Debug, PartialEq)]
+struct EmbreeRun {
+    build: f64,
+    primary: f64,
+    shadow: f64,
+    hits: u64,
+    blocked: u64,
+}
+
+fn parse_embree(line: &str) -> Option<EmbreeRun> {
+    let w: Vec<&str> = line.split_whitespace().collect();
+    match w[..] {
+        [
+            "build",
+            b,
+            "primary",
+            p,
+            "shadow",
+            s,
+            "hits",
+            h,
+            "blocked",
+            k,
+        ] => Some(EmbreeRun {
+            build: b.parse().ok()?,
+            primary: p.parse().ok()?,
+            shadow: s.parse().ok()?,
+            hits: h.parse().ok()?,
+            blocked: k.parse().ok()?,
+        }),
+        _ => None,
+    }
+}
+
+/// raystep's and Embree 3's single-ray kernels on the same terrain rays, one thread each, in
+/// loops without shading: the traversal speeds alone, side by side. The two alternate, run by
+/// run, so that a change in the machine's load falls on both; each reports its best run.
+fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32) -> Result<()> {
+    let Some(cc) = find_embree() else {
+        r.add("terrain: Embree 3", "skipped", "(not installed)");
+        return Ok(());
+    };
+    let set = terrain_rays(world, width);
+    write_embree_inputs(dir, world, &set)?;
+    let src = dir.join("embree_rays.c");
+    std::fs::write(&src, EMBREE_RAYS_C)?;
+    let exe = dir.join("embree_rays");
+    run_quiet(
+        Command::new(&cc)
+            .args(["-O2", "-o"])
+            .arg(&exe)
+            .arg(&src)
+            .arg("-lembree3"),
+    )?;
+    let embree = || -> Result<EmbreeRun> {
+        let out = Command::new(&exe)
+            .arg(dir.join("mesh.bin"))
+            .arg(dir.join("rays.bin"))
+            .arg("1")
+            .output()
+            .context("cannot run the Embree harness")?;
+        let line = String::from_utf8_lossy(&out.stdout);
+        match out.status.success().then(|| parse_embree(&line)).flatten() {
+            Some(e) => Ok(e),
+            None => bail!(
+                "the Embree harness failed: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ),
+        }
+    };
+    let t_min = set.t_min;
+    let (mut tp, mut ts) = (f64::INFINITY, f64::INFINITY);
+    let (mut hits, mut blocked) = (0, 0);
+    let mut e = EmbreeRun {
+        build: f64::INFINITY,
+        primary: f64::INFINITY,
+        shadow: f64::INFINITY,
+        hits: 0,
+        blocked: 0,
+    };
+    for _ in 0..runs.max(1) {
+        let (t, n) = best_of(1, || {
+            Ok(set
+                .primary
+                .iter()
+                .filter(|ray| {
+                    world
+                        .intersect_detail(ray, t_min, f64::INFINITY, false)
+                        .is_some()
+                })
+                .count())
+        })?;
+        (tp, hits) = (tp.min(t), n);
+        let (t, n) = best_of(1, || {
+            Ok(set
+                .shadow
+                .iter()
+                .filter(|(ray, d)| world.occluded(ray, t_min, *d).is_some())
+                .count())
+        })?;
+        (ts, blocked) = (ts.min(t), n);
+        let run = embree()?;
+        e = EmbreeRun {
+            build: e.build.min(run.build),
+            primary: e.primary.min(run.primary),
+            shadow: e.shadow.min(run.shadow),
+            ..run
+        };
+    }
+    let (np, ns) = (set.primary.len() as f64, set.shadow.len() as f64);
+    let ntri = world.triangle_count() as f64;
+    r.add(
+        "terrain: the same rays, traversal only, 1 thread: primary M rays/s, raystep / Embree 3",
+        format!(
+            "{:.2} / {:.2} = {:.2}x",
+            np / tp / 1e6,
+            np / e.primary / 1e6,
+            e.primary / tp
+        ),
+        "",
+    );
+    r.add(
+        "terrain: the same rays: shadow M rays/s, raystep / Embree 3",
+        format!(
+            "{:.2} / {:.2} = {:.2}x",
+            ns / ts / 1e6,
+            ns / e.shadow / 1e6,
+            e.shadow / ts
+        ),
+        "",
+    );
+    r.add(
+        "terrain: the same rays: all M rays/s, raystep / Embree 3",
+        format!(
+            "{:.2} / {:.2} = {:.2}x",
+            (np + ns) / (tp + ts) / 1e6,
+            (np + ns) / (e.primary + e.shadow) / 1e6,
+            (e.primary + e.shadow) / (tp + ts)
+        ),
+        "",
+    );
+    r.add(
+        "terrain: the same rays: primary hits, blocked shadow rays, raystep / Embree 3",
+        format!("{hits} / {}, {blocked} / {}", e.hits, e.blocked),
+        "",
+    );
+    r.add(
+        "terrain: Embree 3 BVH build, 1 thread, per M triangles",
+        format!("{:.3} s", e.build / (ntri / 1e6)),
+        "",
+    );
+    Ok(())
 }
 
 // ----- the terrain ----------------------------------------------------------------------------
@@ -580,6 +844,13 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
         );
     }
 
+    if !a.no_embree {
+        eprintln!("== terrain: raystep and Embree 3 on the same rays");
+        if let Err(e) = embree_rows(&mut r, dir, &world, a.width, a.runs) {
+            r.add("terrain: Embree 3", format!("failed: {e:#}"), "");
+        }
+    }
+
     // 4. Effects not called for cost nothing.
     let small = (a.width / 6).max(16);
     let c0 = render_in(&pooln, &world, small, 0).counts;
@@ -660,7 +931,80 @@ fn collect_rays(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::povray_trace_seconds;
+    use super::*;
+
+    #[test]
+    fn the_embree_ray_set_is_the_renders_rays() {
+        // A small terrain: the set has the render's primary and shadow rays, one for one in
+        // number (the render at depth 0 casts nothing else here), and hits what the render hits.
+        let (pts, tris) = terrain(24);
+        let scene = raystep::parse::parse_scene(&terrain_ray(&pts, &tris), "t.ray", None).unwrap();
+        let world = World::new(scene);
+        let set = terrain_rays(&world, 48);
+        let counts = render_in(&pool(1).unwrap(), &world, 48, 0).counts;
+        assert_eq!(set.primary.len() as u64, counts.primary);
+        assert_eq!(set.shadow.len() as u64, counts.shadow);
+        assert!(
+            set.shadow.len() > set.primary.len() / 2,
+            "the lights face the terrain"
+        );
+        // Each shadow ray is a unit direction toward a light, ending at the light.
+        for (ray, d) in &set.shadow {
+            assert!((ray.dir.length() - 1.0).abs() < 1e-12);
+            let end = ray.at(*d);
+            assert!(world.scene.lights.iter().any(|l| match *l {
+                Light::Point { position, .. } => (end - position).length() < 1e-9,
+                _ => false,
+            }));
+        }
+    }
+
+    #[test]
+    fn the_embree_inputs_have_the_harness_sizes() {
+        // The sizes `benches/embree/rays.c` checks before it reads: 16 + 12 per vertex + 12 per
+        // triangle, and 16 + 32 per ray.
+        let (pts, tris) = terrain(10);
+        let scene = raystep::parse::parse_scene(&terrain_ray(&pts, &tris), "t.ray", None).unwrap();
+        let world = World::new(scene);
+        let set = terrain_rays(&world, 16);
+        let dir = std::env::temp_dir().join(format!("raystep-embree-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write_embree_inputs(&dir, &world, &set).unwrap();
+        let mesh = std::fs::read(dir.join("mesh.bin")).unwrap();
+        let rays = std::fs::read(dir.join("rays.bin")).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(mesh.len(), 16 + pts.len() * 12 + tris.len() * 12);
+        assert_eq!(
+            u64::from_le_bytes(mesh[..8].try_into().unwrap()),
+            pts.len() as u64
+        );
+        let n = set.primary.len() + set.shadow.len();
+        assert_eq!(rays.len(), 16 + n * 32);
+        // The first primary ray: the eye, t_min, its direction, no far limit.
+        let f = |i: usize| f32::from_le_bytes(rays[16 + 4 * i..20 + 4 * i].try_into().unwrap());
+        assert_eq!([f(0), f(1), f(2)], [0.0, 28.0, 62.0]);
+        assert_eq!(f(3), set.t_min as f32);
+        assert_eq!(f(4), set.primary[0].dir.x as f32);
+        assert_eq!(f(7), f32::INFINITY);
+    }
+
+    #[test]
+    fn reads_the_embree_harness_line() {
+        assert_eq!(
+            parse_embree(
+                "build 0.325483 primary 0.286867 shadow 0.420301 hits 1479743 blocked 200050\n"
+            ),
+            Some(EmbreeRun {
+                build: 0.325483,
+                primary: 0.286867,
+                shadow: 0.420301,
+                hits: 1479743,
+                blocked: 200050
+            })
+        );
+        assert_eq!(parse_embree("build 0.3 primary 0.2 shadow"), None);
+        assert_eq!(parse_embree(""), None);
+    }
 
     #[test]
     fn reads_povrays_trace_time() {
