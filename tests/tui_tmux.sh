@@ -68,11 +68,12 @@ expect_flag() {
 # The cursor's pixel from the status bar: prints "X Y".
 cursor() { pane | sed -n 's/.*pixel \([0-9]*\),\([0-9]*\) (course.*/\1 \2/p' | head -n 1; }
 
-# start SESSION: runs the stepper through a wrapper that records its exit status and the tty
-# mode after it returns, then keeps the pane open so the screen can be inspected.
+# start SESSION [ENV] [ARGS]: runs the stepper (with the environment assignments ENV and the
+# arguments ARGS, both optional) through a wrapper that records its exit status and the tty mode
+# after it returns, then keeps the pane open so the screen can be inspected.
 start() {
     SESSION=$1
-    local cmd="cd '$WORK' && '$BIN' step; echo \$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
+    local cmd="cd '$WORK' && env ${2:-} '$BIN' step ${3:-}; echo \$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
     tm new-session -d -s "$1" -x 100 -y 30 "bash --norc --noprofile -c \"$cmd\"" || fail "cannot start tmux"
     wait_for "Preview"
     wait_for " rays " 30 # the first preview render finished (its cost is shown)
@@ -158,4 +159,11 @@ start e2e-ctrlc
 tm send-keys -t e2e-ctrlc C-c
 finished e2e-ctrlc
 
-echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C)"
+# --- run 3: an explicit --color wins over NO_COLOR (crossterm alone would drop every colour) ------
+start e2e-nocolor "NO_COLOR=1" "--color 256"
+tm capture-pane -p -e -t e2e-nocolor | grep -q $'\e\[38;5;[0-9]*m▀' ||
+    fail "NO_COLOR=1 --color 256: the preview has no 256-colour cells"
+tm send-keys -t e2e-nocolor q
+finished e2e-nocolor
+
+echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR)"

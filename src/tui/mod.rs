@@ -95,6 +95,11 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
         );
     }
     let mut app = app_for(config, |k| std::env::var(k).ok());
+    // crossterm drops every colour when NO_COLOR is set; the mode decided above already honours
+    // it, so an explicit `--color` over NO_COLOR must still reach the terminal.
+    if app.theme.mode != ColorMode::Mono {
+        ratatui::crossterm::style::force_color_output(true);
+    }
     let worker = Worker::spawn(app.world.clone());
     let mut terminal = match ratatui::try_init() {
         Ok(t) => t,
