@@ -133,7 +133,8 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         o.kv("ks", v3(m.ks));
         o.kv("kr", v3(m.kr));
         o.kv("kt", v3(m.kt));
-        o.kv("n index", format!("{}  {}", num(m.shininess), num(m.index)));
+        o.kv("shine n", num(m.shininess));
+        o.kv("index", num(m.index));
     }
     if let Some((ke, amb)) = n.local {
         o.heading("local terms");

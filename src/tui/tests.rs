@@ -1350,6 +1350,27 @@ fn smallest_supported_size_draws_every_pane() {
     }
 }
 
+#[test]
+fn detail_names_shininess_and_refractive_index_apart() {
+    let a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    let t = a.traced.as_ref().unwrap();
+    let text: Vec<String> = super::detail::lines(&a.world, &t.tree, 0, &a.theme)
+        .iter()
+        .map(|l| l.to_string())
+        .collect();
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("index") && l.ends_with("1.500000")),
+        "{text:#?}"
+    );
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("shine n") && l.ends_with("100.000000")),
+        "{text:#?}"
+    );
+    assert!(!text.iter().any(|l| l.contains("n index")), "{text:#?}");
+}
+
 // 5. The event loop ---------------------------------------------------------------------------------
 
 #[test]
