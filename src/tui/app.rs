@@ -144,6 +144,8 @@ pub struct App {
     pub screen: (u16, u16),
     pub preview: PreviewState,
     pub detail_scroll: u16,
+    /// How far the help overlay scrolled (it scrolls when the screen is too small for it).
+    pub help_scroll: u16,
     pub mouse_capture: bool,
     /// A one-off message for the status bar (cleared by the next key).
     pub message: Option<String>,
@@ -180,6 +182,7 @@ impl App {
             screen: (0, 0),
             preview: PreviewState::default(),
             detail_scroll: 0,
+            help_scroll: 0,
             mouse_capture: true,
             message: None,
             quit: false,
@@ -383,10 +386,25 @@ impl App {
             && (p.detail.is_none() || self.lesson_extent().is_some_and(|(n, h)| n > h))
     }
 
-    fn detail_len(&self) -> usize {
-        self.traced.as_ref().map_or(0, |t| {
-            super::detail::lines(&self.world, &t.tree, t.step, &self.theme).len()
-        })
+    /// The furthest the node pane scrolls: until its last wrapped row is at the bottom (0 when
+    /// the pane is not on screen).
+    fn detail_max_scroll(&self) -> u16 {
+        let Some(r) = ui::panes(self.area(), self).and_then(|p| p.detail) else {
+            return 0;
+        };
+        let inner = ui::inner(r);
+        ui::detail_rows(self, inner.width).saturating_sub(inner.height as usize) as u16
+    }
+
+    /// The furthest the help overlay scrolls.
+    fn help_max_scroll(&self) -> u16 {
+        let (r, lines) = ui::help_layout(self, self.area());
+        lines.len().saturating_sub(ui::inner(r).height as usize) as u16
+    }
+
+    fn scroll_help(&mut self, delta: i32) {
+        let s = (self.help_scroll as i32 + delta).clamp(0, self.help_max_scroll() as i32);
+        self.help_scroll = s as u16;
     }
 
     /// A file-name stem for the scene: `whitted` for `whitted.ray (built-in)`.
@@ -438,6 +456,10 @@ impl App {
             match action {
                 Action::Help | Action::Back => self.mode = Mode::Normal,
                 Action::Quit => self.quit = true,
+                Action::Down => self.scroll_help(1),
+                Action::Up => self.scroll_help(-1),
+                Action::ScrollDown | Action::Down10 => self.scroll_help(5),
+                Action::ScrollUp | Action::Up10 => self.scroll_help(-5),
                 _ => {}
             }
             return;
@@ -523,8 +545,7 @@ impl App {
                 self.scroll_lesson(action == Action::ScrollDown)
             }
             Action::ScrollDown => {
-                let max = self.detail_len().saturating_sub(1) as u16;
-                self.detail_scroll = (self.detail_scroll + 5).min(max);
+                self.detail_scroll = (self.detail_scroll + 5).min(self.detail_max_scroll());
             }
             Action::ScrollUp => self.detail_scroll = self.detail_scroll.saturating_sub(5),
             Action::Export => self.export(),
@@ -540,14 +561,24 @@ impl App {
                     .into(),
                 );
             }
-            Action::Help => self.mode = Mode::Help,
+            Action::Help => {
+                self.mode = Mode::Help;
+                self.help_scroll = 0;
+            }
             Action::Back | Action::Quit => self.quit = true,
         }
     }
 
     fn mouse(&mut self, m: MouseEvent) -> bool {
         if self.mode == Mode::Help {
-            return false;
+            let delta = match m.kind {
+                MouseEventKind::ScrollDown => 1,
+                MouseEventKind::ScrollUp => -1,
+                _ => return false,
+            };
+            let before = self.help_scroll;
+            self.scroll_help(delta);
+            return self.help_scroll != before;
         }
         let Some(p) = ui::panes(self.area(), self) else {
             return false;
@@ -621,6 +652,9 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
         Msg::Mouse(m) => app.mouse(m),
         Msg::Resize(w, h) => {
             app.screen = (w, h);
+            // What scrolled may fit now.
+            app.detail_scroll = app.detail_scroll.min(app.detail_max_scroll());
+            app.help_scroll = app.help_scroll.min(app.help_max_scroll());
             if app
                 .wanted_preview()
                 .is_some_and(|want| app.preview.requested != Some(want))

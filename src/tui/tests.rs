@@ -1350,6 +1350,80 @@ fn smallest_supported_size_draws_every_pane() {
     }
 }
 
+/// The screen's words, whatever the line breaks.
+fn words(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn too_small_message_is_shown_whole_with_its_hint() {
+    let mut a = app();
+    for (w, h) in [(40, 10), (30, 12), (59, 15)] {
+        update(&mut a, Msg::Resize(w, h));
+        let s = words(&screen(&a));
+        assert!(
+            s.contains(&format!(
+                "terminal too small ({w}x{h}): need at least 60x16"
+            )),
+            "{w}x{h}: {s}"
+        );
+        assert!(
+            s.contains("enlarge the window, or press q to quit"),
+            "{w}x{h}: {s}"
+        );
+    }
+}
+
+#[test]
+fn detail_pane_scrolls_to_its_last_wrapped_line() {
+    // At 60x16 the node pane is narrow: its vectors wrap, so it has more rows than lines.
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (60, 16));
+    assert!(!screen(&a).contains("rgb8"));
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageDown);
+    }
+    let s = screen(&a);
+    assert!(s.contains("rgb8") && s.contains("traced"), "{s}");
+    // And back to the top.
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageUp);
+    }
+    assert_eq!(a.detail_scroll, 0);
+}
+
+#[test]
+fn detail_pane_does_not_scroll_what_fits() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    step_to_kind(&mut a, RayKind::Shadow);
+    press(&mut a, KeyCode::PageDown);
+    assert_eq!(a.detail_scroll, 0, "a shadow ray's few lines fit");
+}
+
+#[test]
+fn help_scrolls_to_every_key_on_small_terminals() {
+    for (w, h) in [(60, 16), (78, 30)] {
+        let mut a = app_with(ColorMode::Truecolor, None, (w, h));
+        type_keys(&mut a, "?");
+        let mut seen = screen(&a);
+        for _ in 0..40 {
+            press(&mut a, KeyCode::Down);
+            seen.push_str(&screen(&a));
+        }
+        for b in keys::bindings(false) {
+            assert!(seen.contains(b.help), "{w}x{h}: help lists '{}'", b.help);
+        }
+        assert!(seen.contains("Esc or ? closes this help"), "{w}x{h}");
+        assert_eq!(a.mode, Mode::Help, "scrolling keeps the help open");
+        assert_eq!(
+            a.cursor,
+            (W / 2, a.height / 2),
+            "and does not move the cursor"
+        );
+        press(&mut a, KeyCode::Esc);
+        assert_eq!(a.mode, Mode::Normal);
+    }
+}
+
 #[test]
 fn detail_names_shininess_and_refractive_index_apart() {
     let a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));

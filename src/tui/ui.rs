@@ -206,12 +206,11 @@ fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
         ),
         Line::raw(strings::TOO_SMALL_HINT),
     ];
-    let y = area.y + area.height.saturating_sub(2) / 2;
-    let r = Rect::new(area.x, y, area.width, 2.min(area.height));
-    Paragraph::new(lines)
-        .wrap(Wrap { trim: true })
-        .centered()
-        .render(r, buf);
+    let p = Paragraph::new(lines).wrap(Wrap { trim: true }).centered();
+    // As many rows as the wrapped text takes, centred.
+    let h = (p.line_count(area.width) as u16).min(area.height);
+    let y = area.y + (area.height - h) / 2;
+    p.render(Rect::new(area.x, y, area.width, h), buf);
 }
 
 fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
@@ -354,15 +353,26 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
     Paragraph::new(lines).render(inner_r, buf);
 }
 
+/// The node pane's text, wrapped (its vectors do not fit narrow panes on one line).
+fn detail_paragraph(app: &App) -> Option<Paragraph<'static>> {
+    let t = app.traced.as_ref()?;
+    let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
+    Some(Paragraph::new(lines).wrap(Wrap { trim: false }))
+}
+
+/// How many rows the node pane's text takes at `width` columns, once wrapped.
+pub fn detail_rows(app: &App, width: u16) -> usize {
+    detail_paragraph(app).map_or(0, |p| p.line_count(width))
+}
+
 fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
-    let Some(t) = &app.traced else {
+    let (Some(t), Some(p)) = (&app.traced, detail_paragraph(app)) else {
         block(app, format!(" {} ", strings::DETAIL)).render(r, buf);
         return;
     };
     let node = &t.tree.nodes[t.step];
     let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
-    let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
-    let total = lines.len();
+    let total = p.line_count(inner(r).width);
     let b = if total > inner(r).height as usize {
         b.title_bottom(
             Line::from(format!(
@@ -375,11 +385,7 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
     } else {
         b
     };
-    Paragraph::new(lines)
-        .block(b)
-        .wrap(Wrap { trim: false })
-        .scroll((app.detail_scroll, 0))
-        .render(r, buf);
+    p.block(b).scroll((app.detail_scroll, 0)).render(r, buf);
 }
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
@@ -514,8 +520,9 @@ fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
     buf.set_stringn(r.x, r.y, text, r.width as usize, app.theme.status());
 }
 
-/// The help overlay, generated from the key map.
-fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
+/// The help overlay's box on a screen and its lines (more than the box shows when the screen is
+/// small: they scroll), generated from the key map.
+pub fn help_layout(app: &App, area: Rect) -> (Rect, Vec<Line<'static>>) {
     let entries: Vec<(String, &str)> = keys::bindings(app.lesson.is_some())
         .map(|b| (keys::keys_label(b), b.help))
         .collect();
@@ -540,8 +547,7 @@ fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
         w,
         h,
     );
-    Clear.render(r, buf);
-    let mut lines: Vec<Line> = (0..rows)
+    let mut lines: Vec<Line<'static>> = (0..rows)
         .map(|row| {
             let mut spans = Vec::new();
             for col in 0..columns {
@@ -558,8 +564,22 @@ fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
         .collect();
     lines.push(Line::raw(""));
     lines.push(Line::styled(strings::HELP_FOOTER, Style::new()).centered());
+    (r, lines)
+}
+
+fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
+    let (r, lines) = help_layout(app, area);
+    let mut b = block(app, format!(" {} ", strings::HELP));
+    let total = lines.len();
+    if total > inner(r).height as usize {
+        b = b.title_bottom(
+            Line::from(format!(" {}/{} ↓/↑ ", app.help_scroll as usize + 1, total)).right_aligned(),
+        );
+    }
+    Clear.render(r, buf);
     Paragraph::new(lines)
-        .block(block(app, format!(" {} ", strings::HELP)))
+        .block(b)
+        .scroll((app.help_scroll, 0))
         .render(r, buf);
 }
 
