@@ -675,6 +675,34 @@ fn status_bar_shows_pixel_in_both_conventions_and_the_options() {
 }
 
 #[test]
+fn status_bar_messages_and_mouse_state_are_not_dropped_at_80_columns() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    let paths = vec![
+        "raystep-whitted-150-112.txt".to_string(),
+        "raystep-whitted-150-112.png".to_string(),
+    ];
+    update(&mut a, Msg::ExportFinished(Ok(paths.clone())));
+    let s = ui::status_text(&a, 80);
+    assert!(
+        s.chars().count() <= 80 && s.contains(&paths[0]) && s.contains(&paths[1]),
+        "{s}"
+    );
+    // Narrower than the message: cut, never dropped.
+    let narrow = ui::status_text(&a, 40);
+    assert!(
+        narrow.chars().count() <= 40 && narrow.contains("wrote raystep-whitted"),
+        "{narrow}"
+    );
+    type_keys(&mut a, "m");
+    let s = ui::status_text(&a, 80);
+    assert!(s.contains(super::strings::MOUSE_OFF), "{s}");
+    // Once the message is gone, the state stays on the bar.
+    type_keys(&mut a, "l");
+    let s = ui::status_text(&a, 80);
+    assert!(s.contains("mouse off") && s.chars().count() <= 80, "{s}");
+}
+
+#[test]
 fn every_action_has_a_binding_and_no_key_is_bound_twice() {
     use std::collections::HashSet;
     let mut seen = HashSet::new();

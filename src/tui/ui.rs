@@ -447,11 +447,22 @@ fn draw_summary(app: &App, r: Rect, buf: &mut Buffer) {
 }
 
 /// The status bar: the pixel, then segments in priority order while they fit; the options in
-/// words when there is room, as `s+ r+ f+ a+` otherwise.
+/// words when there is room, as `s+ r+ f+ a+` otherwise. A message that does not fit after the
+/// pixel has the bar to itself (cut to the width) until the next key clears it.
 pub fn status_text(app: &App, width: usize) -> String {
     let (x, y) = app.cursor;
     let (i, j) = course_coords(app.height, x, y);
     let head = format!(" pixel {x},{y} (course {i},{j})");
+    if let Some(m) = &app.message {
+        let n = m.chars().count();
+        if head.chars().count() + 3 + n > width {
+            if n < width {
+                return format!(" {m}");
+            }
+            let cut: String = m.chars().take(width.saturating_sub(2)).collect();
+            return format!(" {cut}…");
+        }
+    }
     let o = &app.opts;
     let sign = |b: bool| if b { '+' } else { '-' };
     let long = format!(
@@ -475,10 +486,11 @@ pub fn status_text(app: &App, width: usize) -> String {
         }
         segments.push(format!("depth {}", o.max_depth));
         segments.push(toggles.to_string());
-        segments.push(format!("eps {}", eps_name(o.epsilon)));
+        // Before the epsilon: it changes what clicks do.
         if !app.mouse_capture {
-            segments.push("mouse capture off".into());
+            segments.push("mouse off".into());
         }
+        segments.push(format!("eps {}", eps_name(o.epsilon)));
         if let Some(img) = &app.preview.image {
             let c = &img.counts;
             segments.push(format!(
