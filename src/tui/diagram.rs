@@ -253,9 +253,23 @@ pub struct DiagramView<'a> {
 
 impl Widget for DiagramView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let notes = (self.diagram.notes.len() as u16).min(area.height.saturating_sub(3));
+        // A note too long for the width wraps rather than lose its end.
+        let width = area.width as usize;
+        let wrapped: Vec<String> = self
+            .diagram
+            .notes
+            .iter()
+            .flat_map(|n| {
+                if n.chars().count() <= width {
+                    vec![n.clone()]
+                } else {
+                    super::ui::wrap(n, width)
+                }
+            })
+            .collect();
+        let notes = (wrapped.len() as u16).min(area.height.saturating_sub(3));
         let pic = Rect::new(area.x, area.y, area.width, area.height - notes);
-        for (k, note) in self.diagram.notes.iter().take(notes as usize).enumerate() {
+        for (k, note) in wrapped.iter().take(notes as usize).enumerate() {
             buf.set_stringn(
                 area.x,
                 pic.bottom() + k as u16,
@@ -317,16 +331,20 @@ impl Widget for DiagramView<'_> {
                 (cy - 1, second),
                 (cy + 1, second),
             ];
-            let fits = |row: i64, col: i64| {
+            // `gap`: a blank column to the labels beside, so that they do not read as one word.
+            let fits = |row: i64, col: i64, gap: i64| {
                 row >= 0
                     && row < pic.height as i64
                     && col >= 0
                     && col + len <= pic.width as i64
                     && !taken
                         .iter()
-                        .any(|&(r, a, b)| r == row && col < b && a < col + len)
+                        .any(|&(r, a, b)| r == row && col < b + gap && a < col + len + gap)
             };
-            let Some(&(row, col)) = candidates.iter().find(|&&(r, c)| fits(r, c)) else {
+            let Some(&(row, col)) = [1, 0]
+                .iter()
+                .find_map(|&gap| candidates.iter().find(|&&(r, c)| fits(r, c, gap)))
+            else {
                 continue;
             };
             taken.push((row, col, col + len));

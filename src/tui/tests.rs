@@ -1194,6 +1194,85 @@ fn raster_uses_upper_lower_and_full_blocks() {
 }
 
 #[test]
+fn diagram_notes_wrap_rather_than_lose_their_end() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    step_to_kind(&mut a, RayKind::Shadow);
+    let t = a.traced.as_ref().unwrap();
+    let end = t.tree.nodes[t.step].end.unwrap().name();
+    let d = diagram::for_node(&t.tree, t.step).unwrap();
+    let long = d.notes.iter().map(|n| n.chars().count()).max().unwrap();
+    // The diagram pane's inside at 80x24 is 38 columns; at 60x16, 29.
+    for w in [38, 29] {
+        assert!(
+            long > w as usize,
+            "a note longer than the pane: {:?}",
+            d.notes
+        );
+        let area = Rect::new(0, 0, w, 14);
+        let mut buf = Buffer::empty(area);
+        diagram::DiagramView {
+            diagram: &d,
+            theme: a.theme,
+        }
+        .render(area, &mut buf);
+        let text = words(&buffer_text(&buf));
+        assert!(text.contains(end), "{w} columns: '{end}' in {text}");
+        assert!(text.contains(&words(d.notes.last().unwrap())), "{text}");
+    }
+}
+
+#[test]
+fn diagram_labels_keep_a_space_between_them() {
+    // Glass to air, every incidence angle, at the diagram sizes of 60x16 to 120x40: no two
+    // labels may run together (at the built-in scene's pixel 150,112, node 0.T, "θc" and "d"
+    // read "θcd").
+    let c = (AIR_INDEX / 1.5).asin();
+    let ray = |label: &str, dir: (f64, f64), incoming| diagram::DRay {
+        label: label.into(),
+        dir,
+        incoming,
+        color: ratatui::style::Color::White,
+    };
+    let labels = ["N", "d", "R", "θc", "T"];
+    for deg in 1..90 {
+        let i = (deg as f64).to_radians();
+        let mut rays = vec![
+            ray("N", (0.0, 1.0), false),
+            ray("d", (i.sin(), -i.cos()), true),
+            ray("R", (i.sin(), i.cos()), false),
+            ray("θc", (-c.sin(), c.cos()), false),
+        ];
+        let s = 1.5 / AIR_INDEX * i.sin();
+        if s < 1.0 {
+            rays.push(ray("T", (s, -(1.0 - s * s).sqrt()), false));
+        }
+        let d = diagram::Diagram {
+            rays,
+            notes: vec![],
+        };
+        for (w, h) in [(58, 9), (58, 13), (38, 8), (38, 12), (29, 6), (29, 10)] {
+            let area = Rect::new(0, 0, w, h);
+            let mut buf = Buffer::empty(area);
+            diagram::DiagramView {
+                diagram: &d,
+                theme: Theme::new(ColorMode::Mono),
+            }
+            .render(area, &mut buf);
+            let text = buffer_text(&buf);
+            for a in labels {
+                for b in labels {
+                    let pair = format!("{a}{b}");
+                    assert!(
+                        !text.contains(&pair),
+                        "{deg}° at {w}x{h}: '{pair}' in\n{text}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn diagram_of_a_refracted_ray_inside_glass() {
     let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
     step_to_kind(&mut a, RayKind::Refracted);

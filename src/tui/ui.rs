@@ -596,7 +596,7 @@ fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// Greedy word wrap to `width` columns (a word longer than the line is cut).
-fn wrap(text: &str, width: usize) -> Vec<String> {
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
     let width = width.max(1);
     let mut out = Vec::new();
     let mut line = String::new();
