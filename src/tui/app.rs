@@ -514,6 +514,12 @@ impl App {
                 };
                 self.options_changed();
             }
+            Action::SwitchPane
+                if ui::panes(self.area(), self)
+                    .is_some_and(|p| p.detail.is_some() && p.diagram.is_some()) =>
+            {
+                self.message = Some(strings::ALL_PANES_SHOWN.into());
+            }
             Action::SwitchPane => {
                 let lesson = self.lesson.is_some();
                 self.side = match self.side {

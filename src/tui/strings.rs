@@ -35,6 +35,10 @@ pub fn cursor_moved(x: u32, y: u32) -> String {
     format!("cursor at {x},{y}: Enter traces it")
 }
 
+/// Tab when the layout already shows every pane.
+pub const ALL_PANES_SHOWN: &str =
+    "every pane is shown at this size (Tab switches panes below 110x32)";
+
 pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
 pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";
 

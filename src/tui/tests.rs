@@ -656,6 +656,23 @@ fn tab_switches_the_side_pane_in_the_small_layout() {
 }
 
 #[test]
+fn tab_in_the_large_layout_says_every_pane_is_shown() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    press(&mut a, KeyCode::Tab);
+    assert_eq!(
+        a.side,
+        Side::Detail,
+        "nothing to switch: both panes are on screen"
+    );
+    assert_eq!(a.message.as_deref(), Some(super::strings::ALL_PANES_SHOWN));
+    let mut l = lesson_app("tir", (120, 40));
+    let side = l.side;
+    press(&mut l, KeyCode::Tab);
+    assert_eq!(l.side, side);
+    assert_eq!(l.message.as_deref(), Some(super::strings::ALL_PANES_SHOWN));
+}
+
+#[test]
 fn status_bar_shows_pixel_in_both_conventions_and_the_options() {
     let mut a = app();
     type_keys(&mut a, "LJ");
