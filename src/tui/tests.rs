@@ -656,6 +656,23 @@ fn tab_switches_the_side_pane_in_the_small_layout() {
 }
 
 #[test]
+fn tab_in_the_large_layout_says_every_pane_is_shown() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    press(&mut a, KeyCode::Tab);
+    assert_eq!(
+        a.side,
+        Side::Detail,
+        "nothing to switch: both panes are on screen"
+    );
+    assert_eq!(a.message.as_deref(), Some(super::strings::ALL_PANES_SHOWN));
+    let mut l = lesson_app("tir", (120, 40));
+    let side = l.side;
+    press(&mut l, KeyCode::Tab);
+    assert_eq!(l.side, side);
+    assert_eq!(l.message.as_deref(), Some(super::strings::ALL_PANES_SHOWN));
+}
+
+#[test]
 fn status_bar_shows_pixel_in_both_conventions_and_the_options() {
     let mut a = app();
     type_keys(&mut a, "LJ");
@@ -672,6 +689,34 @@ fn status_bar_shows_pixel_in_both_conventions_and_the_options() {
         narrow.chars().count() <= 60 && narrow.contains("s- r+ f+ a+"),
         "{narrow}"
     );
+}
+
+#[test]
+fn status_bar_messages_and_mouse_state_are_not_dropped_at_80_columns() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    let paths = vec![
+        "raystep-whitted-150-112.txt".to_string(),
+        "raystep-whitted-150-112.png".to_string(),
+    ];
+    update(&mut a, Msg::ExportFinished(Ok(paths.clone())));
+    let s = ui::status_text(&a, 80);
+    assert!(
+        s.chars().count() <= 80 && s.contains(&paths[0]) && s.contains(&paths[1]),
+        "{s}"
+    );
+    // Narrower than the message: cut, never dropped.
+    let narrow = ui::status_text(&a, 40);
+    assert!(
+        narrow.chars().count() <= 40 && narrow.contains("wrote raystep-whitted"),
+        "{narrow}"
+    );
+    type_keys(&mut a, "m");
+    let s = ui::status_text(&a, 80);
+    assert!(s.contains(super::strings::MOUSE_OFF), "{s}");
+    // Once the message is gone, the state stays on the bar.
+    type_keys(&mut a, "l");
+    let s = ui::status_text(&a, 80);
+    assert!(s.contains("mouse off") && s.chars().count() <= 80, "{s}");
 }
 
 #[test]
@@ -1166,6 +1211,85 @@ fn raster_uses_upper_lower_and_full_blocks() {
 }
 
 #[test]
+fn diagram_notes_wrap_rather_than_lose_their_end() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    step_to_kind(&mut a, RayKind::Shadow);
+    let t = a.traced.as_ref().unwrap();
+    let end = t.tree.nodes[t.step].end.unwrap().name();
+    let d = diagram::for_node(&t.tree, t.step).unwrap();
+    let long = d.notes.iter().map(|n| n.chars().count()).max().unwrap();
+    // The diagram pane's inside at 80x24 is 38 columns; at 60x16, 29.
+    for w in [38, 29] {
+        assert!(
+            long > w as usize,
+            "a note longer than the pane: {:?}",
+            d.notes
+        );
+        let area = Rect::new(0, 0, w, 14);
+        let mut buf = Buffer::empty(area);
+        diagram::DiagramView {
+            diagram: &d,
+            theme: a.theme,
+        }
+        .render(area, &mut buf);
+        let text = words(&buffer_text(&buf));
+        assert!(text.contains(end), "{w} columns: '{end}' in {text}");
+        assert!(text.contains(&words(d.notes.last().unwrap())), "{text}");
+    }
+}
+
+#[test]
+fn diagram_labels_keep_a_space_between_them() {
+    // Glass to air, every incidence angle, at the diagram sizes of 60x16 to 120x40: no two
+    // labels may run together (at the built-in scene's pixel 150,112, node 0.T, "θc" and "d"
+    // read "θcd").
+    let c = (AIR_INDEX / 1.5).asin();
+    let ray = |label: &str, dir: (f64, f64), incoming| diagram::DRay {
+        label: label.into(),
+        dir,
+        incoming,
+        color: ratatui::style::Color::White,
+    };
+    let labels = ["N", "d", "R", "θc", "T"];
+    for deg in 1..90 {
+        let i = (deg as f64).to_radians();
+        let mut rays = vec![
+            ray("N", (0.0, 1.0), false),
+            ray("d", (i.sin(), -i.cos()), true),
+            ray("R", (i.sin(), i.cos()), false),
+            ray("θc", (-c.sin(), c.cos()), false),
+        ];
+        let s = 1.5 / AIR_INDEX * i.sin();
+        if s < 1.0 {
+            rays.push(ray("T", (s, -(1.0 - s * s).sqrt()), false));
+        }
+        let d = diagram::Diagram {
+            rays,
+            notes: vec![],
+        };
+        for (w, h) in [(58, 9), (58, 13), (38, 8), (38, 12), (29, 6), (29, 10)] {
+            let area = Rect::new(0, 0, w, h);
+            let mut buf = Buffer::empty(area);
+            diagram::DiagramView {
+                diagram: &d,
+                theme: Theme::new(ColorMode::Mono),
+            }
+            .render(area, &mut buf);
+            let text = buffer_text(&buf);
+            for a in labels {
+                for b in labels {
+                    let pair = format!("{a}{b}");
+                    assert!(
+                        !text.contains(&pair),
+                        "{deg}° at {w}x{h}: '{pair}' in\n{text}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn diagram_of_a_refracted_ray_inside_glass() {
     let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
     step_to_kind(&mut a, RayKind::Refracted);
@@ -1348,6 +1472,101 @@ fn smallest_supported_size_draws_every_pane() {
         type_keys(&mut a, "?\t");
         let _ = screen(&a);
     }
+}
+
+/// The screen's words, whatever the line breaks.
+fn words(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn too_small_message_is_shown_whole_with_its_hint() {
+    let mut a = app();
+    for (w, h) in [(40, 10), (30, 12), (59, 15)] {
+        update(&mut a, Msg::Resize(w, h));
+        let s = words(&screen(&a));
+        assert!(
+            s.contains(&format!(
+                "terminal too small ({w}x{h}): need at least 60x16"
+            )),
+            "{w}x{h}: {s}"
+        );
+        assert!(
+            s.contains("enlarge the window, or press q to quit"),
+            "{w}x{h}: {s}"
+        );
+    }
+}
+
+#[test]
+fn detail_pane_scrolls_to_its_last_wrapped_line() {
+    // At 60x16 the node pane is narrow: its vectors wrap, so it has more rows than lines.
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (60, 16));
+    assert!(!screen(&a).contains("rgb8"));
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageDown);
+    }
+    let s = screen(&a);
+    assert!(s.contains("rgb8") && s.contains("traced"), "{s}");
+    // And back to the top.
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageUp);
+    }
+    assert_eq!(a.detail_scroll, 0);
+}
+
+#[test]
+fn detail_pane_does_not_scroll_what_fits() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    step_to_kind(&mut a, RayKind::Shadow);
+    press(&mut a, KeyCode::PageDown);
+    assert_eq!(a.detail_scroll, 0, "a shadow ray's few lines fit");
+}
+
+#[test]
+fn help_scrolls_to_every_key_on_small_terminals() {
+    for (w, h) in [(60, 16), (78, 30)] {
+        let mut a = app_with(ColorMode::Truecolor, None, (w, h));
+        type_keys(&mut a, "?");
+        let mut seen = screen(&a);
+        for _ in 0..40 {
+            press(&mut a, KeyCode::Down);
+            seen.push_str(&screen(&a));
+        }
+        for b in keys::bindings(false) {
+            assert!(seen.contains(b.help), "{w}x{h}: help lists '{}'", b.help);
+        }
+        assert!(seen.contains("Esc or ? closes this help"), "{w}x{h}");
+        assert_eq!(a.mode, Mode::Help, "scrolling keeps the help open");
+        assert_eq!(
+            a.cursor,
+            (W / 2, a.height / 2),
+            "and does not move the cursor"
+        );
+        press(&mut a, KeyCode::Esc);
+        assert_eq!(a.mode, Mode::Normal);
+    }
+}
+
+#[test]
+fn detail_names_shininess_and_refractive_index_apart() {
+    let a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    let t = a.traced.as_ref().unwrap();
+    let text: Vec<String> = super::detail::lines(&a.world, &t.tree, 0, &a.theme)
+        .iter()
+        .map(|l| l.to_string())
+        .collect();
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("index") && l.ends_with("1.500000")),
+        "{text:#?}"
+    );
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("shine n") && l.ends_with("100.000000")),
+        "{text:#?}"
+    );
+    assert!(!text.iter().any(|l| l.contains("n index")), "{text:#?}");
 }
 
 // 5. The event loop ---------------------------------------------------------------------------------
