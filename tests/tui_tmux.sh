@@ -7,7 +7,7 @@
 # server (never the user's), moves the cursor, traces, steps, opens the help, toggles an option
 # and mouse capture, exports, resizes the window below the minimum and back, quits with q, and
 # checks the exit status and that the terminal was restored (normal screen, no mouse reporting,
-# cooked mode). A second run quits with Ctrl-C. Exits non-zero with a message on any failure.
+# cooked mode). Further runs quit with Ctrl-C and by SIGTERM. Exits non-zero with a message on any failure.
 set -u
 
 if [ $# -ne 1 ] || [ ! -x "$1" ]; then
@@ -73,17 +73,20 @@ cursor() { pane | sed -n 's/.*pixel \([0-9]*\),\([0-9]*\) (course.*/\1 \2/p' | h
 # after it returns, then keeps the pane open so the screen can be inspected.
 start() {
     SESSION=$1
-    local cmd="cd '$WORK' && env ${2:-} '$BIN' step ${3:-}; echo \$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
+    # `\\\$?`: tmux runs the command through sh, whose double quotes would otherwise expand `$?`
+    # to its own status (0) before bash ever runs the stepper.
+    local cmd="cd '$WORK' && env ${2:-} '$BIN' step ${3:-}; echo \\\$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
     tm new-session -d -s "$1" -x 100 -y 30 "bash --norc --noprofile -c \"$cmd\"" || fail "cannot start tmux"
     wait_for "Preview"
     wait_for " rays " 30 # the first preview render finished (its cost is shown)
 }
-# finished SESSION: the process exited 0 and left the terminal as it found it.
+# finished SESSION [STATUS]: the process exited with STATUS (default 0) and left the terminal
+# as it found it.
 finished() {
     wait_for RAYSTEP-EXITED
     local rc
     rc=$(cat "$WORK/$1.rc" 2>/dev/null) || fail "no exit status recorded"
-    [ "$rc" = 0 ] || fail "raystep step exited with status $rc"
+    [ "$rc" = "${2:-0}" ] || fail "raystep step exited with status $rc, expected ${2:-0}"
     expect_flag alternate_on 0 "the alternate screen was left"
     expect_flag mouse_any_flag 0 "mouse reporting is off again"
     expect_flag mouse_button_flag 0 "mouse reporting is off again"
@@ -166,4 +169,12 @@ tm capture-pane -p -e -t e2e-nocolor | grep -q $'\e\[38;5;[0-9]*m▀' ||
 tm send-keys -t e2e-nocolor q
 finished e2e-nocolor
 
-echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR)"
+# --- run 4: kill (SIGTERM) restores the terminal, then ends by the signal (status 128 + 15) -------
+start e2e-term
+PANE_PID=$(flag pane_pid)
+RAYSTEP_PID=$(pgrep -P "$PANE_PID" | head -n 1)
+[ -n "$RAYSTEP_PID" ] || fail "cannot find the stepper's process"
+kill -TERM "$RAYSTEP_PID"
+finished e2e-term 143
+
+echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, SIGTERM)"

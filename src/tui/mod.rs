@@ -28,13 +28,16 @@ mod tests;
 
 use std::io::{IsTerminal, Write, stdout};
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::sync::mpsc::TryRecvError;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
 use ratatui::Terminal;
 use ratatui::backend::Backend;
-use ratatui::crossterm::event::{self, DisableMouseCapture, EnableMouseCapture, Event};
+use ratatui::crossterm::event::{
+    self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEvent, KeyModifiers,
+};
 use ratatui::crossterm::execute;
 use raystep::world::World;
 
@@ -86,8 +89,19 @@ pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App 
     app
 }
 
+/// Signals that end the stepper as the user's quit would, so that the terminal is restored before
+/// the process ends by the signal: `kill` (SIGTERM), a closed terminal or SSH session (SIGHUP),
+/// SIGQUIT. SIGINT does not arrive in raw mode (Ctrl-C is a key).
+#[cfg(unix)]
+const STOP_SIGNALS: [i32; 3] = [
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
+    signal_hook::consts::SIGQUIT,
+];
+
 /// Opens the stepper on the terminal and runs it until the user quits. The terminal is restored
-/// on return, on error and on panic (ratatui's hook, plus ours that turns mouse capture off).
+/// on return, on error, on panic (ratatui's hook, plus ours that turns mouse capture off) and on
+/// the [`STOP_SIGNALS`], after which the process ends by that signal.
 pub fn run(config: StepConfig) -> anyhow::Result<()> {
     if !stdout().is_terminal() {
         bail!(
@@ -99,6 +113,13 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
     // it, so an explicit `--color` over NO_COLOR must still reach the terminal.
     if app.theme.mode != ColorMode::Mono {
         ratatui::crossterm::style::force_color_output(true);
+    }
+    // The last stop signal received (0: none); the event loop polls it between events.
+    let signalled = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    #[cfg(unix)]
+    for sig in STOP_SIGNALS {
+        signal_hook::flag::register_usize(sig, signalled.clone(), sig as usize)
+            .context("cannot install the signal handlers")?;
     }
     let worker = Worker::spawn(app.world.clone());
     let mut terminal = match ratatui::try_init() {
@@ -117,16 +138,30 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
         .context("cannot enable mouse capture")
         .and_then(|_| {
             event_loop(&mut terminal, &mut app, &worker, |t| {
-                if event::poll(t)? {
-                    event::read().map(Some)
-                } else {
-                    Ok(None)
+                if signalled.load(Ordering::Relaxed) != 0 {
+                    // A stop signal: quit as Ctrl-C does.
+                    return Ok(Some(Event::Key(KeyEvent::new(
+                        KeyCode::Char('c'),
+                        KeyModifiers::CONTROL,
+                    ))));
+                }
+                match event::poll(t) {
+                    Ok(true) => event::read().map(Some),
+                    Ok(false) => Ok(None),
+                    // The signal woke the wait: the next call quits.
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(None),
+                    Err(e) => Err(e),
                 }
             })
         });
     let _ = execute!(stdout(), DisableMouseCapture);
     ratatui::restore();
     let _ = stdout().flush();
+    #[cfg(unix)]
+    if let sig @ 1.. = signalled.load(Ordering::Relaxed) {
+        // End as the signal's default action would have, now that the terminal is restored.
+        let _ = signal_hook::low_level::emulate_default_handler(sig as i32);
+    }
     result
 }
 
