@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use raystep::imageio::{self, write_png_atomic};
-use raystep::render::{self, MAX_SIDE, RenderSettings};
+use raystep::imageio::{self, check_output, same_file, write_png_atomic};
+use raystep::render::{self, MAX_PIXELS, MAX_SIDE, RenderSettings};
 use raystep::scene::Scene;
 use raystep::summary::summarize;
 use raystep::trace::{EpsilonPolicy, Fresnel, TraceOptions};
@@ -178,10 +178,58 @@ pub fn load(scene: &str) -> Result<Scene> {
     Ok(raystep::parse::load_scene(Path::new(scene))?)
 }
 
-fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
-    if t.width == 0 || t.width > MAX_SIDE {
-        bail!("width {} is out of range (1 to {MAX_SIDE})", t.width);
+/// A number for a message: as Rust prints it, or in scientific notation when that is long
+/// (`1e-300`, not three hundred digits).
+pub fn shown(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() > 16 {
+        format!("{x:e}")
+    } else {
+        plain
     }
+}
+
+/// The height of a `width`-wide image of `world` (from the camera's aspect ratio), once both
+/// sides are in range (1 to [`MAX_SIDE`]).
+pub fn image_height(world: &World, width: u32) -> Result<u32> {
+    if width == 0 || width > MAX_SIDE {
+        bail!("width {width} is out of range (1 to {MAX_SIDE})");
+    }
+    let height = world.scene.camera.height_for_width(width);
+    if height == 0 || height > MAX_SIDE {
+        bail!(
+            "image height {height} (from width {width} and aspect ratio {}) is out of range (1 to {MAX_SIDE})",
+            shown(world.scene.camera.aspect)
+        );
+    }
+    Ok(height)
+}
+
+/// Refuses, before any memory is taken for it, a whole-image render of more than [`MAX_PIXELS`].
+pub fn check_pixels(width: u32, height: u32) -> Result<()> {
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_PIXELS {
+        bail!(
+            "a {width}x{height} image is too large to render: {pixels} pixels, at most {MAX_PIXELS} (e.g. 8192x8192)"
+        );
+    }
+    Ok(())
+}
+
+/// Refuses an output path that cannot take a PNG or that is one of the command's `inputs`.
+fn check_output_path(out: &Path, inputs: &[&Path], what: &str) -> Result<()> {
+    check_output(out)?;
+    if inputs.iter().any(|i| same_file(out, i)) {
+        bail!(
+            "cannot write '{}': it is {what}; choose another output file",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
+    image_height(world, t.width)?;
     if t.depth > 64 {
         bail!("depth {} is out of range (0 to 64)", t.depth);
     }
@@ -196,16 +244,7 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
         beer: t.beer,
         ..TraceOptions::default()
     };
-    let s = RenderSettings::for_width(world, t.width, opts);
-    if s.height == 0 || s.height > MAX_SIDE {
-        bail!(
-            "image height {} (from width {} and aspect ratio {}) is out of range",
-            s.height,
-            t.width,
-            world.scene.camera.aspect
-        );
-    }
-    Ok(s)
+    Ok(RenderSettings::for_width(world, t.width, opts))
 }
 
 pub fn run() -> Result<ExitCode> {
@@ -238,15 +277,8 @@ pub fn run() -> Result<ExitCode> {
 fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let world = World::new(load(&a.scene)?);
     let s = settings(&world, &a.trace)?;
-    if let Some(parent) = a.out.parent() {
-        if !parent.as_os_str().is_empty() && !parent.is_dir() {
-            bail!(
-                "cannot write '{}': directory '{}' does not exist",
-                a.out.display(),
-                parent.display()
-            );
-        }
-    }
+    check_pixels(s.width, s.height)?;
+    check_output_path(&a.out, &[Path::new(&a.scene)], "the scene file")?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
         if n == 0 || n > 1024 {
@@ -364,6 +396,9 @@ fn cmd_check(scene: &str) -> Result<ExitCode> {
 }
 
 fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
+    if let Some(o) = out {
+        check_output_path(o, &[a, b], "one of the compared images")?;
+    }
     let ia = imageio::read_png(a)?;
     let ib = imageio::read_png(b)?;
     let (stats, img) = imageio::diff(&ia, &ib)?;

@@ -13,7 +13,7 @@ use clap::Args;
 use plotters::prelude::*;
 
 use raystep::cost::{self, CostReport, Family};
-use raystep::imageio::{Rgb8Image, write_png_atomic};
+use raystep::imageio::{Rgb8Image, check_output, same_file, write_png_atomic};
 use raystep::render::MAX_SIDE;
 use raystep::world::World;
 
@@ -67,6 +67,20 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
         bail!("width {} is out of range (1 to {MAX_SIDE})", a.width);
     }
     let world = World::new(crate::cli::load(&a.scene)?);
+    let height = crate::cli::image_height(&world, a.width)?;
+    crate::cli::check_pixels(a.width, height)?;
+    let chart = a
+        .chart
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.cost.png", stem(&a.scene))));
+    // Before the sweep, which takes a while: the chart must have somewhere to go.
+    check_output(&chart)?;
+    if same_file(&chart, Path::new(&a.scene)) {
+        bail!(
+            "cannot write the chart '{}': it is the scene file; choose another --chart",
+            chart.display()
+        );
+    }
     let families = if a.families.is_empty() {
         Family::ALL.to_vec()
     } else {
@@ -81,10 +95,6 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
     let report = cost::sweep(&world, a.width, &families, |row| {
         outln!("{}", cost::format_row(row))
     });
-    let chart = a
-        .chart
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("{}.cost.png", stem(&a.scene))));
     let with_text = draw_chart(&report, &chart)?;
     outln!(
         "chart        {}{}",

@@ -164,20 +164,28 @@ fn image_reason(e: &image::ImageError) -> String {
     tidy(&text)
 }
 
-/// Writes `img` as a PNG file at `path` without ever exposing a partial file.
-///
-/// The image is encoded into `.<file name>.tmp-<pid>-<counter>` in the target's own directory
-/// (so the final rename stays within one file system) and then renamed over `path`. On any
-/// failure the temporary file is removed and an existing file at `path` is left untouched.
-/// The parent directory must exist; it is not created. No fsync is done.
-pub fn write_png_atomic(path: &Path, img: &Rgb8Image) -> Result<(), ImageError> {
+/// Checks that [`write_png_atomic`] can put a file at `path`, before any work is done: `path`
+/// names a file in an existing directory, and is not an existing directory, FIFO, device or
+/// socket (the final rename would replace it with a regular file). Symbolic links are followed.
+pub fn check_output(path: &Path) -> Result<(), ImageError> {
+    output_parts(path).map(|_| ())
+}
+
+/// Whether `a` and `b` are the same existing file (after resolving `.`, `..` and symbolic links).
+/// Used to refuse writing a command's output over one of its inputs.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (fs::canonicalize(a), fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+/// The directory and file name of an output `path`, once [`check_output`]'s checks pass.
+fn output_parts(path: &Path) -> Result<(&Path, &std::ffi::OsStr), ImageError> {
     let fail = |reason: String| ImageError::Write {
         path: path.to_path_buf(),
         reason,
     };
-    if let Some(problem) = img.buffer_problem() {
-        return Err(fail(problem));
-    }
     let Some(file_name) = path.file_name() else {
         return Err(fail("path does not name a file".to_string()));
     };
@@ -202,7 +210,30 @@ pub fn write_png_atomic(path: &Path, img: &Rgb8Image) -> Result<(), ImageError> 
             )));
         }
     }
+    if fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(fail(format!(
+            "'{}' exists and is not a regular file",
+            path.display()
+        )));
+    }
+    Ok((dir, file_name))
+}
 
+/// Writes `img` as a PNG file at `path` without ever exposing a partial file.
+///
+/// The image is encoded into `.<file name>.tmp-<pid>-<counter>` in the target's own directory
+/// (so the final rename stays within one file system) and then renamed over `path`. On any
+/// failure the temporary file is removed and an existing file at `path` is left untouched.
+/// The parent directory must exist; it is not created. No fsync is done.
+pub fn write_png_atomic(path: &Path, img: &Rgb8Image) -> Result<(), ImageError> {
+    let fail = |reason: String| ImageError::Write {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if let Some(problem) = img.buffer_problem() {
+        return Err(fail(problem));
+    }
+    let (dir, file_name) = output_parts(path)?;
     let tmp = dir.join(temp_name(file_name));
     // `create_new`: never clobber (or later delete) a file that is not ours.
     let file = fs::OpenOptions::new()

@@ -216,6 +216,11 @@ fn adaptive_square(
 /// The largest image side raystep renders (a guard against absurd sizes).
 pub const MAX_SIDE: u32 = 16384;
 
+/// The most pixels a whole-image render may have: a render keeps 27 bytes per pixel (the linear
+/// colour and the bytes), so this is about 1.8 GB. 8192x8192 or 16384x4096; a single pixel's ray
+/// tree may be asked of any image up to [`MAX_SIDE`] a side.
+pub const MAX_PIXELS: u64 = 1 << 26;
+
 /// The result of a render.
 #[derive(Debug, Clone)]
 pub struct Render {

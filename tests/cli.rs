@@ -292,3 +292,114 @@ fn bench_with_a_missing_reference_directory_fails_at_once() {
     // Nothing was generated: the check comes before the benchmark's scenes are written.
     assert!(!keep.exists());
 }
+
+#[test]
+fn render_and_cost_refuse_absurd_image_sizes_up_front() {
+    let d = tmp("pixels");
+    let s = write(&d, "s.ray", SPHERE);
+    let out = d.join("o.png");
+    // 16384 is a valid side, but 16384x16384 pixels would need gigabytes: refused before rendering.
+    let o = run(&[
+        "render",
+        s.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "-w",
+        "16384",
+    ]);
+    assert_one_line_error(&o, "pixels");
+    assert!(!out.exists());
+    // `cost` checks the height its aspect ratio gives, like `render`.
+    let thin = write(
+        &d,
+        "thin.ray",
+        &SPHERE.replace("updir = (0,1,0);", "updir = (0,1,0); aspectratio = 1e-300;"),
+    );
+    let chart = d.join("chart.png");
+    let o = run(&[
+        "cost",
+        thin.to_str().unwrap(),
+        "--chart",
+        chart.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "height");
+    assert!(!chart.exists());
+}
+
+#[test]
+fn output_that_is_an_input_or_not_a_regular_file_is_refused() {
+    let d = tmp("outputs");
+    let s = write(&d, "s.ray", SPHERE);
+    // `render s.ray s.ray` would replace the scene with a PNG.
+    let o = run(&["render", s.to_str().unwrap(), s.to_str().unwrap()]);
+    assert_one_line_error(&o, "is the scene file");
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    // The same file under another name.
+    let alias = d.join(".").join("s.ray");
+    let o = run(&["render", s.to_str().unwrap(), alias.to_str().unwrap()]);
+    assert_one_line_error(&o, "is the scene file");
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    // `diff -o` onto one of the compared images.
+    let a = d.join("a.png");
+    assert!(
+        run(&[
+            "render",
+            s.to_str().unwrap(),
+            a.to_str().unwrap(),
+            "-w",
+            "8"
+        ])
+        .status
+        .success()
+    );
+    let before = std::fs::read(&a).unwrap();
+    let o = run(&[
+        "diff",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "-o",
+        a.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "is one of the compared images");
+    assert_eq!(std::fs::read(&a).unwrap(), before);
+    // `cost --chart`: checked before the sweep, which prints its table as it goes.
+    let o = run(&[
+        "cost",
+        s.to_str().unwrap(),
+        "-w",
+        "8",
+        "--chart",
+        s.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "is the scene file");
+    assert!(o.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    let o = run(&[
+        "cost",
+        s.to_str().unwrap(),
+        "-w",
+        "8",
+        "--chart",
+        d.join("no/such/dir/c.png").to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "does not exist");
+    assert!(o.stdout.is_empty());
+    // A directory or a FIFO is not replaced by a PNG (renaming over it would), and the render is
+    // not started.
+    let o = run(&["render", s.to_str().unwrap(), d.to_str().unwrap()]);
+    assert_one_line_error(&o, "not a regular file");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let fifo = d.join("pipe.png");
+        assert!(
+            Command::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .unwrap()
+                .success()
+        );
+        let o = run(&["render", s.to_str().unwrap(), fifo.to_str().unwrap()]);
+        assert_one_line_error(&o, "not a regular file");
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+}
