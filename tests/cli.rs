@@ -403,3 +403,88 @@ fn output_that_is_an_input_or_not_a_regular_file_is_refused() {
         assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
     }
 }
+
+/// CRC-32 (IEEE) of PNG chunks, for hand-made headers.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xffff_ffffu32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// The start of a PNG claiming `width` x `height` RGB pixels: the signature, the IHDR chunk and
+/// an IDAT chunk that holds only the zlib header (the file ends there).
+fn png_header(width: u32, height: u32) -> Vec<u8> {
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(width.to_be_bytes());
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    let idat = b"IDAT\x78\x9c".to_vec();
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    for chunk in [ihdr, idat] {
+        png.extend((chunk.len() as u32 - 4).to_be_bytes());
+        png.extend(&chunk);
+        png.extend(crc32(&chunk).to_be_bytes());
+    }
+    png
+}
+
+#[test]
+fn huge_texture_is_refused_before_decoding() {
+    let d = tmp("hugetex");
+    // 9000x9000 texels would take about 2 GB as colours; the header alone is enough to refuse.
+    std::fs::write(d.join("huge.png"), png_header(9000, 9000)).unwrap();
+    let s = write(
+        &d,
+        "t.ray",
+        "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"huge.png\"); } }\n",
+    );
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "t.ray:2:33: cannot load texture 'huge.png': 9000x9000 is too large",
+    );
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn objfile_reads_only_the_obj_file_and_names_what_is_wrong() {
+    let d = tmp("objfile");
+    let head = "SBT-raytracer 1.0\npolymesh { objfile = ";
+    // OBJ materials are ignored, so an `mtllib` is not even opened (this one would never end).
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let s = write(&d, "m.ray", &format!("{head}\"m.obj\"; }}\n"));
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A missing file says why.
+    let s = write(&d, "n.ray", &format!("{head}\"nope.obj\"; }}\n"));
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "n.ray:2:12: cannot load OBJ file 'nope.obj': No such file or directory",
+    );
+    // A FIFO (or a device) is refused without being opened: opening it could block forever.
+    let fifo = d.join("pipe.obj");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let s = write(&d, "p.ray", &format!("{head}\"pipe.obj\"; }}\n"));
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "cannot load OBJ file 'pipe.obj': not a regular file",
+    );
+}

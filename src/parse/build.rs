@@ -26,6 +26,9 @@ type BResult<T> = Result<T, Located>;
 /// Largest mesh accepted (points, and triangles after fan triangulation).
 pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
 
+/// The most texels a texture may have (8192x8192): they are kept as `f64` colours, 24 bytes each.
+pub const MAX_TEXELS: u64 = 1 << 26;
+
 fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
     Err(Located {
         span,
@@ -263,13 +266,22 @@ impl Builder<'_> {
             span,
             message: format!("cannot load texture '{shown}': {reason}"),
         };
-        let img = image::ImageReader::open(&path)
+        regular_file(&path).map_err(fail)?;
+        let decoder = image::ImageReader::open(&path)
             .map_err(|e| fail(e.to_string()))?
             .with_guessed_format()
             .map_err(|e| fail(e.to_string()))?
-            .decode()
+            .into_decoder()
             .map_err(|e| fail(e.to_string()))?;
-        let rgb = img.to_rgb8();
+        // The size is in the header: refuse a huge image before decoding it.
+        let (width, height) = image::ImageDecoder::dimensions(&decoder);
+        if u64::from(width) * u64::from(height) > MAX_TEXELS {
+            return Err(fail(format!(
+                "{width}x{height} is too large (at most {MAX_TEXELS} texels, e.g. 8192x8192)"
+            )));
+        }
+        let img = image::DynamicImage::from_decoder(decoder).map_err(|e| fail(e.to_string()))?;
+        let rgb = img.into_rgb8();
         let (width, height) = rgb.dimensions();
         if width == 0 || height == 0 {
             return Err(fail("the image is empty".into()));
@@ -546,15 +558,23 @@ impl Builder<'_> {
             );
         };
         let path = base.join(&of.value.value);
+        let fail = |reason: String| Located {
+            span: of.key,
+            message: format!("cannot load OBJ file '{shown}': {reason}"),
+        };
+        regular_file(&path).map_err(fail)?;
+        let file = std::fs::File::open(&path).map_err(|e| fail(e.to_string()))?;
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: true,
             ..Default::default()
         };
-        let (models, _materials) = tobj::load_obj(&path, &opts).map_err(|e| Located {
-            span: of.key,
-            message: format!("cannot load OBJ file '{shown}': {e}"),
-        })?;
+        // OBJ materials are ignored, so the files `mtllib` names are not even opened.
+        let (models, _materials) =
+            tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |_| {
+                Err(tobj::LoadError::OpenFileFailed)
+            })
+            .map_err(|e| fail(e.to_string()))?;
         let total: usize = models.iter().map(|md| md.mesh.positions.len() / 3).sum();
         let faces: usize = models.iter().map(|md| md.mesh.indices.len() / 3).sum();
         if total > MAX_MESH_ELEMENTS || faces > MAX_MESH_ELEMENTS {
@@ -634,6 +654,17 @@ impl Builder<'_> {
             mesh.generate_normals();
         }
         Ok(mesh)
+    }
+}
+
+/// `Ok` for an existing regular file (symbolic links followed), else the reason. Opening a FIFO
+/// can block forever and reading a device may never end, so neither is opened.
+fn regular_file(path: &Path) -> Result<(), String> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if m.is_dir() => Err("is a directory".into()),
+        Ok(_) => Err("not a regular file".into()),
+        Err(e) => Err(e.to_string()),
     }
 }
 
