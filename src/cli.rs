@@ -424,7 +424,13 @@ fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
             s.height
         );
     }
-    let t = tree::record_pixel(&world, &s, x, y);
+    let Some(t) = tree::record_pixel_limited(&world, &s, x, y, tree::MAX_TREE_NODES) else {
+        bail!(
+            "the ray tree of pixel {x},{y} has more than {} rays at depth {}; lower the depth (-r) or skip weak rays (--threshold)",
+            tree::MAX_TREE_NODES,
+            s.opts.max_depth
+        );
+    };
     match a.format {
         TreeFormat::Text => out!("{}", tree::to_text(&world, &t)),
         TreeFormat::Json => outln!(

@@ -382,6 +382,11 @@ pub trait Recorder {
     fn refract(&mut self, _step: &RefractStep) {}
     fn absorb(&mut self, _a: &Absorption) {}
     fn end(&mut self, _color: DVec3, _reason: EndReason) {}
+    /// True once the recorder has kept all it may: the tracer then starts no further reflected
+    /// or refracted rays (the colour is no longer the pixel's, so the caller discards it).
+    fn full(&self) -> bool {
+        false
+    }
 }
 
 /// The recorder of bulk renders: records nothing, costs nothing.
@@ -569,6 +574,9 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         weight: DVec3,
         medium: Option<DVec3>,
     ) -> DVec3 {
+        if R::ENABLED && self.rec.full() {
+            return DVec3::ZERO;
+        }
         self.counts.count(kind);
         let t_min = self.opts.epsilon.t_min();
         let ray = Ray::new(offset.unwrap_or(from), d);

@@ -50,6 +50,8 @@ pub struct TreeRecorder {
     stack: Vec<usize>,
     /// The shadow node most recently ended, waiting for its light term.
     last_shadow: Option<usize>,
+    /// Stop tracing once this many nodes are kept (`None`: no limit).
+    limit: Option<usize>,
 }
 
 impl Recorder for TreeRecorder {
@@ -141,6 +143,10 @@ impl Recorder for TreeRecorder {
             self.last_shadow = (self.nodes[i].start.kind == RayKind::Shadow).then_some(i);
         }
     }
+
+    fn full(&self) -> bool {
+        self.limit.is_some_and(|l| self.nodes.len() >= l)
+    }
 }
 
 /// A recorded pixel: the tree plus what it is the tree of.
@@ -174,7 +180,40 @@ impl PixelTree {
 
 /// Traces PNG pixel `(x, y)` and records its tree through the renderer's own recursion.
 pub fn record_pixel(world: &World, settings: &RenderSettings, x: u32, y: u32) -> PixelTree {
-    let (color, tracer) = trace_pixel(world, settings, x, y, TreeRecorder::default());
+    record(world, settings, x, y, TreeRecorder::default())
+}
+
+/// The most rays `raystep tree` dumps: a tree branching at every surface doubles with each level
+/// of depth, and its dump grows faster than the tree (nested JSON: about 50 KB of memory per ray
+/// at depth 16). Lesson trees have tens of rays.
+pub const MAX_TREE_NODES: usize = 20_000;
+
+/// [`record_pixel`] that gives up, returning `None`, once the tree has more than `max_nodes`
+/// rays; it stops tracing there, so an exponential tree costs no more than `max_nodes` rays.
+pub fn record_pixel_limited(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    max_nodes: usize,
+) -> Option<PixelTree> {
+    let rec = TreeRecorder {
+        // One more than allowed, to tell a tree of exactly `max_nodes` from a cut one.
+        limit: Some(max_nodes.saturating_add(1)),
+        ..TreeRecorder::default()
+    };
+    let tree = record(world, settings, x, y, rec);
+    (tree.nodes.len() <= max_nodes).then_some(tree)
+}
+
+fn record(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    rec: TreeRecorder,
+) -> PixelTree {
+    let (color, tracer) = trace_pixel(world, settings, x, y, rec);
     // The scene's file name only: dumps carry no paths (they are compared across machines).
     let scene = std::path::Path::new(&world.scene.name)
         .file_name()

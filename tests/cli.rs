@@ -488,3 +488,39 @@ fn objfile_reads_only_the_obj_file_and_names_what_is_wrong() {
         "cannot load OBJ file 'pipe.obj': not a regular file",
     );
 }
+
+#[test]
+fn tree_that_branches_past_the_limit_is_refused_quickly() {
+    // Eight parallel glass sheets that reflect and refract: the tree doubles at every level, so
+    // at depth 40 it would have about 2^40 rays (memory ran out before this was refused).
+    let d = tmp("branching");
+    let mut text =
+        "SBT-raytracer 1.0\ncamera { position = (0,0,3); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+point_light { position = (0,0,4); color = (1,1,1); }\n"
+            .to_string();
+    for k in 0..8 {
+        text += &format!(
+            "translate(0,0,{}, scale(100, square {{ material = {{ reflective = (0.5,0.5,0.5); \
+             transmissive = (0.5,0.5,0.5); index = 1.5; }} }}))\n",
+            -0.5 * k as f64
+        );
+    }
+    let s = write(&d, "sheets.ray", &text);
+    let start = std::time::Instant::now();
+    let o = run(&[
+        "tree",
+        s.to_str().unwrap(),
+        "--pixel",
+        "150,150",
+        "-r",
+        "40",
+        "--format",
+        "json",
+    ]);
+    assert_one_line_error(&o, "has more than 20000 rays at depth 40");
+    assert!(o.stdout.is_empty());
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
+    // A small depth of the same scene is dumped as before.
+    let o = run(&["tree", s.to_str().unwrap(), "--pixel", "150,150", "-r", "4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

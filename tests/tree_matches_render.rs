@@ -302,3 +302,23 @@ fn reference_scenes_every_pixel() {
         files.len()
     );
 }
+
+#[test]
+fn a_limited_tree_is_the_tree_or_nothing() {
+    let world = World::new(raystep::builtin::whitted().unwrap());
+    let s = RenderSettings::for_width(&world, 60, TraceOptions::default());
+    for (x, y) in [(30, 20), (20, 30), (45, 40), (0, 0)] {
+        let full = record_pixel(&world, &s, x, y);
+        let n = full.nodes.len();
+        // Within the limit (even exactly at it): the same tree, node for node.
+        for limit in [n, n + 1, raystep::tree::MAX_TREE_NODES] {
+            let t = raystep::tree::record_pixel_limited(&world, &s, x, y, limit)
+                .unwrap_or_else(|| panic!("{x},{y}: {n} nodes refused with limit {limit}"));
+            assert_eq!(t.nodes, full.nodes, "{x},{y}");
+            assert_eq!(t.color, full.color, "{x},{y}");
+        }
+        if n > 1 {
+            assert!(raystep::tree::record_pixel_limited(&world, &s, x, y, n - 1).is_none());
+        }
+    }
+}
