@@ -128,8 +128,11 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
                 let v = q.value.value; // (r, i, j, k) = (w, x, y, z)
                 let quat = DQuat::from_xyzw(v.y, v.z, v.w, v.x);
                 let len = quat.length();
-                if !(len > 0.0 && len.is_finite()) {
+                if len == 0.0 {
                     return err(q.value.span, "camera quaternian is zero");
+                }
+                if !len.is_finite() {
+                    return err(q.value.span, "camera quaternian is too large to normalize");
                 }
                 let r = quat / len;
                 (r * DVec3::NEG_Z, r * DVec3::Y, q.key)
@@ -325,7 +328,7 @@ impl Builder<'_> {
                 };
                 let world = parent * local;
                 if Transform::new(world).is_none() {
-                    return err(t.span, "transform is singular");
+                    return err(t.span, refusal(world));
                 }
                 self.node(&t.child, world, default)
             }
@@ -344,7 +347,7 @@ impl Builder<'_> {
 
     fn primitive(&mut self, p: &PrimitiveDesc, world: DMat4, default: &Material) -> BResult<()> {
         let Some(transform) = Transform::new(world) else {
-            return err(p.span, "transform is singular");
+            return err(p.span, refusal(world));
         };
         let mut resolved = Vec::with_capacity(p.materials.len());
         for m in &p.materials {
@@ -654,6 +657,16 @@ impl Builder<'_> {
             mesh.generate_normals();
         }
         Ok(mesh)
+    }
+}
+
+/// Why [`Transform::new`] refused `m`: singular, or so large that its determinant overflows
+/// (`scale(1e200, ...)` is not singular, but cannot be inverted in `f64` either).
+fn refusal(m: DMat4) -> &'static str {
+    if !m.is_finite() || !glam::DMat3::from_mat4(m).determinant().is_finite() {
+        "transform is too large to invert (its determinant overflows)"
+    } else {
+        "transform is singular"
     }
 }
 

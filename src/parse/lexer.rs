@@ -326,15 +326,22 @@ impl<'s> Lexer<'s> {
             }
             return Ok(token(Kind::Scalar(value), self.pos));
         }
-        let shown = if c.is_control() {
+        // Invisible characters are shown by code point: a message quoting '' for a byte-order
+        // mark or a zero-width space says nothing.
+        let invisible = matches!(
+            c,
+            '\u{feff}' | '\u{200b}' | '\u{200c}' | '\u{200d}' | '\u{2060}'
+        );
+        let shown = if c.is_control() || invisible {
             c.escape_default().to_string()
         } else {
             c.to_string()
         };
-        let hint = if c == '+' {
-            " (numbers cannot start with '+' or use 'e+')"
-        } else {
-            ""
+        let hint = match c {
+            '+' => " (numbers cannot start with '+' or use 'e+')",
+            '\u{feff}' => " (a byte-order mark: save the file as UTF-8 without BOM)",
+            '\u{fffd}' => " (the file has bytes here that are not UTF-8 text)",
+            _ => "",
         };
         Err(err(span, format!("unexpected character '{shown}'{hint}")))
     }
@@ -489,6 +496,25 @@ mod tests {
         let (_, c, m) = error("(é)");
         assert_eq!(c, 2); // columns count characters
         assert!(m.contains('é'));
+    }
+
+    #[test]
+    fn invisible_characters_are_named_by_code_point() {
+        let (l, c, m) = error("\u{feff}SBT-raytracer 1.0");
+        assert_eq!((l, c), (1, 1));
+        assert_eq!(
+            m,
+            "unexpected character '\\u{feff}' (a byte-order mark: save the file as UTF-8 without BOM)"
+        );
+        let (_, c, m) = error("a\u{200b}b");
+        assert_eq!(c, 2);
+        assert_eq!(m, "unexpected character '\\u{200b}'");
+        // What `load_scene` makes of bytes that are not UTF-8.
+        let (_, _, m) = error("a \u{fffd}");
+        assert_eq!(
+            m,
+            "unexpected character '\u{fffd}' (the file has bytes here that are not UTF-8 text)"
+        );
     }
 
     #[test]

@@ -536,11 +536,17 @@ impl<'s> Parser<'s> {
         self.next();
         let version = self.scalar("after 'SBT-raytracer'")?;
         if version.value > 1.1 {
+            let v = version.value;
+            // `1e308`, not its 309 digits.
+            let shown = if v < 1e16 {
+                v.to_string()
+            } else {
+                format!("{v:e}")
+            };
             return Err(Located {
                 span: version.span,
                 message: format!(
-                    "version number {} is too high; only able to parse v1.1 and below",
-                    version.value
+                    "version number {shown} is too high; only able to parse v1.1 and below"
                 ),
             });
         }

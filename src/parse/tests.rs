@@ -95,6 +95,12 @@ fn header_is_required_and_version_is_checked() {
         "{}",
         e.message
     );
+    // A huge version is shown as a number, not as its 309 digits.
+    let e = parse_scene("SBT-raytracer 1e308", "t.ray", None).unwrap_err();
+    assert_eq!(
+        e.message,
+        "version number 1e308 is too high; only able to parse v1.1 and below"
+    );
     let e = parse_scene("SBT-raytracer x", "t.ray", None).unwrap_err();
     assert_eq!((e.line, e.col), (1, 15));
     assert_eq!(
@@ -417,13 +423,22 @@ fn transform_errors() {
         18,
         "transform is singular",
     );
-    // Each factor alone is fine; their product overflows the determinant.
+    // Each factor alone is fine; their product overflows the determinant. That is not singular,
+    // and the message does not say it is.
     assert_err(
         "scale(1e100, scale(1e100, box{}))",
         2,
         14,
-        "transform is singular",
+        "transform is too large to invert (its determinant overflows)",
     );
+    assert_err(
+        "scale(1e200, sphere{})",
+        2,
+        1,
+        "transform is too large to invert",
+    );
+    // Underflow to a zero determinant is singular in f64.
+    assert_err("scale(1e-200, sphere{})", 2, 1, "transform is singular");
     assert_err("rotate(0,0,0,1, sphere{})", 2, 1, "rotation axis is zero");
     assert_err(
         "transform((1,0,0,0),(0,1,0,0),(0,0,0,0),(0,0,0,1), sphere{})",
@@ -503,6 +518,13 @@ fn camera_value_errors() {
         2,
         23,
         "camera quaternian is zero",
+    );
+    // Not zero: its length overflows.
+    assert_err(
+        "camera { quaternian = (1e308,1e308,0,0); }",
+        2,
+        23,
+        "camera quaternian is too large to normalize",
     );
 }
 
