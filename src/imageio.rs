@@ -165,10 +165,30 @@ fn image_reason(e: &image::ImageError) -> String {
 }
 
 /// Checks that [`write_png_atomic`] can put a file at `path`, before any work is done: `path`
-/// names a file in an existing directory, and is not an existing directory, FIFO, device or
-/// socket (the final rename would replace it with a regular file). Symbolic links are followed.
+/// names a file in an existing directory that takes new files (tried with an empty temporary
+/// file, removed at once), and is not an existing directory, FIFO, device or socket (the final
+/// rename would replace it with a regular file). Symbolic links are followed.
 pub fn check_output(path: &Path) -> Result<(), ImageError> {
-    output_parts(path).map(|_| ())
+    let (dir, file_name) = output_parts(path)?;
+    let probe = dir.join(temp_name(file_name));
+    match fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(ImageError::Write {
+            path: path.to_path_buf(),
+            reason: format!(
+                "cannot create a file in '{}': {}",
+                dir.display(),
+                tidy(&e.to_string())
+            ),
+        }),
+    }
 }
 
 /// Whether `a` and `b` are the same existing file (after resolving `.`, `..` and symbolic links).

@@ -524,3 +524,21 @@ point_light { position = (0,0,4); color = (1,1,1); }\n"
     let o = run(&["tree", s.to_str().unwrap(), "--pixel", "150,150", "-r", "4"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn unwritable_output_directory_is_reported_before_rendering() {
+    // Nothing can be created in /proc, even by root. A render this large takes many seconds;
+    // the error must come first.
+    let start = std::time::Instant::now();
+    let o = run(&["render", "@whitted", "/proc/raystep-test.png", "-w", "8192"]);
+    assert_one_line_error(
+        &o,
+        "cannot write '/proc/raystep-test.png': cannot create a file in '/proc'",
+    );
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+}
