@@ -292,3 +292,253 @@ fn bench_with_a_missing_reference_directory_fails_at_once() {
     // Nothing was generated: the check comes before the benchmark's scenes are written.
     assert!(!keep.exists());
 }
+
+#[test]
+fn render_and_cost_refuse_absurd_image_sizes_up_front() {
+    let d = tmp("pixels");
+    let s = write(&d, "s.ray", SPHERE);
+    let out = d.join("o.png");
+    // 16384 is a valid side, but 16384x16384 pixels would need gigabytes: refused before rendering.
+    let o = run(&[
+        "render",
+        s.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "-w",
+        "16384",
+    ]);
+    assert_one_line_error(&o, "pixels");
+    assert!(!out.exists());
+    // `cost` checks the height its aspect ratio gives, like `render`.
+    let thin = write(
+        &d,
+        "thin.ray",
+        &SPHERE.replace("updir = (0,1,0);", "updir = (0,1,0); aspectratio = 1e-300;"),
+    );
+    let chart = d.join("chart.png");
+    let o = run(&[
+        "cost",
+        thin.to_str().unwrap(),
+        "--chart",
+        chart.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "height");
+    assert!(!chart.exists());
+}
+
+#[test]
+fn output_that_is_an_input_or_not_a_regular_file_is_refused() {
+    let d = tmp("outputs");
+    let s = write(&d, "s.ray", SPHERE);
+    // `render s.ray s.ray` would replace the scene with a PNG.
+    let o = run(&["render", s.to_str().unwrap(), s.to_str().unwrap()]);
+    assert_one_line_error(&o, "is the scene file");
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    // The same file under another name.
+    let alias = d.join(".").join("s.ray");
+    let o = run(&["render", s.to_str().unwrap(), alias.to_str().unwrap()]);
+    assert_one_line_error(&o, "is the scene file");
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    // `diff -o` onto one of the compared images.
+    let a = d.join("a.png");
+    assert!(
+        run(&[
+            "render",
+            s.to_str().unwrap(),
+            a.to_str().unwrap(),
+            "-w",
+            "8"
+        ])
+        .status
+        .success()
+    );
+    let before = std::fs::read(&a).unwrap();
+    let o = run(&[
+        "diff",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "-o",
+        a.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "is one of the compared images");
+    assert_eq!(std::fs::read(&a).unwrap(), before);
+    // `cost --chart`: checked before the sweep, which prints its table as it goes.
+    let o = run(&[
+        "cost",
+        s.to_str().unwrap(),
+        "-w",
+        "8",
+        "--chart",
+        s.to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "is the scene file");
+    assert!(o.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&s).unwrap(), SPHERE);
+    let o = run(&[
+        "cost",
+        s.to_str().unwrap(),
+        "-w",
+        "8",
+        "--chart",
+        d.join("no/such/dir/c.png").to_str().unwrap(),
+    ]);
+    assert_one_line_error(&o, "does not exist");
+    assert!(o.stdout.is_empty());
+    // A directory or a FIFO is not replaced by a PNG (renaming over it would), and the render is
+    // not started.
+    let o = run(&["render", s.to_str().unwrap(), d.to_str().unwrap()]);
+    assert_one_line_error(&o, "not a regular file");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let fifo = d.join("pipe.png");
+        assert!(
+            Command::new("mkfifo")
+                .arg(&fifo)
+                .status()
+                .unwrap()
+                .success()
+        );
+        let o = run(&["render", s.to_str().unwrap(), fifo.to_str().unwrap()]);
+        assert_one_line_error(&o, "not a regular file");
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+}
+
+/// CRC-32 (IEEE) of PNG chunks, for hand-made headers.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xffff_ffffu32;
+    for &b in bytes {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// The start of a PNG claiming `width` x `height` RGB pixels: the signature, the IHDR chunk and
+/// an IDAT chunk that holds only the zlib header (the file ends there).
+fn png_header(width: u32, height: u32) -> Vec<u8> {
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(width.to_be_bytes());
+    ihdr.extend(height.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    let idat = b"IDAT\x78\x9c".to_vec();
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    for chunk in [ihdr, idat] {
+        png.extend((chunk.len() as u32 - 4).to_be_bytes());
+        png.extend(&chunk);
+        png.extend(crc32(&chunk).to_be_bytes());
+    }
+    png
+}
+
+#[test]
+fn huge_texture_is_refused_before_decoding() {
+    let d = tmp("hugetex");
+    // 9000x9000 texels would take about 2 GB as colours; the header alone is enough to refuse.
+    std::fs::write(d.join("huge.png"), png_header(9000, 9000)).unwrap();
+    let s = write(
+        &d,
+        "t.ray",
+        "SBT-raytracer 1.0\nsquare { material = { diffuse = map(\"huge.png\"); } }\n",
+    );
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "t.ray:2:33: cannot load texture 'huge.png': 9000x9000 is too large",
+    );
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn objfile_reads_only_the_obj_file_and_names_what_is_wrong() {
+    let d = tmp("objfile");
+    let head = "SBT-raytracer 1.0\npolymesh { objfile = ";
+    // OBJ materials are ignored, so an `mtllib` is not even opened (this one would never end).
+    std::fs::write(
+        d.join("m.obj"),
+        "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let s = write(&d, "m.ray", &format!("{head}\"m.obj\"; }}\n"));
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A missing file says why.
+    let s = write(&d, "n.ray", &format!("{head}\"nope.obj\"; }}\n"));
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "n.ray:2:12: cannot load OBJ file 'nope.obj': No such file or directory",
+    );
+    // A FIFO (or a device) is refused without being opened: opening it could block forever.
+    let fifo = d.join("pipe.obj");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let s = write(&d, "p.ray", &format!("{head}\"pipe.obj\"; }}\n"));
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "cannot load OBJ file 'pipe.obj': not a regular file",
+    );
+}
+
+#[test]
+fn tree_that_branches_past_the_limit_is_refused_quickly() {
+    // Eight parallel glass sheets that reflect and refract: the tree doubles at every level, so
+    // at depth 40 it would have about 2^40 rays (memory ran out before this was refused).
+    let d = tmp("branching");
+    let mut text =
+        "SBT-raytracer 1.0\ncamera { position = (0,0,3); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+point_light { position = (0,0,4); color = (1,1,1); }\n"
+            .to_string();
+    for k in 0..8 {
+        text += &format!(
+            "translate(0,0,{}, scale(100, square {{ material = {{ reflective = (0.5,0.5,0.5); \
+             transmissive = (0.5,0.5,0.5); index = 1.5; }} }}))\n",
+            -0.5 * k as f64
+        );
+    }
+    let s = write(&d, "sheets.ray", &text);
+    let start = std::time::Instant::now();
+    let o = run(&[
+        "tree",
+        s.to_str().unwrap(),
+        "--pixel",
+        "150,150",
+        "-r",
+        "40",
+        "--format",
+        "json",
+    ]);
+    assert_one_line_error(&o, "has more than 20000 rays at depth 40");
+    assert!(o.stdout.is_empty());
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
+    // A small depth of the same scene is dumped as before.
+    let o = run(&["tree", s.to_str().unwrap(), "--pixel", "150,150", "-r", "4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn unwritable_output_directory_is_reported_before_rendering() {
+    // Nothing can be created in /proc, even by root. A render this large takes many seconds;
+    // the error must come first.
+    let start = std::time::Instant::now();
+    let o = run(&["render", "@whitted", "/proc/raystep-test.png", "-w", "8192"]);
+    assert_one_line_error(
+        &o,
+        "cannot write '/proc/raystep-test.png': cannot create a file in '/proc'",
+    );
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+}

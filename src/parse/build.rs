@@ -26,6 +26,9 @@ type BResult<T> = Result<T, Located>;
 /// Largest mesh accepted (points, and triangles after fan triangulation).
 pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
 
+/// The most texels a texture may have (8192x8192): they are kept as `f64` colours, 24 bytes each.
+pub const MAX_TEXELS: u64 = 1 << 26;
+
 fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
     Err(Located {
         span,
@@ -125,8 +128,11 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
                 let v = q.value.value; // (r, i, j, k) = (w, x, y, z)
                 let quat = DQuat::from_xyzw(v.y, v.z, v.w, v.x);
                 let len = quat.length();
-                if !(len > 0.0 && len.is_finite()) {
+                if len == 0.0 {
                     return err(q.value.span, "camera quaternian is zero");
+                }
+                if !len.is_finite() {
+                    return err(q.value.span, "camera quaternian is too large to normalize");
                 }
                 let r = quat / len;
                 (r * DVec3::NEG_Z, r * DVec3::Y, q.key)
@@ -263,13 +269,22 @@ impl Builder<'_> {
             span,
             message: format!("cannot load texture '{shown}': {reason}"),
         };
-        let img = image::ImageReader::open(&path)
+        regular_file(&path).map_err(fail)?;
+        let decoder = image::ImageReader::open(&path)
             .map_err(|e| fail(e.to_string()))?
             .with_guessed_format()
             .map_err(|e| fail(e.to_string()))?
-            .decode()
+            .into_decoder()
             .map_err(|e| fail(e.to_string()))?;
-        let rgb = img.to_rgb8();
+        // The size is in the header: refuse a huge image before decoding it.
+        let (width, height) = image::ImageDecoder::dimensions(&decoder);
+        if u64::from(width) * u64::from(height) > MAX_TEXELS {
+            return Err(fail(format!(
+                "{width}x{height} is too large (at most {MAX_TEXELS} texels, e.g. 8192x8192)"
+            )));
+        }
+        let img = image::DynamicImage::from_decoder(decoder).map_err(|e| fail(e.to_string()))?;
+        let rgb = img.into_rgb8();
         let (width, height) = rgb.dimensions();
         if width == 0 || height == 0 {
             return Err(fail("the image is empty".into()));
@@ -313,7 +328,7 @@ impl Builder<'_> {
                 };
                 let world = parent * local;
                 if Transform::new(world).is_none() {
-                    return err(t.span, "transform is singular");
+                    return err(t.span, refusal(world));
                 }
                 self.node(&t.child, world, default)
             }
@@ -332,7 +347,7 @@ impl Builder<'_> {
 
     fn primitive(&mut self, p: &PrimitiveDesc, world: DMat4, default: &Material) -> BResult<()> {
         let Some(transform) = Transform::new(world) else {
-            return err(p.span, "transform is singular");
+            return err(p.span, refusal(world));
         };
         let mut resolved = Vec::with_capacity(p.materials.len());
         for m in &p.materials {
@@ -546,15 +561,23 @@ impl Builder<'_> {
             );
         };
         let path = base.join(&of.value.value);
+        let fail = |reason: String| Located {
+            span: of.key,
+            message: format!("cannot load OBJ file '{shown}': {reason}"),
+        };
+        regular_file(&path).map_err(fail)?;
+        let file = std::fs::File::open(&path).map_err(|e| fail(e.to_string()))?;
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: true,
             ..Default::default()
         };
-        let (models, _materials) = tobj::load_obj(&path, &opts).map_err(|e| Located {
-            span: of.key,
-            message: format!("cannot load OBJ file '{shown}': {e}"),
-        })?;
+        // OBJ materials are ignored, so the files `mtllib` names are not even opened.
+        let (models, _materials) =
+            tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |_| {
+                Err(tobj::LoadError::OpenFileFailed)
+            })
+            .map_err(|e| fail(e.to_string()))?;
         let total: usize = models.iter().map(|md| md.mesh.positions.len() / 3).sum();
         let faces: usize = models.iter().map(|md| md.mesh.indices.len() / 3).sum();
         if total > MAX_MESH_ELEMENTS || faces > MAX_MESH_ELEMENTS {
@@ -634,6 +657,27 @@ impl Builder<'_> {
             mesh.generate_normals();
         }
         Ok(mesh)
+    }
+}
+
+/// Why [`Transform::new`] refused `m`: singular, or so large that its determinant overflows
+/// (`scale(1e200, ...)` is not singular, but cannot be inverted in `f64` either).
+fn refusal(m: DMat4) -> &'static str {
+    if !m.is_finite() || !glam::DMat3::from_mat4(m).determinant().is_finite() {
+        "transform is too large to invert (its determinant overflows)"
+    } else {
+        "transform is singular"
+    }
+}
+
+/// `Ok` for an existing regular file (symbolic links followed), else the reason. Opening a FIFO
+/// can block forever and reading a device may never end, so neither is opened.
+fn regular_file(path: &Path) -> Result<(), String> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(m) if m.is_dir() => Err("is a directory".into()),
+        Ok(_) => Err("not a regular file".into()),
+        Err(e) => Err(e.to_string()),
     }
 }
 
