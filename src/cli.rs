@@ -247,8 +247,42 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
     Ok(RenderSettings::for_width(world, t.width, opts))
 }
 
+/// clap's message for a bad command line on one line, as every other error here: the error and
+/// the arguments it lists, then its tip and usage in parentheses (`--help` still prints help).
+fn one_line(rendered: &str) -> String {
+    let lines: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect();
+    let Some((first, rest)) = lines.split_first() else {
+        return "error: invalid command line (see raystep --help)".into();
+    };
+    let mut head = first.to_string();
+    let mut notes = Vec::new();
+    for l in rest {
+        // The arguments listed under "the following required arguments were not provided:".
+        if l.starts_with('<') || l.starts_with('-') {
+            head.push(' ');
+            head.push_str(l);
+        } else {
+            notes.push(l.replacen("Usage:", "usage:", 1));
+        }
+    }
+    notes.push("see --help".into());
+    format!("{head} ({})", notes.join("; "))
+}
+
 pub fn run() -> Result<ExitCode> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            eprintln!("{}", one_line(&e.render().to_string()));
+            return Ok(ExitCode::from(2));
+        }
+        // --help and --version.
+        Err(e) => e.exit(),
+    };
     match cli.command {
         None => cmd_step(StepArgs {
             scene: None,

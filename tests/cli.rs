@@ -542,3 +542,36 @@ fn unwritable_output_directory_is_reported_before_rendering() {
         start.elapsed()
     );
 }
+
+#[test]
+fn bad_command_lines_get_one_line_errors() {
+    // clap's own messages are several lines (error, tip, usage, "For more information"); each
+    // becomes one line that keeps what is wrong and the tip.
+    for (args, needle) in [
+        (
+            &["render", "-w", "abc", "x.ray", "o.png"][..],
+            "invalid value 'abc'",
+        ),
+        (
+            &["render", "--nope", "x.ray", "o.png"][..],
+            "use '-- --nope'",
+        ),
+        (&["rendr"][..], "a similar subcommand exists: 'render'"),
+        (
+            &["render"][..],
+            "required arguments were not provided: <SCENE> <OUT>",
+        ),
+        (&["tree", "x.ray", "--pixel", "1"][..], "'1' is not X,Y"),
+    ] {
+        let o = run(args);
+        assert_one_line_error(&o, needle);
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("For more information"));
+    }
+    // Help and version still print in full, on stdout, with status 0.
+    let h = run(&["render", "--help"]);
+    assert!(h.status.success());
+    assert!(String::from_utf8_lossy(&h.stdout).lines().count() > 10);
+    let v = run(&["--version"]);
+    assert!(v.status.success());
+    assert!(String::from_utf8_lossy(&v.stdout).starts_with("raystep "));
+}
