@@ -199,6 +199,12 @@ pub fn all() -> Result<Vec<Lesson>, LessonError> {
 
 /// Finds a lesson by number (1-based), file name, or a word of its file name (`tir`, `acne`).
 pub fn find(key: &str) -> Result<Lesson, LessonError> {
+    if key.trim().is_empty() {
+        return Err(err(
+            "lesson",
+            "the name is empty; `raystep lesson` lists them",
+        ));
+    }
     let lessons = all()?;
     if let Ok(n) = key.parse::<usize>() {
         return lessons.into_iter().nth(n.wrapping_sub(1)).ok_or_else(|| {

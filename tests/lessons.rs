@@ -114,6 +114,9 @@ fn find_by_number_name_and_word() {
     assert_eq!(lesson::find("acne").unwrap().file, "07-epsilons-acne.toml");
     assert!(lesson::find("99").is_err());
     assert!(lesson::find("nonsense").is_err());
+    // An empty name says so (it printed `: no such lesson`).
+    let e = lesson::find(" ").unwrap_err().to_string();
+    assert!(e.contains("name is empty") && !e.starts_with(':'), "{e}");
 }
 
 #[test]
