@@ -169,7 +169,16 @@ tm capture-pane -p -e -t e2e-nocolor | grep -q $'\e\[38;5;[0-9]*m▀' ||
 tm send-keys -t e2e-nocolor q
 finished e2e-nocolor
 
-# --- run 4: kill (SIGTERM) restores the terminal, then ends by the signal (status 128 + 15) -------
+# --- run 4: --color 16 writes the ANSI colour codes (crossterm alone writes 38;5;N, which a
+# terminal of 16 colours does not understand) -----------------------------------------------------
+start e2e-16 "" "--color 16"
+CELLS=$(tm capture-pane -p -e -t e2e-16)
+grep -q $'\e\[3[0-7]m\|\e\[9[0-7]m' <<<"$CELLS" || fail "--color 16: no ANSI foreground codes on screen"
+grep -q $'\e\[[34]8;5;' <<<"$CELLS" && fail "--color 16: 256-colour selections on screen"
+tm send-keys -t e2e-16 q
+finished e2e-16
+
+# --- run 5: kill (SIGTERM) restores the terminal, then ends by the signal (status 128 + 15) -------
 start e2e-term
 PANE_PID=$(flag pane_pid)
 RAYSTEP_PID=$(pgrep -P "$PANE_PID" | head -n 1)
@@ -177,4 +186,4 @@ RAYSTEP_PID=$(pgrep -P "$PANE_PID" | head -n 1)
 kill -TERM "$RAYSTEP_PID"
 finished e2e-term 143
 
-echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, SIGTERM)"
+echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, --color 16, SIGTERM)"

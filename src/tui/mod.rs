@@ -6,6 +6,7 @@
 //! - [`ui`]: the layout and `impl Widget for &App` (drawing only);
 //! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
 //! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
+//! - [`sgr16`]: the 16-colour mode's writer (ANSI codes instead of palette selections);
 //! - [`worker`]: the render thread.
 //!
 //! The event loop below is generic over the ratatui `Backend`, so the whole screen is tested with
@@ -18,6 +19,7 @@ pub mod detail;
 pub mod diagram;
 pub mod keys;
 pub mod preview;
+pub mod sgr16;
 pub mod strings;
 pub mod theme;
 pub mod ui;
@@ -34,7 +36,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use ratatui::Terminal;
-use ratatui::backend::Backend;
+use ratatui::backend::{Backend, CrosstermBackend};
 use ratatui::crossterm::event::{
     self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEvent, KeyModifiers,
 };
@@ -122,7 +124,13 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
             .context("cannot install the signal handlers")?;
     }
     let worker = Worker::spawn(app.world.clone());
-    let mut terminal = match ratatui::try_init() {
+    // ratatui's set-up (raw mode, alternate screen, its restoring panic hook), then our own
+    // terminal over it: its writer turns the 16-colour mode's palette selections into ANSI codes.
+    let opened = ratatui::try_init().and_then(|_| {
+        let sixteen = app.theme.mode == ColorMode::Ansi16;
+        Terminal::new(CrosstermBackend::new(sgr16::Sgr16::new(stdout(), sixteen)))
+    });
+    let mut terminal = match opened {
         Ok(t) => t,
         Err(e) => {
             ratatui::restore();
