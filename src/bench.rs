@@ -354,9 +354,30 @@ fn parse_embree(line: &str) -> Option<EmbreeRun> {
     }
 }
 
+/// The CPU time of this thread in seconds, where the system tells it (Linux:
+/// `/proc/thread-self/schedstat`, nanoseconds on the CPU).
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
+/// Runs `f` and returns the seconds it took with its result: this thread's CPU time, as the Embree
+/// harness measures its own (so that time lost to other processes counts for neither), or the
+/// wall-clock time where the CPU time cannot be read.
+fn cpu_timed<T>(f: impl FnOnce() -> T) -> (f64, T) {
+    let (c0, w0) = (thread_cpu_seconds(), Instant::now());
+    let v = f();
+    let secs = match (c0, thread_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => w0.elapsed().as_secs_f64(),
+    };
+    (secs, v)
+}
+
 /// raystep's and Embree 3's single-ray kernels on the same terrain rays, one thread each, in
-/// loops without shading: the traversal speeds alone, side by side. The two alternate, run by
-/// run, so that a change in the machine's load falls on both; each reports its best run.
+/// loops without shading: the traversal speeds alone, side by side, both in CPU time of the
+/// tracing thread. The two alternate, run by run, so that a change in the machine's load falls on
+/// both; each reports its best run.
 fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32) -> Result<()> {
     let Some(cc) = find_embree() else {
         r.add("terrain: Embree 3", "skipped", "(not installed)");
@@ -401,25 +422,23 @@ fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32)
         blocked: 0,
     };
     for _ in 0..runs.max(1) {
-        let (t, n) = best_of(1, || {
-            Ok(set
-                .primary
+        let (t, n) = cpu_timed(|| {
+            set.primary
                 .iter()
                 .filter(|ray| {
                     world
                         .intersect_detail(ray, t_min, f64::INFINITY, false)
                         .is_some()
                 })
-                .count())
-        })?;
+                .count()
+        });
         (tp, hits) = (tp.min(t), n);
-        let (t, n) = best_of(1, || {
-            Ok(set
-                .shadow
+        let (t, n) = cpu_timed(|| {
+            set.shadow
                 .iter()
                 .filter(|(ray, d)| world.occluded(ray, t_min, *d).is_some())
-                .count())
-        })?;
+                .count()
+        });
         (ts, blocked) = (ts.min(t), n);
         let run = embree()?;
         e = EmbreeRun {
