@@ -1657,3 +1657,89 @@ fn a_newer_preview_cancels_the_stale_one_and_nothing_is_lost() {
     assert!(png.exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn tree_lines_give_way_indentation_then_id_but_keep_kind_and_summary() {
+    // Fits: as before (two columns a level).
+    assert_eq!(
+        ui::tree_line("▶ ", 4, "0.R.L1", "shadow", "reached light", 40),
+        "▶     0.R.L1 shadow reached light"
+    );
+    // A long summary alone changes nothing: the pane cuts it.
+    let long = "reached light, attenuation (1.000000 1.000000 1.000000)";
+    assert_eq!(
+        ui::tree_line("  ", 4, "0.T.L1", "shadow", long, 40),
+        format!("      0.T.L1 shadow {long}")
+    );
+    // Too deep: the indentation shrinks to a quarter of the width, then the id keeps its last
+    // segments behind an ellipsis, until the kind and 12 columns of the summary fit.
+    let id = "0.R.R.R.R.R.R.R.R.R.R.L1";
+    let l = ui::tree_line("  ", 22, id, "shadow", "blocked by box#1", 36);
+    assert!(
+        l.starts_with(&" ".repeat(2 + 9)),
+        "indent capped at 36 / 4: {l:?}"
+    );
+    assert!(
+        l.contains("…R.") && l.contains("R.L1 shadow blocked") && !l.contains(id),
+        "{l:?}"
+    );
+    let kind_end = l.find(" blocked").unwrap();
+    assert!(l[..kind_end].chars().count() + 13 <= 36, "{l:?}");
+    // Two segments are the least kept (the line is then cut by the pane, not here).
+    let l = ui::tree_line("  ", 0, id, "shadow", "blocked", 10);
+    assert_eq!(l, "  …R.L1 shadow blocked");
+    // One column a level once two would take more than a quarter of the pane.
+    assert_eq!(ui::indent_unit(4, 36), 2);
+    assert_eq!(ui::indent_unit(5, 36), 1);
+}
+
+#[test]
+fn a_deep_tree_shows_each_rays_kind_on_a_narrow_pane() {
+    // Two facing mirrors at depth 12: the chain leaves the slabs after ten reflections, its ids
+    // grow to 0.R.R.R.R.R.R.R.R.R.R.L1 and, indented two columns a level, pushed the kind off a
+    // 60-column screen's tree pane.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/tests/mirror_chain.ray");
+    let world = Arc::new(World::new(
+        raystep::parse::load_scene(std::path::Path::new(path)).unwrap(),
+    ));
+    let opts = TraceOptions {
+        max_depth: 12,
+        ..TraceOptions::default()
+    };
+    let mut app = App::new(
+        world,
+        "mirror_chain.ray".into(),
+        20,
+        opts,
+        Theme::new(ColorMode::Mono),
+        Some((10, 9)),
+    );
+    update(&mut app, Msg::Resize(60, 16));
+    settle(&mut app);
+    type_keys(&mut app, "\n");
+    settle(&mut app);
+    let t = app.traced.as_ref().expect("traced");
+    let deepest = t.tree.nodes.iter().map(|n| n.id.matches('.').count()).max();
+    assert!(deepest >= Some(9), "{deepest:?}");
+    // Step to the deepest reflected ray, so that the pane shows the end of the chain.
+    type_keys(&mut app, "G");
+    let s = screen(&app);
+    // The tree pane's rows: between its title and its bottom border (the ray counts), right of
+    // the preview.
+    let rows: Vec<&str> = s
+        .lines()
+        .skip_while(|l| !l.contains("Ray tree of"))
+        .skip(1)
+        .take_while(|l| !l.contains(" prim "))
+        .filter_map(|l| l.split_once("││").map(|(_, tree)| tree))
+        .collect();
+    assert!(!rows.is_empty(), "no tree rows on screen:\n{s}");
+    for r in &rows {
+        assert!(
+            ["reflected", "shadow", "primary"]
+                .iter()
+                .any(|k| r.contains(k)),
+            "a tree row without its kind: {r:?}\n{s}"
+        );
+    }
+}

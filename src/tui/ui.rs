@@ -319,6 +319,9 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
     b.render(r, buf);
     let n = t.tree.nodes.len();
     let offset = tree_offset(t.step, n, inner_r.height as usize);
+    let width = inner_r.width as usize;
+    let depths: Vec<usize> = (0..n).map(|i| tree_depth(&t.tree.nodes, i)).collect();
+    let unit = indent_unit(depths.iter().copied().max().unwrap_or(0), width);
     let lines: Vec<Line> = t
         .tree
         .nodes
@@ -329,16 +332,17 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
         .map(|(i, node)| {
             let current = i == t.step;
             let marker = if current { "▶ " } else { "  " };
-            let indent = "  ".repeat(tree_depth(&t.tree.nodes, i));
             let mut style = app.theme.kind(node.start.kind);
             if i > t.step {
                 style = style.patch(app.theme.future());
             }
-            let text = format!(
-                "{marker}{indent}{} {} {}",
-                node.id,
+            let text = tree_line(
+                marker,
+                depths[i] * unit,
+                &node.id,
                 node.start.kind.name(),
-                detail::summary(&app.world, node)
+                &detail::summary(&app.world, node),
+                width,
             );
             if current {
                 Line::styled(
@@ -351,6 +355,48 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
         })
         .collect();
     Paragraph::new(lines).render(inner_r, buf);
+}
+
+/// Columns of indentation per tree level: two, or one when a deep tree would spend more than a
+/// quarter of the pane on it (the ids say the depth too).
+pub fn indent_unit(max_depth: usize, width: usize) -> usize {
+    if 2 * max_depth <= width / 4 { 2 } else { 1 }
+}
+
+/// One line of the tree pane: marker, indentation, id, then the kind and summary it is read for.
+/// When the kind and the start of the summary (12 columns of it) would not fit `width`, the
+/// indentation gives way first (to a quarter of the width), then the id keeps only its last
+/// segments behind `…` (`0.R.T.R.L1` → `…R.L1`). A long summary alone is left for the pane to cut.
+pub fn tree_line(
+    marker: &str,
+    indent: usize,
+    id: &str,
+    kind: &str,
+    summary: &str,
+    width: usize,
+) -> String {
+    let len = |s: &str| s.chars().count();
+    let wanted = len(kind) + 1 + len(summary).min(12);
+    let head = |indent: usize, id: &str| format!("{marker}{}{id} ", " ".repeat(indent));
+    let line = |head: String| format!("{head}{kind} {summary}");
+    if len(&head(indent, id)) + wanted <= width {
+        return line(head(indent, id));
+    }
+    let indent = indent.min(width / 4);
+    let segments: Vec<&str> = id.split('.').collect();
+    let mut keep = segments.len();
+    loop {
+        let short = if keep == segments.len() {
+            id.to_string()
+        } else {
+            format!("…{}", segments[segments.len() - keep..].join("."))
+        };
+        let h = head(indent, &short);
+        if len(&h) + wanted <= width || keep <= 2 {
+            return line(h);
+        }
+        keep -= 1;
+    }
 }
 
 /// The node pane's text, wrapped (its vectors do not fit narrow panes on one line).
