@@ -995,6 +995,23 @@ mod tests {
     }
 
     #[test]
+    fn light_in_the_tangent_plane_contributes_nothing() {
+        // N.L = 0 exactly (light along the surface) while N.H = cos 45 > 0 (viewer along N): the
+        // light is not in front of the surface, so neither diffuse nor specular light is added.
+        let m = Shading {
+            kd: DVec3::ONE,
+            ks: DVec3::ONE,
+            shininess: 1.0,
+            ..Default::default()
+        };
+        let (ndl, _, ndh, d, s) = shade_light(&m, DVec3::Z, DVec3::X, DVec3::Z);
+        assert_eq!(ndl, 0.0);
+        assert!((ndh - 0.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(d, DVec3::ZERO);
+        assert_eq!(s, DVec3::ZERO);
+    }
+
+    #[test]
     fn specular_power_of_zero_is_one() {
         // Shininess 0 (the default material) makes the specular term ks everywhere N.L > 0.
         assert_eq!(spec_pow(0.3, 0.0), 1.0);
@@ -1043,6 +1060,17 @@ mod tests {
             let (_, _, t) = refract(d, DVec3::Y, 1.5);
             assert_eq!(t.is_none(), tir, "delta {delta}");
         }
+    }
+
+    #[test]
+    fn grazing_ray_between_equal_indices_is_not_tir() {
+        // eta = 1, cos_i = 0: sin^2 t = 1 exactly, the boundary itself. Snell with equal indices
+        // gives theta_t = theta_i = 90 degrees: the ray goes on unbent, it is not reflected (TIR
+        // is sin^2 t > 1 only).
+        let (cos_i, sin2_t, t) = refract(DVec3::X, DVec3::Y, 1.0);
+        assert_eq!(cos_i, 0.0);
+        assert_eq!(sin2_t, 1.0);
+        assert_eq!(t, Some(DVec3::X));
     }
 
     #[test]

@@ -233,3 +233,25 @@ fn supersampling_a_uniform_image_changes_nothing() {
         assert_eq!(render_sampled(&w, &s, &m, None).image.data, base, "{m:?}");
     }
 }
+
+#[test]
+fn threshold_traces_a_ray_whose_weight_equals_it() {
+    // A mirror sphere of kr = 0.5 seen by primary rays (weight 1): each reflected ray has weight
+    // exactly 0.5 (1 * 0.5, exact in binary). The threshold stops rays *below* it, so a threshold
+    // of 0.5 still traces them and one a hair above 0.5 traces none.
+    let w = world(&format!(
+        "{CAM}sphere {{ material = {{ diffuse = (0.2,0.2,0.2); reflective = (0.5,0.5,0.5); }} }}"
+    ));
+    let at = |threshold: f64| {
+        counts(
+            &w,
+            3,
+            TraceOptions {
+                threshold,
+                ..Default::default()
+            },
+        )
+    };
+    assert!(at(0.5).reflected > 0);
+    assert_eq!(at(0.5f64.next_up()).reflected, 0);
+}

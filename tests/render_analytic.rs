@@ -147,3 +147,22 @@ fn depth_limits_mirror_bounces() {
     let c1 = count(1);
     assert!(c1.reflected > 0 && c1.reflected <= c1.primary);
 }
+
+#[test]
+fn partial_tiles_and_bands_are_rendered() {
+    // 13 x 13 is not a multiple of the 8-pixel tiles and bands: the last tile column and the last
+    // band are partial. Inside a uniformly emissive sphere every pixel is (0.5, 0.25, 1), i.e.
+    // bytes (127, 63, 255) (255 * 0.5 = 127.5 and 255 * 0.25 = 63.75 truncate).
+    let w = world(
+        "SBT-raytracer 1.0\ncamera { position = (0,0,0); }\nscale(5, sphere { material = { emissive = (0.5,0.25,1); } })",
+    );
+    let s = RenderSettings::for_width(&w, 13, TraceOptions::default());
+    assert_eq!((s.width, s.height), (13, 13));
+    let r = render(&w, &s, None);
+    assert_eq!(r.counts.primary, 13 * 13);
+    for y in 0..13 {
+        for x in 0..13 {
+            assert_eq!(r.image.get(x, y), [127, 63, 255], "pixel ({x}, {y})");
+        }
+    }
+}
