@@ -414,13 +414,7 @@ fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32)
     let t_min = set.t_min;
     let (mut tp, mut ts) = (f64::INFINITY, f64::INFINITY);
     let (mut hits, mut blocked) = (0, 0);
-    let mut e = EmbreeRun {
-        build: f64::INFINITY,
-        primary: f64::INFINITY,
-        shadow: f64::INFINITY,
-        hits: 0,
-        blocked: 0,
-    };
+    let mut best: Option<EmbreeRun> = None;
     for _ in 0..runs.max(1) {
         let (t, n) = cpu_timed(|| {
             set.primary
@@ -441,13 +435,17 @@ fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32)
         });
         (ts, blocked) = (ts.min(t), n);
         let run = embree()?;
-        e = EmbreeRun {
-            build: e.build.min(run.build),
-            primary: e.primary.min(run.primary),
-            shadow: e.shadow.min(run.shadow),
-            ..run
-        };
+        best = Some(match best {
+            Some(b) => EmbreeRun {
+                build: b.build.min(run.build),
+                primary: b.primary.min(run.primary),
+                shadow: b.shadow.min(run.shadow),
+                ..run
+            },
+            None => run,
+        });
     }
+    let e = best.expect("at least one run");
     let (np, ns) = (set.primary.len() as f64, set.shadow.len() as f64);
     let ntri = world.triangle_count() as f64;
     r.add(
@@ -952,13 +950,18 @@ fn collect_rays(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
 mod tests {
     use super::*;
 
+    /// The bench's terrain at `grid` vertices a side, loaded as `raystep bench` loads it.
+    fn terrain_world(grid: u32) -> World {
+        let (pts, tris) = terrain(grid);
+        let scene = raystep::parse::parse_scene(&terrain_ray(&pts, &tris), "t.ray", None).unwrap();
+        World::new(scene)
+    }
+
     #[test]
     fn the_embree_ray_set_is_the_renders_rays() {
         // A small terrain: the set has the render's primary and shadow rays, one for one in
         // number (the render at depth 0 casts nothing else here), and hits what the render hits.
-        let (pts, tris) = terrain(24);
-        let scene = raystep::parse::parse_scene(&terrain_ray(&pts, &tris), "t.ray", None).unwrap();
-        let world = World::new(scene);
+        let world = terrain_world(24);
         let set = terrain_rays(&world, 48);
         let counts = render_in(&pool(1).unwrap(), &world, 48, 0).counts;
         assert_eq!(set.primary.len() as u64, counts.primary);
@@ -983,8 +986,7 @@ mod tests {
         // The sizes `benches/embree/rays.c` checks before it reads: 16 + 12 per vertex + 12 per
         // triangle, and 16 + 32 per ray.
         let (pts, tris) = terrain(10);
-        let scene = raystep::parse::parse_scene(&terrain_ray(&pts, &tris), "t.ray", None).unwrap();
-        let world = World::new(scene);
+        let world = terrain_world(10);
         let set = terrain_rays(&world, 16);
         let dir = std::env::temp_dir().join(format!("raystep-embree-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

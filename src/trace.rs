@@ -978,14 +978,19 @@ mod tests {
         assert!(close(specular, DVec3::splat(0.6)));
     }
 
-    #[test]
-    fn light_behind_the_surface_contributes_nothing() {
-        let m = Shading {
+    /// kd = ks = 1, shininess 1: the shading terms are the dot products themselves.
+    fn white_phong() -> Shading {
+        Shading {
             kd: DVec3::ONE,
             ks: DVec3::ONE,
             shininess: 1.0,
             ..Default::default()
-        };
+        }
+    }
+
+    #[test]
+    fn light_behind_the_surface_contributes_nothing() {
+        let m = white_phong();
         // N.L < 0 but N.H > 0 (viewer along N, light slightly below the horizon).
         let l = DVec3::new(1.0, 0.0, -0.1).normalize();
         let (ndl, _, ndh, d, s) = shade_light(&m, DVec3::Z, l, DVec3::Z);
@@ -998,12 +1003,7 @@ mod tests {
     fn light_in_the_tangent_plane_contributes_nothing() {
         // N.L = 0 exactly (light along the surface) while N.H = cos 45 > 0 (viewer along N): the
         // light is not in front of the surface, so neither diffuse nor specular light is added.
-        let m = Shading {
-            kd: DVec3::ONE,
-            ks: DVec3::ONE,
-            shininess: 1.0,
-            ..Default::default()
-        };
+        let m = white_phong();
         let (ndl, _, ndh, d, s) = shade_light(&m, DVec3::Z, DVec3::X, DVec3::Z);
         assert_eq!(ndl, 0.0);
         assert!((ndh - 0.5f64.sqrt()).abs() < 1e-15);
