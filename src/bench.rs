@@ -280,7 +280,6 @@ fn find_embree() -> Option<PathBuf> {
 /// Writes the terrain mesh (rounded to `f32`) and its rays in the harness's formats (see
 /// `benches/embree/rays.c`).
 fn write_embree_inputs(dir: &Path, world: &World, set: &RaySet) -> Result<()> {
-    use std::io::Write as _;
     let [obj] = &world.scene.objects[..] else {
         bail!("the terrain scene has more than one object");
     };
@@ -290,32 +289,40 @@ fn write_embree_inputs(dir: &Path, world: &World, set: &RaySet) -> Result<()> {
     if !obj.transform.is_identity {
         bail!("the terrain mesh is transformed");
     }
-    let mut m = std::io::BufWriter::new(std::fs::File::create(dir.join("mesh.bin"))?);
-    m.write_all(&(mesh.positions.len() as u64).to_le_bytes())?;
-    m.write_all(&(mesh.triangles.len() as u64).to_le_bytes())?;
-    for p in &mesh.positions {
-        for c in p.to_array() {
-            m.write_all(&(c as f32).to_le_bytes())?;
+    let mesh_bin = |m: &mut dyn std::io::Write| -> std::io::Result<()> {
+        m.write_all(&(mesh.positions.len() as u64).to_le_bytes())?;
+        m.write_all(&(mesh.triangles.len() as u64).to_le_bytes())?;
+        for p in &mesh.positions {
+            for c in p.to_array() {
+                m.write_all(&(c as f32).to_le_bytes())?;
+            }
         }
-    }
-    for t in &mesh.triangles {
-        for i in t {
-            m.write_all(&i.to_le_bytes())?;
+        for t in &mesh.triangles {
+            for i in t {
+                m.write_all(&i.to_le_bytes())?;
+            }
         }
-    }
-    m.flush()?;
-    let mut r = std::io::BufWriter::new(std::fs::File::create(dir.join("rays.bin"))?);
-    r.write_all(&(set.primary.len() as u64).to_le_bytes())?;
-    r.write_all(&(set.shadow.len() as u64).to_le_bytes())?;
-    let rays = set.primary.iter().map(|ray| (ray, f64::INFINITY));
-    for (ray, t_max) in rays.chain(set.shadow.iter().map(|(ray, d)| (ray, *d))) {
-        let o = ray.origin.to_array();
-        let d = ray.dir.to_array();
-        for v in [o[0], o[1], o[2], set.t_min, d[0], d[1], d[2], t_max] {
-            r.write_all(&(v as f32).to_le_bytes())?;
+        Ok(())
+    };
+    let rays_bin = |r: &mut dyn std::io::Write| -> std::io::Result<()> {
+        r.write_all(&(set.primary.len() as u64).to_le_bytes())?;
+        r.write_all(&(set.shadow.len() as u64).to_le_bytes())?;
+        let rays = set.primary.iter().map(|ray| (ray, f64::INFINITY));
+        for (ray, t_max) in rays.chain(set.shadow.iter().map(|(ray, d)| (ray, *d))) {
+            let o = ray.origin.to_array();
+            let d = ray.dir.to_array();
+            for v in [o[0], o[1], o[2], set.t_min, d[0], d[1], d[2], t_max] {
+                r.write_all(&(v as f32).to_le_bytes())?;
+            }
         }
-    }
-    r.flush()?;
+        Ok(())
+    };
+    raystep::files::write_atomic(&dir.join("mesh.bin"), |w| {
+        mesh_bin(w).map_err(|e| e.to_string())
+    })?;
+    raystep::files::write_atomic(&dir.join("rays.bin"), |w| {
+        rays_bin(w).map_err(|e| e.to_string())
+    })?;
     Ok(())
 }
 
@@ -386,7 +393,7 @@ fn embree_rows(r: &mut Report, dir: &Path, world: &World, width: u32, runs: u32)
     let set = terrain_rays(world, width);
     write_embree_inputs(dir, world, &set)?;
     let src = dir.join("embree_rays.c");
-    std::fs::write(&src, EMBREE_RAYS_C)?;
+    write_file(&src, EMBREE_RAYS_C)?;
     let exe = dir.join("embree_rays");
     run_quiet(
         Command::new(&cc)
@@ -633,13 +640,13 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let exe = std::env::current_exe().context("cannot find the raystep executable")?;
     let (dir, temporary) = match &a.keep {
-        Some(d) => (d.clone(), false),
-        None => (
-            std::env::temp_dir().join(format!("raystep-bench-{}", std::process::id())),
-            true,
-        ),
+        Some(d) => {
+            std::fs::create_dir_all(d)
+                .with_context(|| format!("cannot create '{}'", d.display()))?;
+            (d.clone(), false)
+        }
+        None => (private_temp_dir()?, true),
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
     let result = bench(&a, &dir, &exe, threads);
     if temporary {
         let _ = std::fs::remove_dir_all(&dir);
@@ -653,6 +660,34 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A new directory of our own under the system's temporary directory: created, not reused (a
+/// directory someone else made at a guessable name could hold links to overwrite, and is not
+/// ours to remove), and private (mode 0700).
+fn private_temp_dir() -> Result<PathBuf> {
+    let base = std::env::temp_dir();
+    for n in 0..100u32 {
+        let dir = base.join(format!("raystep-bench-{}-{n}", std::process::id()));
+        let mut builder = std::fs::DirBuilder::new();
+        #[cfg(unix)]
+        std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+        match builder.create(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e).with_context(|| format!("cannot create '{}'", dir.display())),
+        }
+    }
+    bail!(
+        "cannot create a temporary directory in '{}'",
+        base.display()
+    )
+}
+
+/// Writes a benchmark input with the common writer (atomic, never through a link).
+fn write_file(path: impl AsRef<Path>, bytes: impl AsRef<[u8]>) -> Result<()> {
+    raystep::files::write_bytes_atomic(path.as_ref(), bytes.as_ref())?;
+    Ok(())
+}
+
 fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report> {
     let mut r = Report::default();
     let pov = if a.no_povray { None } else { find_povray() };
@@ -662,9 +697,9 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
 
     // 1. Whitted spheres.
     eprintln!("== Whitted spheres, {} wide, depth 5", a.width);
-    std::fs::write(dir.join("spheres5.ray"), SPHERES_RAY)?;
-    std::fs::write(dir.join("spheres5.pov"), SPHERES_POV)?;
-    std::fs::write(dir.join("checker.png"), CHECKER_PNG)?;
+    write_file(dir.join("spheres5.ray"), SPHERES_RAY)?;
+    write_file(dir.join("spheres5.pov"), SPHERES_POV)?;
+    write_file(dir.join("checker.png"), CHECKER_PNG)?;
     let sph = dir.join("spheres5.ray");
     let world = World::new(raystep::parse::load_scene(&sph)?);
     let height = world.scene.camera.height_for_width(a.width);
@@ -766,12 +801,12 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
     eprintln!("== terrain, {0} x {0} vertices", a.grid);
     let (pts, tris) = terrain(a.grid);
     let ray_file = dir.join("terrain.ray");
-    std::fs::write(&ray_file, terrain_ray(&pts, &tris))?;
-    std::fs::write(dir.join("terrain.obj"), terrain_obj(&pts, &tris))?;
+    write_file(&ray_file, terrain_ray(&pts, &tris))?;
+    write_file(dir.join("terrain.obj"), terrain_obj(&pts, &tris))?;
     let obj_scene =
         format!("{TERRAIN_HEAD}polymesh {{ objfile = \"terrain.obj\"; {TERRAIN_MATERIAL} }}\n");
     let obj_file = dir.join("terrain_obj.ray");
-    std::fs::write(&obj_file, obj_scene)?;
+    write_file(&obj_file, obj_scene)?;
     let bytes = std::fs::metadata(&ray_file)?.len() as f64;
     let (tp, scene) = best_of(a.runs, || Ok(raystep::parse::load_scene(&ray_file)?))?;
     let ntri = tris.len() as f64;
@@ -842,7 +877,7 @@ fn bench(a: &BenchArgs, dir: &Path, exe: &Path, threads: usize) -> Result<Report
     );
     if let Some(pov) = &pov {
         let pfile = dir.join("terrain.pov");
-        std::fs::write(&pfile, terrain_pov(&pts, &tris))?;
+        write_file(&pfile, terrain_pov(&pts, &tris))?;
         let th = world.scene.camera.height_for_width(a.width);
         let mut cmd = povray_cmd(pov, &pfile, &dir.join("terrain-pov.png"), a.width, th, nt);
         let (v, _) = best_of(1, || run_quiet(&mut cmd))?;

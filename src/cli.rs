@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use raystep::imageio::{self, check_output, same_file, write_png_atomic};
+use raystep::files::{Output, find_input};
+use raystep::imageio::{self, write_png_atomic};
 use raystep::render::{self, MAX_PIXELS, MAX_SIDE, RenderSettings};
 use raystep::scene::Scene;
 use raystep::summary::summarize;
@@ -40,7 +41,9 @@ enum Command {
     Diff {
         a: PathBuf,
         b: PathBuf,
-        /// Write an amplified difference image here.
+        /// Write an amplified difference image here (`-`: standard output, and the report goes
+        /// to standard error). Written like render's OUT: never through a symbolic link, never
+        /// over A or B.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
@@ -118,7 +121,9 @@ fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
 struct RenderArgs {
     /// The `.ray` file (or `@whitted` for the built-in scene).
     scene: String,
-    /// The PNG to write (written to a temporary file, then renamed).
+    /// The PNG to write, or `-` (or `/dev/stdout`) for standard output. A file is written to a
+    /// temporary file beside it, then renamed; a symbolic link is refused (name the file itself),
+    /// and so is any file the scene reads.
     out: PathBuf,
     #[command(flatten)]
     trace: TraceArgs,
@@ -181,12 +186,7 @@ pub fn load(scene: &str) -> Result<Scene> {
 /// A number for a message: as Rust prints it, or in scientific notation when that is long
 /// (`1e-300`, not three hundred digits).
 pub fn shown(x: f64) -> String {
-    let plain = x.to_string();
-    if plain.len() > 16 {
-        format!("{x:e}")
-    } else {
-        plain
-    }
+    raystep::text::number(x)
 }
 
 /// The height of a `width`-wide image of `world` (from the camera's aspect ratio), once both
@@ -216,14 +216,52 @@ pub fn check_pixels(width: u32, height: u32) -> Result<()> {
     Ok(())
 }
 
-/// Refuses an output path that cannot take a PNG or that is one of the command's `inputs`.
-fn check_output_path(out: &Path, inputs: &[&Path], what: &str) -> Result<()> {
-    check_output(out)?;
-    if inputs.iter().any(|i| same_file(out, i)) {
-        bail!(
-            "cannot write '{}': it is {what}; choose another output file",
-            out.display()
-        );
+/// Refuses, before any work, an output that cannot take a PNG or that is one of the command's
+/// `inputs`; `what` says what the matching input is. From here on a signal that ends the
+/// process removes the output's temporary file.
+fn check_output_path(
+    out: &Output,
+    inputs: &[PathBuf],
+    what: impl Fn(&Path) -> String,
+) -> Result<()> {
+    out.check()?;
+    if let Output::File(path) = out {
+        if let Some(input) = find_input(path, inputs) {
+            bail!(
+                "cannot write '{}': it is {}; choose another output file",
+                raystep::text::printable_path(path),
+                what(input)
+            );
+        }
+    }
+    remove_temp_files_on_signals()
+}
+
+/// What one of `scene`'s [`Scene::input_files`] is, for a message: "the scene file" or "a file
+/// the scene reads ('tex.png')".
+pub fn input_role(scene: &Scene, input: &Path) -> String {
+    if scene.input_files.first().is_some_and(|f| f == input) {
+        "the scene file".to_string()
+    } else {
+        format!(
+            "a file the scene reads ('{}')",
+            raystep::text::printable_path(input)
+        )
+    }
+}
+
+/// See [`raystep::files::remove_temp_files_on_signals`].
+pub fn remove_temp_files_on_signals() -> Result<()> {
+    #[cfg(unix)]
+    raystep::files::remove_temp_files_on_signals().context("cannot install the signal handlers")?;
+    Ok(())
+}
+
+/// Writes a PNG to a file (atomically) or to standard output.
+fn write_png(out: &Output, img: &imageio::Rgb8Image) -> Result<()> {
+    match out {
+        Output::File(path) => write_png_atomic(path, img)?,
+        Output::Stdout => crate::emit_bytes(&imageio::png_bytes(img)?),
     }
     Ok(())
 }
@@ -304,7 +342,10 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::Diff { a, b, output }) => cmd_diff(&a, &b, output.as_deref()),
         Some(Command::Tree(a)) => cmd_tree(a),
         Some(Command::Bench(a)) => crate::bench::run(a),
-        Some(Command::Cost(a)) => crate::cmd_cost::run(a),
+        Some(Command::Cost(a)) => {
+            remove_temp_files_on_signals()?;
+            crate::cmd_cost::run(a)
+        }
     }
 }
 
@@ -312,7 +353,10 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let world = World::new(load(&a.scene)?);
     let s = settings(&world, &a.trace)?;
     check_pixels(s.width, s.height)?;
-    check_output_path(&a.out, &[Path::new(&a.scene)], "the scene file")?;
+    let out = Output::from_arg(&a.out);
+    check_output_path(&out, &world.scene.input_files, |i| {
+        input_role(&world.scene, i)
+    })?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
         if n == 0 || n > 1024 {
@@ -356,11 +400,14 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
         Ok(r) => r,
         Err(_) => bail!("internal error: the render thread panicked"),
     };
-    write_png_atomic(&a.out, &r.image)?;
+    write_png(&out, &r.image)?;
     if a.stats {
+        use std::fmt::Write;
         let c = &r.counts;
         let secs = r.elapsed.as_secs_f64();
-        outln!(
+        let mut report = String::new();
+        let _ = writeln!(
+            report,
             "image        {}x{}, depth {}, epsilon {}, {} thread(s)",
             s.width,
             s.height,
@@ -374,7 +421,8 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
             || o.fresnel != Fresnel::Off
             || o.beer
         {
-            outln!(
+            let _ = writeln!(
+                report,
                 "accuracy     samples {}, threshold {}, fresnel {}, beer {}",
                 a.samples.name(),
                 o.threshold,
@@ -382,14 +430,24 @@ fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
                 if o.beer { "on" } else { "off" }
             );
         }
-        outln!("primary      {}", c.primary);
-        outln!("shadow       {}", c.shadow);
-        outln!("reflected    {}", c.reflected);
-        outln!("refracted    {}", c.refracted);
-        outln!("total rays   {}", c.total());
-        outln!("non-finite   {}", c.non_finite);
-        outln!("time         {:.3} s", secs);
-        outln!("rays/s       {:.0}", c.total() as f64 / secs.max(1e-9));
+        let _ = writeln!(report, "primary      {}", c.primary);
+        let _ = writeln!(report, "shadow       {}", c.shadow);
+        let _ = writeln!(report, "reflected    {}", c.reflected);
+        let _ = writeln!(report, "refracted    {}", c.refracted);
+        let _ = writeln!(report, "total rays   {}", c.total());
+        let _ = writeln!(report, "non-finite   {}", c.non_finite);
+        let _ = writeln!(report, "time         {:.3} s", secs);
+        let _ = writeln!(
+            report,
+            "rays/s       {:.0}",
+            c.total() as f64 / secs.max(1e-9)
+        );
+        // With the image on standard output, the statistics go to standard error.
+        if out == Output::Stdout {
+            eprint!("{report}");
+        } else {
+            out!("{report}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -430,15 +488,24 @@ fn cmd_check(scene: &str) -> Result<ExitCode> {
 }
 
 fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
-    if let Some(o) = out {
-        check_output_path(o, &[a, b], "one of the compared images")?;
+    let out = out.map(Output::from_arg);
+    if let Some(o) = &out {
+        check_output_path(o, &[a.to_path_buf(), b.to_path_buf()], |_| {
+            "one of the compared images".to_string()
+        })?;
     }
     let ia = imageio::read_png(a)?;
     let ib = imageio::read_png(b)?;
     let (stats, img) = imageio::diff(&ia, &ib)?;
-    out!("{}", imageio::format_diff_report(&stats));
-    if let Some(o) = out {
-        write_png_atomic(o, &img)?;
+    let report = imageio::format_diff_report(&stats);
+    if let Some(o) = &out {
+        write_png(o, &img)?;
+    }
+    // With the image on standard output, the report goes to standard error.
+    if out == Some(Output::Stdout) {
+        eprint!("{report}");
+    } else {
+        out!("{report}");
     }
     Ok(if stats.identical == stats.pixels {
         ExitCode::SUCCESS

@@ -13,7 +13,7 @@ use clap::Args;
 use plotters::prelude::*;
 
 use raystep::cost::{self, CostReport, Family};
-use raystep::imageio::{Rgb8Image, check_output, same_file, write_png_atomic};
+use raystep::imageio::{Rgb8Image, check_output, write_png_atomic};
 use raystep::render::MAX_SIDE;
 use raystep::world::World;
 
@@ -75,10 +75,11 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
         .unwrap_or_else(|| PathBuf::from(format!("{}.cost.png", stem(&a.scene))));
     // Before the sweep, which takes a while: the chart must have somewhere to go.
     check_output(&chart)?;
-    if same_file(&chart, Path::new(&a.scene)) {
+    if let Some(input) = raystep::files::find_input(&chart, &world.scene.input_files) {
         bail!(
-            "cannot write the chart '{}': it is the scene file; choose another --chart",
-            chart.display()
+            "cannot write the chart '{}': it is {}; choose another --chart",
+            chart.display(),
+            crate::cli::input_role(&world.scene, input)
         );
     }
     let families = if a.families.is_empty() {

@@ -6,22 +6,24 @@
 //!   TOP row, as in PNG files), pixels left to right within a row.
 //! * Colours become bytes with [`to_byte`], the course's conversion: clamp to `[0, 1]`, multiply
 //!   by 255 and truncate. There is no gamma correction and no rounding.
-//! * [`write_png_atomic`] never leaves a half-written target: it writes a temporary file next to
-//!   the target and renames it over the target only once encoding has succeeded.
+//! * [`write_png_atomic`] writes with [`crate::files::write_atomic`]: never a half-written
+//!   target, never through a link; [`png_bytes`] encodes for standard output.
 //! * [`read_png`] decodes any format the `image` crate is built with here (PNG, JPEG, BMP),
-//!   chosen by the file's contents, and converts it to 8-bit RGB.
+//!   chosen by the file's contents, and converts it to 8-bit RGB; the file must be a regular
+//!   file, and the image no larger than a render may be.
 //! * [`diff`] and [`format_diff_report`] mirror the course's compare tool: share of identical
 //!   pixels, share within one level, largest channel difference and the mean square deviation.
 //! * Every [`ImageError`] message is one lowercase line naming the file, e.g.
 //!   `cannot read 'a.png': invalid PNG signature`.
 
-use std::ffi::OsString;
-use std::fs;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use image::ImageEncoder;
+
+use crate::files::FileError;
+use crate::render::MAX_PIXELS;
+use crate::text::{printable_path, tidy};
 
 /// An 8-bit RGB image: `data` holds `width * height * 3` bytes, row 0 is the top row.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -112,10 +114,10 @@ pub fn to_byte(c: f64) -> u8 {
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
     /// A file could not be opened or decoded.
-    #[error("cannot read '{}': {reason}", path.display())]
+    #[error("cannot read '{}': {reason}", printable_path(path))]
     Read { path: PathBuf, reason: String },
     /// A file could not be encoded or put in place.
-    #[error("cannot write '{}': {reason}", path.display())]
+    #[error("cannot write '{}': {reason}", printable_path(path))]
     Write { path: PathBuf, reason: String },
     /// [`diff`] was given images of different sizes.
     #[error(
@@ -128,23 +130,12 @@ pub enum ImageError {
     InvalidImage { reason: String },
 }
 
-/// Makes a library message fit ours: one line, lowercase start (unless it starts with an
-/// acronym such as "PNG"), no trailing full stop.
-fn tidy(message: &str) -> String {
-    let one_line = message
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join("; ");
-    let trimmed = one_line.trim_end_matches('.');
-    let mut chars = trimmed.chars();
-    match (chars.next(), chars.next()) {
-        (Some(first), second) if !second.is_some_and(char::is_uppercase) => first
-            .to_lowercase()
-            .chain(trimmed[first.len_utf8()..].chars())
-            .collect(),
-        _ => trimmed.to_string(),
+impl From<FileError> for ImageError {
+    fn from(e: FileError) -> Self {
+        match e {
+            FileError::Read { path, reason } => ImageError::Read { path, reason },
+            FileError::Write { path, reason } => ImageError::Write { path, reason },
+        }
     }
 }
 
@@ -164,158 +155,82 @@ fn image_reason(e: &image::ImageError) -> String {
     tidy(&text)
 }
 
-/// Checks that [`write_png_atomic`] can put a file at `path`, before any work is done: `path`
-/// names a file in an existing directory that takes new files (tried with an empty temporary
-/// file, removed at once), and is not an existing directory, FIFO, device or socket (the final
-/// rename would replace it with a regular file). Symbolic links are followed.
-pub fn check_output(path: &Path) -> Result<(), ImageError> {
-    let (dir, file_name) = output_parts(path)?;
-    let probe = dir.join(temp_name(file_name));
-    match fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&probe)
-    {
-        Ok(_) => {
-            let _ = fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(ImageError::Write {
-            path: path.to_path_buf(),
-            reason: format!(
-                "cannot create a file in '{}': {}",
-                dir.display(),
-                tidy(&e.to_string())
-            ),
-        }),
-    }
-}
+pub use crate::files::{check_output, same_file};
 
-/// Whether `a` and `b` are the same existing file (after resolving `.`, `..` and symbolic links).
-/// Used to refuse writing a command's output over one of its inputs.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (fs::canonicalize(a), fs::canonicalize(b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    }
-}
-
-/// The directory and file name of an output `path`, once [`check_output`]'s checks pass.
-fn output_parts(path: &Path) -> Result<(&Path, &std::ffi::OsStr), ImageError> {
-    let fail = |reason: String| ImageError::Write {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let Some(file_name) = path.file_name() else {
-        return Err(fail("path does not name a file".to_string()));
-    };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    match fs::metadata(dir) {
-        Ok(m) if m.is_dir() => {}
-        Ok(_) => return Err(fail(format!("'{}' is not a directory", dir.display()))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(fail(format!(
-                "directory '{}' does not exist",
-                dir.display()
-            )));
-        }
-        Err(e) => {
-            return Err(fail(format!(
-                "cannot access directory '{}': {}",
-                dir.display(),
-                tidy(&e.to_string())
-            )));
-        }
-    }
-    if fs::metadata(path).is_ok_and(|m| !m.is_file()) {
-        return Err(fail(format!(
-            "'{}' exists and is not a regular file",
-            path.display()
-        )));
-    }
-    Ok((dir, file_name))
-}
-
-/// Writes `img` as a PNG file at `path` without ever exposing a partial file.
-///
-/// The image is encoded into `.<file name>.tmp-<pid>-<counter>` in the target's own directory
-/// (so the final rename stays within one file system) and then renamed over `path`. On any
-/// failure the temporary file is removed and an existing file at `path` is left untouched.
-/// The parent directory must exist; it is not created. No fsync is done.
+/// Writes `img` as a PNG file at `path` with [`crate::files::write_atomic`]: never a partial
+/// file, never through a link, never over something that is not a regular file. On any failure
+/// an existing file at `path` is left untouched and no temporary file remains. The parent
+/// directory must exist; it is not created.
 pub fn write_png_atomic(path: &Path, img: &Rgb8Image) -> Result<(), ImageError> {
+    if let Some(problem) = img.buffer_problem() {
+        return Err(ImageError::Write {
+            path: path.to_path_buf(),
+            reason: problem,
+        });
+    }
+    crate::files::write_atomic(path, |w| encode_png(w, img))?;
+    Ok(())
+}
+
+/// `img` encoded as a PNG file in memory (for standard output).
+pub fn png_bytes(img: &Rgb8Image) -> Result<Vec<u8>, ImageError> {
     let fail = |reason: String| ImageError::Write {
-        path: path.to_path_buf(),
+        path: PathBuf::from("-"),
         reason,
     };
     if let Some(problem) = img.buffer_problem() {
         return Err(fail(problem));
     }
-    let (dir, file_name) = output_parts(path)?;
-    let tmp = dir.join(temp_name(file_name));
-    // `create_new`: never clobber (or later delete) a file that is not ours.
-    let file = fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&tmp)
-        .map_err(|e| {
-            fail(format!(
-                "cannot create temporary file '{}': {}",
-                tmp.display(),
-                tidy(&e.to_string())
-            ))
-        })?;
-    let result = encode_png(file, img).and_then(|()| {
-        fs::rename(&tmp, path)
-            .map_err(|e| format!("cannot replace the file: {}", tidy(&e.to_string())))
-    });
-    result.map_err(|reason| {
-        let _ = fs::remove_file(&tmp);
-        fail(reason)
-    })
+    let mut bytes = Vec::new();
+    encode_png(&mut bytes, img).map_err(fail)?;
+    Ok(bytes)
 }
 
-/// Encodes into `file` and closes it; the error is a message for [`ImageError::Write`].
-fn encode_png(file: fs::File, img: &Rgb8Image) -> Result<(), String> {
-    let mut out = BufWriter::new(file);
-    image::codecs::png::PngEncoder::new(&mut out)
+/// Encodes into `out`; the error is a message for [`ImageError::Write`].
+fn encode_png(out: &mut dyn Write, img: &Rgb8Image) -> Result<(), String> {
+    image::codecs::png::PngEncoder::new(out)
         .write_image(
             &img.data,
             img.width,
             img.height,
             image::ExtendedColorType::Rgb8,
         )
-        .map_err(|e| image_reason(&e))?;
-    out.flush().map_err(|e| tidy(&e.to_string()))?;
-    Ok(())
-}
-
-/// `.<file name>.tmp-<pid>-<counter>`: hidden, unique within this process and across processes.
-fn temp_name(file_name: &std::ffi::OsStr) -> OsString {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let mut name = OsString::from(".");
-    name.push(file_name);
-    name.push(format!(".tmp-{}-{n}", std::process::id()));
-    name
+        .map_err(|e| image_reason(&e))
 }
 
 /// Reads an image file (PNG, JPEG or BMP, recognised by its contents, falling back to the
 /// extension) and converts it to 8-bit RGB: 16-bit channels are scaled down, grey is copied
 /// to all three channels, and alpha is dropped (not composited). Broken or truncated files give
 /// [`ImageError::Read`], never a panic.
+///
+/// Like a scene file, the file must be a regular file of at most
+/// [`crate::files::MAX_INPUT_BYTES`] (a FIFO or a device is refused without being read), and
+/// like a render, the image may have at most [`MAX_PIXELS`] pixels, which is checked from its
+/// header before anything is decoded.
 pub fn read_png(path: &Path) -> Result<Rgb8Image, ImageError> {
     let fail = |reason: String| ImageError::Read {
         path: path.to_path_buf(),
         reason,
     };
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| fail(tidy(&e.to_string())))?
+    let file = crate::files::open_input(path, crate::files::MAX_INPUT_BYTES)
+        .map_err(|r| fail(tidy(&r)))?;
+    let mut reader = image::ImageReader::new(std::io::BufReader::new(file));
+    if let Ok(format) = image::ImageFormat::from_path(path) {
+        reader.set_format(format);
+    }
+    let decoder = reader
         .with_guessed_format()
-        .map_err(|e| fail(tidy(&e.to_string())))?;
-    let decoded = reader.decode().map_err(|e| fail(image_reason(&e)))?;
+        .map_err(|e| fail(tidy(&e.to_string())))?
+        .into_decoder()
+        .map_err(|e| fail(image_reason(&e)))?;
+    let (width, height) = image::ImageDecoder::dimensions(&decoder);
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_PIXELS {
+        return Err(fail(format!(
+            "a {width}x{height} image is too large to compare: {pixels} pixels, at most {MAX_PIXELS} (e.g. 8192x8192)"
+        )));
+    }
+    let decoded = image::DynamicImage::from_decoder(decoder).map_err(|e| fail(image_reason(&e)))?;
     let rgb = decoded.into_rgb8();
     Ok(Rgb8Image {
         width: rgb.width(),
@@ -682,32 +597,6 @@ mod tests {
     fn report_for_empty_images() {
         let report = format_diff_report(&stats(0, 0, 0, 0, 0.0));
         assert!(report.starts_with("identical: 100.00 % (0 of 0)\n"));
-    }
-
-    #[test]
-    fn tidy_makes_one_lowercase_line() {
-        assert_eq!(tidy("Invalid PNG signature."), "invalid PNG signature");
-        assert_eq!(tidy("PNG is broken"), "PNG is broken");
-        assert_eq!(
-            tidy("No such file or directory (os error 2)"),
-            "no such file or directory (os error 2)"
-        );
-        assert_eq!(
-            tidy("First line.\n  Second line.\n"),
-            "first line.; Second line"
-        );
-        assert_eq!(tidy(""), "");
-    }
-
-    #[test]
-    fn temp_names_are_hidden_and_unique() {
-        let a = temp_name(std::ffi::OsStr::new("out.png"));
-        let b = temp_name(std::ffi::OsStr::new("out.png"));
-        assert_ne!(a, b);
-        let a = a.to_str().unwrap();
-        let prefix = format!(".out.png.tmp-{}-", std::process::id());
-        assert!(a.starts_with(&prefix), "{a}");
-        assert!(a[prefix.len()..].parse::<u64>().is_ok(), "{a}");
     }
 
     #[test]

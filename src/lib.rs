@@ -3,14 +3,16 @@
 //!
 //! The library owns everything that can be tested without a terminal: the scene reader
 //! ([`parse`]), geometry ([`geometry`], [`mesh`], [`bvh`]), the one recursion ([`trace`]) with its
-//! recorder parameter, the ray-tree record ([`tree`]), whole-image rendering ([`render`]) and image
-//! files ([`imageio`]). The binary adds the command line and the terminal stepper.
+//! recorder parameter, the ray-tree record ([`tree`]), whole-image rendering ([`render`]), image
+//! files ([`imageio`]) and the rules for every file read or written ([`files`]). The binary adds
+//! the command line and the terminal stepper.
 #![forbid(unsafe_code)]
 
 pub mod builtin;
 pub mod bvh;
 pub mod bvh4;
 pub mod cost;
+pub mod files;
 pub mod geometry;
 pub mod imageio;
 pub mod lesson;
@@ -20,6 +22,7 @@ pub mod parse;
 pub mod render;
 pub mod scene;
 pub mod summary;
+pub mod text;
 pub mod trace;
 pub mod tree;
 pub mod world;

@@ -25,12 +25,14 @@ use std::process::ExitCode;
 
 /// Writes command output to stdout; exits quietly if the reader has gone away.
 fn emit(text: &str) {
+    emit_bytes(text.as_bytes());
+}
+
+/// [`emit`] for bytes (a PNG streamed to standard output).
+fn emit_bytes(bytes: &[u8]) {
     use std::io::Write;
     let mut stdout = std::io::stdout().lock();
-    if let Err(e) = stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
+    if let Err(e) = stdout.write_all(bytes).and_then(|()| stdout.flush()) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
@@ -43,7 +45,9 @@ fn main() -> ExitCode {
     match cli::run() {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Control characters (from a scene's strings or a file name) are escaped: an error
+            // line must not drive the terminal.
+            eprintln!("error: {}", raystep::text::printable(&format!("{e:#}")));
             ExitCode::from(2)
         }
     }

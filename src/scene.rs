@@ -327,6 +327,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// The sum of all `ambient_light` colours (`I_a`).
     pub ambient: DVec3,
-    /// Display name of the scene (file name, or `<built-in>`).
+    /// Display name of the scene (file name, or `<built-in>`), control characters escaped.
     pub name: String,
+    /// The files read to build the scene, as opened: the scene file, then every texture and OBJ
+    /// file (each once). Empty for a scene built from text alone. Outputs must be none of them.
+    pub input_files: Vec<std::path::PathBuf>,
 }

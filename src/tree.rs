@@ -268,10 +268,11 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
     let (i, j) = course_coords(s.height, tree.x, tree.y);
     let mut out = String::new();
     let _ = writeln!(out, "raytree v1");
+    // One line whatever the file is called: a newline in its name is written `\n`.
     let _ = writeln!(
         out,
         "scene {} | pixel {},{} (course i,j {},{}) | image {}x{} | depth {} | epsilon {}",
-        tree.scene,
+        crate::text::printable(&tree.scene),
         tree.x,
         tree.y,
         i,

@@ -20,6 +20,7 @@ use super::desc::*;
 use crate::material::{ColorParam, Material, ScalarParam};
 use crate::mesh::Mesh;
 use crate::scene::{Camera, Light, Object, Scene, Shape, Span, Texture, Transform};
+use crate::text::number;
 
 type BResult<T> = Result<T, Located>;
 
@@ -49,7 +50,7 @@ pub fn build(desc: &SceneDesc, file_name: &str, base_dir: Option<&Path>) -> BRes
         named: HashMap::new(),
         textures: HashMap::new(),
         scene: Scene {
-            name: file_name.to_string(),
+            name: crate::text::printable(file_name).into_owned(),
             ..Scene::default()
         },
     };
@@ -80,7 +81,10 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
         Some(a) if a.value.value <= 0.0 => {
             return err(
                 a.value.span,
-                format!("aspectratio must be positive, found {}", a.value.value),
+                format!(
+                    "aspectratio must be positive, found {}",
+                    number(a.value.value)
+                ),
             );
         }
         Some(a) => a.value.value,
@@ -92,7 +96,7 @@ fn camera(c: &CameraDesc) -> BResult<Camera> {
                 f.value.span,
                 format!(
                     "fov must be between 0 and 180 degrees, found {}",
-                    f.value.value
+                    number(f.value.value)
                 ),
             );
         }
@@ -253,15 +257,22 @@ impl Builder<'_> {
         Ok(mat)
     }
 
-    fn texture(&mut self, file: &str, span: Span) -> BResult<Arc<Texture>> {
-        let shown = super::lexer::clip(file);
+    /// Adds a file the scene reads to [`Scene::input_files`] (once).
+    fn record_input(&mut self, path: &Path) {
+        if !self.scene.input_files.iter().any(|p| p == path) {
+            self.scene.input_files.push(path.to_path_buf());
+        }
+    }
+
+    fn texture(&mut self, file: &FileName, span: Span) -> BResult<Arc<Texture>> {
+        let shown = file.shown();
         let Some(base) = self.base_dir else {
             return err(
                 span,
                 format!("cannot load texture '{shown}': textures need a scene file on disk"),
             );
         };
-        let path = base.join(file);
+        let path = base.join(file.to_path());
         if let Some(t) = self.textures.get(&path) {
             return Ok(t.clone());
         }
@@ -270,6 +281,7 @@ impl Builder<'_> {
             message: format!("cannot load texture '{shown}': {reason}"),
         };
         regular_file(&path).map_err(fail)?;
+        self.record_input(&path);
         let decoder = image::ImageReader::open(&path)
             .map_err(|e| fail(e.to_string()))?
             .with_guessed_format()
@@ -297,7 +309,7 @@ impl Builder<'_> {
             }
         }
         let t = Arc::new(Texture {
-            name: file.to_string(),
+            name: crate::text::printable_bytes(&file.0),
             width,
             height,
             texels,
@@ -370,7 +382,10 @@ impl Builder<'_> {
                 let h = height.as_ref().map_or(1.0, |a| a.value.value);
                 if h <= 0.0 {
                     let span = height.as_ref().map_or(p.span, |a| a.value.span);
-                    return err(span, format!("cone height must be positive, found {h}"));
+                    return err(
+                        span,
+                        format!("cone height must be positive, found {}", number(h)),
+                    );
                 }
                 let radius = |a: &Option<Attr<f64>>, d: f64| {
                     a.as_ref().map_or(d, |a| a.value.value).abs().max(1e-4)
@@ -437,7 +452,7 @@ impl Builder<'_> {
             for face in faces.iter() {
                 let idx = face.value;
                 let shown = || {
-                    let list: Vec<String> = idx.iter().take(8).map(|v| v.to_string()).collect();
+                    let list: Vec<String> = idx.iter().take(8).map(|&v| number(v)).collect();
                     let more = if idx.len() > 8 { ", ..." } else { "" };
                     format!("({}{more})", list.join(", "))
                 };
@@ -457,15 +472,20 @@ impl Builder<'_> {
                     if i < 0.0 {
                         return err(
                             face.span,
-                            format!("bad face in trimesh: {}: negative index {v}", shown()),
+                            format!(
+                                "bad face in trimesh: {}: negative index {}",
+                                shown(),
+                                number(v)
+                            ),
                         );
                     }
                     if i >= n as f64 {
                         return err(
                             face.span,
                             format!(
-                                "bad face in trimesh: {}: index {v} is out of range for {n} points",
-                                shown()
+                                "bad face in trimesh: {}: index {} is out of range for {n} points",
+                                shown(),
+                                number(v)
                             ),
                         );
                     }
@@ -540,8 +560,13 @@ impl Builder<'_> {
     /// object and group of the OBJ file merged into one mesh, polygons triangulated, one index per
     /// vertex (tobj's `single_index`). OBJ materials (`mtllib`) are ignored: the trimesh's
     /// `material` applies. Errors point at the `objfile` keyword.
-    fn obj_mesh(&mut self, m: &TrimeshDesc, of: &Attr<String>, parent: &Material) -> BResult<Mesh> {
-        let shown = super::lexer::clip(&of.value.value);
+    fn obj_mesh(
+        &mut self,
+        m: &TrimeshDesc,
+        of: &Attr<FileName>,
+        parent: &Material,
+    ) -> BResult<Mesh> {
+        let shown = of.value.value.shown();
         let given = [
             ("points", m.points.is_some()),
             ("faces", m.faces.is_some()),
@@ -560,12 +585,13 @@ impl Builder<'_> {
                 format!("cannot load OBJ file '{shown}': objfile needs a scene file on disk"),
             );
         };
-        let path = base.join(&of.value.value);
+        let path = base.join(of.value.value.to_path());
         let fail = |reason: String| Located {
             span: of.key,
             message: format!("cannot load OBJ file '{shown}': {reason}"),
         };
         regular_file(&path).map_err(fail)?;
+        self.record_input(&path);
         let file = std::fs::File::open(&path).map_err(|e| fail(e.to_string()))?;
         let opts = tobj::LoadOptions {
             triangulate: true,

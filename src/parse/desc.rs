@@ -3,9 +3,43 @@
 //! materials are not inherited, names are not looked up, mesh indices are not checked, files are
 //! not read. [`super::build`] turns this into a [`crate::scene::Scene`].
 
+use std::path::PathBuf;
+
 use glam::{DVec2, DVec3, DVec4};
 
 use crate::scene::Span;
+
+/// A file name as the scene file writes it: its bytes, whatever the file's encoding (on Unix a path
+/// is bytes, so a Latin-1 `t\xE9.png` names the file `t\xE9.png`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct FileName(pub Vec<u8>);
+
+impl FileName {
+    /// The path these bytes name (on systems whose paths are not bytes, the bytes read as UTF-8).
+    pub fn to_path(&self) -> PathBuf {
+        #[cfg(unix)]
+        {
+            use std::os::unix::ffi::OsStrExt;
+            PathBuf::from(std::ffi::OsStr::from_bytes(&self.0))
+        }
+        #[cfg(not(unix))]
+        {
+            PathBuf::from(String::from_utf8_lossy(&self.0).into_owned())
+        }
+    }
+
+    /// The name for a message: control characters escaped, bytes that are not UTF-8 as `\xNN`,
+    /// very long names shortened.
+    pub fn shown(&self) -> String {
+        super::lexer::clip_bytes(&self.0)
+    }
+}
+
+impl From<&str> for FileName {
+    fn from(s: &str) -> Self {
+        FileName(s.as_bytes().to_vec())
+    }
+}
 
 /// A value with the position of its first token.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,7 +164,7 @@ pub struct TrimeshDesc {
     pub gennormals: Option<Span>,
     /// `objfile = "file.obj";` (a raystep extension): points, faces, normals and texture
     /// coordinates read from a Wavefront OBJ file, relative to the scene's directory.
-    pub objfile: Option<Attr<String>>,
+    pub objfile: Option<Attr<FileName>>,
 }
 
 /// The faces of a `faces = (...)` list, stored flat (one allocation for the whole list, not one per
@@ -263,7 +297,7 @@ pub enum MaterialValue {
     Color(DVec3),
     Scalar(f64),
     /// `map("file")`: the span of the `Spanned` is the `map` keyword.
-    Map(String),
+    Map(FileName),
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -4,7 +4,12 @@
 //! * `// ...` runs to the end of the line; `/* ... */` does not nest. A lone `/` is an error.
 //! * Words: `[A-Za-z_][A-Za-z0-9_-]*` (so `SBT-raytracer` is one word). Keywords are not decided
 //!   here: the parser compares unquoted words with the keywords it expects.
-//! * `"..."` is a quoted word: no escapes, no newline inside.
+//! * `"..."` is a quoted word: no escapes, no newline inside. Its text is kept as the file's bytes
+//!   ([`Token::bytes`]), so a file name in Latin-1 or any other encoding names the file it names;
+//!   messages show it with control characters escaped ([`clip`]).
+//! * The text is read as bytes. UTF-8 is decoded where a character matters (whitespace, messages);
+//!   a byte that is not UTF-8 counts as one character (one column), is skipped in comments, kept
+//!   in quoted words and is an `unexpected byte` anywhere else.
 //! * Scalars start with a digit, `-` or `.` and take every following character of `0-9 - . e`.
 //!   The lexeme is converted with Rust's `f64::from_str` (correctly rounded; plainly written
 //!   lexemes take an exact shortcut to the same value, see `plain_number`). **Deviation from the
@@ -48,20 +53,34 @@ pub struct Token {
 }
 
 impl Token {
-    /// The word text or scalar lexeme (empty for punctuation and end of file).
-    pub fn text<'s>(&self, src: &'s str) -> &'s str {
-        src.get(self.start..self.end).unwrap_or("")
+    /// The word text or scalar lexeme (empty for punctuation and end of file). Unquoted words and
+    /// scalars are ASCII; a quoted word that is not UTF-8 gives `""` (see [`Token::string`]).
+    pub fn text<'s, S: AsRef<[u8]> + ?Sized>(&self, src: &'s S) -> &'s str {
+        std::str::from_utf8(self.bytes(src)).unwrap_or("")
+    }
+
+    /// The bytes of the word text or scalar lexeme, exactly as in the file.
+    pub fn bytes<'s, S: AsRef<[u8]> + ?Sized>(&self, src: &'s S) -> &'s [u8] {
+        src.as_ref().get(self.start..self.end).unwrap_or_default()
+    }
+
+    /// The text as a string, bytes that are not UTF-8 replaced by U+FFFD (for names, which are
+    /// only shown and compared, never used as paths).
+    pub fn string<S: AsRef<[u8]> + ?Sized>(&self, src: &S) -> String {
+        String::from_utf8_lossy(self.bytes(src)).into_owned()
     }
 
     /// True if this is the unquoted word `kw`.
-    pub fn is_kw(&self, src: &str, kw: &str) -> bool {
-        matches!(self.kind, Kind::Word { quoted: false }) && self.text(src) == kw
+    pub fn is_kw<S: AsRef<[u8]> + ?Sized>(&self, src: &S, kw: &str) -> bool {
+        matches!(self.kind, Kind::Word { quoted: false }) && self.bytes(src) == kw.as_bytes()
     }
 
     /// How the token is named in error messages: `'('`, `'sphere'`, `"file.png"`, `end of file`.
-    pub fn describe(&self, src: &str) -> String {
+    pub fn describe<S: AsRef<[u8]> + ?Sized>(&self, src: &S) -> String {
         match self.kind {
-            Kind::Word { quoted: true } => format!("string \"{}\"", clip(self.text(src))),
+            Kind::Word { quoted: true } => {
+                format!("string \"{}\"", clip_bytes(self.bytes(src)))
+            }
             Kind::Word { quoted: false } | Kind::Scalar(_) => format!("'{}'", clip(self.text(src))),
             Kind::LParen => "'('".into(),
             Kind::RParen => "')'".into(),
@@ -75,14 +94,28 @@ impl Token {
     }
 }
 
-/// Shortens very long token texts in messages (a 1 MB identifier should not become a 1 MB line).
+/// A token text for a message: control characters escaped (a string in a scene must not set a
+/// terminal's title or colours, nor split the message's line) and very long texts shortened (a
+/// 1 MB identifier should not become a 1 MB line).
 pub(crate) fn clip(s: &str) -> String {
     const MAX: usize = 60;
-    if s.chars().count() <= MAX {
+    let shown = if s.chars().count() <= MAX {
         s.to_string()
     } else {
         let head: String = s.chars().take(MAX).collect();
         format!("{head}...")
+    };
+    crate::text::printable(&shown).into_owned()
+}
+
+/// [`clip`] for bytes as the file has them: bytes that are not UTF-8 show as `\xNN`.
+pub(crate) fn clip_bytes(b: &[u8]) -> String {
+    match std::str::from_utf8(b) {
+        Ok(s) => clip(s),
+        Err(_) => {
+            let shown = crate::text::printable_bytes(b);
+            clip(&shown)
+        }
     }
 }
 
@@ -91,7 +124,7 @@ pub(crate) fn clip(s: &str) -> String {
 /// fast path for big lists does that).
 #[derive(Debug, Clone, Copy)]
 pub struct Lexer<'s> {
-    src: &'s str,
+    src: &'s [u8],
     pos: usize,
     line: u32,
     col: u32,
@@ -168,10 +201,29 @@ fn scalar_value(lexeme: &str) -> Option<f64> {
     }
 }
 
+/// The character at `pos` of `src` and its length in bytes; a byte that does not start a UTF-8
+/// character is `Err(byte)`, one byte long.
+fn char_at(src: &[u8], pos: usize) -> Option<(Result<char, u8>, usize)> {
+    let first = *src.get(pos)?;
+    if first.is_ascii() {
+        return Some((Ok(char::from(first)), 1));
+    }
+    let rest = &src[pos..src.len().min(pos + 4)];
+    let valid = match std::str::from_utf8(rest) {
+        Ok(s) => s,
+        Err(e) => std::str::from_utf8(&rest[..e.valid_up_to()]).unwrap_or_default(),
+    };
+    Some(match valid.chars().next() {
+        Some(c) => (Ok(c), c.len_utf8()),
+        None => (Err(first), 1),
+    })
+}
+
 impl<'s> Lexer<'s> {
-    pub fn new(src: &'s str) -> Self {
+    /// A lexer at the start of `src` (text or the raw bytes of a file).
+    pub fn new<S: AsRef<[u8]> + ?Sized>(src: &'s S) -> Self {
         Lexer {
-            src,
+            src: src.as_ref(),
             pos: 0,
             line: 1,
             col: 1,
@@ -179,25 +231,23 @@ impl<'s> Lexer<'s> {
     }
 
     fn peek_byte(&self) -> Option<u8> {
-        self.src.as_bytes().get(self.pos).copied()
+        self.src.get(self.pos).copied()
     }
 
+    /// The next character; a byte that is not UTF-8 reads as U+FFFD (see [`char_at`]).
     fn peek(&self) -> Option<char> {
-        match self.peek_byte()? {
-            b if b.is_ascii() => Some(char::from(b)),
-            _ => self.src.get(self.pos..)?.chars().next(),
-        }
+        char_at(self.src, self.pos).map(|(c, _)| c.unwrap_or(char::REPLACEMENT_CHARACTER))
     }
 
     fn peek2(&self) -> Option<char> {
-        let mut it = self.src.get(self.pos..)?.chars();
-        it.next();
-        it.next()
+        let (_, len) = char_at(self.src, self.pos)?;
+        char_at(self.src, self.pos + len).map(|(c, _)| c.unwrap_or(char::REPLACEMENT_CHARACTER))
     }
 
     fn bump(&mut self) -> Option<char> {
-        let c = self.peek()?;
-        self.pos += c.len_utf8();
+        let (c, len) = char_at(self.src, self.pos)?;
+        let c = c.unwrap_or(char::REPLACEMENT_CHARACTER);
+        self.pos += len;
         if c == '\n' {
             self.line = self.line.saturating_add(1);
             self.col = 1;
@@ -211,7 +261,7 @@ impl<'s> Lexer<'s> {
     /// started.
     fn skip_ascii_while(&mut self, keep: impl Fn(u8) -> bool) -> usize {
         let start = self.pos;
-        let rest = &self.src.as_bytes()[start..];
+        let rest = &self.src[start..];
         let n = rest.iter().take_while(|&&b| keep(b)).count();
         self.pos += n;
         self.col = self
@@ -315,7 +365,8 @@ impl<'s> Lexer<'s> {
         }
         if c.is_ascii_digit() || c == '-' || c == '.' {
             self.skip_ascii_while(is_scalar_byte);
-            let lexeme = &self.src[start..self.pos];
+            // Scalar bytes are ASCII.
+            let lexeme = std::str::from_utf8(&self.src[start..self.pos]).unwrap_or_default();
             let value = scalar_value(lexeme)
                 .ok_or_else(|| err(span, format!("malformed number '{}'", clip(lexeme))))?;
             if !value.is_finite() {
@@ -325,6 +376,14 @@ impl<'s> Lexer<'s> {
                 ));
             }
             return Ok(token(Kind::Scalar(value), self.pos));
+        }
+        if let Some((Err(byte), _)) = char_at(self.src, self.pos) {
+            return Err(err(
+                span,
+                format!(
+                    "unexpected byte \\x{byte:02X} (the file has bytes here that are not UTF-8 text)"
+                ),
+            ));
         }
         // Invisible characters are shown by code point: a message quoting '' for a byte-order
         // mark or a zero-width space says nothing.
@@ -385,7 +444,7 @@ impl<'s> Lexer<'s> {
     /// `plain_number`).
     pub(crate) fn plain_scalar(&mut self) -> Option<f64> {
         self.skip_plain_space();
-        let rest = self.src.as_bytes().get(self.pos..)?;
+        let rest = self.src.get(self.pos..)?;
         let (v, len) = plain_number(rest)?;
         if rest.get(len).copied().is_some_and(is_scalar_byte) {
             return None; // the lexeme goes on (`1e5`, `1-2`, `1.2.3`): not plain
@@ -398,7 +457,7 @@ impl<'s> Lexer<'s> {
 
 /// Splits `src` into tokens; the last token is always [`Kind::Eof`]. (The parser reads tokens one
 /// at a time from a [`Lexer`] instead.)
-pub fn tokenize(src: &str) -> Result<Vec<Token>, Located> {
+pub fn tokenize<S: AsRef<[u8]> + ?Sized>(src: &S) -> Result<Vec<Token>, Located> {
     let mut lexer = Lexer::new(src);
     let mut out = Vec::new();
     loop {

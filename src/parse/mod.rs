@@ -66,7 +66,9 @@ pub mod parser;
 
 use std::path::Path;
 
+use crate::files::{MAX_INPUT_BYTES, read_input};
 use crate::scene::{Scene, Span};
+use crate::text::printable;
 
 /// A scene-file error with its location (1-based line and column; 0:0 when there is no position,
 /// e.g. the file cannot be read).
@@ -78,22 +80,12 @@ pub struct SceneError {
     pub message: String,
 }
 
-/// One line, whatever the parts contain.
-fn one_line(s: &str) -> String {
-    if s.contains(['\n', '\r']) {
-        s.split(['\n', '\r'])
-            .filter(|p| !p.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ")
-    } else {
-        s.to_string()
-    }
-}
-
 impl std::fmt::Display for SceneError {
+    /// One line, whatever the parts contain: control characters (a newline in a file name, an
+    /// escape sequence in a scene's string) are escaped.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let file = one_line(&self.file);
-        let message = one_line(&self.message);
+        let file = printable(&self.file);
+        let message = printable(&self.message);
         if self.line == 0 {
             write!(f, "{file}: {message}")
         } else {
@@ -122,26 +114,29 @@ impl Located {
 
 /// Reads and builds the scene file at `path`. Textures are read relative to the file's directory.
 /// The scene's name and error locations use `path` as given.
+///
+/// The file must be a regular file (a FIFO or a device is refused without being read) of at most
+/// [`MAX_INPUT_BYTES`]. Its bytes are read as they are: quoted file names keep them (see
+/// [`lexer`]), so old files with Latin-1 comments or file names work.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| SceneError {
+    let file = crate::text::printable_path(path);
+    let bytes = read_input(path, MAX_INPUT_BYTES).map_err(|reason| SceneError {
         file: file.clone(),
         line: 0,
         col: 0,
-        message: format!("cannot read: {e}"),
+        message: format!("cannot read: {reason}"),
     })?;
-    let src = String::from_utf8(bytes).unwrap_or_else(|e| {
-        // Old scene files may carry Latin-1 bytes in comments; keep going with replacements.
-        String::from_utf8_lossy(e.as_bytes()).into_owned()
-    });
     let base = path.parent().unwrap_or(Path::new(""));
-    parse_scene(&src, &file, Some(base))
+    let mut scene = parse_scene(&bytes, &file, Some(base))?;
+    scene.input_files.insert(0, path.to_path_buf());
+    Ok(scene)
 }
 
-/// Builds a scene from text. `file_name` is used in messages and as [`Scene::name`]; textures are
-/// read relative to `base_dir`, and with `base_dir = None` any `map(...)` is an error.
-pub fn parse_scene(
-    src: &str,
+/// Builds a scene from text (or the bytes of a file). `file_name` is used in messages and as
+/// [`Scene::name`]; textures are read relative to `base_dir`, and with `base_dir = None` any
+/// `map(...)` is an error.
+pub fn parse_scene<S: AsRef<[u8]> + ?Sized>(
+    src: &S,
     file_name: &str,
     base_dir: Option<&Path>,
 ) -> Result<Scene, SceneError> {
@@ -150,7 +145,10 @@ pub fn parse_scene(
 }
 
 /// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
-pub fn parse_description(src: &str, file_name: &str) -> Result<desc::SceneDesc, SceneError> {
+pub fn parse_description<S: AsRef<[u8]> + ?Sized>(
+    src: &S,
+    file_name: &str,
+) -> Result<desc::SceneDesc, SceneError> {
     parser::Parser::new(src)
         .parse_file()
         .map_err(|e| e.in_file(file_name))

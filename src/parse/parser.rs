@@ -114,7 +114,7 @@ const TRIMESH_WORDS: &[&str] = &[
 ];
 
 pub struct Parser<'s> {
-    src: &'s str,
+    src: &'s [u8],
     /// Where the token after `cur` starts.
     lexer: Lexer<'s>,
     /// The current token (one token of lookahead, read on demand: the file is never held as a
@@ -126,7 +126,9 @@ pub struct Parser<'s> {
 }
 
 impl<'s> Parser<'s> {
-    pub fn new(src: &'s str) -> Self {
+    /// A parser at the start of `src` (text or the raw bytes of a file).
+    pub fn new<S: AsRef<[u8]> + ?Sized>(src: &'s S) -> Self {
+        let src = src.as_ref();
         let mut p = Parser {
             src,
             lexer: Lexer::new(src),
@@ -381,7 +383,22 @@ impl<'s> Parser<'s> {
                 self.next();
                 Ok(Spanned {
                     span: t.span,
-                    value: self.text(t).to_string(),
+                    value: t.string(self.src),
+                })
+            }
+            _ => self.expected("a name", context),
+        }
+    }
+
+    /// A file name: a quoted string or a bare word, kept as the bytes the file has.
+    fn file_value(&mut self, context: &str) -> PResult<Spanned<FileName>> {
+        let t = self.peek();
+        match t.kind {
+            Kind::Word { .. } => {
+                self.next();
+                Ok(Spanned {
+                    span: t.span,
+                    value: FileName(t.bytes(self.src).to_vec()),
                 })
             }
             _ => self.expected("a name", context),
@@ -826,7 +843,7 @@ impl<'s> Parser<'s> {
                 "gennormals" => m.gennormals = Some(self.next().span),
                 "objfile" => {
                     let (k, _) = self.key_equals()?;
-                    let value = self.name_value("after 'objfile =' (a file name in quotes)")?;
+                    let value = self.file_value("after 'objfile =' (a file name in quotes)")?;
                     m.objfile = Some(Attr { key: k, value });
                 }
                 "points" | "normals" => {
@@ -902,7 +919,7 @@ impl<'s> Parser<'s> {
                 self.next();
                 Ok(MaterialRef::Named(Spanned {
                     span: t.span,
-                    value: self.text(t).to_string(),
+                    value: t.string(self.src),
                 }))
             }
             _ => self.expected("'{' or a material name", context),
@@ -947,7 +964,7 @@ impl<'s> Parser<'s> {
             let value = if v.is_kw(self.src, "map") {
                 self.next();
                 self.expect(Kind::LParen, "'('", "after 'map'")?;
-                let file = self.name_value("in 'map(...)'")?;
+                let file = self.file_value("in 'map(...)'")?;
                 self.expect(Kind::RParen, "')'", "to close 'map(...)'")?;
                 Spanned {
                     span: v.span,

@@ -126,7 +126,8 @@ fn display_is_one_line_with_location() {
         col: 2,
         message: "x\ny".into(),
     };
-    assert_eq!(e.to_string(), "a b:1:2: x y");
+    // Control characters are escaped, a newline included: still one line, and nothing lost.
+    assert_eq!(e.to_string(), "a\\nb:1:2: x\\ny");
     let e = load_scene(Path::new("/nonexistent/raystep/x.ray")).unwrap_err();
     assert_eq!(e.line, 0);
     let shown = e.to_string();

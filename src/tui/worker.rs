@@ -155,8 +155,7 @@ pub fn export(
 ) -> Result<Vec<String>, String> {
     let mut written = Vec::new();
     if let Some((path, text)) = txt {
-        std::fs::write(path, text)
-            .map_err(|e| format!("cannot write '{}': {e}", path.display()))?;
+        raystep::files::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())?;
         written.push(path.display().to_string());
     }
     let r = render(world, settings, None);
