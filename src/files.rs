@@ -356,7 +356,14 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
     if *installed {
         return Ok(());
     }
-    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGINT, SIGHUP, SIGQUIT])?;
+    // A signal the process was started ignoring stays ignored: `nohup` (SIGHUP) and background
+    // jobs of scripts (SIGINT, SIGQUIT) rely on that.
+    let ignored = ignored_signals();
+    let wanted: Vec<i32> = [SIGTERM, SIGINT, SIGHUP, SIGQUIT]
+        .into_iter()
+        .filter(|&s| !(1..=64).contains(&s) || ignored & (1u64 << (s - 1)) == 0)
+        .collect();
+    let mut signals = signal_hook::iterator::Signals::new(wanted)?;
     std::thread::Builder::new()
         .name("raystep-signals".into())
         .spawn(move || {
@@ -373,6 +380,20 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
         })?;
     *installed = true;
     Ok(())
+}
+
+/// The signals this process ignores, as a mask (bit `n - 1` for signal `n`), from the `SigIgn`
+/// line of `/proc/self/status` (Linux; reading it needs no `unsafe`, unlike `sigaction`). 0 where
+/// that file cannot be read.
+#[cfg(unix)]
+fn ignored_signals() -> u64 {
+    fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            let line = status.lines().find(|l| l.starts_with("SigIgn:"))?;
+            u64::from_str_radix(line["SigIgn:".len()..].trim(), 16).ok()
+        })
+        .unwrap_or(0)
 }
 
 // ----- inputs ----------------------------------------------------------------------------------

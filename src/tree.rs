@@ -566,3 +566,32 @@ pub fn to_dot(world: &World, tree: &PixelTree) -> String {
     out.push_str("}\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::TraceOptions;
+
+    #[test]
+    fn the_text_header_is_one_line_whatever_the_file_name() {
+        let src = "SBT-raytracer 1.0\ncamera { position = (0,0,4); viewdir = (0,0,-1); updir = (0,1,0); }\nsphere {}\n";
+        let world =
+            World::new(crate::parse::parse_scene(src, "dir/a\nb\u{1b}[2J.ray", None).unwrap());
+        let s = RenderSettings::for_width(&world, 4, TraceOptions::default());
+        let mut tree = record_pixel(&world, &s, 2, 2);
+        let expected = "scene a\\nb\\u{1b}[2J.ray | pixel 2,2 (course i,j 2,1) | image 4x4 | depth 3 | epsilon course";
+        let text = to_text(&world, &tree);
+        assert_eq!(text.lines().nth(1), Some(expected), "{text}");
+        // The dump escapes whatever name the tree carries, not only names the parser made.
+        tree.scene = "a\nb\r.ray".into();
+        let text = to_text(&world, &tree);
+        assert!(
+            text.lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("scene a\\nb\\r.ray | pixel"),
+            "{text}"
+        );
+        assert_eq!(text.lines().count(), 2 + tree.nodes.len() + 1);
+    }
+}

@@ -575,3 +575,486 @@ fn bad_command_lines_get_one_line_errors() {
     assert!(v.status.success());
     assert!(String::from_utf8_lossy(&v.stdout).starts_with("raystep "));
 }
+
+// ----- output files: never through a link, never over an input, standard output ---------------
+
+/// Runs with a deadline: a command that would block (on a FIFO, say) fails the test instead of
+/// hanging it.
+fn run_within(args: &[&str], secs: u64) -> Output {
+    let mut child = bin()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("binary runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`raystep {}` took more than {secs} s", args.join(" "));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[cfg(unix)]
+fn mkfifo(p: &Path) {
+    assert!(Command::new("mkfifo").arg(p).status().unwrap().success());
+}
+
+/// The names in `dir`, sorted.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[cfg(unix)]
+#[test]
+fn output_that_is_a_symbolic_link_is_refused_whatever_it_points_to() {
+    use std::os::unix::fs::symlink;
+    let d = tmp("links");
+    let s = write(&d, "s.ray", SPHERE);
+    let a = d.join("a.png");
+    assert!(
+        run(&[
+            "render",
+            s.to_str().unwrap(),
+            a.to_str().unwrap(),
+            "-w",
+            "8"
+        ])
+        .status
+        .success()
+    );
+    let victim = write(&d, "victim.png", "precious");
+    let fifo = d.join("pipe");
+    mkfifo(&fifo);
+    let targets = [
+        ("to-file.png", victim.clone()),
+        ("to-fifo.png", fifo.clone()),
+        ("to-null.png", PathBuf::from("/dev/null")),
+        ("dangling.png", d.join("nowhere.png")),
+    ];
+    for (name, target) in &targets {
+        let link = d.join(name);
+        symlink(target, &link).unwrap();
+        let link = link.to_str().unwrap();
+        let needle = format!("it is a symbolic link (to '{}')", target.display());
+        assert_one_line_error(
+            &run_within(&["render", s.to_str().unwrap(), link, "-w", "8"], 20),
+            &needle,
+        );
+        let (a, o) = (a.to_str().unwrap(), "-o");
+        assert_one_line_error(&run_within(&["diff", a, a, o, link], 20), &needle);
+        assert_one_line_error(
+            &run_within(
+                &["cost", s.to_str().unwrap(), "-w", "8", "--chart", link],
+                20,
+            ),
+            &needle,
+        );
+        let m = std::fs::symlink_metadata(link).unwrap();
+        assert!(m.file_type().is_symlink(), "{link} is still a link");
+    }
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(!d.join("nowhere.png").exists());
+    // Nothing else was created, not even a temporary file.
+    let mut expected = vec!["a.png", "pipe", "s.ray", "victim.png"];
+    expected.extend(targets.iter().map(|(n, _)| *n));
+    expected.sort();
+    assert_eq!(entries(&d), expected);
+}
+
+#[cfg(unix)]
+#[test]
+fn dash_and_dev_stdout_stream_the_png_to_standard_output() {
+    let d = tmp("stdout");
+    let s = write(&d, "s.ray", SPHERE);
+    let file = d.join("o.png");
+    assert!(
+        run(&[
+            "render",
+            s.to_str().unwrap(),
+            file.to_str().unwrap(),
+            "-w",
+            "8"
+        ])
+        .status
+        .success()
+    );
+    let png = std::fs::read(&file).unwrap();
+    let was_link = std::fs::symlink_metadata("/dev/stdout")
+        .map(|m| m.file_type().is_symlink())
+        .ok();
+    for out in ["-", "/dev/stdout"] {
+        let o = run(&["render", s.to_str().unwrap(), out, "-w", "8"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(o.stdout, png, "render to {out}");
+        // The statistics move to standard error, so that standard output stays a PNG.
+        let o = run(&["render", s.to_str().unwrap(), out, "-w", "8", "--stats"]);
+        assert_eq!(o.stdout, png);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("primary      64"));
+        // `diff -o -`: the image on standard output, the report on standard error.
+        let f = file.to_str().unwrap();
+        let o = run(&["diff", f, f, "-o", out]);
+        assert_eq!(o.status.code(), Some(0));
+        assert!(o.stdout.starts_with(b"\x89PNG\r\n\x1a\n"));
+        assert!(String::from_utf8_lossy(&o.stderr).starts_with("identical: 100.00 % (64 of 64)"));
+    }
+    // The link /dev/stdout is still what it was (as root, a rename would have replaced it).
+    assert_eq!(
+        std::fs::symlink_metadata("/dev/stdout")
+            .map(|m| m.file_type().is_symlink())
+            .ok(),
+        was_link
+    );
+    // A file named `-` is written as `./-`.
+    let o = bin()
+        .current_dir(&d)
+        .args(["render", "s.ray", "./-", "-w", "8"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty());
+    assert_eq!(std::fs::read(d.join("-")).unwrap(), png);
+}
+
+#[test]
+fn output_that_is_a_texture_or_obj_file_of_the_scene_is_refused() {
+    let d = tmp("inputs");
+    let tex = d.join("texture-checkerboard.png");
+    assert!(
+        run(&["render", "@whitted", tex.to_str().unwrap(), "-w", "4"])
+            .status
+            .success()
+    );
+    std::fs::write(d.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    let scene = SPHERE.to_string()
+        + "square { material = { diffuse = map(\"texture-checkerboard.png\"); } }\n\
+           polymesh { objfile = \"m.obj\"; }\n";
+    write(&d, "t.ray", &scene);
+    let (tex_bytes, obj_bytes) = (
+        std::fs::read(&tex).unwrap(),
+        std::fs::read(d.join("m.obj")).unwrap(),
+    );
+    let in_dir = |args: &[&str]| bin().current_dir(&d).args(args).output().unwrap();
+    for out in [
+        "texture-checkerboard.png",
+        "./sub/../texture-checkerboard.png",
+        "m.obj",
+    ] {
+        let o = in_dir(&["render", "t.ray", out, "-w", "8"]);
+        assert_one_line_error(
+            &o,
+            &format!("cannot write '{out}': it is a file the scene reads ('"),
+        );
+        let o = in_dir(&["cost", "t.ray", "-w", "8", "--chart", out]);
+        assert_one_line_error(&o, "it is a file the scene reads");
+        assert!(o.stdout.is_empty());
+    }
+    // A hard link is the same file too, and the absolute spelling of the scene file.
+    #[cfg(unix)]
+    {
+        std::fs::hard_link(&tex, d.join("alias.png")).unwrap();
+        assert_one_line_error(
+            &in_dir(&["render", "t.ray", "alias.png", "-w", "8"]),
+            "a file the scene reads",
+        );
+        let abs = d.join("t.ray");
+        assert_one_line_error(
+            &in_dir(&["render", "t.ray", abs.to_str().unwrap()]),
+            "it is the scene file",
+        );
+    }
+    assert_eq!(std::fs::read(&tex).unwrap(), tex_bytes);
+    assert_eq!(std::fs::read(d.join("m.obj")).unwrap(), obj_bytes);
+    // Another name renders.
+    assert!(
+        in_dir(&["render", "t.ray", "out.png", "-w", "8"])
+            .status
+            .success()
+    );
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_signal_while_the_png_is_written_leaves_no_temporary_file() {
+    use std::os::unix::process::ExitStatusExt;
+    let d = tmp("signal");
+    // Two different noisy 4096x4096 images: comparing them and encoding the (noisy) difference
+    // takes long enough to be interrupted while the encoder writes.
+    let noise = |seed: u64| {
+        let mut x = seed;
+        let mut img = raystep::imageio::Rgb8Image::new(4096, 4096);
+        for b in img.data.iter_mut() {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            *b = (x >> 24) as u8;
+        }
+        img
+    };
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    raystep::imageio::write_png_atomic(&a, &noise(1)).unwrap();
+    raystep::imageio::write_png_atomic(&b, &noise(2)).unwrap();
+    let out = d.join("d.png");
+    let args = [
+        "diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    // The temporary file of `d.png`, once the encoder has written into it.
+    let written_temp = || {
+        std::fs::read_dir(&d).unwrap().map(|e| e.unwrap()).any(|e| {
+            e.file_name().to_string_lossy().starts_with(".d.png.tmp-")
+                && e.metadata().is_ok_and(|m| m.len() > 0)
+        })
+    };
+    let interrupt = |cmd: &mut Command, sig: &str| {
+        let mut child = cmd.stdout(std::process::Stdio::null()).spawn().unwrap();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        while !written_temp() {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "ended before it could be interrupted"
+            );
+            assert!(
+                std::time::Instant::now() < deadline,
+                "no temporary file appeared"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        let pid = child.id().to_string();
+        assert!(
+            Command::new("kill")
+                .args(["-s", sig, &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+        child.wait().unwrap()
+    };
+    for (sig, number) in [("TERM", 15), ("INT", 2), ("HUP", 1)] {
+        let status = interrupt(bin().args(args), sig);
+        assert_eq!(status.signal(), Some(number), "SIG{sig}: {status:?}");
+        assert_eq!(entries(&d), vec!["a.png", "b.png"], "after SIG{sig}");
+    }
+    // Under `nohup` (SIGHUP ignored from the start), SIGHUP changes nothing: the image is written.
+    let status = interrupt(
+        Command::new("sh")
+            .arg("-c")
+            .arg("trap '' HUP; exec \"$0\" \"$@\"")
+            .arg(env!("CARGO_BIN_EXE_raystep"))
+            .args(args),
+        "HUP",
+    );
+    assert_eq!(status.code(), Some(1), "{status:?}");
+    assert_eq!(entries(&d), vec!["a.png", "b.png", "d.png"]);
+    // About 150 MB of noise.
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+// ----- inputs: regular files, bounded --------------------------------------------------------
+
+/// A PNG header claiming `width` x `height` pixels of colour type `color` (0: grey, 2: RGB),
+/// followed by the start of an IDAT chunk (the file ends there).
+fn png_header_of(width: u32, height: u32, color: u8) -> Vec<u8> {
+    let mut png = png_header(width, height);
+    // Byte 25 is the colour type (8 signature + 8 length and type + 8 size + 1 depth); the CRC
+    // of IHDR follows its 13 data bytes.
+    png[25] = color;
+    let crc = crc32(&png[12..29]);
+    png[29..33].copy_from_slice(&crc.to_be_bytes());
+    png
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn scene_and_diff_inputs_must_be_regular_files_of_bounded_size() {
+    let d = tmp("inputkinds");
+    let start = std::time::Instant::now();
+    // `check /dev/zero` read 2 GB before failing.
+    assert_one_line_error(
+        &run_within(&["check", "/dev/zero"], 20),
+        "/dev/zero: cannot read: not a regular file (a character device)",
+    );
+    let fifo = d.join("fifo.ray");
+    mkfifo(&fifo);
+    let f = fifo.to_str().unwrap();
+    assert_one_line_error(
+        &run_within(&["check", f], 20),
+        "cannot read: not a regular file (a FIFO)",
+    );
+    assert_one_line_error(
+        &run_within(&["check", d.to_str().unwrap()], 20),
+        "cannot read: is a directory",
+    );
+    // A sparse file past the limit is refused from its size, without reading it.
+    let big = d.join("big.ray");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len((1 << 30) + 1)
+        .unwrap();
+    assert_one_line_error(
+        &run_within(&["check", big.to_str().unwrap()], 20),
+        "cannot read: the file is too large (1073741825 bytes; at most 1073741824)",
+    );
+    // `diff ok.png fifo.png` waited forever for a writer.
+    let ok = d.join("ok.png");
+    assert!(
+        run(&["render", "@whitted", ok.to_str().unwrap(), "-w", "8"])
+            .status
+            .success()
+    );
+    let ok = ok.to_str().unwrap();
+    assert_one_line_error(
+        &run_within(&["diff", ok, f], 20),
+        &format!("cannot read '{f}': not a regular file (a FIFO)"),
+    );
+    assert_one_line_error(
+        &run_within(&["diff", "/dev/zero", ok], 20),
+        "cannot read '/dev/zero': not a regular file",
+    );
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn diff_refuses_images_larger_than_a_render_from_their_header() {
+    let d = tmp("hugediff");
+    // Two 20000x20000 grey PNGs took a minute and 3.5 GB; the header says enough.
+    let huge = d.join("huge.png");
+    std::fs::write(&huge, png_header_of(20000, 20000, 0)).unwrap();
+    let h = huge.to_str().unwrap();
+    assert_one_line_error(
+        &run_within(&["diff", h, h], 20),
+        &format!(
+            "cannot read '{h}': a 20000x20000 image is too large to compare: 400000000 pixels, at most 67108864"
+        ),
+    );
+    // One row more than 8192x8192 is refused, 8192x8192 itself is read (and found truncated).
+    std::fs::write(&huge, png_header_of(8192, 8193, 0)).unwrap();
+    assert_one_line_error(&run_within(&["diff", h, h], 20), "too large to compare");
+    std::fs::write(&huge, png_header_of(8192, 8192, 0)).unwrap();
+    let o = run_within(&["diff", h, h], 20);
+    assert_one_line_error(&o, &format!("cannot read '{h}'"));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("too large"));
+}
+
+#[cfg(unix)]
+#[test]
+fn a_latin1_texture_name_names_its_file() {
+    use std::os::unix::ffi::OsStrExt;
+    let d = tmp("latin1");
+    // `té.png` written by a Latin-1 editor: the name is the byte 0xE9, not UTF-8.
+    let tex = d.join(std::ffi::OsStr::from_bytes(b"t\xe9.png"));
+    raystep::imageio::write_png_atomic(&tex, &raystep::imageio::Rgb8Image::new(2, 2)).unwrap();
+    let mut scene = SPHERE.as_bytes().to_vec();
+    scene.extend_from_slice(
+        b"// d\xe9mo\nsquare { material = { diffuse = map(\"t\xe9.png\"); } }\n",
+    );
+    std::fs::write(d.join("l.ray"), &scene).unwrap();
+    let s = d.join("l.ray");
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("textures"));
+    let out = d.join("l.png");
+    assert!(
+        run(&[
+            "render",
+            s.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "-w",
+            "8"
+        ])
+        .status
+        .success()
+    );
+    // And a missing one is named with its byte shown.
+    std::fs::remove_file(&tex).unwrap();
+    assert_one_line_error(
+        &run(&["check", s.to_str().unwrap()]),
+        "cannot load texture 't\\xE9.png': ",
+    );
+}
+
+// ----- what reaches the terminal ---------------------------------------------------------------
+
+#[test]
+fn control_characters_never_reach_the_terminal_in_errors() {
+    let d = tmp("controls");
+    let evil = "\u{1b}]0;PWNED\u{7}\u{1b}[31m";
+    let s = write(
+        &d,
+        "m.ray",
+        &format!("{SPHERE}box {{ material = \"{evil}\"; }}\n"),
+    );
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert_one_line_error(&o, "unknown material '\\u{1b}]0;PWNED\\u{7}\\u{1b}[31m'");
+    assert!(
+        !o.stderr.iter().any(|&b| b < 0x20 && b != b'\n'),
+        "{:?}",
+        o.stderr
+    );
+    // A file name carries them too.
+    #[cfg(unix)]
+    {
+        let name = d.join("a\u{1b}[2Jb.ray");
+        let o = run(&["check", name.to_str().unwrap()]);
+        assert_one_line_error(&o, "a\\u{1b}[2Jb.ray: cannot read: ");
+        assert!(!o.stderr.contains(&0x1b));
+        let o = run(&[
+            "render",
+            "@whitted",
+            d.join("x\u{7}/o.png").to_str().unwrap(),
+        ]);
+        assert_one_line_error(&o, "x\\u{7}");
+        assert!(!o.stderr.contains(&0x07));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_newline_in_the_scene_file_name_stays_inside_the_tree_header() {
+    let d = tmp("newline");
+    let s = write(&d, "two\nlines.ray", SPHERE);
+    let o = run(&["tree", s.to_str().unwrap(), "--pixel", "150,150", "-r", "0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "raytree v1");
+    assert!(
+        lines[1].starts_with("scene two\\nlines.ray | pixel 150,150 "),
+        "{text}"
+    );
+    assert!(lines[2].starts_with("0 primary "), "{text}");
+}
+
+#[test]
+fn a_huge_face_index_is_printed_in_scientific_notation() {
+    let d = tmp("faceindex");
+    let s = write(
+        &d,
+        "f.ray",
+        "SBT-raytracer 1.0\ntrimesh { points = ((0,0,0),(1,0,0),(0,1,0)); faces = ((0,1,1e300)); }\n",
+    );
+    let o = run(&["check", s.to_str().unwrap()]);
+    assert_one_line_error(
+        &o,
+        "bad face in trimesh: (0, 1, 1e300): index 1e300 is out of range for 3 points",
+    );
+    assert!(
+        o.stderr.len() < 200,
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

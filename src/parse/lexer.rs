@@ -720,6 +720,41 @@ mod tests {
     }
 
     #[test]
+    fn bytes_that_are_not_utf8_are_kept_in_strings_and_named_elsewhere() {
+        // Latin-1 `é` (0xE9) in a quoted file name and in a comment.
+        let src: &[u8] = b"// caf\xe9\n\"t\xe9.png\" x";
+        let toks = tokenize(src).unwrap();
+        assert_eq!(toks[0].kind, Kind::Word { quoted: true });
+        assert_eq!(toks[0].bytes(src), b"t\xe9.png");
+        assert_eq!(toks[0].string(src), "t\u{fffd}.png");
+        assert_eq!(toks[0].describe(src), "string \"t\\xE9.png\"");
+        // One byte, one column: `x` is the 10th character of line 2.
+        assert_eq!((toks[1].span.line, toks[1].span.col), (2, 10));
+        let e = tokenize(b"ab \xe9").unwrap_err();
+        assert_eq!((e.span.line, e.span.col), (1, 4));
+        assert_eq!(
+            e.message,
+            "unexpected byte \\xE9 (the file has bytes here that are not UTF-8 text)"
+        );
+        // A multi-byte character is one column, and a truncated one at the end is one byte.
+        let toks = tokenize("\"\u{e9}\u{1F600}\" y".as_bytes()).unwrap();
+        assert_eq!(toks[1].span.col, 6);
+        assert!(tokenize(b"\"\xf0\x9f\"").is_ok());
+    }
+
+    #[test]
+    fn control_characters_in_strings_are_escaped_in_messages() {
+        let src = "\"\u{1b}]0;PWNED\u{7}\u{1b}[31m\"";
+        let toks = tokenize(src).unwrap();
+        assert_eq!(toks[0].text(src), "\u{1b}]0;PWNED\u{7}\u{1b}[31m");
+        assert_eq!(
+            toks[0].describe(src),
+            "string \"\\u{1b}]0;PWNED\\u{7}\\u{1b}[31m\""
+        );
+        assert_eq!(clip("a\tb"), "a\\tb");
+    }
+
+    #[test]
     fn crlf_and_tabs() {
         let toks = tokenize("a\r\n\tb").unwrap();
         assert_eq!((toks[1].span.line, toks[1].span.col), (2, 2));

@@ -1236,3 +1236,111 @@ fn more_parser_error_paths() {
         "expected a keyword as the child of 'scale', found string \"x\"",
     );
 }
+
+// ----- the files a scene reads, file names as bytes, what messages show --------------------------
+
+#[test]
+fn input_files_are_the_scene_its_textures_and_obj_files_each_once() {
+    let dir = temp_dir("inputs");
+    image::RgbImage::new(1, 1).save(dir.join("t.png")).unwrap();
+    std::fs::write(dir.join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let src = format!(
+        "{H}sphere {{ material = {{ diffuse = map(\"t.png\"); emissive = map(\"t.png\") }} }}\n\
+         polymesh {{ objfile = \"m.obj\"; }}\npolymesh {{ objfile = \"m.obj\"; }}\n"
+    );
+    std::fs::write(dir.join("s.ray"), &src).unwrap();
+    let s = load_scene(&dir.join("s.ray")).unwrap();
+    assert_eq!(
+        s.input_files,
+        vec![dir.join("s.ray"), dir.join("t.png"), dir.join("m.obj")]
+    );
+    // A scene from text reads no file of its own.
+    let s = parse_scene(&src, "s.ray", Some(&dir)).unwrap();
+    assert_eq!(s.input_files, vec![dir.join("t.png"), dir.join("m.obj")]);
+    assert!(scene("sphere {}").input_files.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[cfg(unix)]
+#[test]
+fn file_names_keep_the_bytes_the_scene_gives() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = temp_dir("latin1");
+    // `té.png` in Latin-1: the byte 0xE9, which is not UTF-8.
+    let name = std::ffi::OsStr::from_bytes(b"t\xe9.png");
+    image::RgbImage::new(1, 1).save(dir.join(name)).unwrap();
+    let src: &[u8] = b"SBT-raytracer 1.0\n// caf\xe9\n\
+        sphere { material = { diffuse = map(\"t\xe9.png\"); } }\n\
+        polymesh { objfile = \"m\xe9.obj\"; }\n";
+    // The texture is found; the OBJ file (missing) is named with its byte shown.
+    let e = parse_scene(src, "s.ray", Some(&dir)).unwrap_err();
+    assert_eq!((e.line, e.col), (4, 12));
+    assert!(
+        e.message
+            .starts_with("cannot load OBJ file 'm\\xE9.obj': No such file"),
+        "{}",
+        e.message
+    );
+    let src = &src[..src.len() - b"polymesh { objfile = \"m\xe9.obj\"; }\n".len()];
+    let s = parse_scene(src, "s.ray", Some(&dir)).unwrap();
+    let ColorParam::Map(t) = &s.objects[0].material.diffuse else {
+        panic!("no map")
+    };
+    assert_eq!(t.name, "t\\xE9.png");
+    assert_eq!(s.input_files, vec![dir.join(name)]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn control_characters_from_scene_strings_are_escaped_in_messages() {
+    // A title-setting sequence and a colour change, as a material name.
+    let evil = "\u{1b}]0;PWNED\u{7}\u{1b}[31m";
+    let escaped = "\\u{1b}]0;PWNED\\u{7}\\u{1b}[31m";
+    for (body, expected) in [
+        (
+            format!("sphere {{ material = \"{evil}\"; }}"),
+            format!("unknown material '{escaped}'"),
+        ),
+        (
+            format!("sphere {{ material = {{ diffuse = map(\"{evil}\"); }} }}"),
+            format!("cannot load texture '{escaped}': textures need a scene file on disk"),
+        ),
+        (
+            format!("polymesh {{ objfile = \"{evil}\"; }}"),
+            format!("cannot load OBJ file '{escaped}': objfile needs a scene file on disk"),
+        ),
+        (
+            format!("\"{evil}\""),
+            format!("expected a keyword at top level, found string \"{escaped}\""),
+        ),
+    ] {
+        let e = parse_scene(&format!("{H}{body}"), "s.ray", None).unwrap_err();
+        assert!(e.message.contains(&expected), "{:?}", e.message);
+        let shown = e.to_string();
+        assert!(!shown.chars().any(char::is_control), "{shown:?}");
+    }
+    // The scene's name comes from its file name.
+    let s = parse_scene(H, "a\u{1b}[2J\n.ray", None).unwrap();
+    assert_eq!(s.name, "a\\u{1b}[2J\\n.ray");
+}
+
+#[test]
+fn huge_numbers_in_messages_are_short() {
+    let (_, _, m) = error("trimesh { points = ((0,0,0),(1,0,0),(0,1,0)); faces = ((0,1,1e300)); }");
+    assert_eq!(
+        m,
+        "bad face in trimesh: (0, 1, 1e300): index 1e300 is out of range for 3 points"
+    );
+    let (_, _, m) =
+        error("trimesh { points = ((0,0,0),(1,0,0),(0,1,0)); faces = ((0,1,-1e300)); }");
+    assert_eq!(
+        m,
+        "bad face in trimesh: (0, 1, -1e300): negative index -1e300"
+    );
+    let (_, _, m) = error("camera { fov = 1e300; }");
+    assert_eq!(m, "fov must be between 0 and 180 degrees, found 1e300");
+    let (_, _, m) = error("camera { aspectratio = -1e300; }");
+    assert_eq!(m, "aspectratio must be positive, found -1e300");
+    let (_, _, m) = error("cone { height = -1e300; }");
+    assert_eq!(m, "cone height must be positive, found -1e300");
+}

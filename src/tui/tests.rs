@@ -627,6 +627,39 @@ fn export_names_files_after_scene_and_pixel_and_writes_them() {
     assert!(a.message.is_none());
 }
 
+#[cfg(unix)]
+#[test]
+fn export_never_writes_through_a_link_named_like_it() {
+    let a = app();
+    let dir = std::env::temp_dir().join(format!("raystep-tui-export-link-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // Someone who guessed the export's name left a link to a file of the user's.
+    let victim = dir.join("notes.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let txt = dir.join("raystep-t-50-30.txt");
+    std::os::unix::fs::symlink(&victim, &txt).unwrap();
+    let settings = raystep::render::RenderSettings::for_width(&a.world, 8, TraceOptions::default());
+    let png = dir.join("raystep-t-50-30.png");
+    let err = worker::export(
+        &a.world,
+        Some(&(txt.clone(), "raytree v1\n".into())),
+        &png,
+        &settings,
+    )
+    .unwrap_err();
+    assert!(err.contains("is a symbolic link"), "{err}");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(
+        std::fs::symlink_metadata(&txt)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(!png.exists(), "the export stops at the first refusal");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn export_without_a_tree_writes_only_the_png() {
     let mut a = app();
