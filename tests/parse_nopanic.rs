@@ -108,11 +108,11 @@ fn texture_dir(tag: &str) -> PathBuf {
     dir
 }
 
-/// `NAME:LINE:COL: message`, all on one line.
+/// `NAME:LINE:COL: message`, all on one line, without control characters (they are escaped).
 fn check_error_format(shown: &str, input: &str) {
     assert!(
-        !shown.contains('\n') && !shown.contains('\r'),
-        "multi-line error {shown:?} for {input:?}"
+        !shown.chars().any(char::is_control),
+        "control characters (or several lines) in error {shown:?} for {input:?}"
     );
     let rest = shown
         .strip_prefix(NAME)
@@ -133,8 +133,10 @@ fn check_error_format(shown: &str, input: &str) {
     );
 }
 
-/// Parses `input`; panics (failing the test) if the reader panicked or gave a badly formed error.
-fn run(input: &str, base: Option<&Path>) -> bool {
+/// Parses `input` (text, or bytes as a file may hold them); panics (failing the test) if the reader
+/// panicked or gave a badly formed error.
+fn run<S: AsRef<[u8]> + ?Sized>(input: &S, base: Option<&Path>) -> bool {
+    let input = input.as_ref();
     let result = catch_unwind(AssertUnwindSafe(|| {
         let d = parse_description(input, NAME).map(|_| ());
         let s = parse_scene(input, NAME, base).map(|_| ());
@@ -144,7 +146,7 @@ fn run(input: &str, base: Option<&Path>) -> bool {
         panic!("the reader panicked on input {input:?}");
     };
     for e in [d.err(), s.as_ref().err().cloned()].into_iter().flatten() {
-        check_error_format(&e.to_string(), input);
+        check_error_format(&e.to_string(), &String::from_utf8_lossy(input));
     }
     s.is_ok()
 }
@@ -170,7 +172,9 @@ impl XorShift {
     }
 }
 
-const ALPHABET: &[u8] = b"(){},;=-.e0123456789 abc\"/*";
+/// Bytes inserted by the mutations: syntax, a control character (ESC) and bytes that are not
+/// UTF-8 on their own (a Latin-1 `é`, a UTF-8 lead byte).
+const ALPHABET: &[u8] = b"(){},;=-.e0123456789 abc\"/*\x1b\xe9\xc3";
 const TOKENS: &[&str] = &[
     "sphere",
     "{",
@@ -200,9 +204,12 @@ const TOKENS: &[&str] = &[
     "gennormals",
     "\u{e9}",
     "+",
+    // A string with a terminal escape: every error quoting it must escape it.
+    "\"\u{1b}]0;x\u{7}\"",
 ];
 
-fn mutate(rng: &mut XorShift, src: &str) -> String {
+/// `src` with a few random edits, as bytes: edits may split a UTF-8 character.
+fn mutate(rng: &mut XorShift, src: &str) -> Vec<u8> {
     let mut b = src.as_bytes().to_vec();
     let edits = 1 + rng.below(3);
     for _ in 0..edits {
@@ -234,7 +241,7 @@ fn mutate(rng: &mut XorShift, src: &str) -> String {
             }
         }
     }
-    String::from_utf8_lossy(&b).into_owned()
+    b
 }
 
 #[test]
@@ -261,8 +268,9 @@ fn every_prefix_is_handled() {
     for (_, src, textures) in scenes() {
         let base = textures.then_some(dir.as_path());
         let mut ok = 0;
-        for end in (0..=src.len()).filter(|&i| src.is_char_boundary(i)) {
-            if run(&src[..end], base) {
+        // Every byte prefix: one ending inside a UTF-8 character too.
+        for end in 0..=src.len() {
+            if run(&src.as_bytes()[..end], base) {
                 ok += 1;
             }
         }

@@ -6,10 +6,8 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(src) = std::str::from_utf8(data) else {
-        return;
-    };
-    if let Ok(scene) = raystep::parse::parse_scene(src, "fuzz.ray", None) {
+    // The reader takes the file's bytes as they are (UTF-8 or not).
+    if let Ok(scene) = raystep::parse::parse_scene(data, "fuzz.ray", None) {
         let world = raystep::world::World::new(scene);
         let s = raystep::render::RenderSettings::for_width(
             &world,
