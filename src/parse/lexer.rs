@@ -6,7 +6,7 @@
 //!   here: the parser compares unquoted words with the keywords it expects.
 //! * `"..."` is a quoted word: no escapes, no newline inside. Its text is kept as the file's bytes
 //!   ([`Token::bytes`]), so a file name in Latin-1 or any other encoding names the file it names;
-//!   messages show it with control characters escaped ([`clip`]).
+//!   messages show it with control characters escaped.
 //! * The text is read as bytes. UTF-8 is decoded where a character matters (whitespace, messages);
 //!   a byte that is not UTF-8 counts as one character (one column), is skipped in comments, kept
 //!   in quoted words and is an `unexpected byte` anywhere else.
