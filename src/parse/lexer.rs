@@ -125,6 +125,9 @@ pub(crate) fn clip_bytes(b: &[u8]) -> String {
 #[derive(Debug, Clone, Copy)]
 pub struct Lexer<'s> {
     src: &'s [u8],
+    /// `src` as text when it is all UTF-8 (the usual case): validated once, so that a lexeme's
+    /// text is a slice, not a validation per token.
+    text: Option<&'s str>,
     pos: usize,
     line: u32,
     col: u32,
@@ -203,27 +206,36 @@ fn scalar_value(lexeme: &str) -> Option<f64> {
 
 /// The character at `pos` of `src` and its length in bytes; a byte that does not start a UTF-8
 /// character is `Err(byte)`, one byte long.
+#[inline]
 fn char_at(src: &[u8], pos: usize) -> Option<(Result<char, u8>, usize)> {
     let first = *src.get(pos)?;
     if first.is_ascii() {
         return Some((Ok(char::from(first)), 1));
     }
+    Some(non_ascii_at(src, pos, first))
+}
+
+/// [`char_at`] for a byte that is not ASCII (rare: kept out of the lexer's loops).
+#[inline(never)]
+fn non_ascii_at(src: &[u8], pos: usize, first: u8) -> (Result<char, u8>, usize) {
     let rest = &src[pos..src.len().min(pos + 4)];
     let valid = match std::str::from_utf8(rest) {
         Ok(s) => s,
         Err(e) => std::str::from_utf8(&rest[..e.valid_up_to()]).unwrap_or_default(),
     };
-    Some(match valid.chars().next() {
+    match valid.chars().next() {
         Some(c) => (Ok(c), c.len_utf8()),
         None => (Err(first), 1),
-    })
+    }
 }
 
 impl<'s> Lexer<'s> {
     /// A lexer at the start of `src` (text or the raw bytes of a file).
     pub fn new<S: AsRef<[u8]> + ?Sized>(src: &'s S) -> Self {
+        let src = src.as_ref();
         Lexer {
-            src: src.as_ref(),
+            src,
+            text: std::str::from_utf8(src).ok(),
             pos: 0,
             line: 1,
             col: 1,
@@ -234,7 +246,17 @@ impl<'s> Lexer<'s> {
         self.src.get(self.pos).copied()
     }
 
+    /// The text of `src[start..end]`, a range of ASCII bytes (a word or scalar lexeme).
+    pub(crate) fn str_of(&self, start: usize, end: usize) -> &'s str {
+        match self.text {
+            Some(t) => t.get(start..end).unwrap_or_default(),
+            None => std::str::from_utf8(self.src.get(start..end).unwrap_or_default())
+                .unwrap_or_default(),
+        }
+    }
+
     /// The next character; a byte that is not UTF-8 reads as U+FFFD (see [`char_at`]).
+    #[inline]
     fn peek(&self) -> Option<char> {
         char_at(self.src, self.pos).map(|(c, _)| c.unwrap_or(char::REPLACEMENT_CHARACTER))
     }
@@ -244,6 +266,7 @@ impl<'s> Lexer<'s> {
         char_at(self.src, self.pos + len).map(|(c, _)| c.unwrap_or(char::REPLACEMENT_CHARACTER))
     }
 
+    #[inline]
     fn bump(&mut self) -> Option<char> {
         let (c, len) = char_at(self.src, self.pos)?;
         let c = c.unwrap_or(char::REPLACEMENT_CHARACTER);
@@ -365,8 +388,7 @@ impl<'s> Lexer<'s> {
         }
         if c.is_ascii_digit() || c == '-' || c == '.' {
             self.skip_ascii_while(is_scalar_byte);
-            // Scalar bytes are ASCII.
-            let lexeme = std::str::from_utf8(&self.src[start..self.pos]).unwrap_or_default();
+            let lexeme = self.str_of(start, self.pos);
             let value = scalar_value(lexeme)
                 .ok_or_else(|| err(span, format!("malformed number '{}'", clip(lexeme))))?;
             if !value.is_finite() {

@@ -179,7 +179,7 @@ impl<'s> Parser<'s> {
     }
 
     fn text(&self, t: Token) -> &'s str {
-        t.text(self.src)
+        self.lexer.str_of(t.start, t.end)
     }
 
     fn describe(&self, t: Token) -> String {
