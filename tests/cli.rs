@@ -1058,3 +1058,27 @@ fn a_huge_face_index_is_printed_in_scientific_notation() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_png_is_not_written_to_a_terminal() {
+    // `script` (util-linux) runs the command on a pseudo-terminal.
+    let Ok(o) = Command::new("script")
+        .args([
+            "-qec",
+            &format!("{} render @whitted - -w 8", env!("CARGO_BIN_EXE_raystep")),
+            "/dev/null",
+        ])
+        .output()
+    else {
+        eprintln!("skipped: no `script` to make a terminal");
+        return;
+    };
+    let shown = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(2), "{shown}");
+    assert!(
+        shown.contains("error: cannot write '-': standard output is a terminal; redirect it to a file or a pipe"),
+        "{shown}"
+    );
+    assert!(!shown.contains("PNG"), "{shown}");
+}
