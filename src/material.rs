@@ -204,16 +204,12 @@ mod tests {
 
     #[test]
     fn mapped_shininess_is_128_times_luminance() {
-        let t = Arc::new(Texture {
-            name: "t".into(),
-            width: 1,
-            height: 1,
-            texels: vec![DVec3::splat(0.5)],
-        });
+        // One grey texel of 51 / 255 = 0.2.
+        let t = Arc::new(Texture::from_rgb8("t".into(), 1, 1, vec![51; 3]).unwrap());
         let m = Material {
             shininess: ScalarParam::Map(t),
             ..Default::default()
         };
-        assert!((m.eval(DVec2::ZERO).shininess - 64.0).abs() < 1e-12);
+        assert!((m.eval(DVec2::ZERO).shininess - 25.6).abs() < 1e-12);
     }
 }

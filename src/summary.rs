@@ -4,9 +4,10 @@
 //! work: a reflection ray is spawned only where `kr != 0`, a refraction ray only where `kt != 0`,
 //! and shadow rays only when there are lights and objects to cast shadows.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
+use std::sync::Arc;
 
-use crate::material::Material;
+use crate::material::{ColorParam, Material, ScalarParam};
 use crate::scene::{Light, Scene, Shape};
 
 /// Counts and effects of one scene.
@@ -19,7 +20,7 @@ pub struct Summary {
     pub point_lights: usize,
     pub directional_lights: usize,
     pub has_ambient: bool,
-    /// Distinct materials (by value).
+    /// Distinct materials (by value; a texture map by its file).
     pub materials: usize,
     pub effects: Effects,
 }
@@ -60,7 +61,7 @@ impl Effects {
 fn all_materials(scene: &Scene) -> Vec<&Material> {
     let mut v = Vec::new();
     for o in &scene.objects {
-        v.push(&o.material);
+        v.push(&*o.material);
         if let Shape::Mesh(m) = &o.shape {
             if let Some(ms) = &m.materials {
                 v.extend(ms.iter());
@@ -68,6 +69,35 @@ fn all_materials(scene: &Scene) -> Vec<&Material> {
         }
     }
     v
+}
+
+/// Equal for materials that are equal, with texture maps equal when they are one file (the reader
+/// loads a file once): per parameter, a tag and the constant's bits (zero's sign dropped, since
+/// `-0.0 == 0.0`) or the texture's address.
+fn material_key(m: &Material) -> [u64; 32] {
+    let bits = |x: f64| (x + 0.0).to_bits();
+    let mut key = [0; 32];
+    let colors = [
+        &m.emissive,
+        &m.ambient,
+        &m.specular,
+        &m.diffuse,
+        &m.reflective,
+        &m.transmissive,
+    ];
+    for (k, p) in colors.into_iter().enumerate() {
+        key[4 * k..4 * k + 4].copy_from_slice(&match p {
+            ColorParam::Const(c) => [0, bits(c.x), bits(c.y), bits(c.z)],
+            ColorParam::Map(t) => [1, Arc::as_ptr(t) as u64, 0, 0],
+        });
+    }
+    for (k, p) in [&m.shininess, &m.index].into_iter().enumerate() {
+        key[24 + 4 * k..28 + 4 * k].copy_from_slice(&match p {
+            ScalarParam::Const(s) => [0, bits(*s), 0, 0],
+            ScalarParam::Map(t) => [1, Arc::as_ptr(t) as u64, 0, 0],
+        });
+    }
+    key
 }
 
 pub fn summarize(scene: &Scene) -> Summary {
@@ -90,12 +120,8 @@ pub fn summarize(scene: &Scene) -> Summary {
     }
     s.has_ambient = scene.ambient != glam::DVec3::ZERO;
     let mats = all_materials(scene);
-    let mut distinct: Vec<&Material> = Vec::new();
-    for m in &mats {
-        if !distinct.contains(m) {
-            distinct.push(m);
-        }
-    }
+    // Hashed, not compared pairwise: a scene may have a million materials.
+    let distinct: HashSet<[u64; 32]> = mats.iter().map(|m| material_key(m)).collect();
     s.materials = distinct.len();
     let lit = !scene.lights.is_empty() && !scene.objects.is_empty();
     let transmits = mats.iter().any(|m| !m.transmissive.is_zero());

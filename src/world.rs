@@ -130,7 +130,8 @@ pub struct Hit {
 pub struct World {
     pub scene: Scene,
     top: Bvh,
-    meshes: Vec<Option<MeshAccel>>,
+    /// Per object, its mesh's bottom level (boxed: most objects have none).
+    meshes: Vec<Option<Box<MeshAccel>>>,
     /// Per object, the conservative test that spares most rays its exact one.
     cull: Vec<Cull>,
     /// Few objects: scan them in order (each behind its cull) instead of the top BVH.
@@ -259,11 +260,11 @@ fn triangle_refs(pos: &[DVec3], t: [u32; 3]) -> [&[f64; 3]; 3] {
 
 impl World {
     pub fn new(scene: Scene) -> World {
-        let meshes: Vec<Option<MeshAccel>> = scene
+        let meshes: Vec<Option<Box<MeshAccel>>> = scene
             .objects
             .iter()
             .map(|o| match &o.shape {
-                Shape::Mesh(m) => Some(build_mesh(m)),
+                Shape::Mesh(m) => Some(Box::new(build_mesh(m))),
                 _ => None,
             })
             .collect();
@@ -271,7 +272,7 @@ impl World {
             .objects
             .iter()
             .zip(&meshes)
-            .map(|(o, m)| world_bounds(o, m.as_ref()))
+            .map(|(o, m)| world_bounds(o, m.as_deref()))
             .collect();
         let top = Bvh::build(&bounds);
         let cull = scene
@@ -284,7 +285,7 @@ impl World {
         fn materials(o: &Object) -> Vec<&Material> {
             match &o.shape {
                 Shape::Mesh(m) if m.materials.is_some() => m.materials.iter().flatten().collect(),
-                _ => vec![&o.material],
+                _ => vec![&*o.material],
             }
         }
         let (opaque, reads_uv): (Vec<bool>, Vec<bool>) = scene

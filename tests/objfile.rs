@@ -3,7 +3,8 @@
 
 use std::path::PathBuf;
 
-use raystep::scene::Shape;
+use raystep::parse::Limits;
+use raystep::scene::{Scene, Shape};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("raystep-objfile-{name}-{}", std::process::id()));
@@ -98,5 +99,118 @@ fn objfile_errors_point_at_the_keyword() {
         e.message.contains("'objfile' is not allowed in a sphere"),
         "{e}"
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `SCENE` naming `file` as its objfile, read from `d` within `limits`.
+fn load_with(d: &std::path::Path, file: &str, limits: &Limits) -> Result<Scene, String> {
+    let src = format!("SBT-raytracer 1.0\ntrimesh {{ objfile = \"{file}\"; }}\n");
+    raystep::parse::parse_scene_with(&src, "s.ray", Some(d), limits).map_err(|e| e.to_string())
+}
+
+/// A sparse file of `len` zero bytes (it takes no space on disk).
+fn sparse(path: &std::path::Path, len: u64) {
+    std::fs::File::create(path).unwrap().set_len(len).unwrap();
+}
+
+#[test]
+fn a_huge_objfile_is_refused_by_its_size_before_it_is_read() {
+    let d = dir("huge");
+    let p = d.join("sparse.obj");
+    sparse(&p, 3 << 30);
+    let start = std::time::Instant::now();
+    assert_eq!(
+        load_with(&d, "sparse.obj", &Limits::default()).unwrap_err(),
+        "s.ray:2:11: cannot load OBJ file 'sparse.obj': the file is too large \
+         (3221225472 bytes; at most 2147483648)"
+    );
+    // And end to end: one line, exit status 2, no abort.
+    std::fs::write(
+        d.join("s.ray"),
+        "SBT-raytracer 1.0\ntrimesh { objfile = \"sparse.obj\"; }\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_raystep"))
+        .args(["check", d.join("s.ray").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("the file is too large (3221225472 bytes"),
+        "{err}"
+    );
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_line_too_long_is_refused_after_the_limit_not_after_the_line() {
+    let d = dir("line");
+    // Within the size limit, a line of zeros: refused once the line limit is passed.
+    sparse(&d.join("zeros.obj"), 64 << 20);
+    let limits = Limits {
+        max_obj_line: 1000,
+        ..Limits::default()
+    };
+    assert_eq!(
+        load_with(&d, "zeros.obj", &limits).unwrap_err(),
+        "s.ray:2:11: OBJ file 'zeros.obj' is too large: line 1 is longer than 1000 bytes"
+    );
+    // The default line limit is a mebibyte, far beyond any face of a real model.
+    assert_eq!(Limits::default().max_obj_line, 1 << 20);
+    std::fs::write(
+        d.join("long.obj"),
+        format!(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\n# {}\nf 1 2 3\n",
+            "x".repeat(5000)
+        ),
+    )
+    .unwrap();
+    assert!(
+        load_with(&d, "long.obj", &limits)
+            .unwrap_err()
+            .contains("line 4 is longer")
+    );
+    assert!(load_with(&d, "long.obj", &Limits::default()).is_ok());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn objfile_elements_are_limited_as_they_are_read() {
+    let d = dir("elements");
+    let limits = Limits {
+        max_obj_elements: 4,
+        ..Limits::default()
+    };
+    let cases = [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n", None),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 2 2\nf 1 2 3\n",
+            Some("more than 4 vertices"),
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\nf 1 2 3\n",
+            Some("more than 4 faces"),
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 1 2 3 1\n",
+            Some("more than 4 triangles"),
+        ),
+    ];
+    for (k, (obj, want)) in cases.iter().enumerate() {
+        let name = format!("{k}.obj");
+        std::fs::write(d.join(&name), obj).unwrap();
+        match (load_with(&d, &name, &limits), want) {
+            (Ok(s), None) => assert_eq!(s.objects.len(), 1),
+            (Err(e), Some(w)) => assert_eq!(
+                e,
+                format!("s.ray:2:11: OBJ file '{name}' is too large: {w}"),
+                "case {k}"
+            ),
+            (got, _) => panic!("case {k}: {got:?}"),
+        }
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

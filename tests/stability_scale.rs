@@ -23,7 +23,8 @@ const WIDTH: u32 = 120;
 fn rescale(mut sc: Scene, s: f64, t: DVec3) -> Scene {
     let m = DMat4::from_translation(t) * DMat4::from_scale(DVec3::splat(s));
     for o in &mut sc.objects {
-        o.transform = Transform::new(m * o.transform.world_from_object).expect("invertible");
+        let t = Transform::new(m * o.transform.world_from_object).expect("invertible");
+        o.transform = t.into();
     }
     sc.camera.eye = s * sc.camera.eye + t;
     for l in &mut sc.lights {

@@ -6,7 +6,9 @@
 //! * meshes: faces are checked and fan-triangulated, per-vertex counts are checked, `gennormals`
 //!   uses [`Mesh::generate_normals`];
 //! * textures are read with the `image` crate relative to the scene's directory, bottom row first,
-//!   and shared between uses of the same file;
+//!   once per file however its path is spelled, within a total budget ([`Limits::max_texels`]);
+//! * objects share their materials and transforms where the file lets them (an object without a
+//!   material of its own shares the default; objects under one transform share it);
 //! * the camera is built per §1.9, lights per §1.10; absurd values are errors.
 
 use std::collections::HashMap;
@@ -17,6 +19,7 @@ use glam::{DMat4, DQuat, DVec2, DVec3};
 
 use super::Located;
 use super::desc::*;
+use super::obj_guard::ObjGuard;
 use crate::material::{ColorParam, Material, ScalarParam};
 use crate::mesh::Mesh;
 use crate::scene::{Camera, Light, Object, Scene, Shape, Span, Texture, Transform};
@@ -26,8 +29,37 @@ type BResult<T> = Result<T, Located>;
 /// Largest mesh accepted (points, and triangles after fan triangulation).
 pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
 
-/// The most texels a texture may have (8192x8192): they are kept as `f64` colours, 24 bytes each.
+/// The most texels a texture may have (8192x8192, 192 MiB as the 3 bytes per texel it is kept in).
 pub const MAX_TEXELS: u64 = 1 << 26;
+
+/// What a scene may make the reader allocate, beyond the fixed per-item limits. [`Limits::default`]
+/// is what `raystep` uses; tests pass small ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Objects (primitives) in the scene, counted by the parser.
+    pub max_objects: usize,
+    /// Texels of all textures together (each file counted once).
+    pub max_texels: u64,
+    /// Size of an `objfile`.
+    pub max_obj_bytes: u64,
+    /// Length of one line of an `objfile`.
+    pub max_obj_line: usize,
+    /// Vertices (`v`, `vt`, `vn` each), faces (`f`, `l`) and triangles of an `objfile`: counted as
+    /// its lines are read, before the OBJ reader stores more.
+    pub max_obj_elements: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_objects: 1 << 21,
+            max_texels: 4 * MAX_TEXELS,
+            max_obj_bytes: 1 << 31,
+            max_obj_line: 1 << 20,
+            max_obj_elements: MAX_MESH_ELEMENTS,
+        }
+    }
+}
 
 fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
     Err(Located {
@@ -38,22 +70,42 @@ fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
 
 struct Builder<'a> {
     base_dir: Option<&'a Path>,
-    named: HashMap<String, Material>,
+    limits: Limits,
+    named: HashMap<String, Arc<Material>>,
+    /// Keyed by the canonical path: every spelling of a file is one texture.
     textures: HashMap<PathBuf, Arc<Texture>>,
+    /// Texels of the textures loaded so far.
+    texels: u64,
+    /// The transform of the last object, shared with the next one when their matrices are the
+    /// same bits (consecutive objects under one transform, or untransformed ones).
+    last_transform: Option<Arc<Transform>>,
     scene: Scene,
 }
 
 pub fn build(desc: &SceneDesc, file_name: &str, base_dir: Option<&Path>) -> BResult<Scene> {
+    build_with(desc, file_name, base_dir, &Limits::default())
+}
+
+/// [`build`] within `limits` (its object limit is the parser's: not checked again here).
+pub fn build_with(
+    desc: &SceneDesc,
+    file_name: &str,
+    base_dir: Option<&Path>,
+    limits: &Limits,
+) -> BResult<Scene> {
     let mut b = Builder {
         base_dir,
+        limits: *limits,
         named: HashMap::new(),
         textures: HashMap::new(),
+        texels: 0,
+        last_transform: None,
         scene: Scene {
             name: file_name.to_string(),
             ..Scene::default()
         },
     };
-    let mut default = Material::default();
+    let mut default = Arc::new(Material::default());
     for item in &desc.items {
         match item {
             TopItem::Camera(c) => b.scene.camera = camera(c)?,
@@ -179,7 +231,7 @@ fn directional_light(l: &DirectionalLightDesc) -> BResult<Light> {
 // ----- materials and textures -----------------------------------------------------------------
 
 impl Builder<'_> {
-    fn material(&mut self, m: &MaterialRef, parent: &Material) -> BResult<Material> {
+    fn material(&mut self, m: &MaterialRef, parent: &Material) -> BResult<Arc<Material>> {
         let block = match m {
             MaterialRef::Named(n) => {
                 return self.named.get(&n.value).cloned().ok_or_else(|| Located {
@@ -235,6 +287,7 @@ impl Builder<'_> {
                 }
             }
         }
+        let mat = Arc::new(mat);
         if let Some(name) = &block.name {
             // `name = "";` (common in exported files) names nothing.
             if !name.value.is_empty() {
@@ -262,13 +315,15 @@ impl Builder<'_> {
             );
         };
         let path = base.join(file);
-        if let Some(t) = self.textures.get(&path) {
-            return Ok(t.clone());
-        }
         let fail = |reason: String| Located {
             span,
             message: format!("cannot load texture '{shown}': {reason}"),
         };
+        // `t.png`, `./t.png`, `sub/../t.png` and the absolute path are one file, decoded once.
+        let path = std::fs::canonicalize(&path).map_err(|e| fail(e.to_string()))?;
+        if let Some(t) = self.textures.get(&path) {
+            return Ok(t.clone());
+        }
         regular_file(&path).map_err(fail)?;
         let decoder = image::ImageReader::open(&path)
             .map_err(|e| fail(e.to_string()))?
@@ -278,37 +333,35 @@ impl Builder<'_> {
             .map_err(|e| fail(e.to_string()))?;
         // The size is in the header: refuse a huge image before decoding it.
         let (width, height) = image::ImageDecoder::dimensions(&decoder);
-        if u64::from(width) * u64::from(height) > MAX_TEXELS {
+        let texels = u64::from(width) * u64::from(height);
+        if texels > MAX_TEXELS {
             return Err(fail(format!(
                 "{width}x{height} is too large (at most {MAX_TEXELS} texels, e.g. 8192x8192)"
             )));
         }
+        let budget = self.limits.max_texels;
+        if texels > budget.saturating_sub(self.texels) {
+            return Err(fail(format!(
+                "{width}x{height} would exceed the scene's texture budget (at most {budget} texels in all textures; {} already loaded)",
+                self.texels
+            )));
+        }
         let img = image::DynamicImage::from_decoder(decoder).map_err(|e| fail(e.to_string()))?;
-        let rgb = img.into_rgb8();
+        // The file's 8-bit RGB, kept as bytes (an RGB8 image is not even copied), bottom row first.
+        let mut rgb = img.into_rgb8();
+        image::imageops::flip_vertical_in_place(&mut rgb);
         let (width, height) = rgb.dimensions();
-        if width == 0 || height == 0 {
-            return Err(fail("the image is empty".into()));
-        }
-        let mut texels = Vec::with_capacity(width as usize * height as usize);
-        for row in (0..height).rev() {
-            for x in 0..width {
-                let p = rgb.get_pixel(x, row).0;
-                texels.push(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64) / 255.0);
-            }
-        }
-        let t = Arc::new(Texture {
-            name: file.to_string(),
-            width,
-            height,
-            texels,
-        });
+        let t = Texture::from_rgb8(file.to_string(), width, height, rgb.into_raw())
+            .ok_or_else(|| fail("the image is empty".into()))?;
+        self.texels += texels;
+        let t = Arc::new(t);
         self.textures.insert(path, t.clone());
         Ok(t)
     }
 
     // ----- geometry ---------------------------------------------------------------------------
 
-    fn node(&mut self, n: &Node, parent: DMat4, default: &Material) -> BResult<()> {
+    fn node(&mut self, n: &Node, parent: DMat4, default: &Arc<Material>) -> BResult<()> {
         match n {
             Node::Primitive(p) => self.primitive(p, parent, default),
             Node::Transform(t) => {
@@ -345,9 +398,22 @@ impl Builder<'_> {
         }
     }
 
-    fn primitive(&mut self, p: &PrimitiveDesc, world: DMat4, default: &Material) -> BResult<()> {
-        let Some(transform) = Transform::new(world) else {
-            return err(p.span, refusal(world));
+    fn primitive(
+        &mut self,
+        p: &PrimitiveDesc,
+        world: DMat4,
+        default: &Arc<Material>,
+    ) -> BResult<()> {
+        let transform = match &self.last_transform {
+            Some(t) if same_bits(&t.world_from_object, &world) => t.clone(),
+            _ => {
+                let Some(t) = Transform::new(world) else {
+                    return err(p.span, refusal(world));
+                };
+                let t = Arc::new(t);
+                self.last_transform = Some(t.clone());
+                t
+            }
         };
         let mut resolved = Vec::with_capacity(p.materials.len());
         for m in &p.materials {
@@ -361,12 +427,13 @@ impl Builder<'_> {
             ShapeDesc::Cylinder { capped } => Shape::Cylinder {
                 capped: flag(capped, true),
             },
-            ShapeDesc::Cone {
-                height,
-                bottom_radius,
-                top_radius,
-                capped,
-            } => {
+            ShapeDesc::Cone(c) => {
+                let ConeDesc {
+                    height,
+                    bottom_radius,
+                    top_radius,
+                    capped,
+                } = &**c;
                 let h = height.as_ref().map_or(1.0, |a| a.value.value);
                 if h <= 0.0 {
                     let span = height.as_ref().map_or(p.span, |a| a.value.span);
@@ -531,7 +598,7 @@ impl Builder<'_> {
         }
         let mut out = Vec::with_capacity(n);
         for r in &v.list.value {
-            out.push(self.material(r, parent)?);
+            out.push(Arc::unwrap_or_clone(self.material(r, parent)?));
         }
         Ok(Some(out))
     }
@@ -567,17 +634,31 @@ impl Builder<'_> {
         };
         regular_file(&path).map_err(fail)?;
         let file = std::fs::File::open(&path).map_err(|e| fail(e.to_string()))?;
+        // The OBJ reader holds a whole line and every element before it returns: its memory is
+        // bounded by the file's size, checked first, and by the guard's limits as it reads.
+        let size = file.metadata().map_err(|e| fail(e.to_string()))?.len();
+        let max = self.limits.max_obj_bytes;
+        if size > max {
+            return Err(fail(format!(
+                "the file is too large ({size} bytes; at most {max})"
+            )));
+        }
+        let mut guard = ObjGuard::new(std::io::BufReader::new(file), &self.limits);
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: true,
             ..Default::default()
         };
         // OBJ materials are ignored, so the files `mtllib` names are not even opened.
-        let (models, _materials) =
-            tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |_| {
-                Err(tobj::LoadError::OpenFileFailed)
-            })
-            .map_err(|e| fail(e.to_string()))?;
+        let loaded =
+            tobj::load_obj_buf(&mut guard, &opts, |_| Err(tobj::LoadError::OpenFileFailed));
+        let (models, _materials) = loaded.map_err(|e| match guard.refusal() {
+            Some(why) => Located {
+                span: of.key,
+                message: format!("OBJ file '{shown}' is too large: {why}"),
+            },
+            None => fail(e.to_string()),
+        })?;
         let total: usize = models.iter().map(|md| md.mesh.positions.len() / 3).sum();
         let faces: usize = models.iter().map(|md| md.mesh.indices.len() / 3).sum();
         if total > MAX_MESH_ELEMENTS || faces > MAX_MESH_ELEMENTS {
@@ -658,6 +739,11 @@ impl Builder<'_> {
         }
         Ok(mesh)
     }
+}
+
+/// Whether two matrices are the same bits (`0.0 == -0.0`, but they can give different inverses).
+fn same_bits(a: &DMat4, b: &DMat4) -> bool {
+    a.to_cols_array().map(f64::to_bits) == b.to_cols_array().map(f64::to_bits)
 }
 
 /// Why [`Transform::new`] refused `m`: singular, or so large that its determinant overflows

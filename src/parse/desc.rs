@@ -29,15 +29,16 @@ pub struct SceneDesc {
     pub items: Vec<TopItem>,
 }
 
-/// One top-level item, in file order.
+/// One top-level item, in file order. The rare big items are boxed: a file of a million
+/// primitives is a million of these.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TopItem {
-    Camera(CameraDesc),
-    PointLight(PointLightDesc),
-    DirectionalLight(DirectionalLightDesc),
-    AmbientLight(AmbientLightDesc),
+    Camera(Box<CameraDesc>),
+    PointLight(Box<PointLightDesc>),
+    DirectionalLight(Box<DirectionalLightDesc>),
+    AmbientLight(Box<AmbientLightDesc>),
     /// `material = ...` / `material { ... }`: sets the current default material.
-    DefaultMaterial(MaterialRef),
+    DefaultMaterial(Box<MaterialRef>),
     Node(Node),
 }
 
@@ -69,8 +70,9 @@ pub enum TransformKind {
     ScaleUniform(f64),
     /// `scale(sx, sy, sz, X)`.
     Scale(DVec3),
-    /// `transform(r0, r1, r2, r3, X)`: the four rows of the matrix.
-    Matrix([DVec4; 4]),
+    /// `transform(r0, r1, r2, r3, X)`: the four rows of the matrix (boxed: four times the size
+    /// of the other transforms).
+    Matrix(Box<[DVec4; 4]>),
 }
 
 /// `{ ... }`: shares the parent transform. `material` inside a group sets the default material for
@@ -108,13 +110,17 @@ pub enum ShapeDesc {
     Cylinder {
         capped: Option<Attr<bool>>,
     },
-    Cone {
-        height: Option<Attr<f64>>,
-        bottom_radius: Option<Attr<f64>>,
-        top_radius: Option<Attr<f64>>,
-        capped: Option<Attr<bool>>,
-    },
-    Trimesh(TrimeshDesc),
+    /// Boxed, as the trimesh: the common shapes stay small.
+    Cone(Box<ConeDesc>),
+    Trimesh(Box<TrimeshDesc>),
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ConeDesc {
+    pub height: Option<Attr<f64>>,
+    pub bottom_radius: Option<Attr<f64>>,
+    pub top_radius: Option<Attr<f64>>,
+    pub capped: Option<Attr<bool>>,
 }
 
 /// `trimesh` / `polymesh` attributes (the last of each kind wins).

@@ -62,9 +62,12 @@ pub mod build;
 pub mod desc;
 pub mod keywords;
 pub mod lexer;
+mod obj_guard;
 pub mod parser;
 
 use std::path::Path;
+
+pub use build::Limits;
 
 use crate::scene::{Scene, Span};
 
@@ -145,11 +148,25 @@ pub fn parse_scene(
     file_name: &str,
     base_dir: Option<&Path>,
 ) -> Result<Scene, SceneError> {
-    let desc = parse_description(src, file_name)?;
-    build::build(&desc, file_name, base_dir).map_err(|e| e.in_file(file_name))
+    parse_scene_with(src, file_name, base_dir, &Limits::default())
 }
 
-/// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
+/// [`parse_scene`] within `limits` instead of the default ones.
+pub fn parse_scene_with(
+    src: &str,
+    file_name: &str,
+    base_dir: Option<&Path>,
+    limits: &Limits,
+) -> Result<Scene, SceneError> {
+    let desc = parser::Parser::new(src)
+        .with_max_objects(limits.max_objects)
+        .parse_file()
+        .map_err(|e| e.in_file(file_name))?;
+    build::build_with(&desc, file_name, base_dir, limits).map_err(|e| e.in_file(file_name))
+}
+
+/// Phase 1 only: the description tree of `src`, without validation beyond the grammar (and
+/// without the object limit).
 pub fn parse_description(src: &str, file_name: &str) -> Result<desc::SceneDesc, SceneError> {
     parser::Parser::new(src)
         .parse_file()

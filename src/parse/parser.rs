@@ -123,9 +123,13 @@ pub struct Parser<'s> {
     /// The first lexical error, if the lexer met one; `cur` is then a stand-in end of file.
     lex_error: Option<Located>,
     depth: usize,
+    /// Primitives read so far, and how many the file may have.
+    objects: usize,
+    max_objects: usize,
 }
 
 impl<'s> Parser<'s> {
+    /// A parser of `src` that takes any number of objects (see [`Parser::with_max_objects`]).
     pub fn new(src: &'s str) -> Self {
         let mut p = Parser {
             src,
@@ -138,9 +142,18 @@ impl<'s> Parser<'s> {
             },
             lex_error: None,
             depth: 0,
+            objects: 0,
+            max_objects: usize::MAX,
         };
         p.advance();
         p
+    }
+
+    /// Refuses a file of more than `max` primitives, at the first one too many: before its
+    /// description is stored (every object takes memory, in the description and in the scene).
+    pub fn with_max_objects(mut self, max: usize) -> Self {
+        self.max_objects = max;
+        self
     }
 
     // ----- token helpers -------------------------------------------------------------------
@@ -561,14 +574,17 @@ impl<'s> Parser<'s> {
                 Kind::LBrace => items.push(TopItem::Node(self.transformable("")?)),
                 Kind::Word { quoted: false } => {
                     let item = match self.text(t) {
-                        "camera" => TopItem::Camera(self.camera()?),
-                        "point_light" => TopItem::PointLight(self.point_light()?),
-                        "directional_light" => TopItem::DirectionalLight(self.directional_light()?),
-                        "ambient_light" => TopItem::AmbientLight(self.ambient_light()?),
+                        "camera" => TopItem::Camera(Box::new(self.camera()?)),
+                        "point_light" => TopItem::PointLight(Box::new(self.point_light()?)),
+                        "directional_light" => {
+                            TopItem::DirectionalLight(Box::new(self.directional_light()?))
+                        }
+                        "ambient_light" => TopItem::AmbientLight(Box::new(self.ambient_light()?)),
                         "material" => {
                             self.next();
                             self.eat(Kind::Equals);
-                            TopItem::DefaultMaterial(self.material_value("after 'material'")?)
+                            let m = self.material_value("after 'material'")?;
+                            TopItem::DefaultMaterial(Box::new(m))
                         }
                         w if PRIMITIVES.contains(&w) || TRANSFORMS.contains(&w) => {
                             TopItem::Node(self.transformable("")?)
@@ -625,6 +641,16 @@ impl<'s> Parser<'s> {
             return self.transform(word).map(|d| Node::Transform(Box::new(d)));
         }
         if PRIMITIVES.contains(&word) {
+            if self.objects >= self.max_objects {
+                return self.error(
+                    t,
+                    format!(
+                        "too many objects: a scene may have at most {} primitives",
+                        self.max_objects
+                    ),
+                );
+            }
+            self.objects += 1;
             return self.primitive(word).map(|p| Node::Primitive(Box::new(p)));
         }
         let place = if context.is_empty() {
@@ -718,7 +744,7 @@ impl<'s> Parser<'s> {
                         &format!("after row {} of 'transform'", i + 1),
                     )?;
                 }
-                TransformKind::Matrix(rows)
+                TransformKind::Matrix(Box::new(rows))
             }
         };
         let child = self.transformable(word)?;
@@ -743,16 +769,8 @@ impl<'s> Parser<'s> {
             "box" => (ShapeDesc::Box, SIMPLE_WORDS),
             "square" => (ShapeDesc::Square, SIMPLE_WORDS),
             "cylinder" => (ShapeDesc::Cylinder { capped: None }, CYLINDER_WORDS),
-            "cone" => (
-                ShapeDesc::Cone {
-                    height: None,
-                    bottom_radius: None,
-                    top_radius: None,
-                    capped: None,
-                },
-                CONE_WORDS,
-            ),
-            _ => (ShapeDesc::Trimesh(TrimeshDesc::default()), TRIMESH_WORDS),
+            "cone" => (ShapeDesc::Cone(Box::default()), CONE_WORDS),
+            _ => (ShapeDesc::Trimesh(Box::default()), TRIMESH_WORDS),
         };
         let mut prim = PrimitiveDesc {
             span: kw.span,
@@ -811,16 +829,11 @@ impl<'s> Parser<'s> {
     fn shape_attr(&mut self, shape: &mut ShapeDesc, key: &str, n_materials: usize) -> PResult<()> {
         match shape {
             ShapeDesc::Cylinder { capped } => *capped = Some(self.attr_bool()?),
-            ShapeDesc::Cone {
-                height,
-                bottom_radius,
-                top_radius,
-                capped,
-            } => match key {
-                "capped" => *capped = Some(self.attr_bool()?),
-                "height" => *height = Some(self.attr_scalar()?),
-                "bottom_radius" => *bottom_radius = Some(self.attr_scalar()?),
-                _ => *top_radius = Some(self.attr_scalar()?),
+            ShapeDesc::Cone(c) => match key {
+                "capped" => c.capped = Some(self.attr_bool()?),
+                "height" => c.height = Some(self.attr_scalar()?),
+                "bottom_radius" => c.bottom_radius = Some(self.attr_scalar()?),
+                _ => c.top_radius = Some(self.attr_scalar()?),
             },
             ShapeDesc::Trimesh(m) => match key {
                 "gennormals" => m.gennormals = Some(self.next().span),
@@ -1117,7 +1130,7 @@ mod tests {
         let d = Parser::new(src).parse_file().unwrap();
         match &d.items[..] {
             [TopItem::Node(Node::Primitive(p))] => match &p.shape {
-                ShapeDesc::Trimesh(m) => m.clone(),
+                ShapeDesc::Trimesh(m) => (**m).clone(),
                 s => panic!("not a trimesh: {s:?}"),
             },
             items => panic!("{items:?}"),

@@ -712,7 +712,7 @@ fn material_inheritance_from_the_current_default() {
 #[test]
 fn untouched_material_is_the_course_default() {
     let s = scene("sphere {}");
-    assert_eq!(only_object(&s).material, Material::default());
+    assert_eq!(*only_object(&s).material, Material::default());
 }
 
 #[test]
@@ -851,11 +851,13 @@ fn textures_load_bottom_row_first_and_are_shared() {
     let ColorParam::Map(t) = &s.objects[0].material.diffuse else {
         panic!("no map")
     };
-    assert_eq!((t.width, t.height, t.name.as_str()), (2, 2, "t.png"));
-    assert_eq!(t.texels[0], DVec3::new(0.0, 0.0, 1.0)); // bottom-left
-    assert_eq!(t.texels[1], DVec3::new(1.0, 128.0 / 255.0, 0.0)); // bottom-right
-    assert_eq!(t.texels[2], DVec3::new(1.0, 0.0, 0.0)); // top-left
-    assert_eq!(t.texels[3], DVec3::new(0.0, 1.0, 0.0)); // top-right
+    assert_eq!((t.width(), t.height(), t.name.as_str()), (2, 2, "t.png"));
+    assert_eq!(t.texel(0, 0), DVec3::new(0.0, 0.0, 1.0)); // bottom-left
+    assert_eq!(t.texel(1, 0), DVec3::new(1.0, 128.0 / 255.0, 0.0)); // bottom-right
+    assert_eq!(t.texel(0, 1), DVec3::new(1.0, 0.0, 0.0)); // top-left
+    assert_eq!(t.texel(1, 1), DVec3::new(0.0, 1.0, 0.0)); // top-right
+    // Stored as the file's bytes: 3 per texel.
+    assert_eq!(t.memory_bytes(), 2 * 2 * 3);
     let ColorParam::Map(t2) = &s.objects[1].material.emissive else {
         panic!("no map")
     };
@@ -891,12 +893,174 @@ fn textures_load_bottom_row_first_and_are_shared() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A `w x h` PNG of one colour in `dir`.
+fn write_png(dir: &Path, name: &str, w: u32, h: u32, rgb: [u8; 3]) {
+    image::RgbImage::from_pixel(w, h, image::Rgb(rgb))
+        .save(dir.join(name))
+        .unwrap();
+}
+
+#[test]
+fn a_texture_is_loaded_once_however_its_path_is_spelled() {
+    let dir = temp_dir("spellings");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    write_png(&dir, "t.png", 4, 2, [10, 20, 30]);
+    let absolute = dir.join("t.png");
+    let spellings = [
+        "t.png",
+        "./t.png",
+        "sub/../t.png",
+        absolute.to_str().unwrap(),
+    ];
+    let body: String = spellings
+        .iter()
+        .map(|f| format!("sphere {{ material = {{ diffuse = map(\"{f}\"); }} }}\n"))
+        .collect();
+    // The budget has room for the file once, not four times.
+    let limits = Limits {
+        max_texels: 8,
+        ..Limits::default()
+    };
+    let s = parse_scene_with(&format!("{H}{body}"), "s.ray", Some(&dir), &limits).unwrap();
+    let maps: Vec<&Arc<crate::scene::Texture>> = s
+        .objects
+        .iter()
+        .map(|o| match &o.material.diffuse {
+            ColorParam::Map(t) => t,
+            _ => panic!("no map"),
+        })
+        .collect();
+    assert_eq!(maps.len(), 4);
+    assert!(maps.iter().all(|t| Arc::ptr_eq(t, maps[0])), "one texture");
+    // The first spelling names it.
+    assert_eq!(maps[0].name, "t.png");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn textures_share_a_budget_and_the_one_over_it_is_named() {
+    let dir = temp_dir("budget");
+    write_png(&dir, "a.png", 2, 2, [1, 2, 3]);
+    write_png(&dir, "b.png", 3, 1, [4, 5, 6]);
+    write_png(&dir, "c.png", 1, 1, [7, 8, 9]);
+    let src = format!(
+        "{H}sphere {{ material = {{ diffuse = map(\"a.png\"); }} }}\n\
+         box {{ material = {{ ambient = map(\"b.png\"); emissive = map(\"c.png\"); }} }}\n"
+    );
+    let with = |max_texels| {
+        let limits = Limits {
+            max_texels,
+            ..Limits::default()
+        };
+        parse_scene_with(&src, "s.ray", Some(&dir), &limits)
+    };
+    // 4 + 3 + 1 texels: a budget of exactly 8 is enough.
+    assert!(with(8).is_ok());
+    let e = with(7).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "s.ray:3:55: cannot load texture 'c.png': 1x1 would exceed the scene's texture budget \
+         (at most 7 texels in all textures; 7 already loaded)"
+    );
+    let e = with(6).unwrap_err();
+    assert_eq!((e.line, e.col), (3, 30));
+    assert!(
+        e.message
+            .starts_with("cannot load texture 'b.png': 3x1 would exceed"),
+        "{e}"
+    );
+    // The default budget is four of the largest textures.
+    assert_eq!(Limits::default().max_texels, 4 * build::MAX_TEXELS);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ----- objects ----------------------------------------------------------------------------------
+
+#[test]
+fn the_object_limit_is_enforced_by_the_parser_at_the_first_object_too_many() {
+    let limits = Limits {
+        max_objects: 3,
+        ..Limits::default()
+    };
+    let parse = |body: &str| parse_scene_with(&format!("{H}{body}"), "t.ray", None, &limits);
+    assert_eq!(
+        parse("sphere {}\nbox {}\nsquare {}\n")
+            .unwrap()
+            .objects
+            .len(),
+        3
+    );
+    // Objects in groups and transforms count as well; the error is at the fourth.
+    let e = parse("sphere {}\n{ box {}\n translate(1, 0, 0, { cone {}\n  cylinder {} }) }\n")
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "t.ray:5:3: too many objects: a scene may have at most 3 primitives"
+    );
+    // Refused before the file's end is parsed: a later syntax error is not reached.
+    let e = parse("sphere {}\nsphere {}\nsphere {}\nsphere {}\nsphere { foo = 1; }\n").unwrap_err();
+    assert_eq!((e.line, e.col), (5, 1), "{e}");
+    // No limit is hit by the course's scenes: the default is two million.
+    assert_eq!(Limits::default().max_objects, 1 << 21);
+}
+
+/// Objects are small: a scene of a million primitives is a million of each of these.
+#[test]
+fn objects_and_their_descriptions_are_small() {
+    use std::mem::size_of;
+    assert!(size_of::<Object>() <= 80, "{}", size_of::<Object>());
+    assert!(size_of::<TopItem>() <= 40, "{}", size_of::<TopItem>());
+    assert!(size_of::<Node>() <= 32, "{}", size_of::<Node>());
+    let prim = size_of::<desc::PrimitiveDesc>();
+    assert!(prim <= 104, "{prim}");
+    let transform = size_of::<desc::TransformDesc>();
+    assert!(transform <= 80, "{transform}");
+}
+
+#[test]
+fn objects_share_the_default_material_and_equal_transforms() {
+    let s = scene(
+        "sphere {}\nbox {}\nsphere { material = { diffuse = (1, 0, 0); } }\n\
+         material = { diffuse = (0, 1, 0); }\nsquare {}\ncone {}\n\
+         translate(1, 2, 3, { sphere {} box {} })\ntranslate(1, 2, 3, sphere {})\n\
+         translate(1, 2, 4, sphere {})\nsphere {}\n",
+    );
+    let o = &s.objects;
+    assert_eq!(o.len(), 10);
+    let same_material = |a: usize, b: usize| Arc::ptr_eq(&o[a].material, &o[b].material);
+    // 0-1 have the first default, 3-9 the second; 2 has its own.
+    assert!(same_material(0, 1) && (3..9).all(|i| same_material(i, i + 1)));
+    assert!(!same_material(0, 2) && !same_material(1, 3) && !same_material(2, 3));
+    assert_eq!(*o[0].material, Material::default());
+    assert_eq!(konst(&o[3].material.diffuse), DVec3::Y);
+    let same_transform = |a: usize, b: usize| Arc::ptr_eq(&o[a].transform, &o[b].transform);
+    // Consecutive objects with the same matrix share it, wherever it comes from.
+    assert!((0..4).all(|i| same_transform(i, i + 1)));
+    assert!(same_transform(5, 6) && same_transform(6, 7));
+    assert!(!same_transform(4, 5) && !same_transform(7, 8) && !same_transform(8, 9));
+    // A shared transform is the one each object would have had.
+    for obj in o {
+        let own = crate::scene::Transform::new(obj.transform.world_from_object).unwrap();
+        assert_eq!(*obj.transform, own);
+    }
+    assert!(o[9].transform.is_identity);
+    assert_eq!(
+        o[9].transform.point_to_world(DVec3::ZERO),
+        DVec3::ZERO,
+        "back to the identity"
+    );
+    assert_eq!(
+        o[8].transform.point_to_world(DVec3::ZERO),
+        DVec3::new(1.0, 2.0, 4.0)
+    );
+}
+
 // ----- transforms --------------------------------------------------------------------------------
 
 #[test]
 fn transforms_compose_parent_times_local() {
     let s = scene("translate(1,2,3, rotate(0,0,1,1.5707963267948966, scale(2, sphere{})))");
-    let t = only_object(&s).transform;
+    let t = *only_object(&s).transform;
     // (1,0,0) -> scale (2,0,0) -> rotate +90 deg about z (0,2,0) -> translate (1,4,3).
     assert_close(t.point_to_world(DVec3::X), DVec3::new(1.0, 4.0, 3.0));
     // (0,1,0) -> (0,2,0) -> (-2,0,0) -> (-1,2,3).
@@ -1120,7 +1284,7 @@ fn description_keeps_structure_and_spans() {
     assert_eq!((p.span.line, p.span.col), (3, 3));
     // Phase 1 does not resolve names: the unknown `m` is only an error in phase 2.
     assert!(
-        matches!(&d.items[1], TopItem::DefaultMaterial(desc::MaterialRef::Named(n)) if n.value == "m")
+        matches!(&d.items[1], TopItem::DefaultMaterial(m) if matches!(&**m, desc::MaterialRef::Named(n) if n.value == "m"))
     );
     let e = parse_scene(src, "d.ray", None).unwrap_err();
     assert_eq!(
