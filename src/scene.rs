@@ -253,7 +253,7 @@ pub struct Texture {
     width: u32,
     height: u32,
     /// `width * height` RGB triples, row 0 = bottom (never empty).
-    rgb: Vec<u8>,
+    texels: Vec<[u8; 3]>,
 }
 
 /// `byte / 255` for every byte, divided as the course divides (a product with `1 / 255` rounds
@@ -272,12 +272,19 @@ impl Texture {
     /// A `width x height` texture from RGB bytes, bottom row first. `None` if the image is empty
     /// or `rgb` does not hold exactly `3 * width * height` bytes.
     pub fn from_rgb8(name: String, width: u32, height: u32, rgb: Vec<u8>) -> Option<Texture> {
-        let texels = (width as usize).checked_mul(height as usize)?;
-        (texels > 0 && texels.checked_mul(3) == Some(rgb.len())).then_some(Texture {
+        let n = (width as usize).checked_mul(height as usize)?;
+        if n == 0 || n.checked_mul(3) != Some(rgb.len()) {
+            return None;
+        }
+        // The same allocation, seen as triples (a copy only if its capacity is not a multiple
+        // of 3, which a decoded image's is).
+        let texels = bytemuck::allocation::try_cast_vec(rgb)
+            .unwrap_or_else(|(_, rgb)| rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect());
+        Some(Texture {
             name,
             width,
             height,
-            rgb,
+            texels,
         })
     }
 
@@ -291,7 +298,7 @@ impl Texture {
 
     /// The bytes the texels take (3 per texel).
     pub fn memory_bytes(&self) -> usize {
-        self.rgb.len()
+        std::mem::size_of_val(&self.texels[..])
     }
 
     /// The colour of texel `(x, y)`, row 0 = bottom, in linear `[0, 1]` RGB.
@@ -302,7 +309,7 @@ impl Texture {
 
     #[inline(always)]
     fn texel_at(&self, i: usize) -> DVec3 {
-        let p = &self.rgb[3 * i..3 * i + 3];
+        let p = self.texels[i];
         DVec3::new(
             CHANNEL[p[0] as usize],
             CHANNEL[p[1] as usize],

@@ -440,7 +440,7 @@ fn png_header(width: u32, height: u32) -> Vec<u8> {
 #[test]
 fn huge_texture_is_refused_before_decoding() {
     let d = tmp("hugetex");
-    // 9000x9000 texels would take about 2 GB as colours; the header alone is enough to refuse.
+    // 9000x9000 is past the 8192x8192 a texture may have; the header alone is enough to refuse.
     std::fs::write(d.join("huge.png"), png_header(9000, 9000)).unwrap();
     let s = write(
         &d,

@@ -348,10 +348,11 @@ impl Builder<'_> {
         }
         let img = image::DynamicImage::from_decoder(decoder).map_err(|e| fail(e.to_string()))?;
         // The file's 8-bit RGB, kept as bytes (an RGB8 image is not even copied), bottom row first.
-        let mut rgb = img.into_rgb8();
-        image::imageops::flip_vertical_in_place(&mut rgb);
+        let rgb = img.into_rgb8();
         let (width, height) = rgb.dimensions();
-        let t = Texture::from_rgb8(file.to_string(), width, height, rgb.into_raw())
+        let mut bytes = rgb.into_raw();
+        flip_rows(&mut bytes, 3 * width as usize);
+        let t = Texture::from_rgb8(file.to_string(), width, height, bytes)
             .ok_or_else(|| fail("the image is empty".into()))?;
         self.texels += texels;
         let t = Arc::new(t);
@@ -738,6 +739,18 @@ impl Builder<'_> {
             mesh.generate_normals();
         }
         Ok(mesh)
+    }
+}
+
+/// Reverses the order of the `row`-byte rows of `bytes`, in place.
+fn flip_rows(bytes: &mut [u8], row: usize) {
+    if row == 0 {
+        return;
+    }
+    let rows = bytes.len() / row;
+    for y in 0..rows / 2 {
+        let (top, bottom) = bytes.split_at_mut((rows - 1 - y) * row);
+        top[y * row..(y + 1) * row].swap_with_slice(&mut bottom[..row]);
     }
 }
 

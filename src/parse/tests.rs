@@ -901,6 +901,30 @@ fn write_png(dir: &Path, name: &str, w: u32, h: u32, rgb: [u8; 3]) {
 }
 
 #[test]
+fn texture_rows_are_stored_bottom_first_for_any_row_count() {
+    let dir = temp_dir("rows");
+    for (w, h) in [(2, 1), (2, 3), (3, 4), (1, 5)] {
+        let px = |x: u32, y: u32| image::Rgb([x as u8, y as u8, (10 * x + y) as u8]);
+        image::RgbImage::from_fn(w, h, px)
+            .save(dir.join("r.png"))
+            .unwrap();
+        let src = format!("{H}sphere {{ material = {{ diffuse = map(\"r.png\"); }} }}");
+        let s = parse_scene(&src, "s.ray", Some(&dir)).unwrap();
+        let ColorParam::Map(t) = &s.objects[0].material.diffuse else {
+            panic!("no map")
+        };
+        for y in 0..h {
+            for x in 0..w {
+                // Texel row 0 is the image's last (bottom) row.
+                let p = px(x, h - 1 - y).0.map(|c| c as f64 / 255.0);
+                assert_eq!(t.texel(x, y), DVec3::from_array(p), "{w}x{h} at {x},{y}");
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_texture_is_loaded_once_however_its_path_is_spelled() {
     let dir = temp_dir("spellings");
     std::fs::create_dir_all(dir.join("sub")).unwrap();
