@@ -133,3 +133,41 @@ pub fn summarize(scene: &Scene) -> Summary {
     s.effects.emissive = mats.iter().any(|m| !m.emissive.is_zero());
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::parse_scene;
+
+    fn materials(body: &str) -> usize {
+        let src = format!("SBT-raytracer 1.0\n{body}");
+        summarize(&parse_scene(&src, "t.ray", None).unwrap()).materials
+    }
+
+    #[test]
+    fn materials_are_counted_by_value() {
+        // The default, then red written twice (two blocks, one value).
+        let red = "material = { diffuse = (1, 0, 0); }";
+        assert_eq!(
+            materials(&format!("sphere {{}}\nbox {{ {red} }}\nsquare {{ {red} }}")),
+            2
+        );
+        // -0 is 0: a block of zeros is the default.
+        assert_eq!(
+            materials("sphere {}\nbox { material = { diffuse = (-0, 0, 0); } }"),
+            1
+        );
+        // Each parameter counts, scalars too.
+        assert_eq!(
+            materials(
+                "sphere { material = { shininess = 2; } }\nsphere { material = { index = 2; } }\n\
+                 sphere { material = { ambient = (0, 0, 1); } }\nsphere { material = { emissive = (0, 0, 1); } }"
+            ),
+            4
+        );
+        // Per-vertex materials are materials of the scene.
+        let mesh = "trimesh { points = ((0,0,0),(1,0,0),(0,1,0)); faces = ((0,1,2));\n\
+                    materials = ({ diffuse = (0,1,0); }, { diffuse = (0,1,0); }, { diffuse = (0,0,1); }); }";
+        assert_eq!(materials(mesh), 3);
+    }
+}
