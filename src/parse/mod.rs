@@ -39,7 +39,10 @@
 //! * **Validation the course left undefined is an error with a location:** negative face indices,
 //!   singular or non-finite transforms, zero rotation axes, zero light directions and
 //!   quaternions, `fov` outside (0, 180), `aspectratio <= 0`, cone `height <= 0`, nesting deeper
-//!   than [`parser::MAX_DEPTH`], meshes larger than [`build::MAX_MESH_ELEMENTS`].
+//!   than [`parser::MAX_DEPTH`], meshes larger than [`build::MAX_MESH_ELEMENTS`], more objects than
+//!   [`Limits::max_objects`] (refused by the parser, before their descriptions are stored),
+//!   textures larger than [`build::MAX_TEXELS`] or past the scene's texture budget, `objfile`s past
+//!   the limits of [`Limits`] (see `obj_guard.rs`).
 //! * The version message says "only able to parse v1.1 and below" (2014: "parser").
 //!
 //! # Extension: `objfile`
@@ -62,9 +65,12 @@ pub mod build;
 pub mod desc;
 pub mod keywords;
 pub mod lexer;
+mod obj_guard;
 pub mod parser;
 
 use std::path::Path;
+
+pub use build::Limits;
 
 use crate::files::{MAX_INPUT_BYTES, read_input};
 use crate::scene::{Scene, Span};
@@ -140,11 +146,25 @@ pub fn parse_scene<S: AsRef<[u8]> + ?Sized>(
     file_name: &str,
     base_dir: Option<&Path>,
 ) -> Result<Scene, SceneError> {
-    let desc = parse_description(src, file_name)?;
-    build::build(&desc, file_name, base_dir).map_err(|e| e.in_file(file_name))
+    parse_scene_with(src, file_name, base_dir, &Limits::default())
 }
 
-/// Phase 1 only: the description tree of `src`, without validation beyond the grammar.
+/// [`parse_scene`] within `limits` instead of the default ones.
+pub fn parse_scene_with<S: AsRef<[u8]> + ?Sized>(
+    src: &S,
+    file_name: &str,
+    base_dir: Option<&Path>,
+    limits: &Limits,
+) -> Result<Scene, SceneError> {
+    let desc = parser::Parser::new(src)
+        .with_max_objects(limits.max_objects)
+        .parse_file()
+        .map_err(|e| e.in_file(file_name))?;
+    build::build_with(&desc, file_name, base_dir, limits).map_err(|e| e.in_file(file_name))
+}
+
+/// Phase 1 only: the description tree of `src`, without validation beyond the grammar (and
+/// without the object limit).
 pub fn parse_description<S: AsRef<[u8]> + ?Sized>(
     src: &S,
     file_name: &str,
