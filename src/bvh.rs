@@ -46,7 +46,7 @@
 
 use glam::{DVec3, Vec3A};
 
-use crate::geometry::{Aabb, SLAB_SLACK};
+use crate::geometry::{Aabb, SLAB_SLACK, slab_interval};
 
 const BINS: usize = 12;
 const MAX_LEAF: usize = 4;
@@ -75,15 +75,16 @@ impl Node {
     /// The slab test of [`Aabb::hit`], in `f64`, on the (widened) box of this node.
     ///
     /// `FINITE` promises that every component of `inv_dir` is finite: then no `0 * inf` NaN can
-    /// arise, and plain comparisons give exactly what the NaN-aware `min`/`max` give, at a
-    /// fraction of the cost. Rays with an axis-parallel direction take the general path.
+    /// arise, and the `min`/`max` of the two distances per axis by plain comparisons give exactly
+    /// what [`slab_interval`] gives, at a fraction of the cost. Rays with a zero direction
+    /// component take [`slab_interval`] itself.
     #[inline(always)]
     fn hit<const FINITE: bool>(&self, origin: DVec3, inv_dir: DVec3, t_max: f64) -> Option<f64> {
         let min = DVec3::new(self.min[0] as f64, self.min[1] as f64, self.min[2] as f64);
         let max = DVec3::new(self.max[0] as f64, self.max[1] as f64, self.max[2] as f64);
-        let t0 = (min - origin) * inv_dir;
-        let t1 = (max - origin) * inv_dir;
         let (enter, exit) = if FINITE {
+            let t0 = (min - origin) * inv_dir;
+            let t1 = (max - origin) * inv_dir;
             let lo = |a: f64, b: f64| if a < b { a } else { b };
             let hi = |a: f64, b: f64| if a > b { a } else { b };
             let enter = hi(hi(hi(lo(t0.x, t1.x), lo(t0.y, t1.y)), lo(t0.z, t1.z)), 0.0);
@@ -93,12 +94,7 @@ impl Node {
             );
             (enter, exit)
         } else {
-            let tmin = t0.min(t1);
-            let tmax = t0.max(t1);
-            (
-                tmin.x.max(tmin.y).max(tmin.z).max(0.0),
-                tmax.x.min(tmax.y).min(tmax.z).min(t_max),
-            )
+            slab_interval(min, max, origin, inv_dir, t_max)
         };
         (enter <= exit * SLAB_SLACK).then_some(enter)
     }
@@ -1547,7 +1543,7 @@ impl Bvh {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::test_rng::rng;
 
@@ -1834,6 +1830,68 @@ mod tests {
                 brute(&boxes, o, d).map(|b| b.1),
                 "ray {k}"
             );
+        }
+    }
+
+    /// A 16 x 16 grid of unit boxes `[i, i + 1] x [j, j + 1] x [0, 1]` over `[-8, 8]^2`, sharing
+    /// faces: node boxes then have faces at every integer x and y.
+    pub(crate) fn grid_boxes() -> Vec<Aabb> {
+        (0..256)
+            .map(|k| {
+                let (i, j) = ((k % 16) as f64 - 8.0, (k / 16) as f64 - 8.0);
+                Aabb::new(DVec3::new(i, j, 0.0), DVec3::new(i + 1.0, j + 1.0, 1.0))
+            })
+            .collect()
+    }
+
+    /// Rays onto the grid's top at `z = 1` from 4 away, through points on shared faces, edges and
+    /// corners (integer coordinates, halves between), with directions whose zero components put
+    /// the ray in those faces' planes; the top is first hit at `t = 4` wherever `|x|, |y| <= 8`.
+    pub(crate) fn boundary_rays() -> Vec<(DVec3, DVec3, Option<f64>)> {
+        let mut v = Vec::new();
+        for xi in -18..=18 {
+            for yi in [-17, -16, -9, -3, 0, 5, 16] {
+                let p = DVec3::new(xi as f64 * 0.5, yi as f64 * 0.5, 1.0);
+                let on = p.x.abs() <= 8.0 && p.y.abs() <= 8.0;
+                for d in [
+                    DVec3::NEG_Z,
+                    DVec3::new(-0.0, -0.0, -1.0),
+                    DVec3::new(0.0, 0.6, -0.8),
+                    DVec3::new(-0.6, 0.0, -0.8),
+                ] {
+                    let o = p - 4.0 * d;
+                    // A tilted ray may still meet the grid's side off the top's edge.
+                    let want = if on { Some(4.0) } else { None };
+                    if on || d == DVec3::NEG_Z {
+                        v.push((o, d, want));
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn rays_in_the_plane_of_shared_faces_reach_the_boxes() {
+        // With a zero direction component and the origin on a node's face plane, the slab test
+        // computes 0 * inf = NaN; the node must still be entered (the ray runs in the closed box).
+        let boxes = grid_boxes();
+        let bvh = Bvh::build(&boxes);
+        assert!(bvh.depth() >= 5);
+        for (o, d, want) in boundary_rays() {
+            let inv = d.recip();
+            let mut best: Option<f64> = None;
+            bvh.closest(o, d, f64::INFINITY, |p, tmax| {
+                let t = boxes[p as usize].hit(o, inv, tmax)?;
+                best = Some(best.map_or(t, |b: f64| b.min(t)));
+                Some(t)
+            });
+            let best = best.map(|t| (t * 1e9).round() / 1e9);
+            assert_eq!(best, want, "closest from {o} along {d}");
+            let found = bvh.any(o, d, f64::INFINITY, |p| {
+                boxes[p as usize].hit(o, inv, f64::INFINITY).is_some()
+            });
+            assert_eq!(found, want.is_some(), "any from {o} along {d}");
         }
     }
 

@@ -25,7 +25,7 @@ use std::cell::RefCell;
 use glam::{DVec3, Vec4};
 
 use crate::bvh::{Bvh, MAX_DEPTH, round_up_fast};
-use crate::geometry::SLAB_SLACK;
+use crate::geometry::{SLAB_SLACK, slab_interval};
 
 /// The binary tree's depth is at most [`MAX_DEPTH`], and the collapse never makes a path
 /// longer; a traversal holds at most three pending children per level plus four at the bottom.
@@ -127,14 +127,15 @@ impl Node4 {
     /// The slab test of the binary node ([`Bvh`]'s `Node::hit`) on the four lanes: each lane's
     /// entry distance and whether it is hit within `t_max`, as a bit mask. Unused lanes hold a
     /// NaN box, which the `FINITE` path always misses (every comparison with NaN fails, so the
-    /// entry and exit become NaN); the general path masks them.
+    /// entry and exit become NaN); the general path ([`slab_interval`] per lane, for directions
+    /// with a zero component) skips NaN distances, so it masks them by their child instead.
     ///
     /// `FINITE` (every component of `inv` finite, so no `0 * inf` NaN): a lane's near and far
-    /// distances per axis are the `min`/`max` of its two slab distances, which is what the
-    /// binary test computes (there by the direction's sign: with a box's min not above its max,
-    /// `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0`, rounding being monotone,
-    /// and not below it for `inv < 0`). A comparison per lane costs less than choosing the near
-    /// bound per axis and ray (index arithmetic and bounds checks on every node).
+    /// distances per axis are the `min`/`max` of its two slab distances, which is what
+    /// [`slab_interval`] computes (there by the direction's sign: with a box's min not above its
+    /// max, `(min - o) * inv` is not above `(max - o) * inv` for `inv > 0`, rounding being
+    /// monotone, and not below it for `inv < 0`). A comparison per lane costs less than choosing
+    /// the near bound per axis and ray (index arithmetic and bounds checks on every node).
     #[inline(always)]
     fn hit<const FINITE: bool>(&self, r: &RayBox, t_max: f64) -> ([f64; 4], u32) {
         let mut enter = [0.0f64; 4];
@@ -151,20 +152,12 @@ impl Node4 {
                 }
             }
         } else {
-            // The NaN-aware path of the binary test (`f64::min`/`max` ignore a NaN operand).
-            let mut lo = [[0.0f64; 4]; 3];
-            let mut hi = [[0.0f64; 4]; 3];
-            for a in 0..3 {
-                for i in 0..4 {
-                    let t0 = (self.bounds[0][a][i] as f64 - r.origin[a]) * r.inv[a];
-                    let t1 = (self.bounds[1][a][i] as f64 - r.origin[a]) * r.inv[a];
-                    lo[a][i] = t0.min(t1);
-                    hi[a][i] = t0.max(t1);
-                }
-            }
+            // The binary test's general path, lane by lane.
+            let (o, inv) = (DVec3::from_array(r.origin), DVec3::from_array(r.inv));
             for i in 0..4 {
-                enter[i] = lo[0][i].max(lo[1][i]).max(lo[2][i]).max(0.0);
-                exit[i] = hi[0][i].min(hi[1][i]).min(hi[2][i]).min(t_max);
+                let b =
+                    |k: usize| DVec3::from_array([0, 1, 2].map(|a| self.bounds[k][a][i] as f64));
+                (enter[i], exit[i]) = slab_interval(b(0), b(1), o, inv, t_max);
             }
         }
         let mut mask = 0;
@@ -754,6 +747,32 @@ mod tests {
         assert!(kept[1] < kept[0] + kept[0] / 4, "{kept:?}");
         assert!(round_up_fast(0.1) as f64 >= 0.1 && round_up_fast(-0.1) as f64 >= -0.1);
         assert_eq!(round_up_fast(1e300), f32::INFINITY);
+    }
+
+    #[test]
+    fn rays_in_the_plane_of_shared_faces_reach_the_wide_boxes() {
+        // The binary tree's case (`bvh::tests::rays_in_the_plane_of_shared_faces_reach_the_boxes`)
+        // through the wide nodes' general lane test.
+        let boxes = crate::bvh::tests::grid_boxes();
+        let wide = Bvh4::build(&boxes);
+        assert!(wide.depth() >= 3);
+        for (o, d, want) in crate::bvh::tests::boundary_rays() {
+            let inv = d.recip();
+            let mut best: Option<f64> = None;
+            wide.closest_slots(o, d, f64::INFINITY, |s, tmax| {
+                let t = boxes[wide.indices()[s] as usize].hit(o, inv, tmax)?;
+                best = Some(best.map_or(t, |b: f64| b.min(t)));
+                Some(t)
+            });
+            let best = best.map(|t| (t * 1e9).round() / 1e9);
+            assert_eq!(best, want, "closest from {o} along {d}");
+            let found = wide.any_slots(o, d, f64::INFINITY, |s| {
+                boxes[wide.indices()[s] as usize]
+                    .hit(o, inv, f64::INFINITY)
+                    .is_some()
+            });
+            assert_eq!(found, want.is_some(), "any from {o} along {d}");
+        }
     }
 
     #[test]

@@ -99,18 +99,53 @@ impl Aabb {
         ]
     }
 
-    /// Slab test: the entry distance if the ray meets the box within `[0, t_max]`.
+    /// Slab test: the entry distance if the ray meets the closed box within `[0, t_max]` (see
+    /// [`slab_interval`]; any `inv_dir`, infinite components included).
     #[inline]
     pub fn hit(&self, origin: DVec3, inv_dir: DVec3, t_max: f64) -> Option<f64> {
-        let t0 = (self.min - origin) * inv_dir;
-        let t1 = (self.max - origin) * inv_dir;
-        // min/max of glam ignore NaN the way we want for 0 * inf only on one side; guard explicitly.
-        let tmin = t0.min(t1);
-        let tmax = t0.max(t1);
-        let enter = tmin.x.max(tmin.y).max(tmin.z).max(0.0);
-        let exit = tmax.x.min(tmax.y).min(tmax.z).min(t_max);
+        let (enter, exit) = slab_interval(self.min, self.max, origin, inv_dir, t_max);
         (enter <= exit * SLAB_SLACK).then_some(enter)
     }
+}
+
+/// The slab test's entry and exit distances of the ray `origin + t / inv_dir` in the closed box
+/// `[min, max]`, clamped to `[0, t_max]`; the box is hit if `enter <= exit` (up to
+/// [`SLAB_SLACK`]). Valid for every inverse direction, infinite components included; the BVHs
+/// run this on rays with a zero direction component and a cheaper equivalent on the others.
+///
+/// Each axis is entered at the plane facing the ray, chosen by the sign of `inv_dir` (a `-0.0`
+/// component gives `-inf`), so the entry distance is never above the exit one. A zero direction
+/// component makes the axis's distances infinite, or `0 * inf = NaN` where the origin lies on the
+/// plane: the ray then runs *in* a face, which belongs to the closed box, so that axis bounds
+/// nothing, and the comparisons below (false on NaN) skip it. Taking the `min` and `max` of the
+/// two distances instead would let a NaN pick its partner: an entry at `+inf` and a missed box
+/// (and, in a BVH, every triangle under it), for a ray along a shared edge at x = 0, say.
+#[inline(always)]
+pub fn slab_interval(
+    min: DVec3,
+    max: DVec3,
+    origin: DVec3,
+    inv_dir: DVec3,
+    t_max: f64,
+) -> (f64, f64) {
+    let mut enter = 0.0f64;
+    let mut exit = t_max;
+    for a in 0..3 {
+        let (near, far) = if inv_dir[a].is_sign_negative() {
+            (max[a], min[a])
+        } else {
+            (min[a], max[a])
+        };
+        let t_near = (near - origin[a]) * inv_dir[a];
+        let t_far = (far - origin[a]) * inv_dir[a];
+        if t_near > enter {
+            enter = t_near;
+        }
+        if t_far < exit {
+            exit = t_far;
+        }
+    }
+    (enter, exit)
 }
 
 /// What a local intersection routine reports.
@@ -786,6 +821,134 @@ mod tests {
             }
         }
         assert_eq!(misses, 0);
+    }
+
+    /// The slab test by its definition, independently of [`slab_interval`]: the closed box is hit
+    /// iff some `t in [0, t_max]` has `min <= o + t d <= max` on every axis; an axis along which
+    /// the ray does not move holds for all `t` or for none.
+    fn slab_by_definition(b: &Aabb, o: DVec3, d: DVec3, t_max: f64) -> bool {
+        let (mut lo, mut hi) = (0.0f64, t_max);
+        for a in 0..3 {
+            if d[a] == 0.0 {
+                if o[a] < b.min[a] || o[a] > b.max[a] {
+                    return false;
+                }
+            } else {
+                let (t0, t1) = ((b.min[a] - o[a]) / d[a], (b.max[a] - o[a]) / d[a]);
+                lo = lo.max(t0.min(t1));
+                hi = hi.min(t0.max(t1));
+            }
+        }
+        lo <= hi
+    }
+
+    #[test]
+    fn slab_test_keeps_rays_running_in_a_face_edge_or_corner() {
+        // Two unit boxes sharing the face x = 0. Rays along -z from origins on that face, its
+        // edges and corners (a zero direction component from an origin on the face's plane gives
+        // 0 * inf = NaN): every such ray runs on the closed boxes' boundary and hits both, at 4.
+        let left = Aabb::new(DVec3::new(-1.0, -1.0, -1.0), DVec3::new(0.0, 1.0, 1.0));
+        let right = Aabb::new(DVec3::new(0.0, -1.0, -1.0), DVec3::new(1.0, 1.0, 1.0));
+        for d in [
+            DVec3::NEG_Z,
+            DVec3::new(-0.0, 0.0, -1.0),
+            DVec3::new(0.0, -0.0, -1.0),
+        ] {
+            for (x, y) in [
+                (0.0, 0.3),
+                (0.0, 1.0),
+                (0.0, -1.0),
+                (-1.0, 0.5),
+                (1.0, -1.0),
+            ] {
+                let o = DVec3::new(x, y, 5.0);
+                for b in [left, right] {
+                    let inside = b.min.x <= x && x <= b.max.x;
+                    let want = inside.then_some(4.0);
+                    assert_eq!(b.hit(o, d.recip(), 100.0), want, "{b:?} from {o} along {d}");
+                    assert_eq!(b.hit(o, d.recip(), 3.0), None, "{b:?} from {o}: t_max");
+                }
+            }
+        }
+        // One zero component: a ray in the plane x = 0, climbing in y, enters through z = 1.
+        let d = DVec3::new(0.0, 0.6, -0.8);
+        let t = left.hit(DVec3::new(0.0, -2.0, 3.0), d.recip(), 100.0);
+        assert!((t.unwrap() - 2.5).abs() < 1e-12, "{t:?}");
+        // A flat box (a planar mesh's) and a ray in its plane.
+        let flat = Aabb::new(DVec3::new(0.0, -1.0, -1.0), DVec3::new(0.0, 1.0, 1.0));
+        assert_eq!(
+            flat.hit(DVec3::new(0.0, 0.0, 5.0), DVec3::NEG_Z.recip(), 9.0),
+            Some(4.0)
+        );
+        // A hair off the face, the same ray misses.
+        let off = DVec3::new(f64::EPSILON, 0.0, 5.0);
+        assert_eq!(left.hit(off, DVec3::NEG_Z.recip(), 100.0), None);
+    }
+
+    #[test]
+    fn slab_test_matches_its_definition_on_boundary_rays() {
+        // Boxes with faces through the ray's origin or a unit away on every axis, and directions
+        // with zero components of either sign: hit iff the definition says so.
+        let mut r = crate::test_rng::rng(11);
+        let steps = [-1.0, -0.5, 0.0, 0.5, 1.0];
+        let mut hits = 0;
+        for k in 0..20000 {
+            let o = DVec3::new(r() * 4.0 - 2.0, r() * 4.0 - 2.0, r() * 4.0 - 2.0).floor();
+            let pick = |r: &mut dyn FnMut() -> f64| steps[(r() * 5.0) as usize];
+            let (a, b) = (
+                DVec3::new(pick(&mut r), pick(&mut r), pick(&mut r)),
+                DVec3::new(pick(&mut r), pick(&mut r), pick(&mut r)),
+            );
+            let bx = Aabb::new(o + a.min(b), o + a.max(b));
+            let mut d = DVec3::new(pick(&mut r), pick(&mut r), pick(&mut r));
+            if d == DVec3::ZERO {
+                continue;
+            }
+            if k % 2 == 0 {
+                // Negative zeros.
+                d = DVec3::from_array(d.to_array().map(|c| if c == 0.0 { -0.0 } else { c }));
+            }
+            let t_max = [f64::INFINITY, 0.25, 1.0][k % 3];
+            let want = slab_by_definition(&bx, o, d, t_max);
+            assert_eq!(
+                bx.hit(o, d.recip(), t_max).is_some(),
+                want,
+                "{bx:?} {o} {d} {t_max}"
+            );
+            hits += want as usize;
+        }
+        assert!(hits > 2000, "{hits}");
+    }
+
+    #[test]
+    fn triangles_sharing_an_edge_or_vertex_agree_on_axis_parallel_rays() {
+        // A fan of four triangles around the vertex (0, 0, 1), with edges along x = 0 and y = 0:
+        // rays along -z (two zero components) or in the plane x = 0 or y = 0 (one) through points
+        // of those edges and through the common vertex hit at least one triangle, at the
+        // plane's distance; edges and vertices count as inside.
+        let v = |x: f64, y: f64| DVec3::new(x, y, 1.0);
+        let c = v(0.0, 0.0);
+        let ring = [v(1.0, 0.0), v(0.0, 1.0), v(-1.0, 0.0), v(0.0, -1.0)];
+        let fan: Vec<[DVec3; 3]> = (0..4).map(|i| [c, ring[i], ring[(i + 1) % 4]]).collect();
+        for s in [0.0, 0.125, 0.3, 0.5, 1.0 / 3.0, 0.9] {
+            for p in [v(s, 0.0), v(-s, 0.0), v(0.0, s), v(0.0, -s)] {
+                for d in [
+                    DVec3::NEG_Z,
+                    DVec3::new(0.0, 0.6, -0.8),
+                    DVec3::new(0.6, 0.0, -0.8),
+                    DVec3::new(-0.0, -0.6, -0.8),
+                ] {
+                    let o = p - 4.0 * d;
+                    let hits: Vec<f64> = fan
+                        .iter()
+                        .filter_map(|[a, b, c]| intersect_triangle(o, d, *a, *b, *c, 0.0, 9.0))
+                        .map(|h| h.0)
+                        .collect();
+                    assert!(!hits.is_empty(), "{p} along {d}");
+                    assert!(hits.iter().all(|t| (t - 4.0).abs() < 1e-12), "{hits:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -382,3 +382,305 @@ fn cube_mesh_is_watertight_at_edges_and_diagonals() {
     assert_watertight(&p, &f, "");
     assert_watertight(&p, &f, "translate(0.1,0.2,-0.3, rotate(1,1,0,0.5,");
 }
+
+// ---- Rays through shared mesh edges and vertices ----------------------------------------------
+//
+// With the course's corner sampling, a camera on a symmetric model's axis sends rays with a
+// direction component exactly zero through the image's centre row and column: they run in the
+// plane of mesh edges, and of the faces of BVH boxes (where the slab test meets 0 * inf = NaN).
+// Each such ray must hit a triangle on either side of the edge.
+
+fn load_test_scene(name: &str) -> World {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let src = std::fs::read_to_string(dir.join(name)).unwrap();
+    World::new(parse_scene(&src, name, Some(&dir)).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn depth0(w: &World, width: u32) -> RenderSettings {
+    RenderSettings::for_width(
+        w,
+        width,
+        TraceOptions {
+            max_depth: 0,
+            ..TraceOptions::default()
+        },
+    )
+}
+
+fn pixel(img: &raystep::imageio::Rgb8Image, x: u32, y: u32) -> [u8; 3] {
+    let i = 3 * (y * img.width + x) as usize;
+    [img.data[i], img.data[i + 1], img.data[i + 2]]
+}
+
+/// Black pixels inside a convex silhouette: between the first and the last non-black pixel of
+/// their row, or of their column.
+fn holes(img: &raystep::imageio::Rgb8Image) -> Vec<(u32, u32)> {
+    let (w, h) = (img.width, img.height);
+    let lit = |x: u32, y: u32| pixel(img, x, y) != [0, 0, 0];
+    let mut out = Vec::new();
+    for y in 0..h {
+        let xs: Vec<u32> = (0..w).filter(|&x| lit(x, y)).collect();
+        if let (Some(&a), Some(&b)) = (xs.first(), xs.last()) {
+            out.extend((a..=b).filter(|&x| !lit(x, y)).map(|x| (x, y)));
+        }
+    }
+    for x in 0..w {
+        let ys: Vec<u32> = (0..h).filter(|&y| lit(x, y)).collect();
+        if let (Some(&a), Some(&b)) = (ys.first(), ys.last()) {
+            out.extend((a..=b).filter(|&y| !lit(x, y)).map(|y| (x, y)));
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// Appends small spheres far away from everything, so that the world holds more objects than it
+/// scans one by one and reaches its objects through the top-level BVH instead.
+fn with_far_spheres(scene: &str) -> String {
+    let mut s = scene.to_string();
+    for i in 0..13 {
+        s.push_str(&format!(
+            "\ntranslate({}, 500, 500, scale(0.1, sphere {{ }}))",
+            i * 3
+        ));
+    }
+    s
+}
+
+#[test]
+fn rays_along_the_edge_two_quads_share_hit_one_of_them() {
+    let w = load_test_scene("shared_edge.ray");
+    for width in [256, 300, 20] {
+        let s = depth0(&w, width);
+        let r = render(&w, &s, None);
+        let c = width / 2;
+        // The 2 x 2 square is white throughout, its centre column (x = 0 exactly) included.
+        assert_eq!(holes(&r.image), Vec::new(), "width {width}");
+        let column = (0..s.height).filter(|&y| pixel(&r.image, c, y) == [255; 3]);
+        assert!(column.count() as u32 > s.height / 3, "width {width}");
+        // The ray tree of a pixel on the edge hits the mesh and has the rendered colour.
+        let y = s.height * 100 / 256;
+        let t = record_pixel(&w, &s, c, y);
+        assert!(t.nodes[0].start.dir.x == 0.0);
+        assert!(t.nodes[0].hit.is_some(), "width {width}: ({c}, {y}) missed");
+        assert_eq!(t.rgb8(), pixel(&r.image, c, y));
+    }
+}
+
+#[test]
+fn shadow_rays_along_a_shared_edge_are_blocked() {
+    // Every pixel of the centre column (x = 0 exactly) looks like its two neighbours wherever
+    // those two agree: no lit seam in the shadow, no dark seam across the quads.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let src = std::fs::read_to_string(path.join("shared_edge_shadow.ray")).unwrap();
+    for scene in [src.clone(), with_far_spheres(&src)] {
+        let w = world(&scene);
+        let s = depth0(&w, 256);
+        let r = render(&w, &s, None);
+        let mut agreeing = 0;
+        for y in 0..s.height {
+            let [l, c, rr] = [127, 128, 129].map(|x| pixel(&r.image, x, y));
+            if l == rr {
+                agreeing += 1;
+                assert_eq!(c, l, "row {y}");
+            }
+        }
+        assert!(agreeing > 200);
+        let t = record_pixel(&w, &s, 128, 118);
+        assert_eq!(t.rgb8(), [0, 0, 0]);
+        assert_eq!(t.rgb8(), pixel(&r.image, 128, 118));
+        // The shadow rays themselves, by the any-hit and the closest-hit queries.
+        for k in -9..=9 {
+            let ray = Ray::new(DVec3::new(0.0, k as f64 / 10.0, -1.0), DVec3::Z);
+            assert!(
+                w.occluded(&ray, COURSE_EPSILON, f64::INFINITY).is_some(),
+                "{k}"
+            );
+            let h = w
+                .intersect(&ray, COURSE_EPSILON, f64::INFINITY)
+                .expect("blocked");
+            assert!((h.t - 2.0).abs() < 1e-12);
+        }
+    }
+}
+
+/// A closed cube `[-1, 1]^3` whose faces are 16 x 16 grids of quads (two triangles each), every
+/// vertex shared by the faces that meet there; coordinates are multiples of 1/8, exact.
+fn grid_cube() -> (Vec<DVec3>, Vec<[usize; 3]>) {
+    let n = 16i32;
+    let mut index = std::collections::HashMap::new();
+    let mut p = Vec::new();
+    let mut f = Vec::new();
+    for axis in 0..3 {
+        for side in [-1, 1] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut id = |i: i32, j: i32| {
+                let mut c = [0i32; 3];
+                c[axis] = side * n;
+                c[u] = 2 * i - n;
+                c[v] = 2 * j - n;
+                *index.entry(c).or_insert_with(|| {
+                    p.push(DVec3::from_array(c.map(|x| x as f64 / n as f64)));
+                    p.len() - 1
+                })
+            };
+            for i in 0..n {
+                for j in 0..n {
+                    let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                    // Counter-clockwise seen from outside.
+                    if side > 0 {
+                        f.extend([[a, b, c], [a, c, d]]);
+                    } else {
+                        f.extend([[a, c, b], [a, d, c]]);
+                    }
+                }
+            }
+        }
+    }
+    (p, f)
+}
+
+/// The grid cube as an emissive trimesh inside `transform` (a prefix such as `"scale(2, "`), seen
+/// from `eye` along -z.
+fn grid_cube_scene(transform: &str, eye: DVec3) -> String {
+    let (p, f) = grid_cube();
+    let pts: Vec<String> = p
+        .iter()
+        .map(|v| format!("({},{},{})", v.x, v.y, v.z))
+        .collect();
+    let fs: Vec<String> = f
+        .iter()
+        .map(|t| format!("({},{},{})", t[0], t[1], t[2]))
+        .collect();
+    let mesh = format!(
+        "trimesh {{ material = {{ emissive = (1,1,1); }}; points = ({}); faces = ({}); }}",
+        pts.join(","),
+        fs.join(",")
+    );
+    let open = transform.matches('(').count() - transform.matches(')').count();
+    format!(
+        "SBT-raytracer 1.0\ncamera {{ position = ({},{},{}); viewdir = (0,0,-1); updir = (0,1,0); \
+         fov = 45; }}\n{transform}{mesh}{}",
+        eye.x,
+        eye.y,
+        eye.z,
+        ")".repeat(open)
+    )
+}
+
+const QUARTER_PI: &str = "0.7853981633974483";
+
+#[test]
+fn closed_grid_cube_has_no_hole_seen_head_on_turned_or_transformed() {
+    // Head on, the centre row and column run along grid lines of the front face; turned 45
+    // degrees about y, the centre row runs along the grid lines y = 0 of two faces and the centre
+    // column along the cube's vertical edge. Translations and scalings keep the local rays'
+    // zero components and put the camera on the axis again.
+    let z = DVec3::new(0.0, 0.0, 6.0);
+    let cases = [
+        (String::new(), z),
+        (format!("rotate(0,1,0,{QUARTER_PI}, "), z),
+        (
+            "translate(0.5,0.25,0, ".to_string(),
+            DVec3::new(0.5, 0.25, 6.0),
+        ),
+        ("scale(1.5, ".to_string(), DVec3::new(0.0, 0.0, 9.0)),
+        ("scale(0.5,2,1, ".to_string(), DVec3::new(0.0, 0.0, 9.0)),
+        (
+            format!("translate(0.25,-0.5,0, scale(0.75, rotate(0,1,0,{QUARTER_PI}, "),
+            DVec3::new(0.25, -0.5, 6.0),
+        ),
+    ];
+    let mut bad = Vec::new();
+    for (transform, eye) in cases {
+        let w = world(&grid_cube_scene(&transform, eye));
+        for width in [256, 64] {
+            let r = render(&w, &depth0(&w, width), None);
+            let lit = r.image.data.iter().filter(|&&b| b == 255).count() / 3;
+            assert!(lit > (width * width / 16) as usize, "{transform:?} {width}");
+            let h = holes(&r.image);
+            if !h.is_empty() {
+                bad.push(format!(
+                    "{transform:?} width {width}: {} holes, e.g. {:?}",
+                    h.len(),
+                    h[0]
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn rays_with_zero_direction_components_through_grid_vertices_and_edges_hit() {
+    // Onto the +z face of the grid cube: through every vertex and every edge midpoint, along
+    // -z (two zero components) and tilted in the plane x = const or y = const (one), from 4
+    // away outside the cube; the first hit is the face, at t = 4 (the world ray is mapped through
+    // each transform, so t = 4 holds in the world, up to rounding). By the closest-hit and the
+    // any-hit queries, with the object scanned directly and through the top-level BVH.
+    let (p, _) = grid_cube();
+    let transforms = [
+        String::new(),
+        "translate(0.5,-0.25,0.125, ".to_string(),
+        "scale(2, ".to_string(),
+        format!("rotate(0,1,0,{QUARTER_PI}, "),
+    ];
+    let dirs = [
+        DVec3::NEG_Z,
+        DVec3::new(-0.0, 0.0, -1.0),
+        DVec3::new(0.0, 0.6, -0.8),
+        DVec3::new(0.0, -0.28, -0.96),
+        DVec3::new(0.6, 0.0, -0.8),
+        DVec3::new(-0.28, -0.0, -0.96),
+    ];
+    let mut bad = Vec::new();
+    for transform in &transforms {
+        let scene = grid_cube_scene(transform, DVec3::new(0.0, 0.0, 6.0));
+        for (w, top) in [
+            (world(&scene), false),
+            (world(&with_far_spheres(&scene)), true),
+        ] {
+            let m = w.scene.objects[0].transform.world_from_object;
+            let mut shot = 0;
+            let mut misses = Vec::new();
+            for i in 0..=32 {
+                for j in 0..=32 {
+                    // Vertices at even (i, j); edge midpoints where one is odd; quad centres
+                    // (both odd) are skipped.
+                    if i % 2 == 1 && j % 2 == 1 {
+                        continue;
+                    }
+                    let target = DVec3::new(i as f64 / 16.0 - 1.0, j as f64 / 16.0 - 1.0, 1.0);
+                    let rim = i == 0 || i == 32 || j == 0 || j == 32;
+                    for d in dirs {
+                        // On the face's rim, a ray only touches the cube (or runs along a side
+                        // face): it hits only if it passes exactly through the target, which
+                        // it does when nothing rounds (no transform, an axis as direction).
+                        let exact = transform.is_empty() && d.x == 0.0 && d.y == 0.0;
+                        if rim && !exact {
+                            continue;
+                        }
+                        let tw = m.transform_point3(target);
+                        let dw = m.transform_vector3(d).normalize();
+                        let ray = Ray::new(tw - 4.0 * dw, dw);
+                        shot += 1;
+                        let hit = w.intersect(&ray, COURSE_EPSILON, f64::INFINITY);
+                        let blocked = w.occluded(&ray, COURSE_EPSILON, 4.0 + 1e-9);
+                        if !hit.is_some_and(|h| (h.t - 4.0).abs() < 1e-9) || blocked.is_none() {
+                            misses.push((target, d, hit.map(|h| h.t)));
+                        }
+                    }
+                }
+            }
+            assert!(shot > 3000 && p.len() == 1538, "{shot}");
+            if let Some(m) = misses.first() {
+                bad.push(format!(
+                    "{transform:?} (top-level BVH: {top}): {} of {shot} rays miss, e.g. {m:?}",
+                    misses.len()
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
