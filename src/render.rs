@@ -268,17 +268,37 @@ pub fn render(world: &World, s: &RenderSettings, progress: Option<&AtomicU64>) -
     render_cancellable(world, s, progress, None).expect("a render without a cancel flag finishes")
 }
 
-/// [`render`] that gives up, returning `None`, once `cancel` is set (checked before each band):
-/// the stepper abandons a preview that a resize or a toggle has made stale.
+/// [`render`] that gives up, returning `None`, once `cancel` is set: the stepper abandons a
+/// preview that a resize or a toggle has made stale. The flag is read before each ray, so even a
+/// pixel whose tree grows exponentially with the depth (millions of rays) gives up at once.
 pub fn render_cancellable(
     world: &World,
     s: &RenderSettings,
     progress: Option<&AtomicU64>,
     cancel: Option<&AtomicBool>,
 ) -> Option<Render> {
-    render_rows(world, s, progress, cancel, |tracer, x, y| {
-        tracer.trace_primary(primary_direction(world, s.width, s.height, x, y))
-    })
+    fn primary<R: Recorder>(
+        world: &World,
+        s: &RenderSettings,
+    ) -> impl Fn(&mut Tracer<'_, R>, u32, u32) -> DVec3 + Sync {
+        move |tracer, x, y| tracer.trace_primary(primary_direction(world, s.width, s.height, x, y))
+    }
+    match cancel {
+        None => render_rows(world, s, progress, None, || NoRecord, primary(world, s)),
+        Some(c) => render_rows(world, s, progress, cancel, || Abandon(c), primary(world, s)),
+    }
+}
+
+/// The recorder of a render that may be abandoned: records nothing, and reports itself full once
+/// its flag is raised, so that the tracer starts no further ray.
+struct Abandon<'a>(&'a AtomicBool);
+
+impl Recorder for Abandon<'_> {
+    const ENABLED: bool = false;
+
+    fn full(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
 }
 
 /// Rows per parallel work item, and columns per tile within it: pixels are traced in 8x8 tiles,
@@ -289,14 +309,15 @@ pub fn render_cancellable(
 const TILE: usize = 8;
 
 /// The shared body of [`render`] and [`render_sampled`]: bands of [`TILE`] rows in parallel, one
-/// tracer per band, tiles in order within it, `pixel` giving each pixel's linear colour; then
-/// counts summed and bytes converted.
-fn render_rows(
+/// tracer per band (with a recorder from `recorder`), tiles in order within it, `pixel` giving
+/// each pixel's linear colour; then counts summed and bytes converted.
+fn render_rows<R: Recorder>(
     world: &World,
     s: &RenderSettings,
     progress: Option<&AtomicU64>,
     cancel: Option<&AtomicBool>,
-    pixel: impl Fn(&mut Tracer<'_, NoRecord>, u32, u32) -> DVec3 + Sync,
+    recorder: impl Fn() -> R + Sync,
+    pixel: impl Fn(&mut Tracer<'_, R>, u32, u32) -> DVec3 + Sync,
 ) -> Option<Render> {
     let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let start = Instant::now();
@@ -308,7 +329,7 @@ fn render_rows(
         .par_chunks_mut((w * TILE).max(1))
         .enumerate()
         .map(|(band, rows)| {
-            let mut tracer = Tracer::new(world, s.opts, NoRecord);
+            let mut tracer = Tracer::new(world, s.opts, recorder());
             if cancelled() {
                 return tracer.counts;
             }
@@ -356,9 +377,14 @@ pub fn render_sampled(
     if *sampling == Sampling::Corner {
         return render(world, s, progress);
     }
-    render_rows(world, s, progress, None, |tracer, x, y| {
-        sample_pixel(tracer, s, sampling, x, y)
-    })
+    render_rows(
+        world,
+        s,
+        progress,
+        None,
+        || NoRecord,
+        |tracer, x, y| sample_pixel(tracer, s, sampling, x, y),
+    )
     .expect("a render without a cancel flag finishes")
 }
 
@@ -414,5 +440,23 @@ mod tests {
         let clear = AtomicBool::new(false);
         let r = render_cancellable(&world, &s, None, Some(&clear)).unwrap();
         assert_eq!(r.image, render(&world, &s, None).image);
+    }
+
+    #[test]
+    fn an_abandoned_render_starts_no_further_ray_within_a_pixel() {
+        // Checked per ray, not only per band: a pixel of an exponential tree would otherwise run
+        // to its end (2^depth rays) before the next band looked at the flag.
+        let world = World::new(crate::builtin::whitted().unwrap());
+        let s = RenderSettings::for_width(&world, 40, TraceOptions::default());
+        let dir = primary_direction(&world, s.width, s.height, 20, 15);
+        let flag = AtomicBool::new(false);
+        let mut tracer = Tracer::new(&world, s.opts, Abandon(&flag));
+        let c = tracer.trace_primary(dir);
+        assert!(tracer.counts.total() > 0);
+        assert_eq!(c, Tracer::new(&world, s.opts, NoRecord).trace_primary(dir));
+        flag.store(true, Ordering::Relaxed);
+        let mut tracer = Tracer::new(&world, s.opts, Abandon(&flag));
+        tracer.trace_primary(dir);
+        assert_eq!(tracer.counts.total(), 0);
     }
 }

@@ -382,8 +382,10 @@ pub trait Recorder {
     fn refract(&mut self, _step: &RefractStep) {}
     fn absorb(&mut self, _a: &Absorption) {}
     fn end(&mut self, _color: DVec3, _reason: EndReason) {}
-    /// True once the recorder has kept all it may: the tracer then starts no further reflected
-    /// or refracted rays (the colour is no longer the pixel's, so the caller discards it).
+    /// True once the recorder has kept all it may, or its trace was abandoned: the tracer then
+    /// starts no further ray (the colour is no longer the pixel's, so the caller discards it).
+    /// Checked even when `ENABLED` is false, so that a render can be abandoned within a pixel;
+    /// [`NoRecord`] keeps this default, which compiles to nothing.
     fn full(&self) -> bool {
         false
     }
@@ -574,7 +576,7 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         weight: DVec3,
         medium: Option<DVec3>,
     ) -> DVec3 {
-        if R::ENABLED && self.rec.full() {
+        if self.rec.full() {
             return DVec3::ZERO;
         }
         self.counts.count(kind);

@@ -10,6 +10,8 @@
 //! `docs/raytree.md`).
 
 use std::fmt::Write as _;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec3;
 use serde_json::{Value, json};
@@ -52,6 +54,8 @@ pub struct TreeRecorder {
     last_shadow: Option<usize>,
     /// Stop tracing once this many nodes are kept (`None`: no limit).
     limit: Option<usize>,
+    /// Stop tracing once this is raised: whoever asked for the tree no longer wants it.
+    cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Recorder for TreeRecorder {
@@ -146,6 +150,10 @@ impl Recorder for TreeRecorder {
 
     fn full(&self) -> bool {
         self.limit.is_some_and(|l| self.nodes.len() >= l)
+            || self
+                .cancel
+                .as_ref()
+                .is_some_and(|c| c.load(Ordering::Relaxed))
     }
 }
 
@@ -197,13 +205,43 @@ pub fn record_pixel_limited(
     y: u32,
     max_nodes: usize,
 ) -> Option<PixelTree> {
+    record_pixel_within(world, settings, x, y, max_nodes, None).ok()
+}
+
+/// Why [`record_pixel_within`] gave no tree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unrecorded {
+    /// The tree has more rays than allowed.
+    TooLarge,
+    /// The cancel flag was raised before the tree was complete.
+    Cancelled,
+}
+
+/// [`record_pixel_limited`] that also gives up as soon as `cancel` is raised (checked before each
+/// ray), for a caller that may stop wanting the tree while it is traced: the stepper traces on a
+/// worker thread and drops a tree that a newer request or quitting has made stale.
+pub fn record_pixel_within(
+    world: &World,
+    settings: &RenderSettings,
+    x: u32,
+    y: u32,
+    max_nodes: usize,
+    cancel: Option<Arc<AtomicBool>>,
+) -> Result<PixelTree, Unrecorded> {
     let rec = TreeRecorder {
         // One more than allowed, to tell a tree of exactly `max_nodes` from a cut one.
         limit: Some(max_nodes.saturating_add(1)),
+        cancel: cancel.clone(),
         ..TreeRecorder::default()
     };
     let tree = record(world, settings, x, y, rec);
-    (tree.nodes.len() <= max_nodes).then_some(tree)
+    if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        Err(Unrecorded::Cancelled)
+    } else if tree.nodes.len() > max_nodes {
+        Err(Unrecorded::TooLarge)
+    } else {
+        Ok(tree)
+    }
 }
 
 fn record(

@@ -322,3 +322,27 @@ fn a_limited_tree_is_the_tree_or_nothing() {
         }
     }
 }
+
+#[test]
+fn an_exploding_tree_is_refused_and_a_cancelled_one_is_dropped() {
+    use raystep::tree::{MAX_TREE_NODES, Unrecorded, record_pixel_within};
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let scene = load_scene(&manifest().join("scenes/tests/exploding_tree.ray")).unwrap();
+    let world = World::new(scene);
+    let at = |depth| RenderSettings::for_width(&world, 40, opts(depth));
+    // Over the limit from depth 21 (17323 rays at depth 20): refused, however deep.
+    let t = record_pixel_within(&world, &at(20), 20, 15, MAX_TREE_NODES, None).unwrap();
+    assert_eq!(t.nodes.len(), 17323);
+    for depth in [21, 40, 64] {
+        let r = record_pixel_within(&world, &at(depth), 20, 15, MAX_TREE_NODES, None);
+        assert_eq!(r.err(), Some(Unrecorded::TooLarge), "depth {depth}");
+    }
+    // A raised flag gives no tree, even a small one; a lowered one changes nothing.
+    let raised = Arc::new(AtomicBool::new(true));
+    let r = record_pixel_within(&world, &at(3), 20, 15, MAX_TREE_NODES, Some(raised));
+    assert_eq!(r.err(), Some(Unrecorded::Cancelled));
+    let lowered = Arc::new(AtomicBool::new(false));
+    let t = record_pixel_within(&world, &at(5), 20, 15, MAX_TREE_NODES, Some(lowered)).unwrap();
+    assert_eq!(t.nodes, record_pixel(&world, &at(5), 20, 15).nodes);
+}
