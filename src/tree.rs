@@ -158,7 +158,7 @@ impl Recorder for TreeRecorder {
 }
 
 /// A recorded pixel: the tree plus what it is the tree of.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PixelTree {
     pub scene: String,
     pub x: u32,

@@ -7,7 +7,10 @@
 # server (never the user's), moves the cursor, traces, steps, opens the help, toggles an option
 # and mouse capture, exports, resizes the window below the minimum and back, quits with q, and
 # checks the exit status and that the terminal was restored (normal screen, no mouse reporting,
-# cooked mode). Further runs quit with Ctrl-C and by SIGTERM. Exits non-zero with a message on any failure.
+# cursor shown, cooked mode). Further runs resize before any key and quit with Ctrl-C, end by SIGTERM (promptly, while idle),
+# SIGHUP and SIGQUIT, raise the depth of an exploding tree until it is refused, and kill a tmux
+# server under a stepper and check that the stepper ends with it (none is left running). Exits
+# non-zero with a message on any failure.
 set -u
 
 if [ $# -ne 1 ] || [ ! -x "$1" ]; then
@@ -15,16 +18,22 @@ if [ $# -ne 1 ] || [ ! -x "$1" ]; then
     exit 2
 fi
 BIN=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+SCENES=$(cd "$(dirname "$0")/../scenes/tests" && pwd)
 if ! command -v tmux >/dev/null; then
     echo "tui_tmux: FAIL: tmux is not installed (apt-get install tmux)" >&2
     exit 2
 fi
 
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/raystep-tmux.XXXXXX")
-SOCKET="raystep-e2e-$$"
+SOCKET0="raystep-e2e-$$"
+SOCKET=$SOCKET0
 tm() { tmux -L "$SOCKET" -f /dev/null "$@"; }
+# Steppers this script started that must be gone by its end (see `ended_within`).
+WATCH=""
 cleanup() {
-    tm kill-server >/dev/null 2>&1
+    tmux -L "$SOCKET0" -f /dev/null kill-server >/dev/null 2>&1
+    tmux -L "$SOCKET0-gone" -f /dev/null kill-server >/dev/null 2>&1
+    for p in $WATCH; do kill -KILL "$p" 2>/dev/null; done
     rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -90,10 +99,36 @@ finished() {
     expect_flag alternate_on 0 "the alternate screen was left"
     expect_flag mouse_any_flag 0 "mouse reporting is off again"
     expect_flag mouse_button_flag 0 "mouse reporting is off again"
+    expect_flag cursor_flag 1 "the cursor is shown again"
     grep -qE '(^| )icanon( |$)' "$WORK/$1.stty" || fail "the tty is still in raw mode (no icanon): $(cat "$WORK/$1.stty")"
     grep -qE '(^| )echo( |$)' "$WORK/$1.stty" || fail "the tty does not echo after exit"
     pane | grep -qF "Ray tree" && fail "the stepper's screen is still shown after exit"
     return 0
+}
+
+# stepper_pid: the pid of the stepper running in the current session's pane.
+stepper_pid() {
+    local pane_pid pid
+    pane_pid=$(flag pane_pid)
+    for _ in $(seq 1 30); do
+        pid=$(pgrep -P "$pane_pid" -x raystep | head -n 1)
+        [ -n "$pid" ] && { echo "$pid"; return 0; }
+        sleep 0.1
+    done
+    fail "cannot find the stepper's process"
+}
+# ended_within PID SECONDS WHAT: the process PID is gone (or a zombie) within SECONDS, else it is
+# killed and the test fails.
+ended_within() {
+    local tries=$(( $2 * 20 )) state
+    for _ in $(seq 1 "$tries"); do
+        state=$(ps -o stat= -p "$1" 2>/dev/null) || return 0
+        case "$state" in Z*) return 0 ;; esac
+        sleep 0.05
+    done
+    ps -o pid,ppid,stat,time,args -p "$1" >&2
+    kill -KILL "$1" 2>/dev/null
+    fail "the stepper (pid $1) is still running $2 s after $3"
 }
 
 # --- run 1: move, trace, step, help, toggles, mouse, export, resize, q ---------------------------
@@ -157,8 +192,10 @@ wait_for "pixel $X,$Y (course"
 tm send-keys -t e2e q
 finished e2e
 
-# --- run 2: Ctrl-C quits cleanly too ---------------------------------------------------------------
+# --- run 2: a resize before any key is seen; Ctrl-C quits cleanly too ------------------------------
 start e2e-ctrlc
+tm resize-window -t e2e-ctrlc -x 50 -y 12
+wait_for "terminal too small"
 tm send-keys -t e2e-ctrlc C-c
 finished e2e-ctrlc
 
@@ -178,12 +215,37 @@ grep -q $'\e\[[34]8;5;' <<<"$CELLS" && fail "--color 16: 256-colour selections o
 tm send-keys -t e2e-16 q
 finished e2e-16
 
-# --- run 5: kill (SIGTERM) restores the terminal, then ends by the signal (status 128 + 15) -------
-start e2e-term
-PANE_PID=$(flag pane_pid)
-RAYSTEP_PID=$(pgrep -P "$PANE_PID" | head -n 1)
-[ -n "$RAYSTEP_PID" ] || fail "cannot find the stepper's process"
-kill -TERM "$RAYSTEP_PID"
-finished e2e-term 143
+# --- runs 5-7: SIGTERM, SIGHUP and SIGQUIT restore the terminal (cursor included), then end by
+# the signal (status 128 + N); SIGTERM while the stepper waits for a key ends it within a second --
+for sig in TERM:143 HUP:129 QUIT:131; do
+    start "e2e-${sig%%:*}"
+    PID=$(stepper_pid)
+    WATCH="$WATCH $PID"
+    sleep 0.5 # idle: waiting for input
+    kill -"${sig%%:*}" "$PID"
+    ended_within "$PID" 1 "SIG${sig%%:*}"
+    finished "e2e-${sig%%:*}" "${sig##*:}"
+done
 
-echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, --color 16, SIGTERM)"
+# --- run 8: an exploding tree is refused with what to lower; q works at once -------------------
+start e2e-bomb "" "'$SCENES/exploding_tree.ray' -w 40 -r 12 --pixel 20,15"
+wait_for "Ray tree of 20,15"
+PID=$(stepper_pid)
+WATCH="$WATCH $PID"
+# Up to depth 40 (28 presses): from depth 21 the tree has more than 20,000 rays.
+for _ in $(seq 1 28); do tm send-keys -t e2e-bomb +; done
+wait_for "at depth 40): lower the depth with -" 20
+wait_for "Over 20000 rays at depth 40"
+tm send-keys -t e2e-bomb q
+ended_within "$PID" 2 "q with an exploding tree and an endless preview"
+finished e2e-bomb
+
+# --- run 9: a stepper whose terminal goes away (tmux killed, an SSH connection dropped) ends ------
+SOCKET="$SOCKET0-gone"
+start e2e-gone
+PID=$(stepper_pid)
+WATCH="$WATCH $PID"
+tm kill-server
+ended_within "$PID" 1 "its tmux server was killed"
+
+echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, --color 16, SIGTERM, SIGHUP, SIGQUIT, exploding tree, terminal gone)"

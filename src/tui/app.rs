@@ -1,7 +1,9 @@
 //! The stepper's state and its one state machine, [`update`]: a plain function of the state and a
 //! message (key, mouse, resize, a finished render), testable without a terminal. Work that is not
 //! a pure state change (rendering, writing files, mouse capture) is asked for as an [`Effect`]
-//! that the event loop carries out.
+//! that the event loop carries out; a ray tree is asked for as a [`TraceRequest`] (only the
+//! newest one matters) and traced on a worker thread, so that no tree, however large, holds up
+//! the keys.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -13,7 +15,7 @@ use ratatui::layout::{Position, Rect};
 use raystep::lesson::{Lesson, Step};
 use raystep::render::RenderSettings;
 use raystep::trace::{EpsilonPolicy, TraceOptions};
-use raystep::tree::{self, PixelTree};
+use raystep::tree::{MAX_TREE_NODES, PixelTree, Unrecorded};
 use raystep::world::World;
 
 use super::keys::{self, Action};
@@ -71,6 +73,11 @@ pub enum Msg {
         generation: u64,
         image: PreviewImage,
     },
+    /// The tree of a [`TraceRequest`], or why there is none.
+    TraceFinished {
+        generation: u64,
+        result: Result<PixelTree, Unrecorded>,
+    },
     /// The files written by an export, or why it failed.
     ExportFinished(Result<Vec<String>, String>),
 }
@@ -95,19 +102,50 @@ pub enum Effect {
         generation: u64,
         settings: RenderSettings,
     },
-    /// Write the tree text (if any) and a full-resolution PNG.
+    /// Write the tree's text dump (if any; written out on the worker, as a large tree takes a
+    /// while) and a full-resolution PNG.
     Export {
-        txt: Option<(PathBuf, String)>,
+        txt: Option<(PathBuf, Arc<PixelTree>)>,
         png: PathBuf,
         settings: RenderSettings,
     },
     MouseCapture(bool),
 }
 
+/// A ray tree to record: the pixel, under the settings of the moment, and the generation its
+/// result must carry to be taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceRequest {
+    pub generation: u64,
+    pub x: u32,
+    pub y: u32,
+    pub settings: RenderSettings,
+}
+
+/// The ray tree's state besides the tree shown: what was asked for last and how that went.
+#[derive(Debug, Default)]
+pub struct TraceState {
+    /// The generation of the latest request.
+    pub generation: u64,
+    /// The pixel of the latest request: the one the tree pane is about.
+    pub pixel: Option<(u32, u32)>,
+    /// The latest request, until the event loop hands it over.
+    request: Option<TraceRequest>,
+    /// The latest request's tree has not arrived yet.
+    pub pending: bool,
+    /// The latest tree that arrived had more than [`MAX_TREE_NODES`] rays: none is shown.
+    pub too_large: bool,
+    /// On arrival, keep the selected node (the same pixel traced again under other options).
+    keep: bool,
+    /// On arrival, select this node (a lesson step's highlight).
+    highlight: Option<String>,
+}
+
 /// A traced pixel and the step the user is at.
 #[derive(Debug, Clone)]
 pub struct Traced {
-    pub tree: PixelTree,
+    /// Shared with an export that writes it out.
+    pub tree: Arc<PixelTree>,
     /// Index into `tree.nodes` (evaluation order).
     pub step: usize,
 }
@@ -137,7 +175,9 @@ pub struct App {
     pub mode: Mode,
     pub side: Side,
     pub cursor: (u32, u32),
+    /// The tree shown (while a newer one is traced, the previous one).
     pub traced: Option<Traced>,
+    pub trace: TraceState,
     /// Lesson mode: the lesson and its step.
     pub lesson: Option<LessonState>,
     /// The terminal size.
@@ -178,6 +218,7 @@ impl App {
             side: Side::Detail,
             cursor,
             traced: None,
+            trace: TraceState::default(),
             lesson: None,
             screen: (0, 0),
             preview: PreviewState::default(),
@@ -218,10 +259,7 @@ impl App {
         let (x, y) = ls.lesson.pixel(step);
         let highlight = step.highlight.clone();
         let pixel = (x.min(self.width - 1), y.min(self.height - 1));
-        let same_pixel = self
-            .traced
-            .as_ref()
-            .is_some_and(|t| (t.tree.x, t.tree.y) == pixel);
+        let same_pixel = self.trace.pixel == Some(pixel);
         let opts_changed = opts != self.opts;
         self.opts = opts;
         self.cursor = pixel;
@@ -235,8 +273,14 @@ impl App {
             }
             self.trace_cursor();
         }
-        if let (Some(h), Some(t)) = (highlight, &self.traced) {
-            if let Some(i) = t.tree.nodes.iter().position(|n| n.id == h) {
+        if let Some(h) = highlight {
+            if self.trace.pending {
+                self.trace.highlight = Some(h);
+            } else if let Some(i) = self
+                .traced
+                .as_ref()
+                .and_then(|t| t.tree.nodes.iter().position(|n| n.id == h))
+            {
                 self.set_step(i);
             }
         }
@@ -327,25 +371,94 @@ impl App {
         });
     }
 
+    /// Asks for the tree of `(x, y)` under the current options; `keep`: select the same node
+    /// when it arrives.
+    fn request_trace(&mut self, (x, y): (u32, u32), keep: bool) {
+        let settings = self.settings();
+        let t = &mut self.trace;
+        t.generation += 1;
+        t.pixel = Some((x, y));
+        t.pending = true;
+        t.keep = keep;
+        t.highlight = None;
+        t.request = Some(TraceRequest {
+            generation: t.generation,
+            x,
+            y,
+            settings,
+        });
+    }
+
     fn trace_cursor(&mut self) {
-        let (x, y) = self.cursor;
-        let tree = tree::record_pixel(&self.world, &self.settings(), x, y);
-        self.traced = Some(Traced { tree, step: 0 });
-        self.detail_scroll = 0;
+        self.request_trace(self.cursor, false);
     }
 
     /// Re-traces the traced pixel under the current options, staying on the same node id when it
     /// still exists.
     fn retrace(&mut self) {
-        let Some(t) = &self.traced else { return };
-        let (x, y) = (t.tree.x, t.tree.y);
-        let id = t.tree.nodes.get(t.step).map(|n| n.id.clone());
-        let old_step = t.step;
-        let tree = tree::record_pixel(&self.world, &self.settings(), x, y);
-        let step = id
-            .and_then(|id| tree.nodes.iter().position(|n| n.id == id))
-            .unwrap_or(old_step.min(tree.nodes.len().saturating_sub(1)));
-        self.traced = Some(Traced { tree, step });
+        if let Some(pixel) = self.trace.pixel {
+            self.request_trace(pixel, true);
+        }
+    }
+
+    /// The latest tree request, once: the event loop hands it to the worker.
+    pub fn take_trace_request(&mut self) -> Option<TraceRequest> {
+        self.trace.request.take()
+    }
+
+    /// Takes the tree of the latest request (older ones are dropped).
+    fn trace_finished(&mut self, generation: u64, result: Result<PixelTree, Unrecorded>) -> bool {
+        if generation != self.trace.generation {
+            return false;
+        }
+        self.trace.pending = false;
+        let highlight = self.trace.highlight.take();
+        match result {
+            Ok(tree) => {
+                let old = self.traced.take();
+                let kept = old
+                    .filter(|o| self.trace.keep && (o.tree.x, o.tree.y) == (tree.x, tree.y))
+                    .map(|o| {
+                        let id = o.tree.nodes.get(o.step).map(|n| n.id.clone());
+                        (id, o.step)
+                    });
+                let find = |id: &str| tree.nodes.iter().position(|n| n.id == id);
+                let last = tree.nodes.len().saturating_sub(1);
+                let step = highlight
+                    .as_deref()
+                    .and_then(find)
+                    .or_else(|| {
+                        kept.as_ref().map(|(id, old_step)| {
+                            id.as_deref()
+                                .and_then(find)
+                                .unwrap_or((*old_step).min(last))
+                        })
+                    })
+                    .unwrap_or(0);
+                if kept.is_none() {
+                    self.detail_scroll = 0;
+                }
+                self.traced = Some(Traced {
+                    tree: Arc::new(tree),
+                    step,
+                });
+                self.trace.too_large = false;
+            }
+            Err(Unrecorded::TooLarge) => {
+                self.traced = None;
+                self.trace.too_large = true;
+                let (x, y) = self.trace.pixel.unwrap_or(self.cursor);
+                self.message = Some(strings::tree_too_large(
+                    x,
+                    y,
+                    MAX_TREE_NODES,
+                    self.opts.max_depth,
+                ));
+            }
+            // Not sent for the latest request (only a newer one or quitting cancels).
+            Err(Unrecorded::Cancelled) => {}
+        }
+        true
     }
 
     fn options_changed(&mut self) {
@@ -432,17 +545,21 @@ impl App {
     }
 
     fn export(&mut self) {
+        // The limits of `raystep render`: the stepper opens on images of any size up to the
+        // largest side (it traces one pixel at a time), but an export renders the whole image.
+        if let Err(e) = crate::cli::check_pixels(self.width, self.height) {
+            self.message = Some(strings::export_failed(&format!("{e:#}")));
+            return;
+        }
         let (x, y) = self
             .traced
             .as_ref()
             .map_or(self.cursor, |t| (t.tree.x, t.tree.y));
         let base = format!("raystep-{}-{x}-{y}", self.scene_stem());
-        let txt = self.traced.as_ref().map(|t| {
-            (
-                PathBuf::from(format!("{base}.txt")),
-                tree::to_text(&self.world, &t.tree),
-            )
-        });
+        let txt = self
+            .traced
+            .as_ref()
+            .map(|t| (PathBuf::from(format!("{base}.txt")), t.tree.clone()));
         self.effects.push(Effect::Export {
             txt,
             png: PathBuf::from(format!("{base}.png")),
@@ -682,6 +799,7 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
             app.preview.rendering = false;
             true
         }
+        Msg::TraceFinished { generation, result } => app.trace_finished(generation, result),
         Msg::ExportFinished(r) => {
             app.message = Some(match r {
                 Ok(paths) => strings::exported(&paths),

@@ -7,7 +7,8 @@
 //! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
 //! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
 //! - [`sgr16`]: the 16-colour mode's writer (ANSI codes instead of palette selections);
-//! - [`worker`]: the render thread.
+//! - [`worker`]: the threads that render, trace and export;
+//! - [`term`]: opening and restoring the terminal, the wait for input, signals and hang-ups.
 //!
 //! The event loop below is generic over the ratatui `Backend`, so the whole screen is tested with
 //! `TestBackend`. It draws only after a message changed something (ratatui then sends only the
@@ -21,6 +22,7 @@ pub mod keys;
 pub mod preview;
 pub mod sgr16;
 pub mod strings;
+pub mod term;
 pub mod theme;
 pub mod ui;
 pub mod worker;
@@ -28,19 +30,17 @@ pub mod worker;
 #[cfg(test)]
 mod tests;
 
-use std::io::{IsTerminal, Write, stdout};
+use std::io::{IsTerminal, stdout};
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
-use std::sync::mpsc::TryRecvError;
-use std::time::Duration;
+use std::sync::mpsc::{RecvTimeoutError, TryRecvError};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use ratatui::Terminal;
 use ratatui::backend::{Backend, CrosstermBackend};
-use ratatui::crossterm::event::{
-    self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEvent, KeyModifiers,
-};
+use ratatui::crossterm::event::{DisableMouseCapture, EnableMouseCapture, Event};
 use ratatui::crossterm::execute;
+use ratatui::crossterm::terminal::{EnterAlternateScreen, enable_raw_mode};
 use raystep::world::World;
 
 use app::{App, Effect, Msg, update};
@@ -91,19 +91,18 @@ pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App 
     app
 }
 
-/// Signals that end the stepper as the user's quit would, so that the terminal is restored before
-/// the process ends by the signal: `kill` (SIGTERM), a closed terminal or SSH session (SIGHUP),
-/// SIGQUIT. SIGINT does not arrive in raw mode (Ctrl-C is a key).
-#[cfg(unix)]
-const STOP_SIGNALS: [i32; 3] = [
-    signal_hook::consts::SIGTERM,
-    signal_hook::consts::SIGHUP,
-    signal_hook::consts::SIGQUIT,
-];
+/// What the wait for input brought.
+#[derive(Debug)]
+pub enum Input {
+    Event(Event),
+    /// The stepper must end now: the terminal went away, or a stop signal arrived.
+    Stop,
+}
 
 /// Opens the stepper on the terminal and runs it until the user quits. The terminal is restored
-/// on return, on error, on panic (ratatui's hook, plus ours that turns mouse capture off) and on
-/// the [`STOP_SIGNALS`], after which the process ends by that signal.
+/// ([`term::restore`]) on return, on error, on panic, when it goes away and on a stop signal
+/// (SIGTERM, SIGHUP, SIGQUIT, SIGINT); after a signal or a hang-up the process then ends by that
+/// signal.
 pub fn run(config: StepConfig) -> anyhow::Result<()> {
     if !stdout().is_terminal() {
         bail!(
@@ -116,65 +115,75 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
     if app.theme.mode != ColorMode::Mono {
         ratatui::crossterm::style::force_color_output(true);
     }
-    // The last stop signal received (0: none); the event loop polls it between events.
-    let signalled = Arc::new(std::sync::atomic::AtomicUsize::new(0));
     #[cfg(unix)]
-    for sig in STOP_SIGNALS {
-        signal_hook::flag::register_usize(sig, signalled.clone(), sig as usize)
-            .context("cannot install the signal handlers")?;
-    }
-    let worker = Worker::spawn(app.world.clone());
-    // ratatui's set-up (raw mode, alternate screen, its restoring panic hook), then our own
-    // terminal over it: its writer turns the 16-colour mode's palette selections into ANSI codes.
-    let opened = ratatui::try_init().and_then(|_| {
-        let sixteen = app.theme.mode == ColorMode::Ansi16;
-        Terminal::new(CrosstermBackend::new(sgr16::Sgr16::new(stdout(), sixteen)))
-    });
+    let mut waiter = term::Waiter::new().context("cannot watch the terminal")?;
+    #[cfg(unix)]
+    term::start_watchdog().context("cannot install the signal handlers")?;
+    #[cfg(unix)]
+    let worker = {
+        let waker = waiter.waker();
+        Worker::spawn(app.world.clone(), move || {
+            let _ = waker.wake();
+        })
+    };
+    #[cfg(not(unix))]
+    let worker = Worker::spawn(app.world.clone(), || {});
+    term::install_panic_hook();
+    // Raw mode, the alternate screen, then our terminal over it: its writer turns the 16-colour
+    // mode's palette selections into ANSI codes.
+    let opened = enable_raw_mode()
+        .and_then(|_| execute!(stdout(), EnterAlternateScreen, EnableMouseCapture))
+        .and_then(|_| {
+            let sixteen = app.theme.mode == ColorMode::Ansi16;
+            Terminal::new(CrosstermBackend::new(sgr16::Sgr16::new(stdout(), sixteen)))
+        });
     let mut terminal = match opened {
         Ok(t) => t,
         Err(e) => {
-            ratatui::restore();
+            term::restore();
             return Err(e).context("cannot open the terminal");
         }
     };
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        let _ = execute!(stdout(), DisableMouseCapture);
-        previous(info);
-    }));
-    let result = execute!(stdout(), EnableMouseCapture)
-        .context("cannot enable mouse capture")
-        .and_then(|_| {
-            event_loop(&mut terminal, &mut app, &worker, |t| {
-                if signalled.load(Ordering::Relaxed) != 0 {
-                    // A stop signal: quit as Ctrl-C does.
-                    return Ok(Some(Event::Key(KeyEvent::new(
-                        KeyCode::Char('c'),
-                        KeyModifiers::CONTROL,
-                    ))));
-                }
-                match event::poll(t) {
-                    Ok(true) => event::read().map(Some),
-                    Ok(false) => Ok(None),
-                    // The signal woke the wait: the next call quits.
-                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(None),
-                    Err(e) => Err(e),
-                }
-            })
-        });
-    let _ = execute!(stdout(), DisableMouseCapture);
-    ratatui::restore();
-    let _ = stdout().flush();
     #[cfg(unix)]
-    if let sig @ 1.. = signalled.load(Ordering::Relaxed) {
-        // End as the signal's default action would have, now that the terminal is restored.
-        let _ = signal_hook::low_level::emulate_default_handler(sig as i32);
+    let result = event_loop(&mut terminal, &mut app, &worker, |t| waiter.next(t));
+    #[cfg(not(unix))]
+    let result = event_loop(&mut terminal, &mut app, &worker, |t| {
+        use ratatui::crossterm::event;
+        Ok(if event::poll(t)? {
+            Some(Input::Event(event::read()?))
+        } else {
+            None
+        })
+    });
+    // Quitting cancels the tree and preview in progress.
+    drop(worker);
+    // A ratatui terminal shows the cursor when dropped, and when that fails (the terminal is
+    // gone) says so with `eprintln!`, which panics on a closed stderr: shown here instead, and
+    // on failure the terminal is not dropped (the process is ending).
+    if terminal.show_cursor().is_ok() {
+        drop(terminal);
+    } else {
+        std::mem::forget(terminal);
+    }
+    term::restore();
+    #[cfg(unix)]
+    {
+        // A terminal that went away makes drawing fail: that is a hang-up, not an error.
+        let gone = result.is_err() && waiter.terminal_gone();
+        if let Some(sig) = waiter.stop {
+            // End as the signal's default action would have, now that the terminal is restored.
+            let _ = signal_hook::low_level::emulate_default_handler(sig);
+        }
+        if gone {
+            return Ok(());
+        }
     }
     result
 }
 
-/// Carries out the effects `update` asked for.
-fn perform(app: &mut App, worker: &Worker) -> anyhow::Result<()> {
+/// Carries out the effects `update` asked for, and hands the latest tree request to the worker.
+/// Returns whether it handed one.
+fn perform(app: &mut App, worker: &Worker) -> anyhow::Result<bool> {
     for e in app.take_effects() {
         match e {
             Effect::MouseCapture(true) => execute!(stdout(), EnableMouseCapture)?,
@@ -182,20 +191,61 @@ fn perform(app: &mut App, worker: &Worker) -> anyhow::Result<()> {
             other => worker.submit(other),
         }
     }
-    Ok(())
+    let request = app.take_trace_request();
+    let asked = request.is_some();
+    if let Some(r) = request {
+        worker.trace(r);
+    }
+    Ok(asked)
 }
 
-/// The loop: draw if something changed, wait for an event or a finished render, update.
+/// How long the loop waits for a tree before drawing: most trees take a few milliseconds, and
+/// the tree pane then shows the new tree at once instead of flashing "tracing…" for a frame.
+const QUICK_TRACE: Duration = Duration::from_millis(40);
+
+/// Takes the worker's results until none is waiting, or, while a tree is on its way, until it
+/// arrives or `wait` has passed. Returns whether anything changed.
+fn take_results(app: &mut App, worker: &Worker, wait: Duration) -> anyhow::Result<bool> {
+    let deadline = Instant::now() + wait;
+    let mut changed = false;
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let msg = if app.trace.pending && !left.is_zero() {
+            match worker.done.recv_timeout(left) {
+                Ok(msg) => msg,
+                Err(RecvTimeoutError::Timeout) => break,
+                Err(RecvTimeoutError::Disconnected) => {
+                    bail!("internal error: a worker thread stopped")
+                }
+            }
+        } else {
+            match worker.done.try_recv() {
+                Ok(msg) => msg,
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    bail!("internal error: a worker thread stopped")
+                }
+            }
+        };
+        changed |= update(app, msg);
+    }
+    Ok(changed)
+}
+
+/// The loop: draw if something changed, wait for input or a worker's result, update. Ends when
+/// the app quits or `next_event` says [`Input::Stop`].
 pub fn event_loop<B: Backend>(
     terminal: &mut Terminal<B>,
     app: &mut App,
     worker: &Worker,
-    mut next_event: impl FnMut(Duration) -> std::io::Result<Option<Event>>,
+    mut next_event: impl FnMut(Duration) -> std::io::Result<Option<Input>>,
 ) -> anyhow::Result<()> {
     let err = |e: B::Error| anyhow::anyhow!("terminal: {e}");
     let size = terminal.size().map_err(err)?;
     update(app, Msg::Resize(size.width, size.height));
-    perform(app, worker)?;
+    if perform(app, worker)? {
+        take_results(app, worker, QUICK_TRACE)?;
+    }
     let mut dirty = true;
     while !app.quit {
         if dirty {
@@ -204,35 +254,43 @@ pub fn event_loop<B: Backend>(
                 .map_err(err)?;
             dirty = false;
         }
-        let wait = if app.preview.rendering {
+        // The workers wake the wait when they finish; the timeout paces the progress shown.
+        let wait = if app.preview.rendering || app.trace.pending {
             Duration::from_millis(50)
         } else {
             Duration::from_millis(200)
         };
         let mut timeout = wait;
         // Every pending event before the next frame: repeated keys coalesce into one draw.
-        while let Some(ev) = next_event(timeout)? {
+        while let Some(input) = next_event(timeout)? {
+            let Input::Event(ev) = input else {
+                app.quit = true;
+                break;
+            };
+            let tracing = app.trace.pending;
             if let Some(msg) = Msg::from_event(ev) {
                 dirty |= update(app, msg);
             }
             if app.quit {
                 break;
             }
+            // A tree asked for is handed over at once, and the next key waits a moment for it:
+            // typed ahead after Enter, `n` steps the new tree, not the old one. Not when the
+            // tree before was still on its way: keys held down on slow trees (`+` at a great
+            // depth) would each wait.
+            if perform(app, worker)? && !tracing {
+                dirty |= take_results(app, worker, QUICK_TRACE)?;
+            }
             timeout = Duration::ZERO;
         }
-        loop {
-            match worker.done.try_recv() {
-                Ok(msg) => dirty |= update(app, msg),
-                Err(TryRecvError::Empty) => break,
-                Err(TryRecvError::Disconnected) => {
-                    bail!("internal error: the render thread stopped")
-                }
-            }
+        if app.quit {
+            break;
         }
+        perform(app, worker)?;
+        dirty |= take_results(app, worker, Duration::ZERO)?;
         if app.preview.rendering {
             dirty |= update(app, Msg::Progress(worker.rows_done()));
         }
-        perform(app, worker)?;
     }
     Ok(())
 }

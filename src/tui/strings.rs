@@ -29,6 +29,30 @@ pub const NO_TREE: &[&str] = &[
     "? lists every key.",
 ];
 pub const NO_DIAGRAM: &str = "Trace a pixel to draw its rays.";
+
+/// Shown while a tree is being traced (after a moment: most take milliseconds).
+pub const TRACING: &str = "tracing…";
+
+pub fn tracing_pixel(x: u32, y: u32) -> String {
+    format!("Tracing pixel {x},{y}…")
+}
+
+/// The status bar when a tree was refused: what to lower, in keys where there is one.
+pub fn tree_too_large(x: u32, y: u32, max: usize, depth: u32) -> String {
+    format!("tree of {x},{y} too large (over {max} rays at depth {depth}): lower the depth with -")
+}
+
+/// The step summary (small layout) when a tree was refused.
+pub const TREE_TOO_LARGE_SHORT: &str = "Tree too large: lower the depth (-)";
+
+/// The tree pane when a tree was refused.
+pub fn tree_too_large_pane(max: usize, depth: u32) -> Vec<String> {
+    vec![
+        format!("Over {max} rays at depth {depth}: too large to step through."),
+        String::new(),
+        "Lower the depth (-), turn reflections (r) or refractions (f) off, or restart with --threshold.".into(),
+    ]
+}
 pub const DIAGRAM_MISS: &str = "The ray missed: no surface, no normal.";
 
 pub fn cursor_moved(x: u32, y: u32) -> String {

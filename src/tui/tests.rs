@@ -3,10 +3,12 @@
 //!
 //! Contents:
 //! 1. helpers (a small scene of our own, so other scenes' edits do not move the snapshots)
-//! 2. cursor, stepping, toggles, help, quit, mouse, export, stale renders
+//! 2. cursor, stepping, toggles, help, quit, mouse, export, stale renders; lesson mode; trees too
+//!    large to step through (traced off the UI thread) and exports too large to render
 //! 3. colour modes and the preview/diagram widgets
 //! 4. screen snapshots at 80x24 and 120x40 (start, refracted node, diagram, help, mono, too small)
-//! 5. the event loop on `TestBackend` with a scripted event source
+//! 5. the event loop on `TestBackend` with a scripted event source; the worker threads
+//! 6. restoring the terminal
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -19,11 +21,13 @@ use ratatui::crossterm::event::{
 };
 use ratatui::layout::Rect;
 use ratatui::widgets::Widget;
+use raystep::render::RenderSettings;
 use raystep::render::render;
 use raystep::trace::{AIR_INDEX, EpsilonPolicy, RayKind, TraceOptions};
+use raystep::tree::Unrecorded;
 use raystep::world::World;
 
-use super::app::{App, Effect, Mode, Msg, Side, update};
+use super::app::{App, Effect, MAX_DEPTH, Mode, Msg, Side, TraceRequest, update};
 use super::keys::{self, Action, BINDINGS};
 use super::preview::{self, PreviewImage};
 use super::theme::{self, ColorMode, Theme};
@@ -72,8 +76,24 @@ fn app() -> App {
     app_with(ColorMode::Truecolor, None, (80, 24))
 }
 
-/// Runs the requested renders inline (deterministic: elapsed time zeroed) and drops the rest.
+/// Traces the requested tree inline, as the worker does.
+fn finish_trace(app: &mut App) {
+    if let Some(r) = app.take_trace_request() {
+        let result = worker::trace(&app.world, &r, None);
+        update(
+            app,
+            Msg::TraceFinished {
+                generation: r.generation,
+                result,
+            },
+        );
+    }
+}
+
+/// Runs the requested tree and renders inline (deterministic: elapsed time zeroed) and drops the
+/// rest.
 fn settle(app: &mut App) -> Vec<Effect> {
+    finish_trace(app);
     let effects = app.take_effects();
     for e in &effects {
         if let Effect::Render {
@@ -104,7 +124,7 @@ fn key_event(code: KeyCode, modifiers: KeyModifiers) -> Msg {
     Msg::Key(KeyEvent::new(code, modifiers))
 }
 
-/// Sends one key per character (`\n` is Enter).
+/// Sends one key per character (`\n` is Enter), each tree asked for traced before the next key.
 fn type_keys(app: &mut App, s: &str) {
     for c in s.chars() {
         let code = if c == '\n' {
@@ -118,11 +138,13 @@ fn type_keys(app: &mut App, s: &str) {
             KeyModifiers::NONE
         };
         update(app, key_event(code, mods));
+        finish_trace(app);
     }
 }
 
 fn press(app: &mut App, code: KeyCode) {
     update(app, key_event(code, KeyModifiers::NONE));
+    finish_trace(app);
 }
 
 fn buffer_text(buf: &Buffer) -> String {
@@ -591,7 +613,7 @@ fn export_names_files_after_scene_and_pixel_and_writes_them() {
     let effects = a.take_effects();
     let [
         Effect::Export {
-            txt: Some((txt_path, text)),
+            txt: Some((txt_path, tree)),
             png,
             settings,
         },
@@ -601,19 +623,31 @@ fn export_names_files_after_scene_and_pixel_and_writes_them() {
     };
     assert_eq!(txt_path.to_str(), Some("raystep-t-50-30.txt"));
     assert_eq!(png.to_str(), Some("raystep-t-50-30.png"));
-    assert!(text.starts_with("raytree v1\n"));
+    assert!(
+        Arc::ptr_eq(tree, &a.traced.as_ref().unwrap().tree),
+        "the tree shown"
+    );
     assert_eq!(
         (settings.width, settings.height),
         (80, 60),
         "the PNG is at the chosen width, not the preview's"
     );
-    // Carry it out in a scratch directory.
+    // Carry it out in a scratch directory, as the export thread does.
     let dir = std::env::temp_dir().join(format!("raystep-tui-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let txt = (dir.join(txt_path), text.clone());
-    let written = worker::export(&a.world, Some(&txt), &dir.join(png), settings).unwrap();
+    let w = worker::Worker::spawn(a.world.clone(), || {});
+    w.submit(Effect::Export {
+        txt: Some((dir.join(txt_path), tree.clone())),
+        png: dir.join(png),
+        settings: *settings,
+    });
+    let Ok(Msg::ExportFinished(Ok(written))) = w.done.recv_timeout(Duration::from_secs(120)) else {
+        panic!("the export finishes")
+    };
     assert_eq!(written.len(), 2);
-    assert_eq!(std::fs::read_to_string(&txt.0).unwrap(), *text);
+    let text = std::fs::read_to_string(dir.join(txt_path)).unwrap();
+    assert!(text.starts_with("raytree v1\n"));
+    assert_eq!(text, raystep::tree::to_text(&a.world, tree));
     let img = raystep::imageio::read_png(&dir.join(png)).unwrap();
     assert_eq!((img.width, img.height), (80, 60));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -1019,6 +1053,202 @@ fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
         0,
         "a new step starts at the top"
     );
+}
+
+// 2c. Trees too large to step through; exports too large to render --------------------------------
+
+/// `scenes/tests/exploding_tree.ray`: its tree grows about 1.5 times a level of depth.
+fn exploding_world() -> Arc<World> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/tests/exploding_tree.ray"
+    );
+    Arc::new(World::new(
+        raystep::parse::load_scene(std::path::Path::new(path)).unwrap(),
+    ))
+}
+
+/// The stepper on the exploding scene at `depth`, width 40, cursor on pixel 20,15. The previews
+/// it asks for are dropped: at depth 40 one would take days.
+fn exploding_app(depth: u32, size: (u16, u16), mode: ColorMode) -> App {
+    let opts = TraceOptions {
+        max_depth: depth,
+        ..TraceOptions::default()
+    };
+    let mut a = App::new(
+        exploding_world(),
+        "exploding_tree.ray".into(),
+        40,
+        opts,
+        Theme::new(mode),
+        None,
+    );
+    update(&mut a, Msg::Resize(size.0, size.1));
+    a.take_effects();
+    a.cursor = (20, 15);
+    a
+}
+
+fn enter() -> Msg {
+    key_event(KeyCode::Enter, KeyModifiers::NONE)
+}
+
+fn status_row(screen: &str) -> &str {
+    let rows: Vec<&str> = screen.lines().collect();
+    rows[rows.len() - 2]
+}
+
+#[test]
+fn enter_only_asks_for_the_tree_and_q_quits_while_it_is_traced() {
+    let mut a = exploding_app(40, (80, 24), ColorMode::Mono);
+    // The key returns at once: the tree is traced by the worker, not in `update`.
+    update(&mut a, enter());
+    assert!(a.traced.is_none() && a.trace.pending);
+    let r = a.take_trace_request().expect("a tree is asked for");
+    assert_eq!((r.x, r.y, r.settings.opts.max_depth), (20, 15, 40));
+    assert_eq!(a.take_trace_request(), None, "handed over once");
+    assert!(screen(&a).contains("Tracing pixel 20,15…"));
+    type_keys(&mut a, "q");
+    assert!(a.quit);
+}
+
+#[test]
+fn an_exploding_tree_is_refused_with_what_to_lower_and_lowering_the_depth_brings_it() {
+    let mut a = exploding_app(40, (80, 24), ColorMode::Mono);
+    update(&mut a, enter());
+    let r = a.take_trace_request().unwrap();
+    // The same limit as `raystep tree`.
+    let result = worker::trace(&a.world, &r, None);
+    assert_eq!(result.as_ref().err(), Some(&Unrecorded::TooLarge));
+    update(
+        &mut a,
+        Msg::TraceFinished {
+            generation: r.generation,
+            result,
+        },
+    );
+    assert!(a.traced.is_none() && !a.trace.pending && a.trace.too_large);
+    let s = screen(&a);
+    let status = status_row(&s);
+    assert!(
+        status.contains("tree of 20,15 too large (over 20000 rays at depth 40)")
+            && status.contains("lower the depth with -"),
+        "{s}"
+    );
+    assert!(s.contains("Over 20000 rays at depth 40"), "{s}");
+    assert!(
+        s.contains("Lower the depth (-)") && s.contains("--threshold"),
+        "{s}"
+    );
+    // Each `-` traces the pixel again one level lower: still too large down to depth 21.
+    type_keys(&mut a, &"-".repeat(19));
+    assert_eq!(a.opts.max_depth, 21);
+    assert!(a.trace.too_large && a.traced.is_none());
+    assert!(status_row(&screen(&a)).contains("at depth 21"));
+    type_keys(&mut a, "-");
+    let t = a.traced.as_ref().expect("the tree at depth 20 fits");
+    // Counted by `raystep tree exploding_tree.ray --pixel 20,15 -w 40 -r 20 --format json`.
+    assert_eq!(t.tree.nodes.len(), 17323);
+    assert!(!a.trace.too_large);
+    let s = screen(&a);
+    assert!(
+        s.contains("Ray tree of 20,15") && !s.contains("too large"),
+        "{s}"
+    );
+    // It steps like any tree.
+    type_keys(&mut a, "G");
+    assert_eq!(a.traced.as_ref().unwrap().step, 17322);
+}
+
+#[test]
+fn depth_up_to_64_never_traces_on_the_ui_thread_and_only_the_newest_request_counts() {
+    let mut a = exploding_app(3, (80, 24), ColorMode::Mono);
+    type_keys(&mut a, "\n");
+    let small = a.traced.as_ref().expect("depth 3 traces").tree.nodes.len();
+    assert!(small < 100, "{small}");
+    for _ in 0..70 {
+        update(&mut a, key_event(KeyCode::Char('+'), KeyModifiers::NONE));
+    }
+    assert_eq!(a.opts.max_depth, MAX_DEPTH);
+    // Nothing was traced meanwhile: the old tree is shown until the new one arrives.
+    assert_eq!(a.traced.as_ref().unwrap().tree.nodes.len(), small);
+    assert!(a.trace.pending);
+    assert!(screen(&a).contains("tracing…"));
+    let r = a.take_trace_request().unwrap();
+    assert_eq!(r.settings.opts.max_depth, 64);
+    // A result of an older request is dropped.
+    let stale = TraceRequest {
+        generation: r.generation - 1,
+        ..r.clone()
+    };
+    let old = worker::trace(&a.world, &stale, None);
+    assert!(!update(
+        &mut a,
+        Msg::TraceFinished {
+            generation: stale.generation,
+            result: old
+        }
+    ));
+    assert!(a.trace.pending);
+    let result = worker::trace(&a.world, &r, None);
+    update(
+        &mut a,
+        Msg::TraceFinished {
+            generation: r.generation,
+            result,
+        },
+    );
+    assert!(a.trace.too_large && !a.trace.pending);
+    assert!(status_row(&screen(&a)).contains("at depth 64"));
+}
+
+#[test]
+fn an_export_larger_than_render_allows_is_refused_in_the_status_bar() {
+    // 16384 wide is a valid stepper width (one pixel is traced at a time), but its image is
+    // 16384x12288: more pixels than `raystep render` takes.
+    let mut a = App::new(
+        world(),
+        "t.ray".into(),
+        16384,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Mono),
+        None,
+    );
+    update(&mut a, Msg::Resize(120, 40));
+    a.take_effects();
+    assert_eq!(a.height, 12288);
+    type_keys(&mut a, "e");
+    assert_eq!(a.take_effects(), vec![], "nothing is rendered");
+    let m = a.message.clone().unwrap();
+    assert!(
+        m.starts_with("export failed: a 16384x12288 image is too large to render"),
+        "{m}"
+    );
+    assert!(ui::status_text(&a, 120).contains("export failed"));
+    // The stepper carries on.
+    type_keys(&mut a, "l\n");
+    assert!(a.message.is_none() && a.traced.is_some());
+    // At the limit (8192x6144 is under 2^26 pixels) the export goes ahead.
+    let mut b = App::new(
+        world(),
+        "t.ray".into(),
+        8192,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Mono),
+        None,
+    );
+    type_keys(&mut b, "e");
+    let effects = b.take_effects();
+    assert!(
+        matches!(effects.as_slice(), [Effect::Export { settings, .. }] if settings.width == 8192),
+        "{effects:?}"
+    );
+    // A failed export's error is shown the same way.
+    update(
+        &mut b,
+        Msg::ExportFinished(Err("cannot write 'x.png': denied".into())),
+    );
+    assert!(ui::status_text(&b, 120).contains("export failed: cannot write 'x.png': denied"));
 }
 
 // 3. Colour modes and widgets ---------------------------------------------------------------------
@@ -1581,7 +1811,7 @@ fn event_loop_runs_on_test_backend_until_q() {
         Theme::new(ColorMode::Mono),
         None,
     );
-    let w = worker::Worker::spawn(a.world.clone());
+    let w = worker::Worker::spawn(a.world.clone(), || {});
     let mut terminal = Terminal::new(TestBackend::new(80, 24)).unwrap();
     let key = |c| Event::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE));
     // `None` ends a batch of events: the loop draws in between.
@@ -1590,6 +1820,7 @@ fn event_loop_runs_on_test_backend_until_q() {
         Some(key('l')),
         None,
         Some(enter),
+        None,
         Some(key('n')),
         None,
         Some(key('q')),
@@ -1598,12 +1829,17 @@ fn event_loop_runs_on_test_backend_until_q() {
     let mut calls = 0;
     super::event_loop(&mut terminal, &mut a, &w, |_| {
         calls += 1;
-        // Let the first preview render arrive before the script runs on.
+        // Let the first preview render arrive before the script runs on; pause at each batch's
+        // end, as a user would, so that the tree asked for has arrived.
         if calls < 3 {
             std::thread::sleep(Duration::from_millis(100));
             return Ok(None);
         }
-        Ok(script.next().flatten())
+        let next = script.next().flatten();
+        if next.is_none() {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        Ok(next.map(super::Input::Event))
     })
     .unwrap();
     assert!(a.quit);
@@ -1615,7 +1851,7 @@ fn event_loop_runs_on_test_backend_until_q() {
 #[test]
 fn a_newer_preview_cancels_the_stale_one_and_nothing_is_lost() {
     let world = world();
-    let w = worker::Worker::spawn(world.clone());
+    let w = worker::Worker::spawn(world.clone(), || {});
     let settings =
         |width| raystep::render::RenderSettings::for_width(&world, width, TraceOptions::default());
     let dir = std::env::temp_dir().join(format!("raystep-cancel-{}", std::process::id()));
@@ -1741,5 +1977,154 @@ fn a_deep_tree_shows_each_rays_kind_on_a_narrow_pane() {
                 .any(|k| r.contains(k)),
             "a tree row without its kind: {r:?}\n{s}"
         );
+    }
+}
+
+#[test]
+fn the_worker_refuses_an_exploding_tree_and_a_newer_preview_cancels_an_endless_one() {
+    let world = exploding_world();
+    let w = worker::Worker::spawn(world.clone(), || {});
+    let at = |width, depth| {
+        RenderSettings::for_width(
+            &world,
+            width,
+            TraceOptions {
+                max_depth: depth,
+                ..TraceOptions::default()
+            },
+        )
+    };
+    // About 1.5^40 rays a pixel: this preview would take days. A newer request cancels it within
+    // a ray, not only at its next band of rows.
+    w.submit(Effect::Render {
+        generation: 1,
+        settings: at(40, 40),
+    });
+    w.trace(TraceRequest {
+        generation: 1,
+        x: 20,
+        y: 15,
+        settings: at(40, 64),
+    });
+    // Let the endless render start before it is made stale.
+    std::thread::sleep(Duration::from_millis(200));
+    w.submit(Effect::Render {
+        generation: 2,
+        settings: at(20, 3),
+    });
+    let (mut rendered, mut refused) = (false, false);
+    while !(rendered && refused) {
+        match w.done.recv_timeout(Duration::from_secs(120)) {
+            Ok(Msg::RenderFinished { generation, image }) => {
+                assert_eq!(generation, 2, "the stale preview never finishes");
+                assert_eq!(image.image, render(&world, &at(20, 3), None).image);
+                rendered = true;
+            }
+            Ok(Msg::TraceFinished { generation, result }) => {
+                assert_eq!(generation, 1);
+                assert_eq!(result.err(), Some(Unrecorded::TooLarge));
+                refused = true;
+            }
+            Ok(other) => panic!("{other:?}"),
+            Err(e) => panic!("rendered {rendered}, refused {refused}: {e}"),
+        }
+    }
+}
+
+#[test]
+fn a_newer_tree_request_replaces_the_one_being_traced() {
+    let world = exploding_world();
+    let w = worker::Worker::spawn(world.clone(), || {});
+    let request = |generation, depth| TraceRequest {
+        generation,
+        x: 20,
+        y: 15,
+        settings: RenderSettings::for_width(
+            &world,
+            40,
+            TraceOptions {
+                max_depth: depth,
+                ..TraceOptions::default()
+            },
+        ),
+    };
+    for g in 1..=5 {
+        w.trace(request(g, 20 + g as u32));
+    }
+    w.trace(request(6, 2));
+    // Every answer is of a request that was the newest when its trace began, and the last one
+    // is the newest request's tree.
+    loop {
+        let Msg::TraceFinished { generation, result } =
+            w.done.recv_timeout(Duration::from_secs(120)).unwrap()
+        else {
+            panic!("only trees were asked for")
+        };
+        if generation == 6 {
+            let t = result.unwrap();
+            assert_eq!(t.settings.opts.max_depth, 2);
+            break;
+        }
+        assert_eq!(result.err(), Some(Unrecorded::TooLarge), "{generation}");
+    }
+    assert!(
+        w.done.recv_timeout(Duration::from_millis(300)).is_err(),
+        "nothing after the newest"
+    );
+}
+
+// 6. Restoring the terminal ---------------------------------------------------------------------
+
+#[test]
+fn restoring_leaves_the_alternate_screen_turns_mouse_reporting_off_and_shows_the_cursor() {
+    let mut out = Vec::new();
+    super::term::restore_screen(&mut out);
+    let s = String::from_utf8(out).unwrap();
+    // xterm's sequences, written out by hand: 1049 the alternate screen, 1000/1002/1003 mouse
+    // reporting (1006, 1015 its encodings), 25 the cursor; `l` resets, `h` sets.
+    let at = |seq: &str| s.find(seq).unwrap_or_else(|| panic!("no {seq:?} in {s:?}"));
+    let leave = at("\x1b[?1049l");
+    for m in ["\x1b[?1000l", "\x1b[?1002l", "\x1b[?1003l", "\x1b[?1006l"] {
+        at(m);
+    }
+    let show = s.rfind("\x1b[?25h").expect("the cursor is shown");
+    assert!(
+        leave < show,
+        "the cursor is shown on the main screen: {s:?}"
+    );
+}
+
+#[test]
+fn a_panic_restores_the_terminal_before_its_message() {
+    const CHILD: &str = "RAYSTEP_TEST_PANIC_CHILD";
+    if std::env::var_os(CHILD).is_some() {
+        super::term::install_panic_hook();
+        panic!("the stepper panicked");
+    }
+    // Run this test again in a child process that panics, its stdout and stderr into one file so
+    // that their order is kept.
+    let dir = std::env::temp_dir().join(format!("raystep-panic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("out");
+    let f = std::fs::File::create(&log).unwrap();
+    let status = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "tui::tests::a_panic_restores_the_terminal_before_its_message",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(CHILD, "1")
+        .stdout(f.try_clone().unwrap())
+        .stderr(f)
+        .status()
+        .unwrap();
+    assert!(!status.success());
+    let s = String::from_utf8_lossy(&std::fs::read(&log).unwrap()).into_owned();
+    std::fs::remove_dir_all(&dir).ok();
+    let message = s.find("the stepper panicked").expect("the panic message");
+    for seq in ["\x1b[?1049l", "\x1b[?1000l", "\x1b[?25h"] {
+        let at = s.find(seq).unwrap_or_else(|| panic!("no {seq:?} in {s:?}"));
+        assert!(at < message, "{seq:?} after the message: {s:?}");
     }
 }

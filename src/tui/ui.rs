@@ -17,6 +17,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 use raystep::render::course_coords;
 use raystep::trace::{EpsilonPolicy, RayKind};
+use raystep::tree::MAX_TREE_NODES;
 
 use super::app::{App, Mode, Side};
 use super::detail::{self, tree_depth};
@@ -298,16 +299,51 @@ fn kind_counts(app: &App, width: usize) -> String {
     format!(" {short} ")
 }
 
+/// The tree pane without a tree: how to get one, that it is on its way, or why it was refused.
+fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
+    let (lines, title): (Vec<Line>, String) = match app.trace.pixel {
+        Some((x, y)) if app.trace.too_large => (
+            strings::tree_too_large_pane(MAX_TREE_NODES, app.opts.max_depth)
+                .into_iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    if i == 0 {
+                        Line::styled(l, app.theme.warn())
+                    } else {
+                        Line::raw(l)
+                    }
+                })
+                .collect(),
+            format!(" {} of {x},{y} ", strings::TREE),
+        ),
+        Some((x, y)) if app.trace.pending => (
+            vec![Line::raw(strings::tracing_pixel(x, y))],
+            format!(" {} of {x},{y} ", strings::TREE),
+        ),
+        _ => (
+            strings::NO_TREE.iter().map(|s| Line::raw(*s)).collect(),
+            format!(" {} ", strings::TREE),
+        ),
+    };
+    let mut title = title;
+    if app.trace.pending && app.trace.too_large {
+        title.push_str(&format!("· {} ", strings::TRACING));
+    }
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .block(block(app, title))
+        .render(r, buf);
+}
+
 fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
-        let lines: Vec<Line> = strings::NO_TREE.iter().map(|s| Line::raw(*s)).collect();
-        Paragraph::new(lines)
-            .block(block(app, format!(" {} ", strings::TREE)))
-            .render(r, buf);
+        draw_no_tree(app, r, buf);
         return;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
-    if (t.tree.x, t.tree.y) != app.cursor {
+    if app.trace.pending {
+        title.push_str(&format!("· {} ", strings::TRACING));
+    } else if (t.tree.x, t.tree.y) != app.cursor {
         title.push_str(&format!(
             "· {} ",
             strings::cursor_moved(app.cursor.0, app.cursor.1)
@@ -460,7 +496,11 @@ fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
 fn draw_summary(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
         let (x, y) = app.cursor;
-        let text = format!("Enter traces pixel {x},{y}");
+        let text = if app.trace.too_large {
+            strings::TREE_TOO_LARGE_SHORT.to_string()
+        } else {
+            format!("Enter traces pixel {x},{y}")
+        };
         Paragraph::new(text)
             .block(block(app, format!(" {} ", strings::STEP)))
             .render(r, buf);

@@ -1,84 +1,144 @@
-//! The background thread that renders, so the interface never waits for the tracer.
+//! The background threads, so that the interface never waits for the tracer: one renders the
+//! previews, one traces the ray trees, one carries out the exports. Each has its own queue, so a
+//! slow job of one kind (a preview at depth 40, an export of a large image) never holds up the
+//! others.
 //!
-//! Jobs queue up while a render runs. Submitting a preview also raises a cancel flag, so the
-//! preview being rendered gives up at its next row (it is stale: the pane was resized or an
-//! option toggled); then only the newest preview request is rendered, and every export is carried
-//! out (exports are never cancelled). A finished preview carries its generation; `update` drops
-//! any that is not the latest.
+//! Previews and trees are requests for the current state: submitting one also raises its lane's
+//! cancel flag, so the job in progress gives up at its next ray (it is stale: the pane was
+//! resized, an option toggled, another pixel picked), and only the newest request queued is
+//! carried out. Exports are carried out in order and never cancelled. Every result carries its
+//! generation; `update` drops any that is not the latest. Dropping the worker cancels what is in
+//! progress and ends the threads once their job returns.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
 use raystep::imageio::write_png_atomic;
 use raystep::render::{RenderSettings, render, render_cancellable};
+use raystep::tree::{self, MAX_TREE_NODES, PixelTree, Unrecorded};
 use raystep::world::World;
 
-use super::app::{Effect, Msg};
+use super::app::{Effect, Msg, TraceRequest};
 use super::preview::PreviewImage;
 
-enum Job {
-    Preview {
-        generation: u64,
-        settings: RenderSettings,
-    },
-    Export {
-        txt: Option<(PathBuf, String)>,
-        png: PathBuf,
-        settings: RenderSettings,
-    },
+struct Export {
+    txt: Option<(PathBuf, Arc<PixelTree>)>,
+    png: PathBuf,
+    settings: RenderSettings,
 }
 
-/// The render thread and its channels.
+/// Where the threads send their results: the channel the event loop reads, and a call that wakes
+/// the loop when it is waiting for input.
+#[derive(Clone)]
+struct Outbox {
+    tx: Sender<Msg>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Outbox {
+    /// False once the receiving end is gone (the thread then ends).
+    fn send(&self, msg: Msg) -> bool {
+        let sent = self.tx.send(msg).is_ok();
+        (self.wake)();
+        sent
+    }
+}
+
+/// The threads and their channels.
 pub struct Worker {
-    jobs: Sender<Job>,
+    previews: Option<Sender<(u64, RenderSettings)>>,
+    traces: Option<Sender<TraceRequest>>,
+    exports: Option<Sender<Export>>,
     pub done: Receiver<Msg>,
     /// Rows finished of the preview being rendered.
     pub progress: Arc<AtomicU64>,
     /// Raised when a newer preview is queued: the current one gives up.
-    cancel: Arc<AtomicBool>,
+    preview_cancel: Arc<AtomicBool>,
+    /// Raised when a newer tree is asked for: the current one gives up.
+    trace_cancel: Arc<AtomicBool>,
 }
 
 impl Worker {
-    pub fn spawn(world: Arc<World>) -> Worker {
-        let (jobs, job_rx) = channel::<Job>();
+    /// Starts the threads; `wake` is called after each result is sent.
+    pub fn spawn(world: Arc<World>, wake: impl Fn() + Send + Sync + 'static) -> Worker {
         let (done_tx, done) = channel();
+        let out = Outbox {
+            tx: done_tx,
+            wake: Arc::new(wake),
+        };
         let progress = Arc::new(AtomicU64::new(0));
-        let cancel = Arc::new(AtomicBool::new(false));
-        let (p, c) = (progress.clone(), cancel.clone());
-        std::thread::Builder::new()
-            .name("raystep-render".into())
-            .spawn(move || work(&world, &job_rx, &done_tx, &p, &c))
-            .expect("cannot start the render thread");
+        let preview_cancel = Arc::new(AtomicBool::new(false));
+        let trace_cancel = Arc::new(AtomicBool::new(false));
+        let (previews, rx) = channel();
+        {
+            let (world, out, p, c) = (
+                world.clone(),
+                out.clone(),
+                progress.clone(),
+                preview_cancel.clone(),
+            );
+            thread("raystep-preview", move || {
+                previews_lane(&world, &rx, &out, &p, &c)
+            });
+        }
+        let (traces, rx) = channel();
+        {
+            let (world, out, c) = (world.clone(), out.clone(), trace_cancel.clone());
+            thread("raystep-trace", move || traces_lane(&world, &rx, &out, &c));
+        }
+        let (exports, rx) = channel::<Export>();
+        thread("raystep-export", move || {
+            for job in rx {
+                let txt = job.txt.map(|(p, t)| (p, tree::to_text(&world, &t)));
+                let r = export(&world, txt.as_ref(), &job.png, &job.settings);
+                if !out.send(Msg::ExportFinished(r)) {
+                    return;
+                }
+            }
+        });
         Worker {
-            jobs,
+            previews: Some(previews),
+            traces: Some(traces),
+            exports: Some(exports),
             done,
             progress,
-            cancel,
+            preview_cancel,
+            trace_cancel,
         }
     }
 
-    /// Hands a render or export effect to the thread (other effects are not its business).
+    /// Hands a render or export effect to its thread (other effects are not its business).
     pub fn submit(&self, e: Effect) {
-        let job = match e {
+        // A send fails only once the thread has stopped, after a panic that the panic hook has
+        // reported; the event loop then finds the results channel closed.
+        match e {
             Effect::Render {
                 generation,
                 settings,
-            } => Job::Preview {
-                generation,
-                settings,
-            },
-            Effect::Export { txt, png, settings } => Job::Export { txt, png, settings },
-            Effect::MouseCapture(_) => return,
-        };
-        let preview = matches!(job, Job::Preview { .. });
-        // The thread only stops when this sender is dropped.
-        let _ = self.jobs.send(job);
-        // Raised after the send, so that a render giving up finds the newer job queued.
-        if preview {
-            self.cancel.store(true, Ordering::Relaxed);
+            } => {
+                if let Some(tx) = &self.previews {
+                    let _ = tx.send((generation, settings));
+                }
+                // Raised after the send, so that a render giving up finds the newer job queued.
+                self.preview_cancel.store(true, Ordering::Relaxed);
+            }
+            Effect::Export { txt, png, settings } => {
+                if let Some(tx) = &self.exports {
+                    let _ = tx.send(Export { txt, png, settings });
+                }
+            }
+            Effect::MouseCapture(_) => {}
         }
+    }
+
+    /// Asks for a tree; the one being traced, if any, gives up.
+    pub fn trace(&self, request: TraceRequest) {
+        if let Some(tx) = &self.traces {
+            let _ = tx.send(request);
+        }
+        self.trace_cancel.store(true, Ordering::Relaxed);
     }
 
     pub fn rows_done(&self) -> u64 {
@@ -86,43 +146,53 @@ impl Worker {
     }
 }
 
-fn work(
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // Closed first: a job that gives up then finds no newer one and its thread ends.
+        self.previews = None;
+        self.traces = None;
+        self.exports = None;
+        self.preview_cancel.store(true, Ordering::Relaxed);
+        self.trace_cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+fn thread(name: &str, f: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .expect("cannot start a worker thread");
+}
+
+/// The newest job of a cancellable lane: waits for one if `pending` is empty, then takes every
+/// job queued (the last one wins). `None` once the queue is closed. The lane's cancel flag is
+/// lowered before the queue is read: a job queued from there on cancels the one about to start.
+fn newest<T>(jobs: &Receiver<T>, pending: Option<T>, cancel: &AtomicBool) -> Option<T> {
+    let mut job = match pending {
+        Some(j) => j,
+        None => jobs.recv().ok()?,
+    };
+    cancel.store(false, Ordering::Relaxed);
+    loop {
+        match jobs.try_recv() {
+            Ok(j) => job = j,
+            Err(TryRecvError::Empty) => return Some(job),
+            Err(TryRecvError::Disconnected) => return None,
+        }
+    }
+}
+
+fn previews_lane(
     world: &World,
-    jobs: &Receiver<Job>,
-    done: &Sender<Msg>,
+    jobs: &Receiver<(u64, RenderSettings)>,
+    out: &Outbox,
     progress: &AtomicU64,
     cancel: &AtomicBool,
 ) {
-    // The preview to render next: the newest one requested, kept across a cancelled attempt.
-    let mut pending: Option<(u64, RenderSettings)> = None;
-    loop {
-        let mut batch = Vec::new();
-        if pending.is_none() {
-            match jobs.recv() {
-                Ok(job) => batch.push(job),
-                Err(_) => return,
-            }
-        }
-        // Lowered before the queue is read: a preview queued from here on cancels this round.
-        cancel.store(false, Ordering::Relaxed);
-        batch.extend(jobs.try_iter());
-        for job in batch {
-            match job {
-                Job::Preview {
-                    generation,
-                    settings,
-                } => pending = Some((generation, settings)),
-                Job::Export { txt, png, settings } => {
-                    let msg = Msg::ExportFinished(export(world, txt.as_ref(), &png, &settings));
-                    if done.send(msg).is_err() {
-                        return;
-                    }
-                }
-            }
-        }
-        let Some((generation, settings)) = pending.take() else {
-            continue;
-        };
+    // Kept across a cancelled attempt: if no newer request was queued after all, it is rendered
+    // again.
+    let mut pending = None;
+    while let Some((generation, settings)) = newest(jobs, pending.take(), cancel) {
         progress.store(0, Ordering::Relaxed);
         match render_cancellable(world, &settings, Some(progress), Some(cancel)) {
             Some(r) => {
@@ -132,17 +202,46 @@ fn work(
                     counts: r.counts,
                     elapsed: r.elapsed,
                 };
-                if done
-                    .send(Msg::RenderFinished { generation, image })
-                    .is_err()
-                {
+                if !out.send(Msg::RenderFinished { generation, image }) {
                     return;
                 }
             }
-            // A newer preview is queued (or was, and this one is the newest: rendered again).
             None => pending = Some((generation, settings)),
         }
     }
+}
+
+fn traces_lane(
+    world: &World,
+    jobs: &Receiver<TraceRequest>,
+    out: &Outbox,
+    cancel: &Arc<AtomicBool>,
+) {
+    let mut pending = None;
+    while let Some(request) = newest(jobs, pending.take(), cancel) {
+        match trace(world, &request, Some(cancel.clone())) {
+            Err(Unrecorded::Cancelled) => pending = Some(request),
+            result => {
+                let msg = Msg::TraceFinished {
+                    generation: request.generation,
+                    result,
+                };
+                if !out.send(msg) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// Records the tree a request asks for, refusing one of more than [`MAX_TREE_NODES`] rays as
+/// `raystep tree` does.
+pub fn trace(
+    world: &World,
+    r: &TraceRequest,
+    cancel: Option<Arc<AtomicBool>>,
+) -> Result<PixelTree, Unrecorded> {
+    tree::record_pixel_within(world, &r.settings, r.x, r.y, MAX_TREE_NODES, cancel)
 }
 
 /// Writes the tree text (if any) and renders and writes the full-resolution PNG. Returns the
