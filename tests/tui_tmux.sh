@@ -7,10 +7,10 @@
 # server (never the user's), moves the cursor, traces, steps, opens the help, toggles an option
 # and mouse capture, exports, resizes the window below the minimum and back, quits with q, and
 # checks the exit status and that the terminal was restored (normal screen, no mouse reporting,
-# cursor shown, cooked mode). Further runs resize before any key and quit with Ctrl-C, end by SIGTERM (promptly, while idle),
-# SIGHUP and SIGQUIT, raise the depth of an exploding tree until it is refused, and kill a tmux
-# server under a stepper and check that the stepper ends with it (none is left running). Exits
-# non-zero with a message on any failure.
+# cursor shown, cooked mode). Further runs resize before any key and quit with Ctrl-C, end by
+# SIGTERM (within a second, while idle), SIGHUP and SIGQUIT, raise the depth of an exploding tree
+# until it is refused, and kill a tmux server under a stepper and check that the stepper ends
+# with it (none is left running). Exits non-zero with a message on any failure.
 set -u
 
 if [ $# -ne 1 ] || [ ! -x "$1" ]; then

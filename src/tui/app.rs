@@ -133,8 +133,11 @@ pub struct TraceState {
     request: Option<TraceRequest>,
     /// The latest request's tree has not arrived yet.
     pub pending: bool,
-    /// The latest tree that arrived had more than [`MAX_TREE_NODES`] rays: none is shown.
-    pub too_large: bool,
+    /// The depth of the latest request.
+    depth: u32,
+    /// The latest tree that arrived had more than [`MAX_TREE_NODES`] rays, at this depth: none
+    /// is shown.
+    pub too_large: Option<u32>,
     /// On arrival, keep the selected node (the same pixel traced again under other options).
     keep: bool,
     /// On arrival, select this node (a lesson step's highlight).
@@ -377,8 +380,13 @@ impl App {
         let settings = self.settings();
         let t = &mut self.trace;
         t.generation += 1;
+        if t.pixel != Some((x, y)) {
+            // A refusal says nothing about another pixel.
+            t.too_large = None;
+        }
         t.pixel = Some((x, y));
         t.pending = true;
+        t.depth = settings.opts.max_depth;
         t.keep = keep;
         t.highlight = None;
         t.request = Some(TraceRequest {
@@ -442,17 +450,17 @@ impl App {
                     tree: Arc::new(tree),
                     step,
                 });
-                self.trace.too_large = false;
+                self.trace.too_large = None;
             }
             Err(Unrecorded::TooLarge) => {
                 self.traced = None;
-                self.trace.too_large = true;
+                self.trace.too_large = Some(self.trace.depth);
                 let (x, y) = self.trace.pixel.unwrap_or(self.cursor);
                 self.message = Some(strings::tree_too_large(
                     x,
                     y,
                     MAX_TREE_NODES,
-                    self.opts.max_depth,
+                    self.trace.depth,
                 ));
             }
             // Not sent for the latest request (only a newer one or quitting cancels).

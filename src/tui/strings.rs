@@ -29,6 +29,7 @@ pub const NO_TREE: &[&str] = &[
     "? lists every key.",
 ];
 pub const NO_DIAGRAM: &str = "Trace a pixel to draw its rays.";
+pub const NO_DIAGRAM_TOO_LARGE: &str = "No rays to draw: the tree is too large.";
 
 /// Shown while a tree is being traced (after a moment: most take milliseconds).
 pub const TRACING: &str = "tracing…";

@@ -1127,7 +1127,8 @@ fn an_exploding_tree_is_refused_with_what_to_lower_and_lowering_the_depth_brings
             result,
         },
     );
-    assert!(a.traced.is_none() && !a.trace.pending && a.trace.too_large);
+    assert!(a.traced.is_none() && !a.trace.pending);
+    assert_eq!(a.trace.too_large, Some(40));
     let s = screen(&a);
     let status = status_row(&s);
     assert!(
@@ -1140,16 +1141,32 @@ fn an_exploding_tree_is_refused_with_what_to_lower_and_lowering_the_depth_brings
         s.contains("Lower the depth (-)") && s.contains("--threshold"),
         "{s}"
     );
+    update(&mut a, Msg::Resize(120, 40));
+    a.take_effects();
+    assert!(screen(&a).contains(super::strings::NO_DIAGRAM_TOO_LARGE));
+    update(&mut a, Msg::Resize(80, 24));
+    a.take_effects();
+    // While another pixel is traced, the refusal is not shown for it.
+    type_keys(&mut a, "l");
+    update(&mut a, enter());
+    let s = screen(&a);
+    assert!(
+        s.contains("Tracing pixel 21,15…") && !s.contains("Over 20000"),
+        "{s}"
+    );
+    update(&mut a, key_event(KeyCode::Char('h'), KeyModifiers::NONE));
+    type_keys(&mut a, "\n");
+    assert_eq!(a.trace.too_large, Some(40));
     // Each `-` traces the pixel again one level lower: still too large down to depth 21.
     type_keys(&mut a, &"-".repeat(19));
     assert_eq!(a.opts.max_depth, 21);
-    assert!(a.trace.too_large && a.traced.is_none());
+    assert!(a.trace.too_large == Some(21) && a.traced.is_none());
     assert!(status_row(&screen(&a)).contains("at depth 21"));
     type_keys(&mut a, "-");
     let t = a.traced.as_ref().expect("the tree at depth 20 fits");
     // Counted by `raystep tree exploding_tree.ray --pixel 20,15 -w 40 -r 20 --format json`.
     assert_eq!(t.tree.nodes.len(), 17323);
-    assert!(!a.trace.too_large);
+    assert_eq!(a.trace.too_large, None);
     let s = screen(&a);
     assert!(
         s.contains("Ray tree of 20,15") && !s.contains("too large"),
@@ -1198,7 +1215,7 @@ fn depth_up_to_64_never_traces_on_the_ui_thread_and_only_the_newest_request_coun
             result,
         },
     );
-    assert!(a.trace.too_large && !a.trace.pending);
+    assert!(a.trace.too_large == Some(64) && !a.trace.pending);
     assert!(status_row(&screen(&a)).contains("at depth 64"));
 }
 

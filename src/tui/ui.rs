@@ -301,9 +301,9 @@ fn kind_counts(app: &App, width: usize) -> String {
 
 /// The tree pane without a tree: how to get one, that it is on its way, or why it was refused.
 fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
-    let (lines, title): (Vec<Line>, String) = match app.trace.pixel {
-        Some((x, y)) if app.trace.too_large => (
-            strings::tree_too_large_pane(MAX_TREE_NODES, app.opts.max_depth)
+    let (lines, title): (Vec<Line>, String) = match (app.trace.pixel, app.trace.too_large) {
+        (Some((x, y)), Some(depth)) => (
+            strings::tree_too_large_pane(MAX_TREE_NODES, depth)
                 .into_iter()
                 .enumerate()
                 .map(|(i, l)| {
@@ -316,7 +316,7 @@ fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
                 .collect(),
             format!(" {} of {x},{y} ", strings::TREE),
         ),
-        Some((x, y)) if app.trace.pending => (
+        (Some((x, y)), None) if app.trace.pending => (
             vec![Line::raw(strings::tracing_pixel(x, y))],
             format!(" {} of {x},{y} ", strings::TREE),
         ),
@@ -326,7 +326,7 @@ fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
         ),
     };
     let mut title = title;
-    if app.trace.pending && app.trace.too_large {
+    if app.trace.pending && app.trace.too_large.is_some() {
         title.push_str(&format!("· {} ", strings::TRACING));
     }
     Paragraph::new(lines)
@@ -472,7 +472,12 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
-        Paragraph::new(strings::NO_DIAGRAM)
+        let text = if app.trace.too_large.is_some() {
+            strings::NO_DIAGRAM_TOO_LARGE
+        } else {
+            strings::NO_DIAGRAM
+        };
+        Paragraph::new(text)
             .block(block(app, format!(" {} ", strings::DIAGRAM)))
             .render(r, buf);
         return;
@@ -496,7 +501,7 @@ fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
 fn draw_summary(app: &App, r: Rect, buf: &mut Buffer) {
     let Some(t) = &app.traced else {
         let (x, y) = app.cursor;
-        let text = if app.trace.too_large {
+        let text = if app.trace.too_large.is_some() {
             strings::TREE_TOO_LARGE_SHORT.to_string()
         } else {
             format!("Enter traces pixel {x},{y}")
