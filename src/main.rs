@@ -46,8 +46,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             // Control characters (from a scene's strings or a file name) are escaped: an error
-            // line must not drive the terminal.
-            eprintln!("error: {}", raystep::text::printable(&format!("{e:#}")));
+            // line must not drive the terminal. Not `eprintln!`, which panics when stderr is gone
+            // (a terminal that hung up).
+            use std::io::Write;
+            let line = raystep::text::printable(&format!("{e:#}")).into_owned();
+            let _ = writeln!(std::io::stderr(), "error: {line}");
             ExitCode::from(2)
         }
     }
