@@ -1,28 +1,53 @@
-//! What accuracy costs in time (`raystep cost SCENE`): sweeps of the accuracy knobs, each
-//! rendered and compared with a converged reference for that knob.
+//! What accuracy costs in time (`raystep cost SCENE`): sweeps of the accuracy knobs, each setting
+//! rendered once with its work counted, timed by repeated runs, and compared with a reference
+//! chosen for its knob.
 //!
-//! Every knob family is measured against its own reference, so that a row shows the error of that
-//! knob alone (everything else stays at the course's settings: depth 3, corner sampling, course
-//! epsilon):
+//! **Families and references.** Each family varies one knob and keeps everything else at one
+//! setting, so a row's error is that knob's alone:
 //!
-//! | family      | settings                                   | reference                          |
-//! |-------------|--------------------------------------------|------------------------------------|
-//! | `depth`     | max depth 0 ..= 10                         | depth 16 (contributions past 10 bounces are below one level in every scene we ship) |
-//! | `threshold` | weight threshold 0, .001, .01, .05, .1, .3 at depth 16 | depth 16, threshold 0  |
-//! | `sampling`  | 1 (course corner), 4 / 16 grid, 4 / 16 jitter, adaptive | 64 jittered samples (8 x 8 strata) |
-//! | `epsilon`   | course, zero, auto, 1e-3                   | course (the sample solution's picture) |
-//! | `model`     | Fresnel (Schlick, exact), Beer's law, both | course (how much the picture changes) |
+//! | family      | varies                                   | compared with (the reference)             |
+//! |-------------|------------------------------------------|-------------------------------------------|
+//! | `depth`     | max depth 0 ..= 10                       | depth 16                                  |
+//! | `threshold` | weight threshold .3 .. .001, at depth 16 | depth 16, no threshold                    |
+//! | `sampling`  | 1 (course), grids, jitter, adaptive      | 64 jittered samples per pixel (8 x 8)     |
+//! | `epsilon`   | zero, 1e-9, course (1e-5), 1e-3 .. 0.1   | `auto` (a normal offset of 1e-13 \|Q\|)   |
+//! | `model`     | course, Schlick, exact, Beer, at depth 16 | exact Fresnel + Beer's law, depth 16     |
 //!
-//! Errors are measured on the 8-bit images as written: RMSE in levels (0-255) over all channels,
-//! PSNR `20 log10(255 / RMSE)` in dB (infinite when identical), and the share of pixels whose
-//! bytes differ in any channel. Times are wall-clock for the whole render on all threads.
+//! The epsilon family is not compared with the course's own setting (its error would be zero by
+//! construction) but with `auto`, which neither re-finds the surface a ray starts on (those hits
+//! fall at 1e-21 .. 1e-12 \|Q\| in every scene we measured) nor skips a genuine hit (the nearest
+//! fall at 1e-5 \|Q\| and beyond), and whose picture does not change when a scene is scaled
+//! (`tests/stability_scale.rs`). The model family is compared with physics (exact Fresnel and
+//! Beer's law, converged in depth), so the course model's own row shows how far it is from it.
+//! See [`reference`] for each choice's reasons.
+//!
+//! **Errors** are measured on the 8-bit images as written: RMSE in levels (0-255) over all
+//! channels, PSNR `20 log10(255 / RMSE)` in dB (infinite when identical), and the share of pixels
+//! whose bytes differ in any channel.
+//!
+//! **Times** are CPU time spent tracing, summed over the render's threads (each band of rows is
+//! timed on its thread's CPU clock, so the idle time of the thread pool and other processes on a
+//! shared machine are not counted). Each distinct setting is first rendered once with its work
+//! counted (which also warms the caches), then timed by [`time_runs`]: repeated until its runs add
+//! up to the budget's CPU time with at least its minimum number of runs (a row that is long
+//! enough on its own stops earlier, see [`Budget`]); the table shows the median and the spread
+//! (max - min) / median. The sweep starts with an untimed warm-up.
+//!
+//! **Deterministic cost** beside the time, from the counted render ([`WorkCounts`]): rays by kind,
+//! world queries (a shadow ray past a transparent surface is queried again), exact intersection
+//! tests (objects past their bounding test, and triangles) and self-hits (hits closer than
+//! [`crate::world::SELF_HIT_T`] times the origin's magnitude: a ray finding again the surface it
+//! starts on). They explain rows that are slow for another reason than their ray count
+//! ([`explain`]).
 
 use std::time::Duration;
 
+use serde_json::{Value, json};
+
 use crate::imageio::Rgb8Image;
-use crate::render::{Render, RenderSettings, Sampling, render_sampled};
-use crate::trace::{EpsilonPolicy, Fresnel, RayCounts, TraceOptions};
-use crate::world::World;
+use crate::render::{RenderSettings, Sampling, ThreadClock, render_measured};
+use crate::trace::{AUTO_OFFSET, EpsilonPolicy, Fresnel, RayCounts, TraceOptions};
+use crate::world::{SELF_HIT_T, WorkCounts, World};
 
 /// A group of settings that vary one knob, with one reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -52,15 +77,390 @@ impl Family {
             Family::Model => "model",
         }
     }
+
+    /// What the family's rows vary, in a few words.
+    pub fn knob(self) -> &'static str {
+        match self {
+            Family::Depth => "maximum recursion depth",
+            Family::Threshold => "adaptive termination threshold, at depth 16",
+            Family::Sampling => "primary rays per pixel",
+            Family::Epsilon => "epsilon policy of spawned rays",
+            Family::Model => "reflectance and absorption model, at depth 16",
+        }
+    }
 }
 
-/// What one render is configured with.
+/// How long a sweep may take: the image width, the timing budget and how many settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Effort {
+    /// A few seconds: a small image, a short budget, the main settings only.
+    Quick,
+    /// About ten seconds on two cores.
+    Default,
+    /// Larger image, longer budget, every setting and a 256-sample sampling reference.
+    Thorough,
+}
+
+impl Effort {
+    pub fn name(self) -> &'static str {
+        match self {
+            Effort::Quick => "quick",
+            Effort::Default => "default",
+            Effort::Thorough => "thorough",
+        }
+    }
+
+    /// The image width of the sweep's renders.
+    pub fn width(self) -> u32 {
+        match self {
+            Effort::Quick => 64,
+            Effort::Default => 100,
+            Effort::Thorough => 160,
+        }
+    }
+
+    /// How long each row is timed.
+    pub fn budget(self) -> Budget {
+        match self {
+            Effort::Quick => Budget {
+                min_cpu: Duration::from_millis(60),
+                min_runs: 3,
+                max_runs: 100,
+            },
+            Effort::Default => Budget {
+                min_cpu: Duration::from_millis(200),
+                min_runs: 3,
+                max_runs: 100,
+            },
+            Effort::Thorough => Budget {
+                min_cpu: Duration::from_millis(500),
+                min_runs: 5,
+                max_runs: 200,
+            },
+        }
+    }
+}
+
+/// When [`time_runs`] stops: once the runs add up to `min_cpu` and there are `min_runs` of them,
+/// or once they add up to twice `min_cpu` (a row that long is read well enough from fewer runs,
+/// and a sweep's slowest rows would otherwise take most of its time), or after `max_runs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    pub min_cpu: Duration,
+    pub min_runs: u32,
+    pub max_runs: u32,
+}
+
+/// One render configuration of a family.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setting {
     pub family: Family,
+    /// The table's name of the setting (`3`, `16 jitter`, `1e-5 (course)`).
     pub label: String,
+    /// The chart's label of the point (`3`, `16j`, `1e-5`).
+    pub short: String,
+    /// The series the point belongs to: the chart joins each series' points in knob order.
+    pub series: &'static [&'static str],
+    /// The course's own choice of this knob.
+    pub course: bool,
     pub opts: TraceOptions,
     pub sampling: Sampling,
+}
+
+/// A family's settings in knob order, and its reference with the reason for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilyPlan {
+    pub family: Family,
+    pub settings: Vec<Setting>,
+    pub reference: Setting,
+    /// What the reference is, in a few words (`depth 16`, `auto epsilon`).
+    pub against: String,
+    /// Why the reference is a fair one, in a sentence (the table and the JSON print it).
+    pub why: String,
+}
+
+/// The depth of the `depth`, `threshold` and `model` references.
+pub const REFERENCE_DEPTH: u32 = 16;
+
+fn course() -> TraceOptions {
+    TraceOptions::default()
+}
+
+fn deep() -> TraceOptions {
+    TraceOptions {
+        max_depth: REFERENCE_DEPTH,
+        ..course()
+    }
+}
+
+/// Strata per side of the sampling family's reference: 8 x 8 = 64 jittered samples per pixel, or
+/// 16 x 16 = 256 in a thorough sweep.
+pub fn reference_strata(effort: Effort) -> u32 {
+    if effort == Effort::Thorough { 16 } else { 8 }
+}
+
+/// The reference of a family, what it is in a few words, and why it is the one.
+pub fn reference(family: Family, effort: Effort) -> (Setting, String, String) {
+    let s = |label: String, short: &str, opts, sampling| Setting {
+        family,
+        label,
+        short: short.to_string(),
+        series: &[],
+        course: false,
+        opts,
+        sampling,
+    };
+    match family {
+        Family::Depth | Family::Threshold => (
+            s(
+                if family == Family::Depth {
+                    format!("{REFERENCE_DEPTH} (ref)")
+                } else {
+                    "0 (ref)".into()
+                },
+                "ref",
+                deep(),
+                Sampling::Corner,
+            ),
+            if family == Family::Depth {
+                format!("depth {REFERENCE_DEPTH}")
+            } else {
+                format!("no threshold, depth {REFERENCE_DEPTH}")
+            },
+            "each bounce passes on kr or kt (below 1) of the light, so bounces past 10 change \
+             no 8-bit pixel of the scenes we ship"
+                .to_string(),
+        ),
+        Family::Sampling => {
+            let n = reference_strata(effort);
+            (
+                s(
+                    format!("{} jitter (ref)", n * n),
+                    "ref",
+                    course(),
+                    Sampling::Jittered(n),
+                ),
+                format!("{} jittered samples", n * n),
+                format!(
+                    "{n} x {n} strata, one sample each: the average over the pixel's square, to \
+                     within its own sampling noise"
+                ),
+            )
+        }
+        Family::Epsilon => (
+            s(
+                "auto (ref)".into(),
+                "ref",
+                TraceOptions {
+                    epsilon: EpsilonPolicy::Auto,
+                    ..course()
+                },
+                Sampling::Corner,
+            ),
+            "auto epsilon".to_string(),
+            format!(
+                "origin moved {AUTO_OFFSET:e} |Q| along the normal, t > 0: no self-hits (they \
+                 fall below 1e-12 |Q|) and no genuine hit skipped (from 1e-5 |Q| up); not the \
+                 course's own setting, whose error would be 0 by construction"
+            ),
+        ),
+        Family::Model => (
+            s(
+                "exact+beer (ref)".into(),
+                "ref",
+                TraceOptions {
+                    fresnel: Fresnel::Exact,
+                    beer: true,
+                    ..deep()
+                },
+                Sampling::Corner,
+            ),
+            format!("exact Fresnel + Beer, depth {REFERENCE_DEPTH}"),
+            "physics: exact Fresnel reflectance and Beer's law absorption (kt per unit length), \
+             converged in depth; the course row shows the course model's own error"
+                .to_string(),
+        ),
+    }
+}
+
+/// The plan of one family at an effort: its settings in knob order and its reference.
+pub fn plan(family: Family, effort: Effort) -> FamilyPlan {
+    let quick = effort == Effort::Quick;
+    let thorough = effort == Effort::Thorough;
+    let s = |label: String, short: String, series, course, opts, sampling| Setting {
+        family,
+        label,
+        short,
+        series,
+        course,
+        opts,
+        sampling,
+    };
+    let settings = match family {
+        Family::Depth => (0..=if quick { 6 } else { 10 })
+            .map(|d| {
+                s(
+                    if d == 3 {
+                        "3 (course)".into()
+                    } else {
+                        d.to_string()
+                    },
+                    d.to_string(),
+                    &["depth"],
+                    d == 3,
+                    TraceOptions {
+                        max_depth: d,
+                        ..course()
+                    },
+                    Sampling::Corner,
+                )
+            })
+            .collect(),
+        Family::Threshold => {
+            let ts: &[f64] = if quick {
+                &[0.1, 0.01]
+            } else {
+                &[0.3, 0.1, 0.05, 0.01, 0.001]
+            };
+            ts.iter()
+                .map(|&t| {
+                    s(
+                        t.to_string(),
+                        t.to_string(),
+                        &["threshold"],
+                        false,
+                        TraceOptions {
+                            threshold: t,
+                            ..deep()
+                        },
+                        Sampling::Corner,
+                    )
+                })
+                .collect()
+        }
+        Family::Sampling => {
+            // The course's one sample starts every series: each refines it.
+            const ALL: &[&str] = &["grid", "jitter", "adaptive"];
+            let mut v: Vec<(Sampling, &str, &'static [&'static str])> = vec![
+                (Sampling::Corner, "1", ALL),
+                (Sampling::Grid(2), "4g", &["grid"]),
+            ];
+            if thorough {
+                v.push((Sampling::Grid(4), "16g", &["grid"]));
+            }
+            v.push((Sampling::Jittered(2), "4j", &["jitter"]));
+            if !quick {
+                v.push((Sampling::Jittered(4), "16j", &["jitter"]));
+                v.push((
+                    Sampling::Adaptive {
+                        threshold: 0.1,
+                        levels: 2,
+                    },
+                    "a.1",
+                    &["adaptive"],
+                ));
+            }
+            if thorough {
+                v.push((
+                    Sampling::Adaptive {
+                        threshold: 0.02,
+                        levels: 2,
+                    },
+                    "a.02",
+                    &["adaptive"],
+                ));
+            }
+            v.into_iter()
+                .map(|(m, short, series)| {
+                    let label = match m {
+                        Sampling::Corner => "1 (course)".to_string(),
+                        Sampling::Adaptive { threshold, .. } => format!("adaptive {threshold}"),
+                        m => m.name(),
+                    };
+                    s(
+                        label,
+                        short.into(),
+                        series,
+                        m == Sampling::Corner,
+                        course(),
+                        m,
+                    )
+                })
+                .collect()
+        }
+        Family::Epsilon => {
+            let mut es = vec![EpsilonPolicy::Zero];
+            if !quick {
+                es.push(EpsilonPolicy::Fixed(1e-9));
+            }
+            es.push(EpsilonPolicy::Course);
+            if !quick {
+                es.push(EpsilonPolicy::Fixed(1e-3));
+            }
+            es.push(EpsilonPolicy::Fixed(1e-2));
+            if !quick {
+                es.push(EpsilonPolicy::Fixed(0.1));
+            }
+            es.into_iter()
+                .map(|e| {
+                    let (label, short) = match e {
+                        EpsilonPolicy::Zero => ("zero".to_string(), "0".to_string()),
+                        EpsilonPolicy::Course => ("1e-5 (course)".into(), "1e-5".into()),
+                        EpsilonPolicy::Fixed(v) => (format!("{v:e}"), format!("{v:e}")),
+                        EpsilonPolicy::Auto => ("auto".into(), "auto".into()),
+                    };
+                    s(
+                        label,
+                        short,
+                        &["epsilon"],
+                        e == EpsilonPolicy::Course,
+                        TraceOptions {
+                            epsilon: e,
+                            ..course()
+                        },
+                        Sampling::Corner,
+                    )
+                })
+                .collect()
+        }
+        Family::Model => {
+            const CROSSING: &[&str] = &["kt per crossing"];
+            const BEER: &[&str] = &["Beer's law"];
+            let mut v = vec![
+                ("course", "course", CROSSING, Fresnel::Off, false),
+                ("schlick", "schlick", CROSSING, Fresnel::Schlick, false),
+                ("exact", "exact", CROSSING, Fresnel::Exact, false),
+                ("beer", "beer", BEER, Fresnel::Off, true),
+            ];
+            if !quick {
+                v.push(("schlick+beer", "s+beer", BEER, Fresnel::Schlick, true));
+            }
+            v.into_iter()
+                .map(|(label, short, series, fresnel, beer)| {
+                    s(
+                        label.into(),
+                        short.into(),
+                        series,
+                        fresnel == Fresnel::Off && !beer,
+                        TraceOptions {
+                            fresnel,
+                            beer,
+                            ..deep()
+                        },
+                        Sampling::Corner,
+                    )
+                })
+                .collect()
+        }
+    };
+    let (reference, against, why) = reference(family, effort);
+    FamilyPlan {
+        family,
+        settings,
+        reference,
+        against,
+        why,
+    }
 }
 
 /// Image error of one render against a reference.
@@ -109,16 +509,136 @@ pub fn image_error(a: &Rgb8Image, b: &Rgb8Image) -> ImageError {
     }
 }
 
+/// The CPU times of a row's timed runs, in run order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Timing {
+    pub runs: Vec<Duration>,
+}
+
+impl Timing {
+    fn sorted(&self) -> Vec<Duration> {
+        let mut v = self.runs.clone();
+        v.sort();
+        v
+    }
+
+    /// The median run (the mean of the middle two for an even count); zero without runs.
+    pub fn median(&self) -> Duration {
+        let v = self.sorted();
+        match v.len() {
+            0 => Duration::ZERO,
+            n if n % 2 == 1 => v[n / 2],
+            n => (v[n / 2 - 1] + v[n / 2]) / 2,
+        }
+    }
+
+    pub fn min(&self) -> Duration {
+        self.runs.iter().copied().min().unwrap_or_default()
+    }
+
+    pub fn max(&self) -> Duration {
+        self.runs.iter().copied().max().unwrap_or_default()
+    }
+
+    /// The `q` quantile (0..=1) of the runs, interpolated between the nearest two.
+    pub fn quantile(&self, q: f64) -> Duration {
+        let v = self.sorted();
+        if v.is_empty() {
+            return Duration::ZERO;
+        }
+        let at = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+        let (i, frac) = (at.floor() as usize, at.fract());
+        let lo = v[i].as_secs_f64();
+        let hi = v[(i + 1).min(v.len() - 1)].as_secs_f64();
+        Duration::from_secs_f64(lo + frac * (hi - lo))
+    }
+
+    /// Half the interquartile range over the median, in percent: how far a typical run is from
+    /// the median (0 for a single run; see [`Timing::runs`] for how many there were). Unlike the
+    /// range, it does not grow with the number of runs.
+    pub fn spread_pct(&self) -> f64 {
+        let m = self.median().as_secs_f64();
+        if m == 0.0 {
+            return 0.0;
+        }
+        50.0 * (self.quantile(0.75) - self.quantile(0.25)).as_secs_f64() / m
+    }
+
+    pub fn median_ms(&self) -> f64 {
+        self.median().as_secs_f64() * 1e3
+    }
+}
+
+/// Calls `run` (one timed render, returning its CPU time) until the budget is met (see
+/// [`Budget`]). The measuring protocol on its own, so that it can be tested without a clock.
+pub fn time_runs(budget: &Budget, mut run: impl FnMut() -> Duration) -> Timing {
+    let mut t = Timing::default();
+    let mut total = Duration::ZERO;
+    let enough_alone = budget.min_cpu * 2;
+    loop {
+        let d = run();
+        t.runs.push(d);
+        total += d;
+        let n = t.runs.len() as u32;
+        if n >= budget.max_runs.max(1)
+            || (total >= budget.min_cpu && (n >= budget.min_runs || total >= enough_alone))
+        {
+            return t;
+        }
+    }
+}
+
+/// The deterministic cost of one render: what it traced and what its queries did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Work {
+    pub pixels: u64,
+    pub rays: RayCounts,
+    pub work: WorkCounts,
+}
+
+impl Work {
+    fn per(&self, n: u64, d: u64) -> f64 {
+        if d == 0 { 0.0 } else { n as f64 / d as f64 }
+    }
+    pub fn rays_per_pixel(&self) -> f64 {
+        self.per(self.rays.total(), self.pixels)
+    }
+    pub fn tests_per_pixel(&self) -> f64 {
+        self.per(self.work.tests, self.pixels)
+    }
+    pub fn self_hits_per_pixel(&self) -> f64 {
+        self.per(self.work.self_hits, self.pixels)
+    }
+    pub fn queries_per_ray(&self) -> f64 {
+        self.per(self.work.queries, self.rays.total())
+    }
+    pub fn tests_per_ray(&self) -> f64 {
+        self.per(self.work.tests, self.rays.total())
+    }
+}
+
 /// One measured setting.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CostRow {
-    pub family: Family,
-    pub label: String,
-    /// True for the reference render of its family (its error is zero by definition).
+    pub setting: Setting,
+    /// True for the family's reference (its error is zero by definition).
     pub is_reference: bool,
-    pub elapsed: Duration,
-    pub counts: RayCounts,
+    pub work: Work,
+    pub timing: Timing,
+    /// Against the family's reference.
     pub error: ImageError,
+    /// On the family's Pareto front: no other row is both cheaper and at least as accurate.
+    pub pareto: bool,
+}
+
+/// One family's rows: its settings in knob order, then its reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilyReport {
+    pub family: Family,
+    /// [`FamilyPlan::against`] and [`FamilyPlan::why`].
+    pub against: String,
+    pub why: String,
+    pub rows: Vec<CostRow>,
 }
 
 /// The whole sweep.
@@ -127,263 +647,458 @@ pub struct CostReport {
     pub scene: String,
     pub width: u32,
     pub height: u32,
-    pub rows: Vec<CostRow>,
+    pub effort: Effort,
+    pub budget: Budget,
+    /// Which clock timed the runs (`thread CPU`, or `wall` where there is none).
+    pub clock: String,
+    pub threads: usize,
+    pub families: Vec<FamilyReport>,
 }
 
-/// The depth whose picture the `depth` and `threshold` families are compared with.
-pub const REFERENCE_DEPTH: u32 = 16;
-/// Strata per side of the `sampling` family's reference (8 x 8 = 64 jittered samples).
-pub const REFERENCE_STRATA: u32 = 8;
+/// Rows whose times differ by less than this factor are equally cheap for [`pareto`]: closer
+/// than that is within the noise of a loaded machine.
+pub const PARETO_TIME_TOLERANCE: f64 = 1.10;
 
-fn course() -> TraceOptions {
-    TraceOptions::default()
-}
-
-/// The reference of a family.
-pub fn reference(family: Family) -> Setting {
-    let (label, opts, sampling) = match family {
-        Family::Depth | Family::Threshold => (
-            format!("depth {REFERENCE_DEPTH}"),
-            TraceOptions {
-                max_depth: REFERENCE_DEPTH,
-                ..course()
-            },
-            Sampling::Corner,
-        ),
-        Family::Sampling => (
-            format!("{} jitter", REFERENCE_STRATA * REFERENCE_STRATA),
-            course(),
-            Sampling::Jittered(REFERENCE_STRATA),
-        ),
-        Family::Epsilon | Family::Model => ("course".to_string(), course(), Sampling::Corner),
+/// Which of the `(time, error)` points are on the Pareto front: not dominated by a point that
+/// is at least as accurate and cheaper (by more than [`PARETO_TIME_TOLERANCE`]), or more accurate
+/// and not dearer (within it).
+pub fn pareto(points: &[(f64, f64)]) -> Vec<bool> {
+    let dominates = |a: (f64, f64), b: (f64, f64)| {
+        let not_dearer = a.0 <= b.0 * PARETO_TIME_TOLERANCE;
+        let cheaper = a.0 * PARETO_TIME_TOLERANCE < b.0;
+        (a.1 <= b.1 && cheaper) || (a.1 < b.1 && not_dearer)
     };
-    Setting {
-        family,
-        label,
-        opts,
-        sampling,
-    }
+    points
+        .iter()
+        .map(|&p| !points.iter().any(|&q| dominates(q, p)))
+        .collect()
 }
 
-/// The settings of a family, in sweep order (the reference is rendered separately).
-pub fn settings(family: Family) -> Vec<Setting> {
-    let s = |label: String, opts: TraceOptions, sampling: Sampling| Setting {
-        family,
-        label,
-        opts,
-        sampling,
-    };
-    match family {
-        Family::Depth => (0..=10)
-            .map(|d| {
-                s(
-                    format!("depth {d}"),
-                    TraceOptions {
-                        max_depth: d,
-                        ..course()
-                    },
-                    Sampling::Corner,
-                )
-            })
-            .collect(),
-        Family::Threshold => [0.0, 0.001, 0.01, 0.05, 0.1, 0.3]
-            .into_iter()
-            .map(|t| {
-                s(
-                    format!("threshold {t}"),
-                    TraceOptions {
-                        max_depth: REFERENCE_DEPTH,
-                        threshold: t,
-                        ..course()
-                    },
-                    Sampling::Corner,
-                )
-            })
-            .collect(),
-        Family::Sampling => [
-            Sampling::Corner,
-            Sampling::Grid(2),
-            Sampling::Grid(4),
-            Sampling::Jittered(2),
-            Sampling::Jittered(4),
-            Sampling::Adaptive {
-                threshold: 0.1,
-                levels: 2,
-            },
-            Sampling::Adaptive {
-                threshold: 0.02,
-                levels: 2,
-            },
-        ]
-        .into_iter()
-        .map(|m| s(m.name(), course(), m))
-        .collect(),
-        Family::Epsilon => [
-            EpsilonPolicy::Course,
-            EpsilonPolicy::Zero,
-            EpsilonPolicy::Auto,
-            EpsilonPolicy::Fixed(1e-3),
-        ]
-        .into_iter()
-        .map(|e| {
-            s(
-                format!("epsilon {}", e.name()),
-                TraceOptions {
-                    epsilon: e,
-                    ..course()
-                },
-                Sampling::Corner,
-            )
-        })
-        .collect(),
-        Family::Model => vec![
-            s(
-                "fresnel schlick".into(),
-                TraceOptions {
-                    fresnel: Fresnel::Schlick,
-                    ..course()
-                },
-                Sampling::Corner,
-            ),
-            s(
-                "fresnel exact".into(),
-                TraceOptions {
-                    fresnel: Fresnel::Exact,
-                    ..course()
-                },
-                Sampling::Corner,
-            ),
-            s(
-                "beer".into(),
-                TraceOptions {
-                    beer: true,
-                    ..course()
-                },
-                Sampling::Corner,
-            ),
-            s(
-                "fresnel exact + beer".into(),
-                TraceOptions {
-                    fresnel: Fresnel::Exact,
-                    beer: true,
-                    ..course()
-                },
-                Sampling::Corner,
-            ),
-        ],
-    }
+/// What a sweep reports as it goes.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress<'a> {
+    /// Distinct settings measured so far, and in all.
+    pub done: usize,
+    pub total: usize,
+    /// The setting being measured next (empty at the end).
+    pub family: &'a str,
+    pub label: &'a str,
 }
 
-fn render_setting(world: &World, width: u32, st: &Setting) -> Render {
-    let s = RenderSettings::for_width(world, width, st.opts);
-    render_sampled(world, &s, &st.sampling, None)
+/// One distinct setting's measurements (families share settings: the depth reference is the
+/// threshold reference and the model family's course row).
+struct Measurement {
+    opts: TraceOptions,
+    sampling: Sampling,
+    image: Rgb8Image,
+    work: Work,
+    timing: Timing,
 }
 
-/// Runs the sweep over `families` at `width`, calling `on_row` after each render (for progress).
+/// Runs the plans at `width`, timing with `clock` (see the module docs), calling `progress`
+/// before each distinct setting and once at the end.
 pub fn sweep(
     world: &World,
     width: u32,
-    families: &[Family],
-    mut on_row: impl FnMut(&CostRow),
+    effort: Effort,
+    plans: &[FamilyPlan],
+    budget: &Budget,
+    clock: (ThreadClock, &str),
+    mut progress: impl FnMut(Progress<'_>),
 ) -> CostReport {
     let height = world.scene.camera.height_for_width(width);
-    let mut rows = Vec::new();
-    for &family in families {
-        let rs = reference(family);
-        let r = render_setting(world, width, &rs);
-        let row = CostRow {
-            family,
-            label: format!("{} (reference)", rs.label),
-            is_reference: true,
-            elapsed: r.elapsed,
-            counts: r.counts,
-            error: image_error(&r.image, &r.image),
-        };
-        on_row(&row);
-        rows.push(row);
-        for st in settings(family) {
-            let x = render_setting(world, width, &st);
-            let row = CostRow {
-                family,
-                label: st.label.clone(),
-                is_reference: false,
-                elapsed: x.elapsed,
-                counts: x.counts,
-                error: image_error(&x.image, &r.image),
-            };
-            on_row(&row);
-            rows.push(row);
+    let pixels = u64::from(width) * u64::from(height);
+    // Every distinct (options, sampling) once, in plan order.
+    let mut todo: Vec<&Setting> = Vec::new();
+    for p in plans {
+        for st in p.settings.iter().chain(std::iter::once(&p.reference)) {
+            if !todo
+                .iter()
+                .any(|t| t.opts == st.opts && t.sampling == st.sampling)
+            {
+                todo.push(st);
+            }
         }
     }
+    let settings = |st: &Setting| RenderSettings::for_width(world, width, st.opts);
+    // Warm-up: the first setting, untimed, for half a budget.
+    if let Some(first) = todo.first() {
+        let s = settings(first);
+        let warm = Budget {
+            min_cpu: budget.min_cpu / 2,
+            min_runs: 1,
+            max_runs: 20,
+        };
+        time_runs(&warm, || {
+            render_measured(world, &s, &first.sampling, false, Some(clock.0)).cpu
+        });
+    }
+    let mut done: Vec<Measurement> = Vec::with_capacity(todo.len());
+    for (i, st) in todo.iter().enumerate() {
+        progress(Progress {
+            done: i,
+            total: todo.len(),
+            family: st.family.name(),
+            label: &st.label,
+        });
+        let s = settings(st);
+        let counted = render_measured(world, &s, &st.sampling, true, None);
+        let timing = time_runs(budget, || {
+            render_measured(world, &s, &st.sampling, false, Some(clock.0)).cpu
+        });
+        done.push(Measurement {
+            opts: st.opts,
+            sampling: st.sampling,
+            image: counted.render.image,
+            work: Work {
+                pixels,
+                rays: counted.render.counts,
+                work: counted.work,
+            },
+            timing,
+        });
+    }
+    progress(Progress {
+        done: todo.len(),
+        total: todo.len(),
+        family: "",
+        label: "",
+    });
+    let find = |st: &Setting| {
+        done.iter()
+            .find(|m| m.opts == st.opts && m.sampling == st.sampling)
+            .expect("every setting was measured")
+    };
+    let families = plans
+        .iter()
+        .map(|p| {
+            let r = find(&p.reference);
+            let mut rows: Vec<CostRow> = p
+                .settings
+                .iter()
+                .map(|st| (st, false))
+                .chain(std::iter::once((&p.reference, true)))
+                .map(|(st, is_reference)| {
+                    let m = find(st);
+                    CostRow {
+                        setting: st.clone(),
+                        is_reference,
+                        work: m.work,
+                        timing: m.timing.clone(),
+                        error: image_error(&m.image, &r.image),
+                        pareto: false,
+                    }
+                })
+                .collect();
+            let points: Vec<(f64, f64)> = rows
+                .iter()
+                .map(|r| (r.timing.median_ms(), r.error.rmse))
+                .collect();
+            for (row, on) in rows.iter_mut().zip(pareto(&points)) {
+                row.pareto = on;
+            }
+            FamilyReport {
+                family: p.family,
+                against: p.against.clone(),
+                why: p.why.clone(),
+                rows,
+            }
+        })
+        .collect();
     CostReport {
         scene: world.scene.name.clone(),
         width,
         height,
-        rows,
+        effort,
+        budget: *budget,
+        clock: clock.1.to_string(),
+        threads: rayon::current_num_threads(),
+        families,
     }
 }
 
-/// The table header of [`format_row`].
-pub fn format_header() -> String {
-    format!(
-        "{:<10} {:<28} {:>8} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7} {:>7} {:>8}",
-        "family",
-        "setting",
-        "time ms",
-        "primary",
-        "shadow",
-        "reflected",
-        "refracted",
-        "total",
-        "rmse",
-        "psnr",
-        "changed%"
-    )
+/// Why a row costs more than its rays say, from its deterministic counts against its family's
+/// reference: self-hits, more queries per ray (shadow rays re-cast past each surface they
+/// cross), more intersection tests per ray. `None` when nothing stands out.
+pub fn explain(row: &CostRow, reference: &CostRow) -> Option<String> {
+    let (w, r) = (&row.work, &reference.work);
+    let mut why = Vec::new();
+    if w.work.self_hits > 0 {
+        why.push(format!(
+            "{:.1} self-hits per pixel (rays finding again the surface they start on)",
+            w.self_hits_per_pixel()
+        ));
+    }
+    let notable = |a: f64, b: f64| b > 0.0 && a >= 1.5 * b;
+    if notable(w.queries_per_ray(), r.queries_per_ray()) {
+        why.push(format!(
+            "{:.1} queries per ray, reference {:.1} (a shadow ray is cast again past each \
+             surface it crosses, up to 1000 times)",
+            w.queries_per_ray(),
+            r.queries_per_ray()
+        ));
+    } else if notable(w.tests_per_ray(), r.tests_per_ray()) {
+        why.push(format!(
+            "{:.1} intersection tests per ray, reference {:.1}",
+            w.tests_per_ray(),
+            r.tests_per_ray()
+        ));
+    }
+    (!why.is_empty()).then(|| why.join("; "))
 }
 
-/// One table line.
-pub fn format_row(r: &CostRow) -> String {
-    let c = &r.counts;
-    let psnr = if r.error.psnr.is_infinite() {
-        "inf".to_string()
+/// `n` with about three significant digits in at most `w` characters (`0`, `12.3`, `1234`, `12k`).
+fn compact(n: f64) -> String {
+    if n == 0.0 {
+        "0".into()
+    } else if n < 0.01 {
+        "<.01".into()
+    } else if n < 10.0 {
+        format!("{n:.2}")
+    } else if n < 100.0 {
+        format!("{n:.1}")
+    } else if n < 10_000.0 {
+        format!("{n:.0}")
     } else {
-        format!("{:.1}", r.error.psnr)
-    };
-    format!(
-        "{:<10} {:<28} {:>8.1} {:>9} {:>9} {:>9} {:>9} {:>10} {:>7.3} {:>7} {:>8.2}",
-        r.family.name(),
-        r.label,
-        r.elapsed.as_secs_f64() * 1e3,
-        c.primary,
-        c.shadow,
-        c.reflected,
-        c.refracted,
-        c.total(),
-        r.error.rmse,
-        psnr,
-        r.error.changed_pct
-    )
+        format!("{:.0}k", n / 1e3)
+    }
 }
 
-/// The whole table, with a title line.
-pub fn format_table(rep: &CostReport) -> String {
-    let mut s = format!(
-        "cost of accuracy: {} at {}x{}\n{}\n",
-        rep.scene,
-        rep.width,
-        rep.height,
-        format_header()
-    );
-    for r in &rep.rows {
-        s.push_str(&format_row(r));
-        s.push('\n');
+/// A horizontal bar of `frac` (0..=1) of `width` cells in eighths of a cell; at least a sliver
+/// for any positive fraction.
+pub fn bar(frac: f64, width: usize) -> String {
+    const EIGHTHS: [char; 8] = [' ', '▏', '▎', '▍', '▌', '▋', '▊', '▉'];
+    let eighths = ((frac.clamp(0.0, 1.0) * (width * 8) as f64).round() as usize).max(1);
+    let mut s = "█".repeat(eighths / 8);
+    if eighths % 8 > 0 {
+        s.push(EIGHTHS[eighths % 8]);
     }
     s
 }
 
+/// Wraps `text` at spaces into lines of at most `width` characters, each starting with `indent`.
+fn wrap(text: &str, indent: &str, width: usize) -> String {
+    let mut out = String::new();
+    let mut line = String::from(indent);
+    for word in text.split(' ') {
+        if line.len() > indent.len() && line.chars().count() + 1 + word.chars().count() > width {
+            out.push_str(line.trim_end());
+            out.push('\n');
+            line = String::from(indent);
+        }
+        if line.len() > indent.len() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    out.push_str(line.trim_end());
+    out.push('\n');
+    out
+}
+
+/// The width of the bar column of [`format_table`].
+const BAR: usize = 14;
+
+/// The table for a terminal, 80 columns wide: per family, its reference and why, then its rows
+/// sorted by median time with a bar of it (scaled to the family's slowest row), Pareto rows
+/// starred, and under any row slow for another reason than its rays, the reason ([`explain`]).
+pub fn format_table(rep: &CostReport) -> String {
+    let mut s = format!(
+        "cost of accuracy: {}, {}x{} ({} sweep, {} thread(s))\n",
+        rep.scene,
+        rep.width,
+        rep.height,
+        rep.effort.name(),
+        rep.threads
+    );
+    s.push_str(&wrap(
+        &format!(
+            "ms: median {} time of one render, over runs adding up to >= {} ms (>= {} runs); \
+             ±: half the interquartile range of the runs. rays, tests (exact intersection \
+             tests) and self-hits are counted per pixel, rows sorted by tests; rmse in 8-bit \
+             levels against the family's reference; * no other row is cheaper and at least as \
+             accurate.",
+            rep.clock,
+            rep.budget.min_cpu.as_millis(),
+            rep.budget.min_runs
+        ),
+        "",
+        80,
+    ));
+    for f in &rep.families {
+        s.push('\n');
+        s.push_str(&format!("{} ({})\n", f.family.name(), f.family.knob()));
+        s.push_str(&wrap(&format!("vs {}: {}", f.against, f.why), "  ", 80));
+        s.push_str(&format!(
+            "  {:<17}{:>7}{:>8}{:>6}{:>9}{:>4}{:>7}  {}\n",
+            "setting", "rays", "tests", "self", "ms", "±%", "rmse", "time"
+        ));
+        // Sorted by the deterministic cost, so that the order does not change from run to run
+        // (a stable sort: equal work stays in knob order); the bars show whether time follows.
+        let mut order: Vec<&CostRow> = f.rows.iter().collect();
+        order.sort_by_key(|r| r.work.work.tests);
+        let slowest = f
+            .rows
+            .iter()
+            .map(|r| r.timing.median().as_secs_f64())
+            .fold(0.0, f64::max);
+        let reference = f.rows.iter().find(|r| r.is_reference);
+        for r in order {
+            let t = r.timing.median().as_secs_f64();
+            let spread = if r.timing.runs.len() < 2 {
+                "-".to_string()
+            } else {
+                format!("{:.0}", r.timing.spread_pct())
+            };
+            let rmse = if r.is_reference {
+                "ref".to_string()
+            } else if r.error.rmse == 0.0 {
+                "0".to_string()
+            } else {
+                compact(r.error.rmse)
+            };
+            s.push_str(&format!(
+                "{} {:<17.17}{:>7}{:>8}{:>6}{:>9}{:>4}{:>7}  {}\n",
+                if r.pareto { '*' } else { ' ' },
+                r.setting.label,
+                compact(r.work.rays_per_pixel()),
+                compact(r.work.tests_per_pixel()),
+                compact(r.work.self_hits_per_pixel()),
+                format!("{:.1}", t * 1e3),
+                spread,
+                rmse,
+                bar(if slowest > 0.0 { t / slowest } else { 0.0 }, BAR)
+            ));
+            if let (Some(why), false) = (reference.and_then(|rf| explain(r, rf)), r.is_reference) {
+                s.push_str(&wrap(&format!("why: {why}"), "      ", 80));
+            }
+        }
+    }
+    s
+}
+
+/// The report as JSON (fields documented in docs/cost.md).
+pub fn to_json(rep: &CostReport) -> Value {
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let families: Vec<Value> = rep
+        .families
+        .iter()
+        .map(|f| {
+            let reference = f.rows.iter().find(|r| r.is_reference);
+            let rows: Vec<Value> = f
+                .rows
+                .iter()
+                .map(|r| {
+                    let (c, w) = (&r.work.rays, &r.work.work);
+                    json!({
+                        "setting": r.setting.label,
+                        "short": r.setting.short,
+                        "series": r.setting.series,
+                        "reference": r.is_reference,
+                        "course": r.setting.course,
+                        "pareto": r.pareto,
+                        "options": {
+                            "depth": r.setting.opts.max_depth,
+                            "threshold": r.setting.opts.threshold,
+                            "epsilon": r.setting.opts.epsilon.name(),
+                            "fresnel": r.setting.opts.fresnel.name(),
+                            "beer": r.setting.opts.beer,
+                            "sampling": r.setting.sampling.name(),
+                        },
+                        "rays": {
+                            "primary": c.primary,
+                            "shadow": c.shadow,
+                            "reflected": c.reflected,
+                            "refracted": c.refracted,
+                            "total": c.total(),
+                        },
+                        "work": {
+                            "queries": w.queries,
+                            "bounds": w.bounds,
+                            "tests": w.tests,
+                            "self_hits": w.self_hits,
+                        },
+                        "per_pixel": {
+                            "rays": r.work.rays_per_pixel(),
+                            "tests": r.work.tests_per_pixel(),
+                            "self_hits": r.work.self_hits_per_pixel(),
+                        },
+                        "time_ms": {
+                            "median": ms(r.timing.median()),
+                            "min": ms(r.timing.min()),
+                            "max": ms(r.timing.max()),
+                            "p25": ms(r.timing.quantile(0.25)),
+                            "p75": ms(r.timing.quantile(0.75)),
+                            "spread_pct": r.timing.spread_pct(),
+                            "runs": r.timing.runs.iter().map(|d| ms(*d)).collect::<Vec<_>>(),
+                        },
+                        "error": {
+                            "rmse": r.error.rmse,
+                            "psnr": if r.error.psnr.is_finite() { json!(r.error.psnr) } else { Value::Null },
+                            "changed_pct": r.error.changed_pct,
+                        },
+                        "why": reference.filter(|_| !r.is_reference).and_then(|rf| explain(r, rf)),
+                    })
+                })
+                .collect();
+            json!({
+                "family": f.family.name(),
+                "varies": f.family.knob(),
+                "reference": f.against,
+                "reference_why": f.why,
+                "rows": rows,
+            })
+        })
+        .collect();
+    json!({
+        "scene": rep.scene,
+        "width": rep.width,
+        "height": rep.height,
+        "effort": rep.effort.name(),
+        "clock": rep.clock,
+        "threads": rep.threads,
+        "budget": {
+            "min_cpu_ms": ms(rep.budget.min_cpu),
+            "min_runs": rep.budget.min_runs,
+            "max_runs": rep.budget.max_runs,
+        },
+        "self_hit_t": SELF_HIT_T,
+        "families": families,
+    })
+}
+
 #[cfg(test)]
 mod tests {
+    use std::cell::Cell;
+
     use super::*;
+    use crate::parse::parse_scene;
+    use crate::render::render_sampled;
+
+    fn whitted() -> World {
+        World::new(crate::builtin::whitted().unwrap())
+    }
+
+    fn world(src: &str) -> World {
+        World::new(parse_scene(src, "t.ray", None).unwrap())
+    }
+
+    /// The eye and a point light at the centre of a sphere of radius 10 that surrounds them: every
+    /// primary ray hits the inside, and every hit sends one shadow ray back to the light, which
+    /// reaches it (the far wall lies beyond the light). Nothing reflects or transmits.
+    const INSIDE: &str = "SBT-raytracer 1.0\n\
+        camera { position = (0,0,0); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+        point_light { position = (0,0,0); color = (1,1,1); }\n\
+        scale(10, sphere { material = { diffuse = (0.5,0.5,0.5); } })\n";
+
+    /// A clock that advances 1 ms at each reading, on each thread: a band read twice takes 1 ms.
+    fn fake_clock() -> Duration {
+        thread_local! { static NOW: Cell<u64> = const { Cell::new(0) }; }
+        NOW.with(|n| {
+            n.set(n.get() + 1);
+            Duration::from_millis(n.get())
+        })
+    }
 
     #[test]
     fn error_metrics_by_hand() {
@@ -400,11 +1115,410 @@ mod tests {
     }
 
     #[test]
-    fn every_family_has_settings_and_a_reference() {
-        for f in Family::ALL {
-            assert!(!settings(f).is_empty());
-            assert_eq!(reference(f).family, f);
+    fn plans_vary_one_knob_in_order_and_never_contain_their_reference() {
+        for effort in [Effort::Quick, Effort::Default, Effort::Thorough] {
+            for f in Family::ALL {
+                let p = plan(f, effort);
+                assert_eq!(p.family, f);
+                assert!(p.settings.len() >= 2, "{f:?} {effort:?}");
+                assert!(
+                    p.settings
+                        .iter()
+                        .all(|s| s.family == f && !s.series.is_empty())
+                );
+                // The reference is not one of the rows (its error would be 0 by construction).
+                assert!(
+                    !p.settings
+                        .iter()
+                        .any(|s| s.opts == p.reference.opts && s.sampling == p.reference.sampling),
+                    "{f:?} {effort:?}"
+                );
+                // At most one row is the course's choice (the threshold family has none: the
+                // course has no threshold, which is the reference).
+                let course = p.settings.iter().filter(|s| s.course).count();
+                assert_eq!(course, usize::from(f != Family::Threshold), "{f:?}");
+                for s in p.settings.iter().filter(|s| s.course) {
+                    match f {
+                        Family::Depth => assert_eq!(s.opts, course_opts()),
+                        Family::Sampling | Family::Epsilon => {
+                            assert_eq!((s.opts, s.sampling), (course_opts(), Sampling::Corner))
+                        }
+                        Family::Model => assert_eq!(
+                            s.opts,
+                            TraceOptions {
+                                max_depth: REFERENCE_DEPTH,
+                                ..course_opts()
+                            }
+                        ),
+                        Family::Threshold => unreachable!(),
+                    }
+                }
+            }
+            // Knob order: depth up, threshold down (more accurate), epsilon's t_min up.
+            let d: Vec<u32> = plan(Family::Depth, effort)
+                .settings
+                .iter()
+                .map(|s| s.opts.max_depth)
+                .collect();
+            assert!(d.windows(2).all(|w| w[0] + 1 == w[1]) && d[0] == 0, "{d:?}");
+            let t: Vec<f64> = plan(Family::Threshold, effort)
+                .settings
+                .iter()
+                .map(|s| s.opts.threshold)
+                .collect();
+            assert!(t.windows(2).all(|w| w[0] > w[1]) && t.iter().all(|&x| x > 0.0));
+            let e: Vec<f64> = plan(Family::Epsilon, effort)
+                .settings
+                .iter()
+                .map(|s| s.opts.epsilon.t_min())
+                .collect();
+            assert!(e.windows(2).all(|w| w[0] < w[1]) && e[0] == 0.0, "{e:?}");
         }
-        assert_eq!(settings(Family::Depth).len(), 11);
+        assert_eq!(plan(Family::Depth, Effort::Default).settings.len(), 11);
+    }
+
+    fn course_opts() -> TraceOptions {
+        TraceOptions::default()
+    }
+
+    #[test]
+    fn references_are_converged_or_physical_and_never_the_course_itself() {
+        let e = Effort::Default;
+        let depth = plan(Family::Depth, e).reference;
+        assert_eq!(
+            (depth.opts.max_depth, depth.sampling),
+            (16, Sampling::Corner)
+        );
+        assert_eq!(plan(Family::Threshold, e).reference.opts, depth.opts);
+        // Epsilon: auto, at the course's depth and sampling, so that only the epsilon differs.
+        let eps = plan(Family::Epsilon, e).reference;
+        assert_eq!(eps.opts.epsilon, EpsilonPolicy::Auto);
+        assert_ne!(eps.opts.epsilon, EpsilonPolicy::Course);
+        assert_eq!(
+            TraceOptions {
+                epsilon: EpsilonPolicy::Course,
+                ..eps.opts
+            },
+            course_opts()
+        );
+        // Model: physics converged in depth; every row at the same depth.
+        let m = plan(Family::Model, e);
+        assert_eq!(
+            (m.reference.opts.fresnel, m.reference.opts.beer),
+            (Fresnel::Exact, true)
+        );
+        assert_eq!(m.reference.opts.max_depth, REFERENCE_DEPTH);
+        assert!(
+            m.settings
+                .iter()
+                .all(|s| s.opts.max_depth == REFERENCE_DEPTH)
+        );
+        // Sampling: more jittered samples than any row.
+        let s = plan(Family::Sampling, e);
+        assert_eq!(s.reference.sampling, Sampling::Jittered(8));
+        assert_eq!(
+            plan(Family::Sampling, Effort::Thorough).reference.sampling,
+            Sampling::Jittered(16)
+        );
+        for st in &s.settings {
+            let n = match st.sampling {
+                Sampling::Corner => 1,
+                Sampling::Grid(n) | Sampling::Jittered(n) => n * n,
+                Sampling::Adaptive { levels, .. } => ((1 << levels) + 1) * ((1 << levels) + 1),
+            };
+            assert!(n < 64, "{}", st.label);
+        }
+        // Every family says what it is compared with.
+        for f in Family::ALL {
+            let p = plan(f, e);
+            assert!(!p.against.is_empty() && p.why.len() > 20, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn time_runs_meets_the_budget() {
+        let b = Budget {
+            min_cpu: Duration::from_millis(200),
+            min_runs: 3,
+            max_runs: 100,
+        };
+        let runs = |ms: u64| time_runs(&b, || Duration::from_millis(ms)).runs.len();
+        // Short runs: until they add up to 200 ms (7 x 30 = 210).
+        assert_eq!(runs(30), 7);
+        assert_eq!(runs(100), 3);
+        // 150 ms: 300 ms after two, but three runs are wanted below 2 x 200 ms.
+        assert_eq!(runs(150), 3);
+        // Long enough alone: one run of 400 ms or more, two of 350 (700 ms).
+        assert_eq!(runs(400), 1);
+        assert_eq!(runs(350), 2);
+        // Tiny runs stop at max_runs.
+        assert_eq!(runs(0), 100);
+    }
+
+    #[test]
+    fn median_quantiles_and_spread_by_hand() {
+        let t = |ms: &[u64]| Timing {
+            runs: ms.iter().map(|&m| Duration::from_millis(m)).collect(),
+        };
+        let a = t(&[30, 10, 20]);
+        assert_eq!(a.median(), Duration::from_millis(20));
+        assert_eq!(
+            (a.min(), a.max()),
+            (Duration::from_millis(10), Duration::from_millis(30))
+        );
+        // Quartiles of 10, 20, 30: 15 and 25; half the IQR over the median: 5 / 20 = 25 %.
+        assert!((a.spread_pct() - 25.0).abs() < 1e-9, "{}", a.spread_pct());
+        let b = t(&[40, 10, 20, 30]);
+        assert_eq!(b.median(), Duration::from_millis(25));
+        // 0.25 * 3 = 0.75: 10 + 0.75 * 10 = 17.5; 0.75 * 3 = 2.25: 30 + 0.25 * 10 = 32.5.
+        assert!((b.quantile(0.25).as_secs_f64() - 0.0175).abs() < 1e-12);
+        assert!((b.quantile(0.75).as_secs_f64() - 0.0325).abs() < 1e-12);
+        assert_eq!(t(&[7]).spread_pct(), 0.0);
+        // An outlier moves the range, not the interquartile spread much.
+        let c = t(&[10, 10, 10, 10, 10, 10, 10, 100]);
+        assert_eq!(c.median(), Duration::from_millis(10));
+        assert_eq!(c.spread_pct(), 0.0);
+    }
+
+    #[test]
+    fn pareto_front_by_hand() {
+        // (time, error): a is cheapest; b dearer and better; c dearer and worse than b (out);
+        // d as cheap as a within 10 % and better (a is out); e costs as b and errs as b (ties
+        // stay).
+        let pts = [
+            (10.0, 5.0), // a
+            (20.0, 1.0), // b
+            (30.0, 2.0), // c
+            (10.5, 4.0), // d
+            (20.5, 1.0), // e
+        ];
+        assert_eq!(pareto(&pts), vec![false, true, false, true, true]);
+        assert_eq!(pareto(&[(1.0, 0.0)]), vec![true]);
+    }
+
+    #[test]
+    fn counted_render_is_the_render() {
+        // Counting is a parameter of the one path: the same image and rays, counted or not.
+        let w = whitted();
+        for p in Family::ALL.map(|f| plan(f, Effort::Quick)) {
+            for st in &p.settings {
+                let s = RenderSettings::for_width(&w, 24, st.opts);
+                let plain = render_sampled(&w, &s, &st.sampling, None);
+                let counted = render_measured(&w, &s, &st.sampling, true, None);
+                assert_eq!(plain.image, counted.render.image, "{}", st.label);
+                assert_eq!(plain.counts, counted.render.counts, "{}", st.label);
+                assert_eq!(counted.cpu, Duration::ZERO);
+            }
+        }
+    }
+
+    #[test]
+    fn work_counts_by_hand() {
+        let w = world(INSIDE);
+        let s = RenderSettings::for_width(&w, 12, course_opts());
+        let px = u64::from(s.width * s.height);
+        let m = render_measured(&w, &s, &Sampling::Corner, true, None);
+        // One primary and one shadow ray per pixel, each one query of the one object: one
+        // bounding test and one exact test each (the cull passes: every ray starts inside).
+        assert_eq!(m.render.counts.primary, px);
+        assert_eq!(m.render.counts.shadow, px);
+        assert_eq!(
+            m.work,
+            WorkCounts {
+                queries: 2 * px,
+                bounds: 2 * px,
+                tests: 2 * px,
+                self_hits: 0,
+            }
+        );
+        // Without an epsilon, shadow rays start exactly on the sphere and some find it again at
+        // t ~ 1e-16: blocked, they are self-hits (shadow acne).
+        let zero = TraceOptions {
+            epsilon: EpsilonPolicy::Zero,
+            ..course_opts()
+        };
+        let s = RenderSettings::for_width(&w, 12, zero);
+        let z = render_measured(&w, &s, &Sampling::Corner, true, None);
+        assert!(
+            z.work.self_hits > 0 && z.work.self_hits <= px,
+            "{:?}",
+            z.work
+        );
+        assert_eq!(z.work.queries, 2 * px);
+    }
+
+    #[test]
+    fn queries_are_rays_without_transparency_and_more_with_it() {
+        // Without transmissive surfaces every ray is one query; a shadow ray through glass is
+        // queried again past each surface it crosses.
+        let opaque = world(
+            "SBT-raytracer 1.0\n\
+             camera { position = (0,0,4); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+             point_light { position = (2,2,4); color = (1,1,1); }\n\
+             sphere { material = { diffuse = (0.8,0.2,0.2); reflective = (0.5,0.5,0.5); } }\n\
+             translate(0,-1.5,0, scale(8, rotate(1,0,0,-1.5708, square { material = { diffuse = (1,1,1); } })))\n",
+        );
+        let s = RenderSettings::for_width(&opaque, 20, course_opts());
+        let m = render_measured(&opaque, &s, &Sampling::Corner, true, None);
+        assert!(m.render.counts.reflected > 0);
+        assert_eq!(m.work.queries, m.render.counts.total());
+        let w = whitted();
+        let s = RenderSettings::for_width(&w, 20, course_opts());
+        let m = render_measured(&w, &s, &Sampling::Corner, true, None);
+        assert!(m.work.queries > m.render.counts.total());
+        assert_eq!(m.work.self_hits, 0);
+    }
+
+    fn quick_report(families: &[Family]) -> CostReport {
+        let w = whitted();
+        let plans: Vec<FamilyPlan> = families.iter().map(|&f| plan(f, Effort::Quick)).collect();
+        let budget = Budget {
+            min_cpu: Duration::from_millis(5),
+            min_runs: 3,
+            max_runs: 10,
+        };
+        sweep(
+            &w,
+            24,
+            Effort::Quick,
+            &plans,
+            &budget,
+            (fake_clock, "fake"),
+            |_| {},
+        )
+    }
+
+    #[test]
+    fn sweep_rows_are_the_plan_compared_with_their_own_reference() {
+        let rep = quick_report(&Family::ALL);
+        let w = whitted();
+        assert_eq!(
+            (rep.width, rep.height),
+            (24, w.scene.camera.height_for_width(24))
+        );
+        let bands = rep.height.div_ceil(8);
+        for (f, fam) in Family::ALL.iter().zip(&rep.families) {
+            let p = plan(*f, Effort::Quick);
+            assert_eq!(fam.family, *f);
+            assert_eq!(fam.rows.len(), p.settings.len() + 1);
+            let last = fam.rows.last().unwrap();
+            assert!(last.is_reference && last.error.rmse == 0.0);
+            assert_eq!(fam.rows.iter().filter(|r| r.is_reference).count(), 1);
+            // The reference image, rendered independently of the sweep.
+            let rs = RenderSettings::for_width(&w, 24, p.reference.opts);
+            let reference = render_sampled(&w, &rs, &p.reference.sampling, None).image;
+            for (row, st) in fam.rows.iter().zip(&p.settings) {
+                assert_eq!(row.setting, *st);
+                let s = RenderSettings::for_width(&w, 24, st.opts);
+                let img = render_sampled(&w, &s, &st.sampling, None).image;
+                assert_eq!(row.error, image_error(&img, &reference), "{}", st.label);
+                assert_eq!(row.work.pixels, u64::from(rep.width * rep.height));
+            }
+            // The fake clock gives each band 1 ms: every run takes `bands` ms, 5 ms or more
+            // after ceil(5 / bands) runs and at least 3.
+            for row in &fam.rows {
+                assert!(
+                    row.timing
+                        .runs
+                        .iter()
+                        .all(|d| *d == Duration::from_millis(bands.into())),
+                    "{:?}",
+                    row.timing
+                );
+                assert_eq!(
+                    row.timing.runs.len() as u32,
+                    3.max(5u32.div_ceil(bands)),
+                    "{}",
+                    row.setting.label
+                );
+            }
+        }
+        // The epsilon family's course row is compared with auto, not with itself. In the
+        // built-in scene the two agree: its error is 0 because auto finds the same hits, not
+        // because it is its own reference.
+        let eps = &rep.families[3];
+        let course = eps.rows.iter().find(|r| r.setting.course).unwrap();
+        assert!(!course.is_reference);
+        let zero = &eps.rows[0];
+        assert!(zero.error.rmse > 10.0, "{:?}", zero.error);
+        assert!(zero.work.work.self_hits > 0);
+        // The model family's course row shows the course model's distance from physics.
+        let model = &rep.families[4];
+        let course = model.rows.iter().find(|r| r.setting.course).unwrap();
+        assert!(course.error.rmse > 1.0, "{:?}", course.error);
+    }
+
+    #[test]
+    fn explain_names_self_hits_and_repeated_queries() {
+        let rep = quick_report(&[Family::Epsilon]);
+        let f = &rep.families[0];
+        let reference = f.rows.last().unwrap();
+        let zero = f.rows.iter().find(|r| r.setting.label == "zero").unwrap();
+        let why = explain(zero, reference).expect("epsilon zero is explained");
+        assert!(
+            why.contains("self-hits") && why.contains("queries per ray"),
+            "{why}"
+        );
+        for r in f.rows.iter().filter(|r| r.setting.label != "zero") {
+            assert_eq!(explain(r, reference), None, "{}", r.setting.label);
+        }
+    }
+
+    #[test]
+    fn table_fits_80_columns_and_is_sorted_by_tests() {
+        let rep = quick_report(&Family::ALL);
+        let t = format_table(&rep);
+        for line in t.lines() {
+            assert!(
+                line.chars().count() <= 80,
+                "{} chars: {line}",
+                line.chars().count()
+            );
+        }
+        for f in &rep.families {
+            assert!(
+                t.contains(&format!("vs {}", f.against)),
+                "{}",
+                f.family.name()
+            );
+        }
+        // Within the depth family, rows in the order of their tests (here: of depth).
+        let depth = t.split("\nthreshold").next().unwrap();
+        let at = |label: &str| depth.find(&format!(" {label:<17}")).unwrap();
+        assert!(at("0") < at("1") && at("1") < at("3 (course)") && at("6") < at("16 (ref)"));
+        assert!(t.contains("why: "), "{t}");
+    }
+
+    #[test]
+    fn json_has_every_row_and_null_psnr_for_identical_images() {
+        let rep = quick_report(&[Family::Depth, Family::Epsilon]);
+        let j = to_json(&rep);
+        let fams = j["families"].as_array().unwrap();
+        assert_eq!(fams.len(), 2);
+        assert_eq!(fams[1]["reference"], "auto epsilon");
+        for (fam, f) in fams.iter().zip(&rep.families) {
+            let rows = fam["rows"].as_array().unwrap();
+            assert_eq!(rows.len(), f.rows.len());
+            let last = rows.last().unwrap();
+            assert_eq!(last["reference"], true);
+            assert!(last["error"]["psnr"].is_null());
+            for (row, r) in rows.iter().zip(&f.rows) {
+                assert_eq!(row["rays"]["total"], r.work.rays.total());
+                assert_eq!(row["work"]["tests"], r.work.work.tests);
+                assert_eq!(
+                    row["time_ms"]["runs"].as_array().unwrap().len(),
+                    r.timing.runs.len()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bars_in_eighths() {
+        assert_eq!(bar(1.0, 4), "████");
+        assert_eq!(bar(0.5, 4), "██");
+        assert_eq!(bar(0.0, 4), "▏");
+        assert_eq!(bar(1.0 / 32.0, 4), "▏");
+        assert_eq!(bar(0.3, 5), "█▌");
     }
 }

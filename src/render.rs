@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use crate::imageio::{Rgb8Image, to_byte};
 use crate::trace::{NoRecord, RayCounts, Recorder, TraceOptions, Tracer};
-use crate::world::World;
+use crate::world::{WorkCells, WorkCounter, WorkCounts, World};
 
 /// Image size and what to simulate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,8 +132,8 @@ fn jitter(pixel: u64, sample: u64, axis: u64) -> f64 {
 
 /// The colour of PNG pixel `(x, y)` under `sampling`, traced with `tracer` (whose counts grow by
 /// every ray cast). `Corner` returns the unclamped course colour; the others average clamped samples.
-pub fn sample_pixel<R: Recorder>(
-    tracer: &mut Tracer<'_, R>,
+pub fn sample_pixel<R: Recorder, C: WorkCounter>(
+    tracer: &mut Tracer<'_, R, C>,
     s: &RenderSettings,
     sampling: &Sampling,
     x: u32,
@@ -276,9 +276,16 @@ pub fn render_cancellable(
     progress: Option<&AtomicU64>,
     cancel: Option<&AtomicBool>,
 ) -> Option<Render> {
-    render_rows(world, s, progress, cancel, |tracer, x, y| {
-        tracer.trace_primary(primary_direction(world, s.width, s.height, x, y))
-    })
+    render_rows(
+        world,
+        s,
+        progress,
+        cancel,
+        None,
+        false,
+        &CornerPixel { world, s },
+    )
+    .map(|m| m.render)
 }
 
 /// Rows per parallel work item, and columns per tile within it: pixels are traced in 8x8 tiles,
@@ -288,48 +295,161 @@ pub fn render_cancellable(
 /// better). The order cannot change a pixel: each is traced on its own.
 const TILE: usize = 8;
 
-/// The shared body of [`render`] and [`render_sampled`]: bands of [`TILE`] rows in parallel, one
-/// tracer per band, tiles in order within it, `pixel` giving each pixel's linear colour; then
-/// counts summed and bytes converted.
+/// A clock of the calling thread's CPU time (any fixed origin): what [`render_measured`] reads at
+/// the start and the end of each band. The library has no such clock of its own (it needs a
+/// system call); `raystep cost` passes one on `CLOCK_THREAD_CPUTIME_ID`.
+pub type ThreadClock = fn() -> Duration;
+
+/// A render with what [`render_measured`] measured besides the image.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    pub render: Render,
+    /// The intersection work, summed over the bands (zero unless counted).
+    pub work: WorkCounts,
+    /// The sum over bands of the band's thread CPU time by the clock (zero without one): the CPU
+    /// time spent tracing, on whichever threads, without the idle time of the pool's threads.
+    pub cpu: Duration,
+}
+
+/// [`render_sampled`] that, when `count`, counts the intersection work (otherwise it traces
+/// exactly as the renderer does) and, with a `clock`, sums each band's CPU time.
+pub fn render_measured(
+    world: &World,
+    s: &RenderSettings,
+    sampling: &Sampling,
+    count: bool,
+    clock: Option<ThreadClock>,
+) -> Measured {
+    let m = if *sampling == Sampling::Corner {
+        render_rows(
+            world,
+            s,
+            None,
+            None,
+            clock,
+            count,
+            &CornerPixel { world, s },
+        )
+    } else {
+        render_rows(
+            world,
+            s,
+            None,
+            None,
+            clock,
+            count,
+            &SampledPixel { s, sampling },
+        )
+    };
+    m.expect("a render without a cancel flag finishes")
+}
+
+/// How a pixel's colour is traced: a trait rather than a closure, because the bands trace with a
+/// tracer of either counter and a closure cannot be generic.
+trait Pixel: Sync {
+    fn color<C: WorkCounter>(&self, tracer: &mut Tracer<'_, NoRecord, C>, x: u32, y: u32) -> DVec3;
+}
+
+/// The course's one ray through the pixel's corner ([`render`]).
+struct CornerPixel<'a> {
+    world: &'a World,
+    s: &'a RenderSettings,
+}
+
+impl Pixel for CornerPixel<'_> {
+    #[inline(always)]
+    fn color<C: WorkCounter>(&self, tracer: &mut Tracer<'_, NoRecord, C>, x: u32, y: u32) -> DVec3 {
+        let s = self.s;
+        tracer.trace_primary(primary_direction(self.world, s.width, s.height, x, y))
+    }
+}
+
+/// [`sample_pixel`] ([`render_sampled`]).
+struct SampledPixel<'a> {
+    s: &'a RenderSettings,
+    sampling: &'a Sampling,
+}
+
+impl Pixel for SampledPixel<'_> {
+    #[inline(always)]
+    fn color<C: WorkCounter>(&self, tracer: &mut Tracer<'_, NoRecord, C>, x: u32, y: u32) -> DVec3 {
+        sample_pixel(tracer, self.s, self.sampling, x, y)
+    }
+}
+
+/// One band: its rows in [`TILE`]-wide tiles, in place.
+#[inline(always)]
+fn trace_band<C: WorkCounter>(
+    tracer: &mut Tracer<'_, NoRecord, C>,
+    pixel: &impl Pixel,
+    rows: &mut [DVec3],
+    w: usize,
+    y0: usize,
+) {
+    let n_rows = rows.len() / w.max(1);
+    for x0 in (0..w).step_by(TILE) {
+        for dy in 0..n_rows {
+            for x in x0..(x0 + TILE).min(w) {
+                rows[dy * w + x] = pixel.color(tracer, x as u32, (y0 + dy) as u32);
+            }
+        }
+    }
+}
+
+/// The shared body of [`render`], [`render_sampled`] and [`render_measured`]: bands of [`TILE`]
+/// rows in parallel, one tracer per band, tiles in order within it; then counts summed and bytes
+/// converted. `count` selects the counting tracer; `clock`, when given, times each band.
 fn render_rows(
     world: &World,
     s: &RenderSettings,
     progress: Option<&AtomicU64>,
     cancel: Option<&AtomicBool>,
-    pixel: impl Fn(&mut Tracer<'_, NoRecord>, u32, u32) -> DVec3 + Sync,
-) -> Option<Render> {
+    clock: Option<ThreadClock>,
+    count: bool,
+    pixel: &impl Pixel,
+) -> Option<Measured> {
     let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let start = Instant::now();
     let (w, h) = (s.width as usize, s.height as usize);
     let mut linear = vec![DVec3::ZERO; w * h];
     // Each band is written in place; the counts are integers, so their sum does not depend on
     // which thread traced which band.
-    let counts = linear
+    let (counts, work, cpu) = linear
         .par_chunks_mut((w * TILE).max(1))
         .enumerate()
         .map(|(band, rows)| {
-            let mut tracer = Tracer::new(world, s.opts, NoRecord);
             if cancelled() {
-                return tracer.counts;
+                return (RayCounts::default(), WorkCounts::default(), Duration::ZERO);
             }
+            let t0 = clock.map(|c| c());
             let y0 = band * TILE;
-            let n_rows = rows.len() / w.max(1);
-            for x0 in (0..w).step_by(TILE) {
-                for dy in 0..n_rows {
-                    for x in x0..(x0 + TILE).min(w) {
-                        rows[dy * w + x] = pixel(&mut tracer, x as u32, (y0 + dy) as u32);
-                    }
-                }
-            }
+            let (counts, work) = if count {
+                let cells = WorkCells::default();
+                let mut tracer = Tracer::with_counter(world, s.opts, NoRecord, &cells);
+                trace_band(&mut tracer, pixel, rows, w, y0);
+                (tracer.counts, cells.counts())
+            } else {
+                let mut tracer = Tracer::new(world, s.opts, NoRecord);
+                trace_band(&mut tracer, pixel, rows, w, y0);
+                (tracer.counts, WorkCounts::default())
+            };
             if let Some(p) = progress {
-                p.fetch_add(n_rows as u64, Ordering::Relaxed);
+                p.fetch_add((rows.len() / w.max(1)) as u64, Ordering::Relaxed);
             }
-            tracer.counts
+            let cpu = match (clock, t0) {
+                (Some(c), Some(t0)) => c().saturating_sub(t0),
+                _ => Duration::ZERO,
+            };
+            (counts, work, cpu)
         })
-        .reduce(RayCounts::default, |mut a, b| {
-            a.add(&b);
-            a
-        });
+        .reduce(
+            || (RayCounts::default(), WorkCounts::default(), Duration::ZERO),
+            |mut a, b| {
+                a.0.add(&b.0);
+                a.1.add(&b.1);
+                (a.0, a.1, a.2 + b.2)
+            },
+        );
     if cancelled() {
         return None;
     }
@@ -337,11 +457,15 @@ fn render_rows(
     for (i, c) in linear.iter().enumerate() {
         image.data[3 * i..3 * i + 3].copy_from_slice(&to_rgb8(*c));
     }
-    Some(Render {
-        image,
-        linear,
-        counts,
-        elapsed: start.elapsed(),
+    Some(Measured {
+        render: Render {
+            image,
+            linear,
+            counts,
+            elapsed: start.elapsed(),
+        },
+        work,
+        cpu,
     })
 }
 
@@ -356,10 +480,17 @@ pub fn render_sampled(
     if *sampling == Sampling::Corner {
         return render(world, s, progress);
     }
-    render_rows(world, s, progress, None, |tracer, x, y| {
-        sample_pixel(tracer, s, sampling, x, y)
-    })
+    render_rows(
+        world,
+        s,
+        progress,
+        None,
+        None,
+        false,
+        &SampledPixel { s, sampling },
+    )
     .expect("a render without a cancel flag finishes")
+    .render
 }
 
 #[cfg(test)]

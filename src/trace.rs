@@ -38,7 +38,7 @@ use glam::DVec3;
 use crate::geometry::{COURSE_EPSILON, Ray};
 use crate::material::Shading;
 use crate::scene::Light;
-use crate::world::{Blocker, Hit, World};
+use crate::world::{Blocker, Hit, NoCount, WorkCounter, World};
 
 /// How spawned rays avoid finding their own surface again.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -505,21 +505,32 @@ pub fn shade_light(m: &Shading, n: DVec3, l: DVec3, v: DVec3) -> (f64, DVec3, f6
     (n_dot_l, h, n_dot_h, diffuse, specular)
 }
 
-/// Tracing state of one thread: the world, the options, counters and the recorder.
-pub struct Tracer<'w, R: Recorder> {
+/// Tracing state of one thread: the world, the options, counters and the recorder. `work`
+/// counts the intersection queries' work ([`crate::world::WorkCounts`], for `raystep cost`); the
+/// default [`NoCount`] compiles it away.
+pub struct Tracer<'w, R: Recorder, C: WorkCounter = NoCount> {
     pub world: &'w World,
     pub opts: TraceOptions,
     pub counts: RayCounts,
     pub rec: R,
+    pub work: C,
 }
 
 impl<'w, R: Recorder> Tracer<'w, R> {
     pub fn new(world: &'w World, opts: TraceOptions, rec: R) -> Self {
+        Tracer::with_counter(world, opts, rec, NoCount)
+    }
+}
+
+impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
+    /// A tracer that counts the work of its intersection queries into `work`.
+    pub fn with_counter(world: &'w World, opts: TraceOptions, rec: R, work: C) -> Self {
         Tracer {
             world,
             opts,
             counts: RayCounts::default(),
             rec,
+            work,
         }
     }
 
@@ -593,9 +604,9 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         }
 
         // (t, N, mtrl) <- scene.intersect(P, d)
-        let Some(hit) = self
-            .world
-            .intersect_detail(&ray, t_min, f64::INFINITY, R::ENABLED)
+        let Some(hit) =
+            self.world
+                .intersect_detail_counted(&ray, t_min, f64::INFINITY, R::ENABLED, self.work)
         else {
             if R::ENABLED {
                 self.rec.end(DVec3::ZERO, EndReason::Miss);
@@ -841,11 +852,11 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         if !self.world.has_transmissive || !self.opts.transparent_shadows {
             let blocker = if R::ENABLED {
                 self.world
-                    .intersect(&ray, t_min, remaining)
+                    .intersect_counted(&ray, t_min, remaining, self.work)
                     .map(|h| (h.object, h.t, h.point))
             } else {
                 self.world
-                    .occluded(&ray, t_min, remaining)
+                    .occluded_counted(&ray, t_min, remaining, self.work)
                     .map(|o| (o, 0.0, q))
             };
             let atten = if let Some((object, t, point)) = blocker {
@@ -877,7 +888,10 @@ impl<'w, R: Recorder> Tracer<'w, R> {
         let mut steps = 0;
         // Beer's law only: where the shadow ray last entered a surface (0: it may start inside).
         let mut entered = 0.0;
-        while let Some(blocker) = self.world.first_blocker(&ray, t_min, remaining, R::ENABLED) {
+        while let Some(blocker) =
+            self.world
+                .first_blocker_counted(&ray, t_min, remaining, R::ENABLED, self.work)
+        {
             // An opaque object (kt = 0) zeroes the product, under Beer's law too: the loop ends
             // there, and its hit is only computed for a recorded tree.
             let hit = match blocker {

@@ -3,6 +3,8 @@
 //! "apply M^-1 to the ray first"), are intersected in local space with a unit direction, and
 //! leave with `t_world = t_local / |M^-1 d|` and the normal transformed by `M^-T`.
 
+use std::cell::Cell;
+
 use glam::{DVec2, DVec3};
 
 use crate::bvh::Bvh;
@@ -151,6 +153,110 @@ pub enum Blocker {
     Opaque,
     /// A surface that may transmit light, with its full hit.
     Surface(Hit),
+}
+
+/// Counts the work of intersection queries, for `raystep cost` ([`WorkCells`]). Counting is a
+/// parameter of the one intersection path: every method defaults to nothing, and the renderer's
+/// [`NoCount`] is a zero-sized `Copy` value with `ON = false`, passed by value, so that its
+/// monomorphized path has neither counting code nor an extra argument.
+pub trait WorkCounter: Copy {
+    /// False for [`NoCount`]: callers skip computing what they would only count.
+    const ON: bool;
+    /// One world query (a closest-hit or an any-hit search): one ray, or one more stretch of a
+    /// shadow ray past a surface it crosses.
+    #[inline(always)]
+    fn query(self) {}
+    /// One object's bounding test (its sphere or box cull, before the exact test).
+    #[inline(always)]
+    fn bound(self) {}
+    /// One exact intersection test: an analytic object in its own frame, or one triangle.
+    #[inline(always)]
+    fn test(self) {}
+    /// One hit found closer than [`SELF_HIT_T`] times the ray origin's largest coordinate.
+    #[inline(always)]
+    fn self_hit(self) {}
+}
+
+/// The renderer's counter: counts nothing, costs nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoCount;
+
+impl WorkCounter for NoCount {
+    const ON: bool = false;
+}
+
+/// What intersection queries did, summed over a render (see [`WorkCounter`]'s methods).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WorkCounts {
+    pub queries: u64,
+    pub bounds: u64,
+    pub tests: u64,
+    pub self_hits: u64,
+}
+
+impl WorkCounts {
+    pub fn add(&mut self, o: &WorkCounts) {
+        self.queries += o.queries;
+        self.bounds += o.bounds;
+        self.tests += o.tests;
+        self.self_hits += o.self_hits;
+    }
+}
+
+/// The counting counter: cells, so that a shared reference to them is `Copy` like [`NoCount`]
+/// and goes down the same by-value parameter. One per thread (not `Sync`).
+#[derive(Debug, Default)]
+pub struct WorkCells {
+    queries: Cell<u64>,
+    bounds: Cell<u64>,
+    tests: Cell<u64>,
+    self_hits: Cell<u64>,
+}
+
+impl WorkCells {
+    pub fn counts(&self) -> WorkCounts {
+        WorkCounts {
+            queries: self.queries.get(),
+            bounds: self.bounds.get(),
+            tests: self.tests.get(),
+            self_hits: self.self_hits.get(),
+        }
+    }
+}
+
+fn bump(c: &Cell<u64>) {
+    c.set(c.get() + 1);
+}
+
+impl WorkCounter for &WorkCells {
+    const ON: bool = true;
+    fn query(self) {
+        bump(&self.queries);
+    }
+    fn bound(self) {
+        bump(&self.bounds);
+    }
+    fn test(self) {
+        bump(&self.tests);
+    }
+    fn self_hit(self) {
+        bump(&self.self_hits);
+    }
+}
+
+/// A hit this close to the ray's origin, relative to the origin's largest coordinate, is taken to
+/// be the surface the ray starts on, found again through rounding: a hit point is computed to a
+/// few ulps (about 1e-16 relative), so a spawned ray that re-finds its own surface does so at `t`
+/// of that order (measured: ... ), while the nearest genuine hits of the scenes we ship are
+/// ... . Only counted (`raystep cost`'s self-hits column), never used to trace.
+pub const SELF_HIT_T: f64 = 1e-9;
+
+/// Counts a hit at world `t` of `ray` as a self-hit when it is that close (see [`SELF_HIT_T`]).
+#[inline(always)]
+fn count_hit<C: WorkCounter>(work: C, ray: &Ray, t: f64) {
+    if C::ON && t < SELF_HIT_T * ray.origin.abs().max_element() {
+        work.self_hit();
+    }
 }
 
 /// Up to this many objects, a linear scan behind the culls beats the top-level BVH.
@@ -367,25 +473,37 @@ impl World {
     /// The nearest hit on one object with local `t > t_min` and world `t < t_max`: its world `t`
     /// (and triangle, for meshes). Nothing else is computed.
     #[inline]
-    fn candidate(
+    fn candidate<C: WorkCounter>(
         &self,
         index: u32,
         ray: &Ray,
         pre: &RayPre,
         t_min: f64,
         t_max: f64,
+        work: C,
     ) -> Option<Candidate> {
+        work.bound();
         if self.cull[index as usize].misses(ray, pre, t_max) {
             return None;
         }
-        self.exact_candidate(index, ray, t_min, t_max)
+        self.exact_candidate(index, ray, t_min, t_max, work)
     }
 
     /// [`World::candidate`] without the cull.
     #[inline(never)]
-    fn exact_candidate(&self, index: u32, ray: &Ray, t_min: f64, t_max: f64) -> Option<Candidate> {
+    fn exact_candidate<C: WorkCounter>(
+        &self,
+        index: u32,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        work: C,
+    ) -> Option<Candidate> {
         let i = index as usize;
         let obj = &self.scene.objects[i];
+        if C::ON && !matches!(obj.shape, Shape::Mesh(_)) {
+            work.test();
+        }
         let (o, d, len) = Self::local_ray(obj, ray)?;
         let (t_local, slot, beta, gamma) = match &obj.shape {
             Shape::Sphere => (geometry::sphere_t(o, d, t_min)?, 0, 0.0, 0.0),
@@ -398,6 +516,7 @@ impl World {
                 let tray = TriangleRay::new(o, d);
                 let mut best: Option<(f64, usize, f64, f64)> = None;
                 acc.bvh.closest_slots(o, d, t_max * len, |s, tmax| {
+                    work.test();
                     let [a, b, c] = triangle_refs(pos, tris[s]);
                     let (t, b, g) = tray.intersect_refs(a, b, c, t_min, tmax)?;
                     if best.is_none_or(|bb| t < bb.0) {
@@ -411,6 +530,9 @@ impl World {
             shape => (Self::analytic(shape, o, d, t_min)?.t, 0, 0.0, 0.0),
         };
         let t = t_local / len;
+        if t < t_max && t.is_finite() {
+            count_hit(work, ray, t);
+        }
         (t < t_max && t.is_finite()).then_some(Candidate {
             object: index,
             t,
@@ -426,12 +548,23 @@ impl World {
     /// Whether one object blocks the ray within local `t > t_min` and world `t < t_max` (the same
     /// decision as `candidate(..).is_some()`, by an any-hit search inside meshes).
     #[inline]
-    fn blocks(&self, index: u32, ray: &Ray, pre: &RayPre, t_min: f64, t_max: f64) -> bool {
+    fn blocks<C: WorkCounter>(
+        &self,
+        index: u32,
+        ray: &Ray,
+        pre: &RayPre,
+        t_min: f64,
+        t_max: f64,
+        work: C,
+    ) -> bool {
         let i = index as usize;
         let obj = &self.scene.objects[i];
         let Shape::Mesh(mesh) = &obj.shape else {
-            return self.candidate(index, ray, pre, t_min, t_max).is_some();
+            return self
+                .candidate(index, ray, pre, t_min, t_max, work)
+                .is_some();
         };
+        work.bound();
         if self.cull[i].misses(ray, pre, t_max) {
             return false;
         }
@@ -447,9 +580,16 @@ impl World {
         let tray = TriangleRay::new(o, d);
         // Blocked iff some triangle is hit within both bounds: the closest one then is too.
         acc.bvh.any_slots(o, d, t_max_local, |s| {
+            work.test();
             let [a, b, c] = triangle_refs(pos, tris[s]);
             tray.intersect_refs(a, b, c, t_min, t_max_local)
-                .is_some_and(|(t, _, _)| t / len < t_max)
+                .is_some_and(|(t, _, _)| {
+                    let blocked = t / len < t_max;
+                    if blocked {
+                        count_hit(work, ray, t / len);
+                    }
+                    blocked
+                })
         })
     }
 
@@ -552,17 +692,52 @@ impl World {
         self.intersect_detail(ray, t_min, t_max, true)
     }
 
+    /// [`World::intersect`], counting its work.
+    pub fn intersect_counted<C: WorkCounter>(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        work: C,
+    ) -> Option<Hit> {
+        self.intersect_detail_counted(ray, t_min, t_max, true, work)
+    }
+
     /// [`World::intersect`], with texture coordinates only where the material reads them unless
     /// `full` (the renderer's path: `uv` cannot change a pixel where no texture is sampled).
     pub fn intersect_detail(&self, ray: &Ray, t_min: f64, t_max: f64, full: bool) -> Option<Hit> {
-        let c = self.closest(ray, t_min, t_max)?;
+        self.intersect_detail_counted(ray, t_min, t_max, full, NoCount)
+    }
+
+    /// [`World::intersect_detail`], counting its work.
+    pub fn intersect_detail_counted<C: WorkCounter>(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        full: bool,
+        work: C,
+    ) -> Option<Hit> {
+        let c = self.closest(ray, t_min, t_max, work)?;
         self.finish(ray, t_min, c, full)
     }
 
     /// What a shadow ray meets first within local `t > t_min` and world `t < t_max`: an opaque
     /// object (its hit is not computed, unless `full`) or a surface that may transmit light.
     pub fn first_blocker(&self, ray: &Ray, t_min: f64, t_max: f64, full: bool) -> Option<Blocker> {
-        let c = self.closest(ray, t_min, t_max)?;
+        self.first_blocker_counted(ray, t_min, t_max, full, NoCount)
+    }
+
+    /// [`World::first_blocker`], counting its work.
+    pub fn first_blocker_counted<C: WorkCounter>(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        full: bool,
+        work: C,
+    ) -> Option<Blocker> {
+        let c = self.closest(ray, t_min, t_max, work)?;
         if self.opaque[c.object as usize] && !full {
             return Some(Blocker::Opaque);
         }
@@ -570,17 +745,25 @@ impl World {
     }
 
     /// The closest candidate: which object, its `t`, and for meshes the triangle.
-    fn closest(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Candidate> {
+    fn closest<C: WorkCounter>(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        work: C,
+    ) -> Option<Candidate> {
+        work.query();
         let mut best: Option<Candidate> = None;
         let pre = Self::ray_pre(ray);
         if self.flat {
             let mut t_max = t_max;
             for (i, cull) in self.cull.iter().enumerate() {
                 // The cull inline, the exact test out of line: most objects stop at the cull.
+                work.bound();
                 if cull.misses(ray, &pre, t_max) {
                     continue;
                 }
-                if let Some(c) = self.exact_candidate(i as u32, ray, t_min, t_max) {
+                if let Some(c) = self.exact_candidate(i as u32, ray, t_min, t_max, work) {
                     if best.is_none_or(|b| c.t < b.t) {
                         best = Some(c);
                     }
@@ -590,7 +773,7 @@ impl World {
             return best;
         }
         self.top.closest(ray.origin, ray.dir, t_max, |i, tmax| {
-            let c = self.candidate(i, ray, &pre, t_min, tmax)?;
+            let c = self.candidate(i, ray, &pre, t_min, tmax, work)?;
             if best.is_none_or(|b| c.t < b.t) {
                 best = Some(c);
             }
@@ -602,14 +785,26 @@ impl World {
     /// Whether anything lies on the ray within local `t > t_min` and world `t < t_max` (any hit;
     /// for shadow rays in scenes where nothing transmits).
     pub fn occluded(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<u32> {
+        self.occluded_counted(ray, t_min, t_max, NoCount)
+    }
+
+    /// [`World::occluded`], counting its work.
+    pub fn occluded_counted<C: WorkCounter>(
+        &self,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        work: C,
+    ) -> Option<u32> {
+        work.query();
         let mut found = None;
         let pre = Self::ray_pre(ray);
         if self.flat {
             return (0..self.scene.objects.len() as u32)
-                .find(|&i| self.blocks(i, ray, &pre, t_min, t_max));
+                .find(|&i| self.blocks(i, ray, &pre, t_min, t_max, work));
         }
         self.top.any(ray.origin, ray.dir, t_max, |i| {
-            if self.blocks(i, ray, &pre, t_min, t_max) {
+            if self.blocks(i, ray, &pre, t_min, t_max, work) {
                 found = Some(i);
                 true
             } else {
@@ -661,7 +856,7 @@ trimesh { points = ((0, 0, 3), (1, 0, 3), (0, 1, 3.5), (1, 1, 2.5)); faces = ((0
         let mut best: Option<(u32, f64)> = None;
         let mut t_max = t_max;
         for i in 0..w.scene.objects.len() as u32 {
-            if let Some(c) = w.exact_candidate(i, ray, t_min, t_max) {
+            if let Some(c) = w.exact_candidate(i, ray, t_min, t_max, NoCount) {
                 best = Some((i, c.t));
                 t_max = c.t;
             }
@@ -728,7 +923,9 @@ trimesh { points = ((0, 0, 3), (1, 0, 3), (0, 1, 3.5), (1, 1, 2.5)); faces = ((0
             }
             let ray = Ray::new(o, d);
             let want = brute(w, &ray, 1e-5, t_max);
-            let got = w.closest(&ray, 1e-5, t_max).map(|c| (c.object, c.t));
+            let got = w
+                .closest(&ray, 1e-5, t_max, NoCount)
+                .map(|c| (c.object, c.t));
             assert_eq!(got, want, "ray {k}: {ray:?} t_max {t_max}");
             assert_eq!(
                 w.occluded(&ray, 1e-5, t_max).is_some(),
