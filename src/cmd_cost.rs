@@ -157,7 +157,7 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
 /// Runs `sweep` with a progress bar on stderr when it is a terminal (shown after half a second,
 /// so quick sweeps print nothing but their table).
 fn with_progress(
-    sweep: impl FnOnce(&mut dyn FnMut(cost::Progress<'_>)) -> CostReport + Send,
+    sweep: impl FnOnce(&mut (dyn FnMut(cost::Progress<'_>) + Send)) -> CostReport + Send,
 ) -> CostReport {
     if !std::io::stderr().is_terminal() {
         return sweep(&mut |_| {});
@@ -169,16 +169,18 @@ fn with_progress(
                 let _ = tx.send((
                     p.done as u64,
                     p.total as u64,
-                    format!("{} {}", p.family, p.label),
+                    format!("{} {} {}", p.phase, p.family, p.label),
                 ));
             })
         });
         let bar = indicatif::ProgressBar::hidden();
         bar.set_style(
             indicatif::ProgressStyle::with_template(
-                "{spinner} cost [{bar:30}] {pos}/{len} settings, {elapsed}: {msg}",
+                "{spinner} cost [{bar:24}] {percent:>3}% {elapsed:>3} {wide_msg}",
             )
             .expect("valid template")
+            // ASCII: braille spinners are missing from many terminal fonts.
+            .tick_chars("-\\|/ ")
             .progress_chars("=> "),
         );
         let start = std::time::Instant::now();

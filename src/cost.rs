@@ -25,13 +25,13 @@
 //! channels, PSNR `20 log10(255 / RMSE)` in dB (infinite when identical), and the share of pixels
 //! whose bytes differ in any channel.
 //!
-//! **Times** are CPU time spent tracing, summed over the render's threads (each band of rows is
-//! timed on its thread's CPU clock, so the idle time of the thread pool and other processes on a
-//! shared machine are not counted). Each distinct setting is first rendered once with its work
-//! counted (which also warms the caches), then timed by [`time_runs`]: repeated until its runs add
-//! up to the budget's CPU time with at least its minimum number of runs (a row that is long
-//! enough on its own stops earlier, see [`Budget`]); the table shows the median and the spread
-//! (max - min) / median. The sweep starts with an untimed warm-up.
+//! **Times** are CPU time spent tracing, summed over the render's threads: each band of rows is
+//! timed on its thread's CPU clock, so the idle time of the thread pool and the time other
+//! processes of a shared machine hold the cores are not counted. Each distinct setting is first
+//! rendered once with its work counted (which also warms the caches); after an untimed warm-up,
+//! all settings are timed in interleaved rounds ([`time_interleaved`]) until each has run for the
+//! budget's CPU time, at least its minimum number of times (see [`Budget`]). The table shows the
+//! median run and the spread, half the interquartile range over the median.
 //!
 //! **Deterministic cost** beside the time, from the counted render ([`WorkCounts`]): rays by kind,
 //! world queries (a shadow ray past a transparent surface is queried again), exact intersection
@@ -126,16 +126,19 @@ impl Effort {
                 min_cpu: Duration::from_millis(60),
                 min_runs: 3,
                 max_runs: 100,
+                rounds: 3,
             },
             Effort::Default => Budget {
                 min_cpu: Duration::from_millis(200),
                 min_runs: 3,
                 max_runs: 100,
+                rounds: 5,
             },
             Effort::Thorough => Budget {
                 min_cpu: Duration::from_millis(500),
                 min_runs: 5,
                 max_runs: 200,
+                rounds: 8,
             },
         }
     }
@@ -149,6 +152,17 @@ pub struct Budget {
     pub min_cpu: Duration,
     pub min_runs: u32,
     pub max_runs: u32,
+    /// The rows' runs are taken in this many interleaved rounds (see [`time_interleaved`]).
+    pub rounds: u32,
+}
+
+impl Budget {
+    /// Whether a row with these runs, adding up to `total`, has been timed enough.
+    fn met(&self, runs: usize, total: Duration) -> bool {
+        let n = runs as u32;
+        n >= self.max_runs.max(1)
+            || (total >= self.min_cpu && (n >= self.min_runs || total >= self.min_cpu * 2))
+    }
 }
 
 /// One render configuration of a family.
@@ -572,20 +586,43 @@ impl Timing {
 /// Calls `run` (one timed render, returning its CPU time) until the budget is met (see
 /// [`Budget`]). The measuring protocol on its own, so that it can be tested without a clock.
 pub fn time_runs(budget: &Budget, mut run: impl FnMut() -> Duration) -> Timing {
-    let mut t = Timing::default();
-    let mut total = Duration::ZERO;
-    let enough_alone = budget.min_cpu * 2;
-    loop {
-        let d = run();
-        t.runs.push(d);
-        total += d;
-        let n = t.runs.len() as u32;
-        if n >= budget.max_runs.max(1)
-            || (total >= budget.min_cpu && (n >= budget.min_runs || total >= enough_alone))
-        {
-            return t;
+    let one = Budget {
+        rounds: 1,
+        ..*budget
+    };
+    time_interleaved(&one, 1, |_| run(), |_| {}).remove(0)
+}
+
+/// Times `rows` rows (`run(i)` renders row `i` once and returns its CPU time) until each meets
+/// the budget, in `budget.rounds` interleaved rounds: in round `k` of `R` each unfinished row runs
+/// until its runs add up to `k / R` of the budget (at least once), and after the last round until
+/// it meets the budget. So every row is sampled across the whole sweep, and a change of load on a
+/// shared machine (another process starting to compile) shifts all rows alike instead of making
+/// the rows timed during it look slow. `round(k)` is called before each round.
+pub fn time_interleaved(
+    budget: &Budget,
+    rows: usize,
+    mut run: impl FnMut(usize) -> Duration,
+    mut round: impl FnMut(u32),
+) -> Vec<Timing> {
+    let mut t = vec![Timing::default(); rows];
+    let mut total = vec![Duration::ZERO; rows];
+    let rounds = budget.rounds.max(1);
+    for k in 1..=rounds {
+        round(k);
+        let share = budget.min_cpu * k / rounds;
+        for i in 0..rows {
+            while !budget.met(t[i].runs.len(), total[i]) {
+                let d = run(i);
+                t[i].runs.push(d);
+                total[i] += d;
+                if total[i] >= share && k < rounds {
+                    break;
+                }
+            }
         }
     }
+    t
 }
 
 /// The deterministic cost of one render: what it traced and what its queries did.
@@ -649,8 +686,9 @@ pub struct CostReport {
     pub height: u32,
     pub effort: Effort,
     pub budget: Budget,
-    /// Which clock timed the runs (`thread CPU`, or `wall` where there is none).
+    /// Which clock timed the runs (`CPU`, or `wall-clock` where there is none).
     pub clock: String,
+    /// The threads the timed runs rendered on (1; the counted renders use them all).
     pub threads: usize,
     pub families: Vec<FamilyReport>,
 }
@@ -674,13 +712,14 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<bool> {
         .collect()
 }
 
-/// What a sweep reports as it goes.
+/// What a sweep reports as it goes: steps done of all (one per distinct setting counted, then
+/// one per setting and timing round), and what it does next.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress<'a> {
-    /// Distinct settings measured so far, and in all.
     pub done: usize,
     pub total: usize,
-    /// The setting being measured next (empty at the end).
+    /// `counting`, `timing k/R`, or `done`.
+    pub phase: &'a str,
     pub family: &'a str,
     pub label: &'a str,
 }
@@ -695,8 +734,9 @@ struct Measurement {
     timing: Timing,
 }
 
-/// Runs the plans at `width`, timing with `clock` (see the module docs), calling `progress`
-/// before each distinct setting and once at the end.
+/// Runs the plans at `width`: each distinct setting rendered once with its work counted, then
+/// all of them timed with `clock` in interleaved rounds ([`time_interleaved`], after a warm-up).
+/// `progress` is called before each step and once at the end.
 pub fn sweep(
     world: &World,
     width: u32,
@@ -704,7 +744,7 @@ pub fn sweep(
     plans: &[FamilyPlan],
     budget: &Budget,
     clock: (ThreadClock, &str),
-    mut progress: impl FnMut(Progress<'_>),
+    mut progress: impl FnMut(Progress<'_>) + Send,
 ) -> CostReport {
     let height = world.scene.camera.height_for_width(width);
     let pixels = u64::from(width) * u64::from(height);
@@ -720,32 +760,24 @@ pub fn sweep(
             }
         }
     }
-    let settings = |st: &Setting| RenderSettings::for_width(world, width, st.opts);
-    // Warm-up: the first setting, untimed, for half a budget.
-    if let Some(first) = todo.first() {
-        let s = settings(first);
-        let warm = Budget {
-            min_cpu: budget.min_cpu / 2,
-            min_runs: 1,
-            max_runs: 20,
-        };
-        time_runs(&warm, || {
-            render_measured(world, &s, &first.sampling, false, Some(clock.0)).cpu
-        });
-    }
-    let mut done: Vec<Measurement> = Vec::with_capacity(todo.len());
-    for (i, st) in todo.iter().enumerate() {
+    let settings: Vec<RenderSettings> = todo
+        .iter()
+        .map(|st| RenderSettings::for_width(world, width, st.opts))
+        .collect();
+    let n = todo.len();
+    let rounds = budget.rounds.max(1) as usize;
+    let total = n * (1 + rounds);
+    // The counted renders: images and deterministic work.
+    let mut done: Vec<Measurement> = Vec::with_capacity(n);
+    for (i, (st, s)) in todo.iter().zip(&settings).enumerate() {
         progress(Progress {
             done: i,
-            total: todo.len(),
+            total,
+            phase: "counting",
             family: st.family.name(),
             label: &st.label,
         });
-        let s = settings(st);
-        let counted = render_measured(world, &s, &st.sampling, true, None);
-        let timing = time_runs(budget, || {
-            render_measured(world, &s, &st.sampling, false, Some(clock.0)).cpu
-        });
+        let counted = render_measured(world, s, &st.sampling, true, None);
         done.push(Measurement {
             opts: st.opts,
             sampling: st.sampling,
@@ -755,12 +787,55 @@ pub fn sweep(
                 rays: counted.render.counts,
                 work: counted.work,
             },
-            timing,
+            timing: Timing::default(),
         });
     }
+    // Timed on one thread of its own: two threads of a render slow each other down (on this
+    // project's 2-core machine one band took 45 % more CPU time with both threads tracing than
+    // alone, and that share moved with the machine's load), and a lone thread that never parks
+    // between runs does not wait for a core to wake up.
+    let mut timing = || {
+        // Warm-up: the first setting, untimed, for half a budget.
+        if let (Some(first), Some(s)) = (todo.first(), settings.first()) {
+            let warm = Budget {
+                min_cpu: budget.min_cpu / 2,
+                min_runs: 1,
+                max_runs: 20,
+                rounds: 1,
+            };
+            time_runs(&warm, || {
+                render_measured(world, s, &first.sampling, false, Some(clock.0)).cpu
+            });
+        }
+        let round = std::cell::Cell::new(1u32);
+        time_interleaved(
+            budget,
+            n,
+            |i| {
+                let k = round.get();
+                progress(Progress {
+                    done: n * k as usize + i,
+                    total,
+                    phase: &format!("timing {k}/{rounds}"),
+                    family: todo[i].family.name(),
+                    label: &todo[i].label,
+                });
+                render_measured(world, &settings[i], &todo[i].sampling, false, Some(clock.0)).cpu
+            },
+            |k| round.set(k),
+        )
+    };
+    let (timings, threads) = match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+        Ok(pool) => (pool.install(timing), 1),
+        Err(_) => (timing(), rayon::current_num_threads()),
+    };
+    for (m, t) in done.iter_mut().zip(timings) {
+        m.timing = t;
+    }
     progress(Progress {
-        done: todo.len(),
-        total: todo.len(),
+        done: total,
+        total,
+        phase: "done",
         family: "",
         label: "",
     });
@@ -812,7 +887,7 @@ pub fn sweep(
         effort,
         budget: *budget,
         clock: clock.1.to_string(),
-        threads: rayon::current_num_threads(),
+        threads,
         families,
     }
 }
@@ -904,12 +979,13 @@ const BAR: usize = 14;
 /// starred, and under any row slow for another reason than its rays, the reason ([`explain`]).
 pub fn format_table(rep: &CostReport) -> String {
     let mut s = format!(
-        "cost of accuracy: {}, {}x{} ({} sweep, {} thread(s))\n",
+        "cost of accuracy: {}, {}x{} ({} sweep, timed on {} thread{})\n",
         rep.scene,
         rep.width,
         rep.height,
         rep.effort.name(),
-        rep.threads
+        rep.threads,
+        if rep.threads == 1 { "" } else { "s" }
     );
     s.push_str(&wrap(
         &format!(
@@ -964,7 +1040,11 @@ pub fn format_table(rep: &CostReport) -> String {
                 compact(r.work.rays_per_pixel()),
                 compact(r.work.tests_per_pixel()),
                 compact(r.work.self_hits_per_pixel()),
-                format!("{:.1}", t * 1e3),
+                if t < 0.01 {
+                    format!("{:.2}", t * 1e3)
+                } else {
+                    format!("{:.1}", t * 1e3)
+                },
                 spread,
                 rmse,
                 bar(if slowest > 0.0 { t / slowest } else { 0.0 }, BAR)
@@ -1241,6 +1321,7 @@ mod tests {
             min_cpu: Duration::from_millis(200),
             min_runs: 3,
             max_runs: 100,
+            rounds: 1,
         };
         let runs = |ms: u64| time_runs(&b, || Duration::from_millis(ms)).runs.len();
         // Short runs: until they add up to 200 ms (7 x 30 = 210).
@@ -1253,6 +1334,53 @@ mod tests {
         assert_eq!(runs(350), 2);
         // Tiny runs stop at max_runs.
         assert_eq!(runs(0), 100);
+    }
+
+    #[test]
+    fn interleaved_rounds_spread_each_row_over_the_sweep() {
+        let b = Budget {
+            min_cpu: Duration::from_millis(100),
+            min_runs: 3,
+            max_runs: 100,
+            rounds: 5,
+        };
+        // Two rows of 10 ms: two runs each per round (20 ms is the round's share).
+        let mut order = Vec::new();
+        let mut rounds = Vec::new();
+        let t = time_interleaved(
+            &b,
+            2,
+            |i| {
+                order.push(i);
+                Duration::from_millis(10)
+            },
+            |k| rounds.push(k),
+        );
+        assert_eq!(rounds, [1, 2, 3, 4, 5]);
+        assert_eq!(t[0].runs.len(), 10);
+        assert_eq!(t[1].runs.len(), 10);
+        assert_eq!(&order[..8], &[0, 0, 1, 1, 0, 0, 1, 1]);
+        // The load doubles half-way through: timed one after the other, two identical rows would
+        // differ by 2x; interleaved, both see both halves.
+        let calls = Cell::new(0u32);
+        let slow_later = |_: usize| {
+            calls.set(calls.get() + 1);
+            Duration::from_millis(if calls.get() <= 10 { 10 } else { 20 })
+        };
+        let t = time_interleaved(&b, 2, slow_later, |_| {});
+        let (a, c) = (
+            t[0].runs.iter().sum::<Duration>(),
+            t[1].runs.iter().sum::<Duration>(),
+        );
+        let ratio = a.as_secs_f64() / c.as_secs_f64();
+        assert!((0.8..1.25).contains(&ratio), "{ratio} {t:?}");
+        calls.set(0);
+        let one = Budget { rounds: 1, ..b };
+        let t = time_interleaved(&one, 2, slow_later, |_| {});
+        assert_eq!(
+            (t[0].median(), t[1].median()),
+            (Duration::from_millis(10), Duration::from_millis(20))
+        );
     }
 
     #[test]
@@ -1376,6 +1504,7 @@ mod tests {
             min_cpu: Duration::from_millis(5),
             min_runs: 3,
             max_runs: 10,
+            rounds: 3,
         };
         sweep(
             &w,

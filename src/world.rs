@@ -246,9 +246,11 @@ impl WorkCounter for &WorkCells {
 
 /// A hit this close to the ray's origin, relative to the origin's largest coordinate, is taken to
 /// be the surface the ray starts on, found again through rounding: a hit point is computed to a
-/// few ulps (about 1e-16 relative), so a spawned ray that re-finds its own surface does so at `t`
-/// of that order (measured: ... ), while the nearest genuine hits of the scenes we ship are
-/// ... . Only counted (`raystep cost`'s self-hits column), never used to trace.
+/// few ulps, so a spawned ray that re-finds its own surface does so at `t` of that order.
+/// Measured with `t > 0` on reflected, refracted and shadow rays from every primary hit of the
+/// built-in scene and of six course scenes (spheres, meshes, boxes, a cone): such hits fall at
+/// 1e-21 .. 1e-12 of `|Q|`, genuine ones at 1e-5 and beyond; 1e-9 sits three decades from both.
+/// Only counted (`raystep cost`'s self-hits column), never used to trace.
 pub const SELF_HIT_T: f64 = 1e-9;
 
 /// Counts a hit at world `t` of `ray` as a self-hit when it is that close (see [`SELF_HIT_T`]).

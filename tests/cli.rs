@@ -562,6 +562,14 @@ fn bad_command_lines_get_one_line_errors() {
             "required arguments were not provided: <SCENE> <OUT>",
         ),
         (&["tree", "x.ray", "--pixel", "1"][..], "'1' is not X,Y"),
+        (
+            &["cost", "@whitted", "--quick", "--thorough"][..],
+            "cannot be used with",
+        ),
+        (
+            &["cost", "@whitted", "--family", "speed"][..],
+            "'speed' is not one of",
+        ),
     ] {
         let o = run(args);
         assert_one_line_error(&o, needle);
@@ -574,4 +582,62 @@ fn bad_command_lines_get_one_line_errors() {
     let v = run(&["--version"]);
     assert!(v.status.success());
     assert!(String::from_utf8_lossy(&v.stdout).starts_with("raystep "));
+}
+
+#[test]
+fn cost_prints_json_and_writes_a_chart_only_when_asked() {
+    let d = tmp("cost");
+    write(&d, "s.ray", SPHERE);
+    let cost = |extra: &[&str]| {
+        let o = bin()
+            .current_dir(&d)
+            .args(["cost", "s.ray", "--quick", "-w", "8"])
+            .args(extra)
+            .output()
+            .expect("binary runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // Not a terminal: no progress bar on stderr.
+        assert!(
+            o.stderr.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        o
+    };
+    let o = cost(&["--json", "--family", "epsilon", "--family", "depth"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("valid JSON");
+    let fams = v["families"].as_array().unwrap();
+    // In the order of the table (depth first), whatever the order asked.
+    assert_eq!(fams.len(), 2);
+    assert_eq!(
+        (fams[0]["family"].as_str(), fams[1]["family"].as_str()),
+        (Some("depth"), Some("epsilon"))
+    );
+    assert_eq!(fams[1]["reference"], "auto epsilon");
+    for f in fams {
+        for r in f["rows"].as_array().unwrap() {
+            assert!(!r["time_ms"]["runs"].as_array().unwrap().is_empty());
+            assert!(r["rays"]["total"].as_u64().unwrap() >= 64);
+        }
+    }
+    // The table, and nothing written: the directory holds only the scene.
+    let o = cost(&["--family", "depth"]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("vs depth 16"), "{table}");
+    assert!(table.lines().all(|l| l.chars().count() <= 80), "{table}");
+    let files = || {
+        let mut f: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        f.sort();
+        f
+    };
+    assert_eq!(files(), ["s.ray"]);
+    // With --chart, a PNG there and a line naming it.
+    let o = cost(&["--family", "depth", "--chart", "c.png"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("chart: c.png"));
+    assert_eq!(files(), ["c.png", "s.ray"]);
+    let png = std::fs::read(d.join("c.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
