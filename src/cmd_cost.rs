@@ -289,7 +289,12 @@ fn draw_chart(rep: &CostReport, path: &Path) -> Result<bool> {
                 .titled(
                     &format!(
                         "{}: what accuracy costs ({}x{}, {} time per render, log axes)",
-                        rep.scene, rep.width, rep.height, rep.clock
+                        Path::new(&rep.scene)
+                            .file_name()
+                            .map_or(rep.scene.clone(), |n| n.to_string_lossy().into_owned()),
+                        rep.width,
+                        rep.height,
+                        rep.clock
                     ),
                     ("sans-serif", 24),
                 )
@@ -509,22 +514,57 @@ fn draw_panel(
             });
         }
     }
+    let (ox, oy) = area.get_base_pixel();
+    let pos: Vec<(i32, i32)> = all
+        .iter()
+        .map(|r| {
+            let (px, py) = chart.backend_coord(&(t(r), plot_err(r.error.rmse)));
+            (px - ox, py - oy)
+        })
+        .collect();
+    // The plot's pixel box, in the panel's coordinates: labels stay inside it.
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (x0, x1, y0, y1) = (xr.start - ox, xr.end - ox, yr.start - oy, yr.end - oy);
+    let mut taken: Vec<(i32, i32, i32, i32)> = pos
+        .iter()
+        .map(|&(px, py)| (px - 10, py - 10, px + 10, py + 10))
+        .collect();
+    // The key of the lines goes to the corner with the fewest points.
     if text && series.len() > 1 {
+        let font = ("sans-serif", 13).into_font().color(&BLACK);
+        let mut kw = 0;
+        for s in &series {
+            kw = kw.max(area.estimate_text_size(s, &font).map_err(e)?.0 as i32);
+        }
+        let (kw, kh) = (kw + 45, 20 * series.len() as i32 + 10);
+        let corners = [
+            (SeriesLabelPosition::LowerLeft, (x0, y1 - kh, x0 + kw, y1)),
+            (SeriesLabelPosition::UpperRight, (x1 - kw, y0, x1, y0 + kh)),
+            (SeriesLabelPosition::LowerRight, (x1 - kw, y1 - kh, x1, y1)),
+            (SeriesLabelPosition::UpperLeft, (x0, y0, x0 + kw, y0 + kh)),
+        ];
+        let inside = |b: &(i32, i32, i32, i32)| {
+            taken
+                .iter()
+                .filter(|o| b.0 < o.2 && o.0 < b.2 && b.1 < o.3 && o.1 < b.3)
+                .count()
+        };
+        let (pos, rect) = corners
+            .into_iter()
+            .min_by_key(|(_, b)| inside(b))
+            .expect("four corners");
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(pos)
             .label_font(("sans-serif", 13))
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(200, 200, 200))
             .draw()
             .map_err(e)?;
+        taken.push(rect);
     }
-    // Points (the reference too, a cross on the bottom line), then labels placed where they
-    // overlap nothing drawn so far; points that fall on one spot share one label.
-    let (ox, oy) = area.get_base_pixel();
-    let mut taken: Vec<(i32, i32, i32, i32)> = Vec::new();
-    let mut spots: Vec<((i32, i32), Vec<String>)> = Vec::new();
-    for r in &all {
+    // Points (the reference too, a cross on the bottom line).
+    for (r, &(px, py)) in all.iter().zip(&pos) {
         let c = r
             .setting
             .series
@@ -553,8 +593,6 @@ fn draw_panel(
                 .draw_series([Circle::new(p, 5, c.stroke_width(2))])
                 .map_err(e)?;
         }
-        let (px, py) = chart.backend_coord(&p);
-        let (px, py) = (px - ox, py - oy);
         if r.setting.course {
             area.draw(&Rectangle::new(
                 [(px - 12, py - 12), (px + 12, py + 12)],
@@ -562,29 +600,45 @@ fn draw_panel(
             ))
             .map_err(e)?;
         }
-        taken.push((px - 10, py - 10, px + 10, py + 10));
-        let label = if r.setting.course && r.setting.short != "course" {
-            format!("{} (course)", r.setting.short)
-        } else {
-            r.setting.short.clone()
-        };
-        match spots
-            .iter_mut()
-            .find(|(q, _)| (q.0 - px).abs() <= 6 && (q.1 - py).abs() <= 6)
-        {
-            Some((_, labels)) => labels.push(label),
-            None => spots.push(((px, py), vec![label])),
-        }
     }
     if !text {
         return Ok(());
     }
+    // Labels: points closer than a label's height share one (runs of three or more settings in
+    // knob order shortened to `first–last`), placed where it overlaps nothing drawn so far.
+    let mut clusters: Vec<Vec<usize>> = Vec::new();
+    for (i, &(px, py)) in pos.iter().enumerate() {
+        let near = |j: &usize| {
+            let (qx, qy) = pos[*j];
+            (qx - px).abs() <= 12 && (qy - py).abs() <= 12
+        };
+        let hits: Vec<usize> = (0..clusters.len())
+            .filter(|&c| clusters[c].iter().any(near))
+            .collect();
+        match hits.split_first() {
+            None => clusters.push(vec![i]),
+            Some((&first, rest)) => {
+                // Joins every cluster the point touches (transitively close points).
+                for &c in rest.iter().rev() {
+                    let moved = clusters.remove(c);
+                    clusters[first].extend(moved);
+                }
+                clusters[first].push(i);
+            }
+        }
+    }
     let style = ("sans-serif", 14).into_font().color(&BLACK);
-    // Labels stay inside the plot, off the axes.
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    let (x0, x1, y0, y1) = (xr.start - ox, xr.end - ox, yr.start - oy, yr.end - oy);
-    for ((px, py), labels) in spots {
-        let label = labels.join(", ");
+    for mut members in clusters {
+        members.sort();
+        let label = cluster_label(&all, &members);
+        let (px, py) = {
+            let ps: Vec<(i32, i32)> = members.iter().map(|&m| pos[m]).collect();
+            let n = ps.len() as i32;
+            (
+                ps.iter().map(|p| p.0).sum::<i32>() / n,
+                ps.iter().map(|p| p.1).sum::<i32>() / n,
+            )
+        };
         let (tw, th) = area.estimate_text_size(&label, &style).map_err(e)?;
         let (tw, th) = (tw as i32, th as i32);
         let candidates = [
@@ -619,4 +673,40 @@ fn draw_panel(
             .map_err(e)?;
     }
     Ok(())
+}
+
+/// The label of points drawn on one spot: their settings in knob order, runs of three or more
+/// consecutive settings as `first–last` (`2–10, ref`), the course's marked where it stands alone.
+fn cluster_label(rows: &[&cost::CostRow], members: &[usize]) -> String {
+    let name = |i: usize| {
+        let s = &rows[i].setting;
+        if s.course && s.short != "course" && members.len() == 1 {
+            format!("{} (course)", s.short)
+        } else {
+            s.short.clone()
+        }
+    };
+    let mut parts = Vec::new();
+    let mut k = 0;
+    while k < members.len() {
+        let mut end = k;
+        while end + 1 < members.len()
+            && members[end + 1] == members[end] + 1
+            && !rows[members[end + 1]].is_reference
+        {
+            end += 1;
+        }
+        if end >= k + 2 {
+            // An en dash: a hyphen would read as the sign of an exponent (1e-9-1e-3).
+            parts.push(format!(
+                "{}\u{2013}{}",
+                name(members[k]),
+                name(members[end])
+            ));
+        } else {
+            parts.extend((k..=end).map(|m| name(members[m])));
+        }
+        k = end + 1;
+    }
+    parts.join(", ")
 }

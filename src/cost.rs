@@ -978,14 +978,18 @@ const BAR: usize = 14;
 /// sorted by median time with a bar of it (scaled to the family's slowest row), Pareto rows
 /// starred, and under any row slow for another reason than its rays, the reason ([`explain`]).
 pub fn format_table(rep: &CostReport) -> String {
-    let mut s = format!(
-        "cost of accuracy: {}, {}x{} ({} sweep, timed on {} thread{})\n",
-        rep.scene,
-        rep.width,
-        rep.height,
-        rep.effort.name(),
-        rep.threads,
-        if rep.threads == 1 { "" } else { "s" }
+    let mut s = wrap(
+        &format!(
+            "cost of accuracy: {}, {}x{} ({} sweep, timed on {} thread{})",
+            rep.scene,
+            rep.width,
+            rep.height,
+            rep.effort.name(),
+            rep.threads,
+            if rep.threads == 1 { "" } else { "s" }
+        ),
+        "",
+        80,
     );
     s.push_str(&wrap(
         &format!(
@@ -1476,6 +1480,32 @@ mod tests {
     }
 
     #[test]
+    fn triangle_tests_are_counted() {
+        // A two-triangle square far wider than the view, no light: each primary ray is one query
+        // and one bounding test (the mesh's box), and meets both triangles, whose boxes are the
+        // square's: two triangle tests.
+        let w = world(
+            "SBT-raytracer 1.0\n\
+             camera { position = (0,0,4); viewdir = (0,0,-1); updir = (0,1,0); }\n\
+             trimesh { points = ((-100,-100,0), (100,-100,0), (100,100,0), (-100,100,0)); \
+             faces = ((0,1,2), (0,2,3)); material = { diffuse = (1,1,1); } }\n",
+        );
+        let s = RenderSettings::for_width(&w, 10, course_opts());
+        let px = u64::from(s.width * s.height);
+        let m = render_measured(&w, &s, &Sampling::Corner, true, None);
+        assert_eq!(m.render.counts.total(), px);
+        assert_eq!(
+            m.work,
+            WorkCounts {
+                queries: px,
+                bounds: px,
+                tests: 2 * px,
+                self_hits: 0,
+            }
+        );
+    }
+
+    #[test]
     fn queries_are_rays_without_transparency_and_more_with_it() {
         // Without transmissive surfaces every ray is one query; a shadow ray through glass is
         // queried again past each surface it crosses.
@@ -1595,7 +1625,10 @@ mod tests {
 
     #[test]
     fn table_fits_80_columns_and_is_sorted_by_tests() {
-        let rep = quick_report(&Family::ALL);
+        let mut rep = quick_report(&Family::ALL);
+        rep.scene =
+            "/a/long/path/to/the/course/material/reference/scenes/simple/box_cyl_reflect.ray"
+                .into();
         let t = format_table(&rep);
         for line in t.lines() {
             assert!(
