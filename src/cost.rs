@@ -1648,6 +1648,10 @@ mod tests {
         let depth = t.split("\nthreshold").next().unwrap();
         let at = |label: &str| depth.find(&format!(" {label:<17}")).unwrap();
         assert!(at("0") < at("1") && at("1") < at("3 (course)") && at("6") < at("16 (ref)"));
+        // Epsilon zero comes first in knob order and last by its tests (here every run takes the
+        // same fake time, so a sort by time would leave it first).
+        let eps = t.split("\nepsilon").nth(1).unwrap();
+        assert!(eps.find(" zero ").unwrap() > eps.find(" 1e-5 (course) ").unwrap());
         assert!(t.contains("why: "), "{t}");
     }
 
