@@ -19,7 +19,7 @@
 //! fall at 1e-5 \|Q\| and beyond), and whose picture does not change when a scene is scaled
 //! (`tests/stability_scale.rs`). The model family is compared with physics (exact Fresnel and
 //! Beer's law, converged in depth), so the course model's own row shows how far it is from it.
-//! See [`reference`] for each choice's reasons.
+//! See [`reference()`] for each choice's reasons.
 //!
 //! **Errors** are measured on the 8-bit images as written: RMSE in levels (0-255) over all
 //! channels, PSNR `20 log10(255 / RMSE)` in dB (infinite when identical), and the share of pixels
