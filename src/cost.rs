@@ -126,19 +126,19 @@ impl Effort {
                 min_cpu: Duration::from_millis(60),
                 min_runs: 3,
                 max_runs: 100,
-                rounds: 3,
+                rounds: 4,
             },
             Effort::Default => Budget {
                 min_cpu: Duration::from_millis(200),
                 min_runs: 3,
                 max_runs: 100,
-                rounds: 5,
+                rounds: 10,
             },
             Effort::Thorough => Budget {
                 min_cpu: Duration::from_millis(500),
                 min_runs: 5,
                 max_runs: 200,
-                rounds: 8,
+                rounds: 10,
             },
         }
     }
@@ -595,8 +595,9 @@ pub fn time_runs(budget: &Budget, mut run: impl FnMut() -> Duration) -> Timing {
 
 /// Times `rows` rows (`run(i)` renders row `i` once and returns its CPU time) until each meets
 /// the budget, in `budget.rounds` interleaved rounds: in round `k` of `R` each unfinished row runs
-/// until its runs add up to `k / R` of the budget (at least once), and after the last round until
-/// it meets the budget. So every row is sampled across the whole sweep, and a change of load on a
+/// until its runs add up to `k / R` of the budget (not at all if they already do: a row of long
+/// runs runs in some rounds only, spread over the sweep), and in the last round until it meets
+/// the budget. So every row is sampled across the whole sweep, and a change of load on a
 /// shared machine (another process starting to compile) shifts all rows alike instead of making
 /// the rows timed during it look slow. `round(k)` is called before each round.
 pub fn time_interleaved(
@@ -612,13 +613,11 @@ pub fn time_interleaved(
         round(k);
         let share = budget.min_cpu * k / rounds;
         for i in 0..rows {
-            while !budget.met(t[i].runs.len(), total[i]) {
+            // A row ahead of its share (one long run) waits for a later round.
+            while !budget.met(t[i].runs.len(), total[i]) && (k == rounds || total[i] < share) {
                 let d = run(i);
                 t[i].runs.push(d);
                 total[i] += d;
-                if total[i] >= share && k < rounds {
-                    break;
-                }
             }
         }
     }
@@ -1378,6 +1377,27 @@ mod tests {
         );
         let ratio = a.as_secs_f64() / c.as_secs_f64();
         assert!((0.8..1.25).contains(&ratio), "{ratio} {t:?}");
+        // A row of long runs runs only in the rounds its share has caught up with (20 ms a round
+        // here): 120 ms in round 1, again in round 7 (140 ms due), and its third in the last.
+        let ten = Budget {
+            min_cpu: Duration::from_millis(200),
+            rounds: 10,
+            ..b
+        };
+        let round = Cell::new(0);
+        let mut seen = Vec::new();
+        time_interleaved(
+            &ten,
+            2,
+            |i| {
+                if i == 0 {
+                    seen.push(round.get());
+                }
+                Duration::from_millis(if i == 0 { 120 } else { 10 })
+            },
+            |k| round.set(k),
+        );
+        assert_eq!(seen, [1, 7, 10]);
         calls.set(0);
         let one = Budget { rounds: 1, ..b };
         let t = time_interleaved(&one, 2, slow_later, |_| {});
