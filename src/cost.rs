@@ -126,19 +126,19 @@ impl Effort {
                 min_cpu: Duration::from_millis(60),
                 min_runs: 3,
                 max_runs: 100,
-                rounds: 4,
+                rounds: 30,
             },
             Effort::Default => Budget {
                 min_cpu: Duration::from_millis(200),
                 min_runs: 3,
                 max_runs: 100,
-                rounds: 10,
+                rounds: 100,
             },
             Effort::Thorough => Budget {
                 min_cpu: Duration::from_millis(500),
                 min_runs: 5,
                 max_runs: 200,
-                rounds: 10,
+                rounds: 200,
             },
         }
     }
@@ -1144,6 +1144,7 @@ pub fn to_json(rep: &CostReport) -> Value {
             "min_cpu_ms": ms(rep.budget.min_cpu),
             "min_runs": rep.budget.min_runs,
             "max_runs": rep.budget.max_runs,
+            "rounds": rep.budget.rounds,
         },
         "self_hit_t": SELF_HIT_T,
         "families": families,
