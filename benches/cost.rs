@@ -6,8 +6,10 @@
 //! - within a family, a row with 25 % more rays never shows less time (rows the table explains as
 //!   slow for another reason than their rays, such as epsilon zero, are left out: they are slow);
 //!
-//! and between the two runs, how far each row's median moved. Prints the figures and the machine's
-//! load, and exits non-zero when a check fails. A benchmark, not a test: it measures time.
+//! and between the two runs, how far each row's median moved. The checks are made on the fastest
+//! run of each row (what the table's bars, its Pareto front and the chart use) and, for the
+//! record, on the median. Prints the figures and the machine's load, and exits non-zero when a
+//! check on the fastest runs fails. A benchmark, not a test: it measures time.
 //!
 //! `cargo bench --bench cost [-- SCENE...] [-- --quick]`
 
@@ -162,9 +164,11 @@ fn main() -> ExitCode {
             "row", "rays", "ms run 1", "ms run 2", "±% 1", "±% 2", "1 vs 2"
         );
         let mut moved = Vec::new();
+        let mut moved_fastest = Vec::new();
         for (x, y) in a.iter().zip(&b) {
             let d = 100.0 * (y.median / x.median - 1.0);
             moved.push(d.abs());
+            moved_fastest.push((100.0 * (y.min / x.min - 1.0)).abs());
             println!(
                 "{:<32} {:>9} {:>9.2} {:>9.2} {:>6.1} {:>6.1} {:>+6.1}%",
                 name(x),
@@ -177,6 +181,12 @@ fn main() -> ExitCode {
             );
         }
         moved.sort_by(f64::total_cmp);
+        moved_fastest.sort_by(f64::total_cmp);
+        println!(
+            "run 1 vs run 2, fastest runs: median |change| {:.1} %, largest {:.1} %",
+            moved_fastest[moved_fastest.len() / 2],
+            moved_fastest.last().copied().unwrap_or(0.0)
+        );
         let spreads: Vec<f64> = a.iter().chain(&b).map(|r| r.spread).collect();
         println!(
             "run 1 vs run 2: median |change| {:.1} %, largest {:.1} %; within-row spread (half \
@@ -205,10 +215,11 @@ fn main() -> ExitCode {
                         format!("{} FAILURES", fails.len())
                     }
                 );
-                // The table shows the median: that is the one that must hold.
+                // The bars, the Pareto front and the chart use the fastest run: that one must
+                // hold; the median (also in the table) is reported.
                 for fail in fails {
                     println!("    {fail}");
-                    failed |= stat == "median";
+                    failed |= stat == "fastest run";
                 }
             }
         }

@@ -383,7 +383,8 @@ fn draw_key(area: &DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()> {
         "Each panel varies one knob; lines join its settings in",
         "knob order. Error: RMSE in 8-bit levels against the",
         "panel's reference (named under its title); 0 is drawn",
-        "on the bottom line. Time: median CPU time of one render.",
+        "on the bottom line. Time: CPU time of one render on",
+        "one thread, the fastest of its runs.",
         "Cheaper is left, more accurate is down.",
     ] {
         area.draw(&Text::new(line, (x - 10, y), style.clone()))
@@ -404,7 +405,7 @@ fn draw_panel(
     if rows.is_empty() {
         return Ok(());
     }
-    let t = |r: &cost::CostRow| r.timing.median_ms().max(1e-3);
+    let t = |r: &cost::CostRow| r.timing.fastest_ms().max(1e-3);
     let (mut t_lo, mut t_hi, mut e_hi) = (f64::INFINITY, 0.0f64, 0.0f64);
     for r in &all {
         t_lo = t_lo.min(t(r));
@@ -461,7 +462,7 @@ fn draw_panel(
         let mut mesh = chart.configure_mesh();
         mesh.light_line_style(RGBColor(235, 235, 235));
         if text {
-            mesh.x_desc("CPU ms per render")
+            mesh.x_desc("CPU ms per render (fastest run)")
                 .y_desc("RMSE (levels)")
                 .y_label_formatter(&y_fmt)
                 .x_label_formatter(&x_fmt)

@@ -581,6 +581,16 @@ impl Timing {
     pub fn median_ms(&self) -> f64 {
         self.median().as_secs_f64() * 1e3
     }
+
+    /// The fastest run in ms: what the table's bars, the order of its Pareto front and the chart
+    /// use. On a shared machine, other work only ever slows a run down, and for seconds at a
+    /// time: on this project's 2-core machine whole stretches of a sweep ran 30-45 % slower
+    /// (load average 1-3, no steal time), which moved rows' medians apart by up to 46 % in 3 of
+    /// 12 sweeps, while the fastest runs of rows doing the same work stayed within 12 % in all
+    /// of them (`cargo bench --bench cost`, docs/cost.md).
+    pub fn fastest_ms(&self) -> f64 {
+        self.min().as_secs_f64() * 1e3
+    }
 }
 
 /// Calls `run` (one timed render, returning its CPU time) until the budget is met (see
@@ -866,7 +876,7 @@ pub fn sweep(
                 .collect();
             let points: Vec<(f64, f64)> = rows
                 .iter()
-                .map(|r| (r.timing.median_ms(), r.error.rmse))
+                .map(|r| (r.timing.fastest_ms(), r.error.rmse))
                 .collect();
             for (row, on) in rows.iter_mut().zip(pareto(&points)) {
                 row.pareto = on;
@@ -971,33 +981,38 @@ fn wrap(text: &str, indent: &str, width: usize) -> String {
 }
 
 /// The width of the bar column of [`format_table`].
-const BAR: usize = 14;
+const BAR: usize = 11;
 
 /// The table for a terminal, 80 columns wide: per family, its reference and why, then its rows
-/// sorted by median time with a bar of it (scaled to the family's slowest row), Pareto rows
-/// starred, and under any row slow for another reason than its rays, the reason ([`explain`]).
+/// sorted by their tests with a bar of their fastest time (scaled to the family's slowest row),
+/// Pareto rows starred, and under any row slow for another reason than its rays, the reason
+/// ([`explain`]).
 pub fn format_table(rep: &CostReport) -> String {
     let mut s = wrap(
         &format!(
-            "cost of accuracy: {}, {}x{} ({} sweep, timed on {} thread{})",
+            "cost of accuracy: {}, {}x{}, {} sweep",
             rep.scene,
             rep.width,
             rep.height,
             rep.effort.name(),
-            rep.threads,
-            if rep.threads == 1 { "" } else { "s" }
         ),
         "",
         80,
     );
     s.push_str(&wrap(
         &format!(
-            "ms: median {} time of one render, over runs adding up to >= {} ms (>= {} runs); \
-             ±: half the interquartile range of the runs. rays, tests (exact intersection \
-             tests) and self-hits are counted per pixel, rows sorted by tests; rmse in 8-bit \
-             levels against the family's reference; * no other row is cheaper and at least as \
-             accurate.",
+            "fastest, median: {} ms of one render on {} thread{}, of runs interleaved with the \
+             other rows' until they add up to {} ms (at least {}); ±: half their interquartile \
+             range; bars and * (no other row cheaper and at least as accurate) by the fastest. \
+             rays, tests (exact intersection tests) and self-hits per pixel; rows sorted by \
+             tests; rmse in 8-bit levels against the family's reference.",
             rep.clock,
+            if rep.threads == 1 {
+                "one".to_string()
+            } else {
+                rep.threads.to_string()
+            },
+            if rep.threads == 1 { "" } else { "s" },
             rep.budget.min_cpu.as_millis(),
             rep.budget.min_runs
         ),
@@ -1009,8 +1024,8 @@ pub fn format_table(rep: &CostReport) -> String {
         s.push_str(&format!("{} ({})\n", f.family.name(), f.family.knob()));
         s.push_str(&wrap(&format!("vs {}: {}", f.against, f.why), "  ", 80));
         s.push_str(&format!(
-            "  {:<17}{:>7}{:>8}{:>6}{:>9}{:>4}{:>7}  {}\n",
-            "setting", "rays", "tests", "self", "ms", "±%", "rmse", "time"
+            "  {:<17}{:>7}{:>8}{:>6}{:>8}{:>8}{:>4}{:>7}  {}\n",
+            "setting", "rays", "tests", "self", "fastest", "median", "±%", "rmse", "time"
         ));
         // Sorted by the deterministic cost, so that the order does not change from run to run
         // (a stable sort: equal work stays in knob order); the bars show whether time follows.
@@ -1019,11 +1034,18 @@ pub fn format_table(rep: &CostReport) -> String {
         let slowest = f
             .rows
             .iter()
-            .map(|r| r.timing.median().as_secs_f64())
+            .map(|r| r.timing.fastest_ms())
             .fold(0.0, f64::max);
         let reference = f.rows.iter().find(|r| r.is_reference);
         for r in order {
-            let t = r.timing.median().as_secs_f64();
+            let t = r.timing.fastest_ms();
+            let ms = |v: f64| {
+                if v < 10.0 {
+                    format!("{v:.2}")
+                } else {
+                    format!("{v:.1}")
+                }
+            };
             let spread = if r.timing.runs.len() < 2 {
                 "-".to_string()
             } else {
@@ -1037,17 +1059,14 @@ pub fn format_table(rep: &CostReport) -> String {
                 compact(r.error.rmse)
             };
             s.push_str(&format!(
-                "{} {:<17.17}{:>7}{:>8}{:>6}{:>9}{:>4}{:>7}  {}\n",
+                "{} {:<17.17}{:>7}{:>8}{:>6}{:>8}{:>8}{:>4}{:>7}  {}\n",
                 if r.pareto { '*' } else { ' ' },
                 r.setting.label,
                 compact(r.work.rays_per_pixel()),
                 compact(r.work.tests_per_pixel()),
                 compact(r.work.self_hits_per_pixel()),
-                if t < 0.01 {
-                    format!("{:.2}", t * 1e3)
-                } else {
-                    format!("{:.1}", t * 1e3)
-                },
+                ms(t),
+                ms(r.timing.median_ms()),
                 spread,
                 rmse,
                 bar(if slowest > 0.0 { t / slowest } else { 0.0 }, BAR)
