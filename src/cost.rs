@@ -241,8 +241,9 @@ pub fn reference(family: Family, effort: Effort) -> (Setting, String, String) {
             } else {
                 format!("no threshold, depth {REFERENCE_DEPTH}")
             },
-            "each bounce passes on kr or kt (below 1) of the light, so bounces past 10 change \
-             no 8-bit pixel of the scenes we ship"
+            "each bounce passes on kr or kt (below 1) of the light; of 40 scenes (ours and the \
+             course's), 38 give the same bytes at depth 16 and 32, two differ by an RMSE below \
+             0.08 level"
                 .to_string(),
         ),
         Family::Sampling => {
