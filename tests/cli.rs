@@ -1089,6 +1089,7 @@ fn a_png_is_not_written_to_a_terminal() {
         "{shown}"
     );
     assert!(!shown.contains("PNG"), "{shown}");
+}
 
 #[test]
 fn cost_prints_json_and_writes_a_chart_only_when_asked() {
