@@ -41,12 +41,24 @@ enum Command {
     Diff {
         a: PathBuf,
         b: PathBuf,
-        /// Write an amplified difference image here (`-`: standard output, and the report goes
+        /// Write a heat map of the differences here (`-`: standard output, and the report goes
         /// to standard error). Written like render's OUT: never through a symbolic link, never
         /// over A or B.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// The scene the images are renders of: print the `raystep step` command that opens
+        /// the worst pixel.
+        #[arg(long)]
+        scene: Option<String>,
     },
+    /// Grade a student's tracer: run it on every scene and compare its images with the
+    /// course's references (or raystep's renders); exit status 1 unless every scene passes.
+    Grade(crate::cmd_grade::GradeArgs),
+    /// Compare two ray trees (`tree --format json`) node by node; exit status 1 when they differ.
+    TreeDiff(crate::cmd_grade::TreeDiffArgs),
+    /// The launcher `grade` confines the student's program with (not for people).
+    #[command(name = "__grade-sandbox", hide = true)]
+    GradeSandbox(crate::cmd_grade::SandboxArgs),
     /// Dump the ray tree of one pixel (text, JSON or Graphviz DOT).
     Tree(TreeArgs),
     /// Measure raystep against POV-Ray 3.7 and the targets of docs/PERFORMANCE.md.
@@ -339,7 +351,15 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::Lesson { name, plain, check }) => cmd_lesson(name.as_deref(), plain, check),
         Some(Command::Render(a)) => cmd_render(a),
         Some(Command::Check { scene }) => cmd_check(&scene),
-        Some(Command::Diff { a, b, output }) => cmd_diff(&a, &b, output.as_deref()),
+        Some(Command::Diff {
+            a,
+            b,
+            output,
+            scene,
+        }) => cmd_diff(&a, &b, output.as_deref(), scene.as_deref()),
+        Some(Command::Grade(a)) => crate::cmd_grade::run_grade(a),
+        Some(Command::TreeDiff(a)) => crate::cmd_grade::run_tree_diff(a),
+        Some(Command::GradeSandbox(a)) => crate::cmd_grade::run_sandbox(a),
         Some(Command::Tree(a)) => cmd_tree(a),
         Some(Command::Bench(a)) => crate::bench::run(a),
         Some(Command::Cost(a)) => {
@@ -487,7 +507,7 @@ fn cmd_check(scene: &str) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
+fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>, scene: Option<&str>) -> Result<ExitCode> {
     let out = out.map(Output::from_arg);
     if let Some(o) = &out {
         check_output_path(o, &[a.to_path_buf(), b.to_path_buf()], |_| {
@@ -496,10 +516,17 @@ fn cmd_diff(a: &Path, b: &Path, out: Option<&Path>) -> Result<ExitCode> {
     }
     let ia = imageio::read_png(a)?;
     let ib = imageio::read_png(b)?;
-    let (stats, img) = imageio::diff(&ia, &ib)?;
-    let report = imageio::format_diff_report(&stats);
+    let (stats, _) = imageio::diff(&ia, &ib)?;
+    let c = raystep::compare::compare(&ia, &ib, raystep::compare::Options::default())?;
+    let mut report = imageio::format_diff_report(&stats) + &raystep::compare::format_where(&c);
+    if let (Some(scene), Some(p)) = (scene, c.worst.first()) {
+        report += &format!(
+            "open the worst pixel (for renders at depth 3; add -r DEPTH for others): {}\n",
+            raystep::compare::step_command(scene, p.x, p.y, c.width, 3)
+        );
+    }
     if let Some(o) = &out {
-        write_png(o, &img)?;
+        write_png(o, &raystep::compare::heat_map(&ia, &c))?;
     }
     // With the image on standard output, the report goes to standard error.
     if out == Some(Output::Stdout) {

@@ -368,6 +368,13 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
         .name("raystep-signals".into())
         .spawn(move || {
             if let Some(sig) = signals.forever().next() {
+                for f in SIGNAL_CLEANUPS
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .iter()
+                {
+                    f();
+                }
                 let registry = temp_files();
                 for p in registry.iter() {
                     let _ = fs::remove_file(p);
@@ -380,6 +387,19 @@ pub fn remove_temp_files_on_signals() -> io::Result<()> {
         })?;
     *installed = true;
     Ok(())
+}
+
+/// What else [`remove_temp_files_on_signals`]'s handler does first, in ordinary code.
+static SIGNAL_CLEANUPS: Mutex<Vec<fn()>> = Mutex::new(Vec::new());
+
+/// Adds `f` to what a signal handled by [`remove_temp_files_on_signals`] does before the
+/// temporary files are removed and the process ends (`raystep grade` ends the student's programs
+/// it started).
+pub fn run_on_signals(f: fn()) {
+    SIGNAL_CLEANUPS
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .push(f);
 }
 
 /// The signals this process ignores, as a mask (bit `n - 1` for signal `n`), from the `SigIgn`

@@ -4,16 +4,20 @@
 //! The library owns everything that can be tested without a terminal: the scene reader
 //! ([`parse`]), geometry ([`geometry`], [`mesh`], [`bvh`]), the one recursion ([`trace`]) with its
 //! recorder parameter, the ray-tree record ([`tree`]), whole-image rendering ([`render`]), image
-//! files ([`imageio`]) and the rules for every file read or written ([`files`]). The binary adds
-//! the command line and the terminal stepper.
+//! files ([`imageio`]), the rules for every file read or written ([`files`]), and grading:
+//! where two images differ ([`compare`]), ray trees compared node by node ([`treediff`]) and a
+//! student's tracer run over a folder of scenes ([`grade`]). The binary adds the command line and
+//! the terminal stepper.
 #![forbid(unsafe_code)]
 
 pub mod builtin;
 pub mod bvh;
 pub mod bvh4;
+pub mod compare;
 pub mod cost;
 pub mod files;
 pub mod geometry;
+pub mod grade;
 pub mod imageio;
 pub mod lesson;
 pub mod material;
@@ -25,6 +29,7 @@ pub mod summary;
 pub mod text;
 pub mod trace;
 pub mod tree;
+pub mod treediff;
 pub mod world;
 
 /// Test support shared by the unit tests of several modules.

@@ -15,6 +15,7 @@ macro_rules! out {
 mod bench;
 mod cli;
 mod cmd_cost;
+mod cmd_grade;
 mod huge_pages;
 mod tui;
 
