@@ -251,7 +251,24 @@ pub fn diff_trees(a: &Value, b: &Value, tolerance: f64) -> Result<TreeDiff, Stri
         a.as_object().expect("checked"),
         b.as_object().expect("checked"),
     );
-    for (k, va) in ta {
+    // What the tree is of first, then what it came to.
+    let rank = |k: &str| {
+        [
+            "pixel",
+            "course_ij",
+            "image",
+            "depth",
+            "epsilon",
+            "color",
+            "rgb8",
+        ]
+        .iter()
+        .position(|&x| x == k)
+        .unwrap_or(usize::MAX)
+    };
+    let mut keys: Vec<(&String, &Value)> = ta.iter().collect();
+    keys.sort_by_key(|(k, _)| (rank(k), k.as_str()));
+    for (k, va) in keys {
         if matches!(k.as_str(), "schema" | "scene" | "root") {
             continue;
         }

@@ -484,18 +484,20 @@ mod tests {
             .collect()
     }
 
-    const V: Values = Values {
-        scene: Path::new("/s/a b.ray"),
-        out: Path::new("/t/out-1.png"),
-        width: 300,
-        depth: 3,
-    };
+    fn values() -> Values<'static> {
+        Values {
+            scene: Path::new("/s/a b.ray"),
+            out: Path::new("/t/out-1.png"),
+            width: 300,
+            depth: 3,
+        }
+    }
 
     #[test]
     fn the_course_command_line_expands_without_a_shell() {
         let t = Template::parse("ray -w {w} -r {d} {scene} {out}").unwrap();
         assert_eq!(
-            words(&t, &V),
+            words(&t, &values()),
             ["ray", "-w", "300", "-r", "3", "/s/a b.ray", "/t/out-1.png"]
         );
         // Shell syntax stays literal; quotes group; placeholders work inside words and quotes.
@@ -504,7 +506,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            words(&t, &V),
+            words(&t, &values()),
             [
                 "./my ray",
                 "$HOME|*",
@@ -518,7 +520,7 @@ mod tests {
         );
         // An empty quoted word is a word.
         let t = Template::parse("ray '' {scene} {out}").unwrap();
-        assert_eq!(words(&t, &V)[1], "");
+        assert_eq!(words(&t, &values())[1], "");
     }
 
     #[test]
