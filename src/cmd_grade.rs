@@ -98,13 +98,13 @@ pub fn run_grade(a: GradeArgs) -> Result<ExitCode> {
         )
     } else {
         match probe(&exe, &temp_root) {
-            Ok(how) => (
+            Ok(Probe::Held(how)) => (
                 Launch::Launcher { exe, confine: true },
                 format!(
                     "Landlock ({how}): the student's program can write only in its own temporary directory"
                 ),
             ),
-            Err(why) => {
+            Ok(Probe::Unavailable(why)) => {
                 let line = format!(
                     "warning: the student's program is not confined ({why}); changed scenes and references are detected instead"
                 );
@@ -117,6 +117,9 @@ pub fn run_grade(a: GradeArgs) -> Result<ExitCode> {
                     format!("none ({why}); changed scenes and references are detected"),
                 )
             }
+            Err(e) => bail!(
+                "cannot confine the student's program: {e} (--no-sandbox grades without confinement)"
+            ),
         }
     };
     let s = Settings {
@@ -158,8 +161,17 @@ pub fn run_grade(a: GradeArgs) -> Result<ExitCode> {
     })
 }
 
-/// Runs the launcher's probe: how far the rules held, or why they did not.
-fn probe(exe: &Path, temp_root: &Path) -> Result<String, String> {
+/// What the launcher's probe found.
+enum Probe {
+    /// The rules held; how far.
+    Held(String),
+    /// This kernel has no Landlock: why.
+    Unavailable(String),
+}
+
+/// Runs the launcher's probe. An error is a confinement that did not do what it said (or a
+/// probe that could not run): grading then stops rather than run unconfined unawares.
+fn probe(exe: &Path, temp_root: &Path) -> Result<Probe, String> {
     let scratch = temp_root.join(format!(
         "raystep-grade-probe-{}-{}",
         std::process::id(),
@@ -179,11 +191,11 @@ fn probe(exe: &Path, temp_root: &Path) -> Result<String, String> {
     let out = out.map_err(|e| format!("cannot run the launcher: {e}"))?;
     let text = String::from_utf8_lossy(&out.stdout).trim().to_string();
     match (out.status.code(), text.split_once(": ")) {
-        (Some(0), _) if text == "full" => Ok("all rules enforced".into()),
-        (Some(0), _) if text == "partial" => {
-            Ok("file rules enforced; this kernel's Landlock lacks some newer rights".into())
-        }
-        (Some(0), Some(("none", why))) => Err(why.to_string()),
+        (Some(0), _) if text == "full" => Ok(Probe::Held("all rules enforced".into())),
+        (Some(0), _) if text == "partial" => Ok(Probe::Held(
+            "file rules enforced; this kernel's Landlock lacks some newer rights".into(),
+        )),
+        (Some(0), Some(("none", why))) => Ok(Probe::Unavailable(why.to_string())),
         _ => Err(format!(
             "the Landlock probe failed: {}",
             String::from_utf8_lossy(&out.stderr).trim()
