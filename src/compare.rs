@@ -92,13 +92,14 @@ impl Comparison {
         self.mean_square.sqrt()
     }
 
-    /// Percentage of identical pixels; 100 for an empty image.
-    pub fn identical_pct(&self) -> f64 {
+    /// Percentage of identical pixels, with two decimals, truncated so that `100.00` means
+    /// every pixel (as `raystep diff` prints it).
+    pub fn identical_pct(&self) -> String {
         percent(self.identical, self.pixels)
     }
 
-    /// Percentage of pixels within one level; 100 for an empty image.
-    pub fn within_one_pct(&self) -> f64 {
+    /// Percentage of pixels within one level, as [`Comparison::identical_pct`].
+    pub fn within_one_pct(&self) -> String {
         percent(self.within_one, self.pixels)
     }
 
@@ -108,12 +109,12 @@ impl Comparison {
     }
 }
 
-fn percent(part: u64, whole: u64) -> f64 {
+fn percent(part: u64, whole: u64) -> String {
     if whole == 0 {
-        100.0
-    } else {
-        100.0 * part as f64 / whole as f64
+        return "100.00".into();
     }
+    let hundredths = u128::from(part) * 10_000 / u128::from(whole);
+    format!("{}.{:02}", hundredths / 100, hundredths % 100)
 }
 
 /// Compares `b` with the reference `a`. The sizes must match ([`ImageError::SizeMismatch`]) and
@@ -406,6 +407,10 @@ mod tests {
         let c = compare(&a, &b, Options::default()).unwrap();
         assert_eq!(c.pixels, 12);
         assert_eq!(c.identical, 9);
+        assert_eq!(
+            (c.identical_pct(), c.within_one_pct()),
+            ("75.00".into(), "83.33".into())
+        );
         assert_eq!(c.within_one, 10);
         assert_eq!(c.max_diff, 200);
         // (9 + 40000 + 1 + 1) / 36 channel values.
@@ -452,6 +457,7 @@ mod tests {
         let a = img(2, 1, &[[1, 2, 3], [4, 5, 6]]);
         let c = compare(&a, &a, Options::default()).unwrap();
         assert_eq!((c.identical, c.max_diff, c.bbox), (2, 0, None));
+        assert_eq!(c.identical_pct(), "100.00");
         assert!(c.worst.is_empty());
         assert_eq!(c.rms(), 0.0);
         assert_eq!(format_where(&c), "rms difference: 0.0000\n");

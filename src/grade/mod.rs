@@ -636,7 +636,7 @@ pub fn explain(r: &SceneResult, s: &Settings, with_where: bool) -> String {
         Verdict::Pass | Verdict::Fail => {
             let c = r.comparison.as_ref().expect("compared");
             let mut d = format!(
-                "rms {:.2} {} {}, identical {:.2} %, within one level {:.2} %, max difference {}",
+                "rms {:.2} {} {}, identical {} %, within one level {} %, max difference {}",
                 c.rms(),
                 if r.verdict.passed() { "<=" } else { ">" },
                 crate::text::number(s.max_rms),

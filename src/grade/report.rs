@@ -181,7 +181,7 @@ pub fn write_report(
     if n_pass > 0 {
         let _ = writeln!(
             body,
-            "<details{}><summary class=\"group\">Passed ({n_pass}): click to show</summary>",
+            "<details{}><summary class=\"group\">Passed ({n_pass})</summary>",
             if n_pass == g.results.len() {
                 " open"
             } else {
@@ -298,8 +298,8 @@ fn overview_row(out: &mut String, r: &SceneResult, n: usize, anchor: &str) {
     let (rms, ident, within, max) = match &r.comparison {
         Some(c) => (
             format!("{:.2}", c.rms()),
-            format!("{:.2} %", c.identical_pct()),
-            format!("{:.2} %", c.within_one_pct()),
+            format!("{} %", c.identical_pct()),
+            format!("{} %", c.within_one_pct()),
             c.max_diff.to_string(),
         ),
         None => Default::default(),
