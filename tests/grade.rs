@@ -24,7 +24,7 @@ fn root() -> PathBuf {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("raystep-grade-{}-{name}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("raystep-gradetest-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -1042,7 +1042,8 @@ fn raystep_trees_validate_against_the_student_schema() {
     // The validator rejects what the schema forbids.
     let good =
         serde_json::from_slice::<serde_json::Value>(&std::fs::read(&docs[0]).unwrap()).unwrap();
-    let bad: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+    type Break = Box<dyn Fn(&mut serde_json::Value)>;
+    let bad: Vec<(&str, Break)> = vec![
         (
             "schema",
             Box::new(|v| v["schema"] = "raystep-raytree/2".into()),
