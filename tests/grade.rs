@@ -316,6 +316,54 @@ fn a_script_that_crashes_hangs_and_misbehaves_gets_each_verdict() {
 }
 
 #[test]
+fn a_grader_ended_by_sigterm_ends_the_student_s_program_and_its_children() {
+    let d = tmp("sigterm");
+    copy_scenes(&d, &["tests/miss.ray"]);
+    let marker = format!("{}.{}", 7000 + std::process::id() % 1000, 9);
+    let student = script(
+        &d,
+        "student.sh",
+        &format!("sleep {marker} & sleep {marker}\n"),
+    );
+    let mut grader = bin()
+        .args(["grade", "--student"])
+        .arg(format!("{} {{scene}} {{out}}", student.display()))
+        .args(["--scenes", d.to_str().unwrap(), "--timeout", "600"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(d.join("stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while processes_with(&marker).len() < 2 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(
+        processes_with(&marker).len(),
+        2,
+        "the student's program started"
+    );
+    let killed = Command::new("kill")
+        .args(["-TERM", &grader.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = grader.wait().unwrap();
+    use std::os::unix::process::ExitStatusExt;
+    // Ended by the signal, or (should re-raising it not end the process) with the shell's status
+    // for it, as every command with temporary files does.
+    assert!(
+        status.signal() == Some(15) || status.code() == Some(128 + 15),
+        "{status:?} {}",
+        std::fs::read_to_string(d.join("stderr")).unwrap()
+    );
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !processes_with(&marker).is_empty() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(processes_with(&marker), Vec::<String>::new());
+}
+
+#[test]
 fn the_program_runs_in_a_fresh_directory_with_a_random_output_name() {
     let d = tmp("cwd");
     copy_scenes(&d, &["tests/opaque_shadow.ray", "tests/miss.ray"]);
