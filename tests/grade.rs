@@ -630,6 +630,66 @@ fn the_report_shows_each_verdict_with_its_images_and_command() {
 }
 
 #[test]
+fn the_neighbourhood_forgives_an_image_one_pixel_off() {
+    let d = tmp("neighbourhood");
+    let scenes = d.join("scenes");
+    std::fs::create_dir(&scenes).unwrap();
+    copy_scenes(&scenes, &["tests/opaque_shadow.ray"]);
+    // The course's reference: a vertical edge at x = 10; the student's: the edge at x = 11.
+    let edge = |at: u32| {
+        move |x: u32, _y: u32| {
+            if x >= at {
+                [250, 240, 230]
+            } else {
+                [10, 20, 30]
+            }
+        }
+    };
+    png(
+        &scenes.join("opaque_shadow.ray_sample_3.png"),
+        20,
+        20,
+        edge(10),
+    );
+    let shifted = d.join("shifted.png");
+    png(&shifted, 20, 20, edge(11));
+    let student = script(
+        &d,
+        "student.sh",
+        &format!("cp {} \"$2\"\n", shifted.display()),
+    );
+    let grade = |extra: &[&str]| {
+        let mut a = vec![
+            "grade".to_string(),
+            "--student".into(),
+            format!("{} {{scene}} {{out}}", student.display()),
+            "--scenes".into(),
+            scenes.to_str().unwrap().into(),
+            "-w".into(),
+            "20".into(),
+        ];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        bin().args(&a).output().unwrap()
+    };
+    let o = grade(&[]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    // One column of 20 pixels off by (240, 220, 200): sqrt(20 (240^2 + 220^2 + 200^2) / 1200).
+    let want = (20.0f64 * (240.0f64.powi(2) + 220.0f64.powi(2) + 200.0f64.powi(2)) / 1200.0).sqrt();
+    assert!(
+        line_of(&out, "opaque_shadow.ray").contains(&format!("rms {want:.2} > 10")),
+        "{out}"
+    );
+    let o = grade(&["--neighbourhood"]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        line_of(&out, "opaque_shadow.ray").contains("rms 0.00 <= 10, identical 100.00 %"),
+        "{out}"
+    );
+}
+
+#[test]
 fn usage_errors_are_one_line_and_exit_2() {
     let scenes = root().join("scenes/tests/miss.ray");
     let scenes = scenes.to_str().unwrap();
