@@ -68,6 +68,49 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// Significant digits [`significant`] prints by default: as many as C's `%g`, enough to tell
+/// apart the quantities the lessons compare, few enough to read at 80 columns.
+pub const SIGNIFICANT_DIGITS: usize = 6;
+
+/// `x` rounded to `digits` significant digits (at least 1), trailing zeros dropped, in scientific
+/// notation when its decimal exponent is below -4 or at least `digits` (the rule of C's `%g`):
+/// `0.5`, `123.457`, `1e-16`, `1.5e8`. A tiny number such as a self-hit's `t` therefore reads as
+/// itself instead of `0.000000`. Zero of either sign prints `0`; NaN and infinities print
+/// `nan`, `inf`, `-inf`.
+pub fn significant(x: f64, digits: usize) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = digits.max(1);
+    // The exponent after rounding: 9.9999996 rounds to 1.00000e1, so it prints as 10.
+    let sci = format!("{x:.*e}", digits - 1);
+    let (mantissa, exp) = sci
+        .split_once('e')
+        .expect("`{:e}` always writes an exponent");
+    let exp: i32 = exp.parse().expect("`{:e}` writes a decimal exponent");
+    if exp < -4 || exp >= digits as i32 {
+        format!("{}e{exp}", trim_zeros(mantissa))
+    } else {
+        let decimals = (digits as i32 - 1 - exp) as usize;
+        trim_zeros(&format!("{x:.decimals$}")).to_string()
+    }
+}
+
+/// `1.500` → `1.5`, `2.000` → `2`; an integer is left alone.
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
 /// Makes a library's message fit ours: one line, lowercase start (unless it starts with an
 /// acronym such as "PNG"), no trailing full stop.
 pub(crate) fn tidy(message: &str) -> String {
@@ -150,5 +193,36 @@ mod tests {
         assert_eq!(number(123456789.0), "123456789");
         // 0.1 + 0.2 prints 17 significant digits in either notation.
         assert_eq!(number(0.1 + 0.2), "3.0000000000000004e-1");
+    }
+
+    #[test]
+    fn significant_digits_follow_the_rule_of_percent_g() {
+        // Expected strings written by hand from C's printf("%g") (checked with python3's
+        // "%g" % x), with Rust's exponent spelling (no `+`, no padding).
+        let six = |x| significant(x, SIGNIFICANT_DIGITS);
+        assert_eq!(six(1e-16), "1e-16");
+        assert_eq!(six(1.234e-16), "1.234e-16");
+        assert_eq!(six(-2.5e-7), "-2.5e-7");
+        assert_eq!(six(0.0001), "0.0001");
+        assert_eq!(six(0.00012345678), "0.000123457");
+        assert_eq!(six(0.5), "0.5");
+        assert_eq!(six(1.0), "1");
+        assert_eq!(six(-3.0), "-3");
+        assert_eq!(six(123.456789), "123.457");
+        assert_eq!(six(999999.0), "999999");
+        assert_eq!(six(1234567.0), "1.23457e6");
+        assert_eq!(six(1.5e8), "1.5e8");
+        // Rounding carries into the exponent: 9.9999996 has six significant digits 10.0000.
+        assert_eq!(six(9.9999996), "10");
+        assert_eq!(six(0.000099999996), "0.0001");
+        assert_eq!(six(99999.96), "100000");
+        assert_eq!(six(999999.6), "1e6");
+        assert_eq!(six(0.0), "0");
+        assert_eq!(six(-0.0), "0");
+        assert_eq!(six(f64::NAN), "nan");
+        assert_eq!(six(f64::NEG_INFINITY), "-inf");
+        assert_eq!(significant(std::f64::consts::PI, 3), "3.14");
+        assert_eq!(significant(std::f64::consts::PI, 0), "3");
+        assert_eq!(significant(1.0 / 3.0, 17), "0.33333333333333331");
     }
 }
