@@ -9,7 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 
 use raystep::bvh::Bvh;
-use raystep::geometry::{self, Aabb, COURSE_EPSILON, Ray};
+use raystep::epsilon::COURSE_EPSILON;
+use raystep::geometry::{self, Aabb, Ray};
 use raystep::render::{self, RenderSettings};
 use raystep::trace::TraceOptions;
 use raystep::world::World;

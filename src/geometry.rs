@@ -4,7 +4,7 @@
 //! Conventions, chosen to reproduce the course's sample solution:
 //! - A routine receives a local ray with a **unit** direction and a lower bound `t_min` on the ray
 //!   parameter. The course's `RAY_EPSILON = 1e-5` is applied here, in local units, exactly where the
-//!   sample solution applies it; other epsilon policies pass a different `t_min` (see `trace`).
+//!   sample solution applies it; other epsilon policies pass a different `t_min` (see `epsilon`).
 //! - A routine returns the nearest hit with `t > t_min`, the **outward** geometric normal (not
 //!   necessarily unit length), and texture coordinates. Deciding which side was hit, and flipping the
 //!   normal to face the ray, happens once, in the tracer. The exceptions are the course's two-sided
@@ -14,9 +14,6 @@
 //!   on a surface finds its own surface at `t ~ 0`, not at a cancelled large number.
 
 use glam::{DVec2, DVec3};
-
-/// The course's `RAY_EPSILON`.
-pub const COURSE_EPSILON: f64 = 1e-5;
 
 /// A ray `P + t d`. `dir` is unit length for every ray the tracer spawns.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -590,6 +587,7 @@ pub fn intersect_triangle(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::epsilon::COURSE_EPSILON;
 
     const E: f64 = 1e-12;
 

@@ -15,6 +15,7 @@ pub mod bvh;
 pub mod bvh4;
 pub mod compare;
 pub mod cost;
+pub mod epsilon;
 pub mod files;
 pub mod geometry;
 pub mod grade;

@@ -21,7 +21,8 @@
 //! - **Epsilon policy.** The course starts secondary rays exactly at the hit point and accepts hits
 //!   with `t > 1e-5` in the object's local units ([`EpsilonPolicy::Course`]). `Zero` drops the
 //!   epsilon (shadow acne appears); `Auto` offsets the origin along the normal by an amount relative
-//!   to the hit point's magnitude, so a scene scaled by 1e-6 or 1e8 gives the same picture.
+//!   to the hit point's magnitude, so a scene scaled by 1e-6 or 1e8 gives the same picture. Every
+//!   spawned ray is made by [`EpsilonPolicy::spawn`] ([`crate::epsilon`]), the one owner of these.
 //! - **Only the effects a scene calls for.** No reflected ray where `kr = 0`, no refracted ray where
 //!   `kt = 0`, no shadow ray to a light behind the surface (`N.L <= 0`: the course adds neither
 //!   diffuse nor specular light from it, see [`shade_light`]).
@@ -35,51 +36,12 @@
 
 use glam::DVec3;
 
-use crate::geometry::{COURSE_EPSILON, Ray};
+use crate::epsilon::SpawnedRay;
+pub use crate::epsilon::{AUTO_OFFSET, EpsilonPolicy};
+use crate::geometry::Ray;
 use crate::material::Shading;
 use crate::scene::Light;
 use crate::world::{Blocker, Hit, NoCount, WorkCounter, World};
-
-/// How spawned rays avoid finding their own surface again.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum EpsilonPolicy {
-    /// The course's fixed `t > 1e-5` (local units), origin exactly at the hit point.
-    Course,
-    /// `t > 0`: no protection, to show shadow acne.
-    Zero,
-    /// A fixed `t > value` (local units).
-    Fixed(f64),
-    /// Origin offset along the normal by `AUTO_OFFSET * max(|Q|_inf, 1e-300)`, then `t > 0`.
-    Auto,
-}
-
-/// Relative offset of the `Auto` policy: far above the rounding error of a hit point (a few ulps,
-/// ~1e-16 relative to the largest coordinate in play), far below any feature size a scene is drawn
-/// at, even far from the origin: a scene translated by 1e9 has unit-sized features at 1e-9
-/// relative, so the offset must stay well below that (1e-9 moved origins by a whole unit there;
-/// `tests/stability_scale.rs` measures 1e-12 .. 1e-14 and keeps 1e-13).
-pub const AUTO_OFFSET: f64 = 1e-13;
-
-impl EpsilonPolicy {
-    /// The lower bound on `t` for rays spawned under this policy.
-    #[inline]
-    pub fn t_min(self) -> f64 {
-        match self {
-            EpsilonPolicy::Course => COURSE_EPSILON,
-            EpsilonPolicy::Zero | EpsilonPolicy::Auto => 0.0,
-            EpsilonPolicy::Fixed(v) => v,
-        }
-    }
-
-    pub fn name(self) -> String {
-        match self {
-            EpsilonPolicy::Course => "course".into(),
-            EpsilonPolicy::Zero => "zero".into(),
-            EpsilonPolicy::Auto => "auto".into(),
-            EpsilonPolicy::Fixed(v) => format!("{v}"),
-        }
-    }
-}
 
 /// Fresnel reflectance at transmissive surfaces (beyond the course; `Off` by default).
 ///
@@ -187,13 +149,25 @@ pub fn beer_attenuation(kt: DVec3, distance: f64) -> DVec3 {
 }
 
 /// What the tracer simulates. The default reproduces the course's sample solution at depth 3.
+///
+/// Teaching switches that get a step wrong on purpose belong here, one field each, read in one
+/// place: no epsilon on spawned rays in [`EpsilonPolicy::spawn`], no normal flip for a leaving ray
+/// where `Tracer::intersect` turns the normal, no attenuation through glass in
+/// `Tracer::shadow_attenuation` (today [`TraceOptions::transparent_shadows`]), normals transformed
+/// by `M` instead of `M^-T` in the world's object transforms.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TraceOptions {
+    /// Rays spawn children while `depth < max_depth` (0: local shading only).
     pub max_depth: u32,
+    /// Shadow rays toward each light (off: every light is seen).
     pub shadows: bool,
+    /// Shadow rays pass transmissive surfaces, dimmed by their kt (off: any surface blocks).
     pub transparent_shadows: bool,
+    /// Reflected rays where kr is not zero.
     pub reflections: bool,
+    /// Refracted rays where kt is not zero.
     pub refractions: bool,
+    /// How spawned rays avoid their own surface.
     pub epsilon: EpsilonPolicy,
     /// Adaptive termination: a secondary ray is not traced when the largest component of its
     /// accumulated weight (product of kr/kt along the path) is below this. 0 disables it.
@@ -536,10 +510,10 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         }
     }
 
-    /// The colour seen along a primary ray from the camera.
+    /// The colour seen along a primary ray from the camera (black if it is not finite).
     pub fn trace_primary(&mut self, dir: DVec3) -> DVec3 {
         let eye = self.world.scene.camera.eye;
-        let c = self.trace_ray(RayKind::Primary, eye, None, dir, 0, DVec3::ONE);
+        let c = self.trace_ray(RayKind::Primary, eye, dir, 0, DVec3::ONE);
         if c.is_finite() {
             c
         } else {
@@ -548,408 +522,509 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         }
     }
 
-    /// Where a ray spawned at `q` with normal `n` on the side `side` (+1: the side `n` points to)
-    /// starts, under the epsilon policy.
-    #[inline]
-    fn spawn_origin(&self, q: DVec3, n: DVec3, side: f64) -> Option<DVec3> {
-        match self.opts.epsilon {
-            EpsilonPolicy::Auto => {
-                let scale = q.abs().max_element().max(1e-300);
-                Some(q + side * AUTO_OFFSET * scale * n)
-            }
-            _ => None,
-        }
-    }
-
-    /// Traces one ray and returns the intensity seen along it (unclamped). The ray travels in air.
+    /// Traces one ray from `from`, not moved by the epsilon policy, through air, and returns the
+    /// intensity seen along it (unclamped). `weight` is the path's product of kr and kt so far.
     pub fn trace_ray(
         &mut self,
         kind: RayKind,
         from: DVec3,
-        offset: Option<DVec3>,
         d: DVec3,
         depth: u32,
         weight: DVec3,
     ) -> DVec3 {
-        self.trace_in(kind, from, offset, d, depth, weight, None)
+        let ray = self.opts.epsilon.unmoved(from, d);
+        let path = Path {
+            depth,
+            weight,
+            medium: None,
+        };
+        self.trace(kind, &ray, path)
     }
 
-    /// [`Tracer::trace_ray`] for a ray travelling inside a medium of transmission `kt` per unit
-    /// length (`Some` only with Beer's law on, see [`beer_attenuation`]).
-    #[allow(clippy::too_many_arguments)]
-    fn trace_in(
-        &mut self,
-        kind: RayKind,
-        from: DVec3,
-        offset: Option<DVec3>,
-        d: DVec3,
-        depth: u32,
-        weight: DVec3,
-        medium: Option<DVec3>,
-    ) -> DVec3 {
+    /// `traceRay`: the intensity seen along `ray` (unclamped).
+    fn trace(&mut self, kind: RayKind, ray: &SpawnedRay, path: Path) -> DVec3 {
         if self.rec.full() {
             return DVec3::ZERO;
         }
         self.counts.count(kind);
-        let t_min = self.opts.epsilon.t_min();
-        let ray = Ray::new(offset.unwrap_or(from), d);
         if R::ENABLED {
-            self.rec.begin(&RayStart {
-                kind,
-                light: None,
-                depth,
-                origin: from,
-                offset_origin: offset,
-                t_min,
-                dir: d,
-            });
+            self.rec.begin(&ray.start(kind, None, path.depth));
         }
-
         // (t, N, mtrl) <- scene.intersect(P, d)
-        let Some(hit) =
-            self.world
-                .intersect_detail_counted(&ray, t_min, f64::INFINITY, R::ENABLED, self.work)
-        else {
-            if R::ENABLED {
-                self.rec.end(DVec3::ZERO, EndReason::Miss);
-            }
-            return DVec3::ZERO;
+        let Some(hit) = self.intersect(ray) else {
+            return self.end(DVec3::ZERO, EndReason::Miss);
         };
-        let m = self.world.shading(&hit);
+        let s = self.surface(&hit, ray.ray.dir);
+        // I <- shade(scene, mtrl, Q, N, -d)
+        let mut color = self.shade(&s, -ray.ray.dir, path.depth);
+        // I <- I + kr * traceRay(Q, R) + kt * traceRay(Q, T), while depth < max depth.
+        let reason = self.secondary(&s, ray.ray.dir, path, &mut color);
+        // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
+        if let Some(kt) = path.medium {
+            color *= self.absorption(kt, s.hit.t);
+        }
+        self.end(color, reason)
+    }
+
+    /// The closest hit along `ray`.
+    #[inline]
+    fn intersect(&mut self, ray: &SpawnedRay) -> Option<Hit> {
+        let (r, t_min) = (&ray.ray, ray.t_min);
+        (self.world).intersect_detail_counted(r, t_min, f64::INFINITY, R::ENABLED, self.work)
+    }
+
+    /// The surface at `hit` as ray `d` sees it: its material, and its normal turned to face the ray.
+    #[inline]
+    fn surface<'h>(&mut self, hit: &'h Hit, d: DVec3) -> Surface<'h> {
         // Normals face the ray: a ray leaving the object sees the negated normal.
         let leaving = d.dot(hit.normal) > 0.0;
-        let n = if leaving { -hit.normal } else { hit.normal };
-        let q = hit.point;
-        if R::ENABLED {
-            self.rec.hit(&HitRecord {
-                hit,
-                leaving,
-                normal: n,
-                material: m,
-            });
-        }
-
-        // I <- shade(scene, mtrl, Q, N, -d)
-        let mut color = self.shade(&m, q, n, -d, leaving, depth);
-
-        // Recursion: reflection and refraction, while depth < max depth.
-        let transmits = self.opts.refractions && m.is_transmissive();
-        let fresnel = self.opts.fresnel != Fresnel::Off && transmits;
-        let reflects = self.opts.reflections && (m.is_reflective() || fresnel);
-        let reason = if !reflects && !transmits {
-            EndReason::NothingToTrace
-        } else if depth >= self.opts.max_depth {
-            EndReason::DepthLimit
-        } else {
-            // Why this node ends: children traced, or else TIR, or else the threshold.
-            let (mut traced, mut tir, mut below) = (false, false, false);
-            // Object versus air (of index AIR_INDEX, as the course's solution has it).
-            let (n_i, n_t) = if leaving {
-                (m.index, AIR_INDEX)
-            } else {
-                (AIR_INDEX, m.index)
-            };
-            // The weights: the course's constant kr and kt, or their Fresnel split (off by default).
-            let (kr, kt, f) = self.interface_weights(&m, d, n, n_i, n_t, fresnel);
-            // Reflection: R = d - 2 (d . N) N; I <- I + kr * traceRay(Q, R)
-            if reflects {
-                let w = weight * kr;
-                let r = reflect(d, n);
-                if R::ENABLED {
-                    self.rec.reflect(&ReflectStep { kr, r, fresnel: f });
-                }
-                if w.max_element() >= self.opts.threshold {
-                    let off = self.spawn_origin(q, n, 1.0);
-                    // A reflected ray stays on the side it came from (in the same medium).
-                    color +=
-                        kr * self.trace_in(RayKind::Reflected, q, off, r, depth + 1, w, medium);
-                    traced = true;
-                } else {
-                    below = true;
-                }
-            }
-            // Refraction by Snell's law, unless total internal reflection.
-            if transmits {
-                let (cos_i, sin2_t, t) = refract(d, n, n_i / n_t);
-                if R::ENABLED {
-                    self.rec.refract(&RefractStep {
-                        kt,
-                        n_i,
-                        n_t,
-                        cos_i,
-                        sin2_t,
-                        t,
-                        fresnel: f,
-                    });
-                }
-                if let Some(t) = t {
-                    let w = weight * kt;
-                    if w.max_element() >= self.opts.threshold {
-                        let off = self.spawn_origin(q, n, -1.0);
-                        // Beer's law only: entering puts the ray inside this object's medium.
-                        let inside = (self.opts.beer && !leaving).then_some(m.kt);
-                        color +=
-                            kt * self.trace_in(RayKind::Refracted, q, off, t, depth + 1, w, inside);
-                        traced = true;
-                    } else {
-                        below = true;
-                    }
-                } else {
-                    tir = true;
-                }
-            }
-            if traced {
-                EndReason::Traced
-            } else if tir {
-                EndReason::Tir
-            } else if below {
-                EndReason::Threshold
-            } else {
-                EndReason::Traced
-            }
+        let s = Surface {
+            hit,
+            leaving,
+            normal: if leaving { -hit.normal } else { hit.normal },
+            material: self.world.shading(hit),
         };
-        // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
-        if let Some(kt) = medium {
-            let factor = beer_attenuation(kt, hit.t);
-            color *= factor;
-            if R::ENABLED {
-                self.rec.absorb(&Absorption {
-                    distance: hit.t,
-                    factor,
-                });
-            }
+        if R::ENABLED {
+            self.rec.hit(&s.record());
         }
+        s
+    }
+
+    /// Records the end of a ray and hands its colour back.
+    #[inline]
+    fn end(&mut self, color: DVec3, reason: EndReason) -> DVec3 {
         if R::ENABLED {
             self.rec.end(color, reason);
         }
         color
     }
 
-    /// The reflected and transmitted weights `(kr, kt)` at a hit, and `F` when Fresnel is on: the
-    /// material's constants, or, with Fresnel on, `kr + F kt_i` and `(1 - F) kt_i` (see
-    /// [`Fresnel`]). With Beer's law on the interface itself is clear (`kt_i = 1`).
+    /// The reflected and refracted rays at `s`, added to `color`; returns why the node ends.
+    fn secondary(&mut self, s: &Surface, d: DVec3, path: Path, color: &mut DVec3) -> EndReason {
+        let m = &s.material;
+        let transmits = self.opts.refractions && m.is_transmissive();
+        let fresnel = self.opts.fresnel != Fresnel::Off && transmits;
+        let reflects = self.opts.reflections && (m.is_reflective() || fresnel);
+        if !reflects && !transmits {
+            return EndReason::NothingToTrace;
+        }
+        if path.depth >= self.opts.max_depth {
+            return EndReason::DepthLimit;
+        }
+        let iface = self.interface(s, d, fresnel);
+        let mut reflected = Branch::NotCast;
+        if reflects {
+            reflected = self.reflection(s, d, &iface, path);
+            reflected.add_to(color);
+        }
+        let mut refracted = Branch::NotCast;
+        if transmits {
+            refracted = self.refraction(s, d, &iface, path);
+            refracted.add_to(color);
+        }
+        // At least one branch was cast: if neither was traced, TIR or the threshold stopped it.
+        if matches!(reflected, Branch::Traced(_)) || matches!(refracted, Branch::Traced(_)) {
+            EndReason::Traced
+        } else if refracted == Branch::Tir {
+            EndReason::Tir
+        } else {
+            EndReason::Threshold
+        }
+    }
+
+    /// The indices on both sides of the interface at `s` and the weights of its reflected and
+    /// transmitted rays: the course's constant kr and kt, or, with Fresnel on, `kr + F kt_i` and
+    /// `(1 - F) kt_i` (see [`Fresnel`]). With Beer's law on, the interface itself is clear
+    /// (`kt_i = 1`).
     #[inline]
-    fn interface_weights(
-        &self,
-        m: &Shading,
-        d: DVec3,
-        n: DVec3,
-        n_i: f64,
-        n_t: f64,
-        fresnel: bool,
-    ) -> (DVec3, DVec3, Option<f64>) {
+    fn interface(&self, s: &Surface, d: DVec3, fresnel: bool) -> Interface {
+        let m = &s.material;
+        // Object versus air (of index AIR_INDEX, as the course's solution has it).
+        let (n_i, n_t) = if s.leaving {
+            (m.index, AIR_INDEX)
+        } else {
+            (AIR_INDEX, m.index)
+        };
         let kt_i = if self.opts.beer && m.is_transmissive() {
             DVec3::ONE
         } else {
             m.kt
         };
         if !fresnel {
-            return (m.kr, kt_i, None);
+            return Interface {
+                n_i,
+                n_t,
+                kr: m.kr,
+                kt: kt_i,
+                fresnel: None,
+            };
         }
-        let f = self.opts.fresnel.reflectance(-d.dot(n), n_i, n_t);
-        (m.kr + f * kt_i, (1.0 - f) * kt_i, Some(f))
+        let f = self.opts.fresnel.reflectance(-d.dot(s.normal), n_i, n_t);
+        Interface {
+            n_i,
+            n_t,
+            kr: m.kr + f * kt_i,
+            kt: (1.0 - f) * kt_i,
+            fresnel: Some(f),
+        }
     }
 
-    /// The Trace shading equation at `q`:
+    /// Reflection: `R = d - 2 (d . N) N`, traced with weight kr.
+    fn reflection(&mut self, s: &Surface, d: DVec3, iface: &Interface, path: Path) -> Branch {
+        let r = reflect(d, s.normal);
+        if R::ENABLED {
+            self.rec.reflect(&ReflectStep {
+                kr: iface.kr,
+                r,
+                fresnel: iface.fresnel,
+            });
+        }
+        // A reflected ray stays on the side it came from, in the same medium.
+        self.follow(RayKind::Reflected, s, r, iface.kr, path, path.medium)
+    }
+
+    /// Refraction by Snell's law, traced with weight kt, unless total internal reflection.
+    fn refraction(&mut self, s: &Surface, d: DVec3, iface: &Interface, path: Path) -> Branch {
+        let (cos_i, sin2_t, t) = refract(d, s.normal, iface.n_i / iface.n_t);
+        if R::ENABLED {
+            self.rec.refract(&RefractStep {
+                kt: iface.kt,
+                n_i: iface.n_i,
+                n_t: iface.n_t,
+                cos_i,
+                sin2_t,
+                t,
+                fresnel: iface.fresnel,
+            });
+        }
+        let Some(t) = t else {
+            return Branch::Tir;
+        };
+        // Beer's law only: entering puts the ray inside this object's medium, leaving in air.
+        let medium = (self.opts.beer && !s.leaving).then_some(s.material.kt);
+        self.follow(RayKind::Refracted, s, t, iface.kt, path, medium)
+    }
+
+    /// Traces the child ray `dir` from `s` with weight `k`, unless the path's weight falls below
+    /// the adaptive threshold.
+    #[inline]
+    fn follow(
+        &mut self,
+        kind: RayKind,
+        s: &Surface,
+        dir: DVec3,
+        k: DVec3,
+        path: Path,
+        medium: Option<DVec3>,
+    ) -> Branch {
+        let weight = path.weight * k;
+        if weight.max_element() >= self.opts.threshold {
+            let ray = self.opts.epsilon.spawn(s.hit.point, s.normal, dir);
+            let child = Path {
+                depth: path.depth + 1,
+                weight,
+                medium,
+            };
+            Branch::Traced(k * self.trace(kind, &ray, child))
+        } else {
+            Branch::BelowThreshold
+        }
+    }
+
+    /// Beer's law: the factor by which the medium `kt` dims light over `distance`, recorded.
+    #[inline]
+    fn absorption(&mut self, kt: DVec3, distance: f64) -> DVec3 {
+        let factor = beer_attenuation(kt, distance);
+        if R::ENABLED {
+            self.rec.absorb(&Absorption { distance, factor });
+        }
+        factor
+    }
+
+    /// The Trace shading equation at `s`, seen along `v`:
     /// `ke + ka I_a + sum_j S_j f_j I_j [kd (N.L_j)+ + ks (N.H_j)+^n]`, with `ka I_a` multiplied
     /// by kt when the point is seen from inside the object (that light crossed the object).
-    fn shade(
-        &mut self,
-        m: &Shading,
-        q: DVec3,
-        n: DVec3,
-        v: DVec3,
-        inside: bool,
-        depth: u32,
-    ) -> DVec3 {
+    fn shade(&mut self, s: &Surface, v: DVec3, depth: u32) -> DVec3 {
+        let m = &s.material;
         let mut ambient = m.ka * self.world.scene.ambient;
-        if inside {
+        if s.leaving {
             ambient *= m.kt;
         }
         let mut color = m.ke + ambient;
         if R::ENABLED {
             self.rec.local(m.ke, ambient);
         }
-        for (j, light) in self.world.scene.lights.iter().enumerate() {
-            let (l, distance, dist_atten) = match *light {
-                Light::Point {
-                    position,
-                    constant,
-                    linear,
-                    quadratic,
-                    ..
-                } => {
-                    let to = position - q;
-                    let dist = to.length();
-                    let l = if dist > 0.0 { to / dist } else { n };
-                    (
-                        l,
-                        Some(dist),
-                        distance_attenuation(constant, linear, quadratic, dist),
-                    )
-                }
-                Light::Directional { direction, .. } => (-direction, None, 1.0),
-            };
-            let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(m, n, l, v);
-            // No shadow ray to a light behind the surface, nor where the material reflects none of
-            // its light (kd = ks = 0, e.g. a purely emissive sky): it would contribute nothing.
-            let behind = n_dot_l <= 0.0 || (diffuse + specular) == DVec3::ZERO;
-            let shadow = if behind || !self.opts.shadows {
-                DVec3::ONE
-            } else {
-                self.shadow_attenuation(j, q, n, l, distance.unwrap_or(f64::INFINITY), depth)
-            };
-            let contribution = light.color() * dist_atten * shadow * (diffuse + specular);
-            color += contribution;
-            if R::ENABLED {
-                self.rec.light(&LightTerm {
-                    light: j,
-                    l,
-                    n_dot_l,
-                    h,
-                    n_dot_h,
-                    distance,
-                    distance_attenuation: dist_atten,
-                    shadow_attenuation: shadow,
-                    diffuse,
-                    specular,
-                    contribution,
-                    behind,
-                });
-            }
+        let world = self.world;
+        for (j, light) in world.scene.lights.iter().enumerate() {
+            color += self.light_term(j, light, s, v, depth);
         }
         color
+    }
+
+    /// Light `j`'s term of the shading equation at `s`.
+    fn light_term(&mut self, j: usize, light: &Light, s: &Surface, v: DVec3, depth: u32) -> DVec3 {
+        let to = ToLight::new(light, s.hit.point, s.normal);
+        let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(&s.material, s.normal, to.l, v);
+        // No shadow ray to a light behind the surface, nor where the material reflects none of
+        // its light (kd = ks = 0, e.g. a purely emissive sky): it would contribute nothing.
+        let behind = n_dot_l <= 0.0 || (diffuse + specular) == DVec3::ZERO;
+        let shadow = if behind || !self.opts.shadows {
+            DVec3::ONE
+        } else {
+            self.shadow_attenuation(j, s, &to, depth)
+        };
+        let contribution = light.color() * to.attenuation * shadow * (diffuse + specular);
+        if R::ENABLED {
+            self.rec.light(&LightTerm {
+                light: j,
+                l: to.l,
+                n_dot_l,
+                h,
+                n_dot_h,
+                distance: to.distance,
+                distance_attenuation: to.attenuation,
+                shadow_attenuation: shadow,
+                diffuse,
+                specular,
+                contribution,
+                behind,
+            });
+        }
+        contribution
     }
 
     /// Colour-filtered shadow attenuation toward light `j`: the product of kt over every surface
     /// the shadow ray crosses before the light (entering and leaving both count); 0 at the first
     /// opaque one.
-    fn shadow_attenuation(
-        &mut self,
-        j: usize,
-        q: DVec3,
-        n: DVec3,
-        l: DVec3,
-        dist: f64,
-        depth: u32,
-    ) -> DVec3 {
+    fn shadow_attenuation(&mut self, j: usize, s: &Surface, to: &ToLight, depth: u32) -> DVec3 {
         self.counts.count(RayKind::Shadow);
-        let t_min = self.opts.epsilon.t_min();
-        let offset = self.spawn_origin(q, n, 1.0);
+        let ray = self.opts.epsilon.spawn(s.hit.point, s.normal, to.l);
         if R::ENABLED {
-            self.rec.begin(&RayStart {
-                kind: RayKind::Shadow,
-                light: Some(j),
-                depth,
-                origin: q,
-                offset_origin: offset,
-                t_min,
-                dir: l,
+            self.rec.begin(&ray.start(RayKind::Shadow, Some(j), depth));
+        }
+        let dist = to.distance.unwrap_or(f64::INFINITY);
+        // Without transparency anywhere, one any-hit query decides (same result, less work).
+        let atten = if !self.world.has_transmissive || !self.opts.transparent_shadows {
+            self.shadow_any_hit(&ray, dist)
+        } else {
+            self.shadow_through(ray.ray, ray.t_min, dist)
+        };
+        let reason = if atten == DVec3::ZERO {
+            EndReason::Blocked
+        } else {
+            EndReason::ReachedLight
+        };
+        self.end(atten, reason)
+    }
+
+    /// A shadow ray where every surface is opaque: 0 if anything lies before the light, else 1.
+    /// A recorded tree shows the blocker's hit; a render asks only whether there is one.
+    fn shadow_any_hit(&mut self, ray: &SpawnedRay, dist: f64) -> DVec3 {
+        let (r, t_min) = (&ray.ray, ray.t_min);
+        let blocker = if R::ENABLED {
+            self.world
+                .intersect_counted(r, t_min, dist, self.work)
+                .map(|h| (h.object, h.t, h.point))
+        } else {
+            self.world
+                .occluded_counted(r, t_min, dist, self.work)
+                .map(|o| (o, 0.0, ray.from()))
+        };
+        let Some((object, t, point)) = blocker else {
+            return DVec3::ONE;
+        };
+        if R::ENABLED {
+            self.rec.crossing(&Crossing {
+                object,
+                t,
+                point,
+                kt: DVec3::ZERO,
             });
         }
-        let mut ray = Ray::new(offset.unwrap_or(q), l);
-        let mut remaining = dist;
-        let mut travelled = 0.0;
-        // Without transparency anywhere, one any-hit query decides (same result, less work).
-        if !self.world.has_transmissive || !self.opts.transparent_shadows {
-            let blocker = if R::ENABLED {
-                self.world
-                    .intersect_counted(&ray, t_min, remaining, self.work)
-                    .map(|h| (h.object, h.t, h.point))
-            } else {
-                self.world
-                    .occluded_counted(&ray, t_min, remaining, self.work)
-                    .map(|o| (o, 0.0, q))
-            };
-            let atten = if let Some((object, t, point)) = blocker {
-                if R::ENABLED {
-                    self.rec.crossing(&Crossing {
-                        object,
-                        t,
-                        point,
-                        kt: DVec3::ZERO,
-                    });
-                }
-                DVec3::ZERO
-            } else {
-                DVec3::ONE
-            };
-            if R::ENABLED {
-                self.rec.end(
-                    atten,
-                    if atten == DVec3::ZERO {
-                        EndReason::Blocked
-                    } else {
-                        EndReason::ReachedLight
-                    },
-                );
-            }
-            return atten;
-        }
+        DVec3::ZERO
+    }
+
+    /// A shadow ray followed through every surface that transmits, multiplying their kt (or,
+    /// under Beer's law, the absorption of each stretch inside), until the light or an opaque one.
+    #[inline]
+    fn shadow_through(&mut self, mut ray: Ray, mut t_min: f64, dist: f64) -> DVec3 {
+        let l = ray.dir;
         let mut atten = DVec3::ONE;
-        let mut steps = 0;
+        let (mut remaining, mut travelled) = (dist, 0.0);
         // Beer's law only: where the shadow ray last entered a surface (0: it may start inside).
         let mut entered = 0.0;
-        while let Some(blocker) =
-            self.world
-                .first_blocker_counted(&ray, t_min, remaining, R::ENABLED, self.work)
-        {
-            // An opaque object (kt = 0) zeroes the product, under Beer's law too: the loop ends
-            // there, and its hit is only computed for a recorded tree.
+        for _ in 0..=MAX_SHADOW_CROSSINGS {
+            let blocker =
+                (self.world).first_blocker_counted(&ray, t_min, remaining, R::ENABLED, self.work);
+            // An opaque object (kt = 0) zeroes the product, under Beer's law too; its hit is only
+            // computed for a recorded tree.
             let hit = match blocker {
-                Blocker::Opaque => {
-                    atten = DVec3::ZERO;
-                    break;
-                }
-                Blocker::Surface(hit) => hit,
+                None => return atten,
+                Some(Blocker::Opaque) => return DVec3::ZERO,
+                Some(Blocker::Surface(hit)) => hit,
             };
+            let at = travelled + hit.t;
             let mut kt = self.world.shading(&hit).kt;
             if self.opts.beer {
-                let at = travelled + hit.t;
-                if l.dot(hit.normal) > 0.0 {
-                    // Leaving: absorbed along the stretch inside.
-                    kt = if kt == DVec3::ZERO {
-                        kt
-                    } else {
-                        beer_attenuation(kt, at - entered)
-                    };
-                } else {
+                let leaving = l.dot(hit.normal) > 0.0;
+                if !leaving {
                     entered = at;
-                    kt = if kt == DVec3::ZERO { kt } else { DVec3::ONE };
+                }
+                // The surface itself is clear; leaving, the stretch inside absorbs.
+                if kt != DVec3::ZERO {
+                    kt = if leaving {
+                        beer_attenuation(kt, at - entered)
+                    } else {
+                        DVec3::ONE
+                    };
                 }
             }
             atten *= kt;
             if R::ENABLED {
                 self.rec.crossing(&Crossing {
                     object: hit.object,
-                    t: travelled + hit.t,
+                    t: at,
                     point: hit.point,
                     kt,
                 });
             }
-            steps += 1;
-            if atten == DVec3::ZERO || steps > 1000 {
-                atten = DVec3::ZERO;
-                break;
+            if atten == DVec3::ZERO {
+                return atten;
             }
             // Continue from the crossing toward the light.
             remaining -= hit.t;
-            travelled += hit.t;
-            let side = if l.dot(hit.normal) > 0.0 { 1.0 } else { -1.0 };
-            let off = self.spawn_origin(hit.point, hit.normal, side);
-            ray = Ray::new(off.unwrap_or(hit.point), l);
+            travelled = at;
+            let next = self.opts.epsilon.spawn(hit.point, hit.normal, l);
+            (ray, t_min) = (next.ray, next.t_min);
         }
-        if R::ENABLED {
-            self.rec.end(
-                atten,
-                if atten == DVec3::ZERO {
-                    EndReason::Blocked
-                } else {
-                    EndReason::ReachedLight
-                },
-            );
+        DVec3::ZERO
+    }
+}
+
+/// How many transmissive surfaces a shadow ray crosses before it is taken as blocked (a bound on
+/// the work of a ray caught between coincident surfaces).
+const MAX_SHADOW_CROSSINGS: u32 = 1000;
+
+/// A hit as the recursion shades it.
+#[derive(Debug, Clone, Copy)]
+struct Surface<'h> {
+    hit: &'h Hit,
+    /// The ray leaves the object (d . N > 0).
+    leaving: bool,
+    /// The shading normal, turned to face the ray.
+    normal: DVec3,
+    material: Shading,
+}
+
+impl Surface<'_> {
+    /// The recorder's view of this hit.
+    fn record(&self) -> HitRecord {
+        HitRecord {
+            hit: *self.hit,
+            leaving: self.leaving,
+            normal: self.normal,
+            material: self.material,
         }
-        atten
+    }
+}
+
+/// What a ray carries down the recursion besides its geometry.
+#[derive(Debug, Clone, Copy)]
+struct Path {
+    /// 0 for the primary ray.
+    depth: u32,
+    /// The product of kr and kt along the path (for the adaptive threshold).
+    weight: DVec3,
+    /// The transmission per unit length of the medium the ray travels in (`Some` only inside an
+    /// object, with Beer's law on).
+    medium: Option<DVec3>,
+}
+
+/// The two sides of the surface a ray hit, and the weights of its children.
+#[derive(Debug, Clone, Copy)]
+struct Interface {
+    n_i: f64,
+    n_t: f64,
+    kr: DVec3,
+    kt: DVec3,
+    /// With Fresnel on: the interface's reflectance.
+    fresnel: Option<f64>,
+}
+
+/// What became of a reflected or refracted ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Branch {
+    /// The material or the options call for none.
+    NotCast,
+    /// Traced: its weighted colour.
+    Traced(DVec3),
+    /// Not traced: total internal reflection.
+    Tir,
+    /// Not traced: the path's weight fell below the threshold.
+    BelowThreshold,
+}
+
+impl Branch {
+    /// Adds a traced branch's colour (and nothing else, not even a zero).
+    #[inline]
+    fn add_to(self, color: &mut DVec3) {
+        if let Branch::Traced(c) = self {
+            *color += c;
+        }
+    }
+}
+
+/// The direction and falloff of one light seen from a point.
+#[derive(Debug, Clone, Copy)]
+struct ToLight {
+    /// Unit direction to the light.
+    l: DVec3,
+    /// Distance to a point light.
+    distance: Option<f64>,
+    /// Distance attenuation (1 for a directional light).
+    attenuation: f64,
+}
+
+impl ToLight {
+    #[inline]
+    fn new(light: &Light, q: DVec3, n: DVec3) -> ToLight {
+        match *light {
+            Light::Point {
+                position,
+                constant,
+                linear,
+                quadratic,
+                ..
+            } => {
+                let to = position - q;
+                let dist = to.length();
+                ToLight {
+                    l: if dist > 0.0 { to / dist } else { n },
+                    distance: Some(dist),
+                    attenuation: distance_attenuation(constant, linear, quadratic, dist),
+                }
+            }
+            Light::Directional { direction, .. } => ToLight {
+                l: -direction,
+                distance: None,
+                attenuation: 1.0,
+            },
+        }
+    }
+}
+
+impl SpawnedRay {
+    /// The recorder's view of this ray about to be traced.
+    fn start(&self, kind: RayKind, light: Option<usize>, depth: u32) -> RayStart {
+        RayStart {
+            kind,
+            light,
+            depth,
+            origin: self.from(),
+            offset_origin: self.offset(),
+            t_min: self.t_min,
+            dir: self.ray.dir,
+        }
     }
 }
 
@@ -1175,13 +1250,5 @@ mod tests {
         assert!(!o.beer);
         assert_eq!(o.threshold, 0.0);
         assert_eq!(o.epsilon, EpsilonPolicy::Course);
-    }
-
-    #[test]
-    fn epsilon_policies() {
-        assert_eq!(EpsilonPolicy::Course.t_min(), 1e-5);
-        assert_eq!(EpsilonPolicy::Zero.t_min(), 0.0);
-        assert_eq!(EpsilonPolicy::Fixed(0.5).t_min(), 0.5);
-        assert_eq!(EpsilonPolicy::Auto.t_min(), 0.0);
     }
 }

@@ -71,7 +71,6 @@ fn opaque_shadow_blocks_and_transparent_shadow_filters() {
         let c = tr.trace_ray(
             RayKind::Reflected,
             p + DVec3::Z * 1e-3,
-            None,
             DVec3::NEG_Z,
             1,
             DVec3::ONE,

@@ -2,7 +2,8 @@
 //! asserted against an analytic value or an invariant.
 
 use glam::DVec3;
-use raystep::geometry::{COURSE_EPSILON, Ray, intersect_sphere, intersect_triangle};
+use raystep::epsilon::COURSE_EPSILON;
+use raystep::geometry::{Ray, intersect_sphere, intersect_triangle};
 use raystep::parse::parse_scene;
 use raystep::render::{RenderSettings, render};
 use raystep::trace::{AUTO_OFFSET, EpsilonPolicy, TraceOptions, refract};
