@@ -23,6 +23,7 @@ pub mod imageio;
 pub mod lesson;
 pub mod material;
 pub mod mesh;
+pub mod node;
 pub mod parse;
 pub mod render;
 pub mod scene;

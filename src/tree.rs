@@ -14,8 +14,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec3;
+use serde::Serialize;
 use serde_json::{Value, json};
 
+use crate::node::{NodeView, describe};
 use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
 use crate::trace::{
     Absorption, Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder,
@@ -320,8 +322,8 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
-    for n in &tree.nodes {
-        let _ = writeln!(out, "{}", node_line(world, n));
+    for i in 0..tree.nodes.len() {
+        let _ = writeln!(out, "{}", node_line(&describe(world, tree, i)));
     }
     let c = tree.color;
     let b = tree.rgb8();
@@ -336,79 +338,67 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
     out
 }
 
-fn node_line(world: &World, n: &Node) -> String {
-    let st = &n.start;
+fn node_line(n: &NodeView) -> String {
     let mut l = String::new();
-    let _ = write!(l, "{} {}", n.id, st.kind.name());
-    if let Some(j) = st.light {
-        let _ = write!(l, " light={}", j + 1);
+    let _ = write!(l, "{} {}", n.id, n.kind.name());
+    if let Some(j) = n.light {
+        let _ = write!(l, " light={j}");
     }
-    let _ = write!(l, " depth={} o={}", st.depth, v3(st.origin));
-    if let Some(o) = st.offset_origin {
-        let _ = write!(l, " offset_o={}", v3(o));
+    let _ = write!(l, " depth={} o={}", n.depth, v3(n.origin.0));
+    if let Some(o) = n.offset_origin {
+        let _ = write!(l, " offset_o={}", v3(o.0));
     }
-    let _ = write!(l, " eps={} d={}", num(st.t_min), v3(st.dir));
+    let _ = write!(l, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
     for c in &n.crossings {
-        let _ = write!(
-            l,
-            " | crosses {} t={} p={} kt={}",
-            object_label(world, c.object),
-            num(c.t),
-            v3(c.point),
-            v3(c.kt)
-        );
+        let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
+        let _ = write!(l, " | crosses {} t={t} p={p} kt={kt}", c.label());
     }
     if let Some(h) = &n.hit {
         let _ = write!(
             l,
             " | hit {} t={} p={} ng={} ns={} {}",
-            object_label(world, h.hit.object),
-            num(h.hit.t),
-            v3(h.hit.point),
-            v3(h.hit.geometric_normal),
-            v3(h.normal),
+            h.label(),
+            num(h.t),
+            v3(h.point.0),
+            v3(h.geometric_normal.0),
+            v3(h.shading_normal.0),
             if h.leaving {
                 "leaving (normal flipped)"
             } else {
                 "entering"
             }
         );
-        if let Some(t) = h.hit.triangle {
-            let _ = write!(
-                l,
-                " tri={} bary=({} {} {})",
-                t.triangle,
-                num(t.bary[0]),
-                num(t.bary[1]),
-                num(t.bary[2])
-            );
+        if let Some(t) = h.triangle {
+            let [a, b, c] = t.bary.map(num);
+            let _ = write!(l, " tri={} bary=({a} {b} {c})", t.index);
         }
         let m = &h.material;
         let _ = write!(
             l,
             " | mat ke={} ka={} kd={} ks={} kr={} kt={} n={} index={}",
-            v3(m.ke),
-            v3(m.ka),
-            v3(m.kd),
-            v3(m.ks),
-            v3(m.kr),
-            v3(m.kt),
+            v3(m.ke.0),
+            v3(m.ka.0),
+            v3(m.kd.0),
+            v3(m.ks.0),
+            v3(m.kr.0),
+            v3(m.kt.0),
             num(m.shininess),
             num(m.index)
         );
     }
-    if let Some((ke, amb)) = n.local {
-        let _ = write!(l, " | emissive={} ambient={}", v3(ke), v3(amb));
+    if let Some(local) = &n.local {
+        let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
+        let _ = write!(l, " | emissive={ke} ambient={amb}");
     }
-    for (t, _) in &n.lights {
+    for t in &n.lights {
         let _ = write!(
             l,
             " | L{} L={} N.L={} H={} N.H={}",
-            t.light + 1,
-            v3(t.l),
-            num(t.n_dot_l),
-            v3(t.h),
-            num(t.n_dot_h)
+            t.light,
+            v3(t.L.0),
+            num(t.N_dot_L),
+            v3(t.H.0),
+            num(t.N_dot_H)
         );
         if let Some(d) = t.distance {
             let _ = write!(l, " dist={}", num(d));
@@ -417,18 +407,18 @@ fn node_line(world: &World, n: &Node) -> String {
             l,
             " fdist={} shadow={} diffuse={} specular={} adds={}",
             num(t.distance_attenuation),
-            v3(t.shadow_attenuation),
-            v3(t.diffuse),
-            v3(t.specular),
-            v3(t.contribution)
+            v3(t.shadow_attenuation.0),
+            v3(t.diffuse.0),
+            v3(t.specular.0),
+            v3(t.contribution.0)
         );
         if t.behind {
             let _ = write!(l, " (term is zero: no shadow ray)");
         }
     }
     if let Some(r) = &n.reflect {
-        let _ = write!(l, " | reflect kr={} R={}", v3(r.kr), v3(r.r));
-        if let Some(f) = r.fresnel {
+        let _ = write!(l, " | reflect kr={} R={}", v3(r.kr.0), v3(r.R.0));
+        if let Some(f) = r.F {
             let _ = write!(l, " F={}", num(f));
         }
     }
@@ -436,130 +426,66 @@ fn node_line(world: &World, n: &Node) -> String {
         let _ = write!(
             l,
             " | refract kt={} n_i={} n_t={} cos_i={} sin2_t={}",
-            v3(r.kt),
+            v3(r.kt.0),
             num(r.n_i),
             num(r.n_t),
             num(r.cos_i),
             num(r.sin2_t)
         );
-        match r.t {
+        match r.T {
             Some(t) => {
-                let _ = write!(l, " T={}", v3(t));
+                let _ = write!(l, " T={}", v3(t.0));
             }
             None => {
                 let _ = write!(l, " TIR");
             }
         }
-        if let Some(f) = r.fresnel {
+        if let Some(f) = r.F {
             let _ = write!(l, " F={}", num(f));
         }
     }
     if let Some(a) = &n.absorption {
-        let _ = write!(
-            l,
-            " | absorbed d={} factor={}",
-            num(a.distance),
-            v3(a.factor)
-        );
+        let (d, f) = (num(a.distance), v3(a.factor.0));
+        let _ = write!(l, " | absorbed d={d} factor={f}");
     }
     let end = n.end.map_or("unfinished", |e| e.name());
-    let what = if st.kind == RayKind::Shadow {
+    let what = if n.kind == RayKind::Shadow {
         "atten"
     } else {
         "color"
     };
-    let _ = write!(l, " | {what}={} end={end}", v3(n.color));
+    let _ = write!(l, " | {what}={} end={end}", v3(n.color.0));
     l
 }
 
-fn jv(v: DVec3) -> Value {
-    json!([v.x, v.y, v.z])
+/// A node and its children, nested: the JSON dump's `root`.
+#[derive(Serialize)]
+struct Nested<'t> {
+    #[serde(flatten)]
+    node: NodeView<'t>,
+    children: Vec<Nested<'t>>,
+}
+
+fn nested<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> Nested<'t> {
+    Nested {
+        node: describe(world, tree, i),
+        children: tree.nodes[i]
+            .children
+            .iter()
+            .map(|&c| nested(world, tree, c))
+            .collect(),
+    }
 }
 
 /// The JSON dump (schema `raystep-raytree/1`).
 pub fn to_json(world: &World, tree: &PixelTree) -> Value {
-    fn node(world: &World, tree: &PixelTree, i: usize) -> Value {
-        let n = &tree.nodes[i];
-        let st = &n.start;
-        let mut o = json!({
-            "id": n.id,
-            "kind": st.kind.name(),
-            "depth": st.depth,
-            "origin": jv(st.origin),
-            "offset_origin": st.offset_origin.map(jv),
-            "epsilon": st.t_min,
-            "direction": jv(st.dir),
-            "color": jv(n.color),
-            "end": n.end.map(|e| e.name()),
-            "children": n.children.iter().map(|&c| node(world, tree, c)).collect::<Vec<_>>(),
-        });
-        if let Some(j) = st.light {
-            o["light"] = json!(j + 1);
-        }
-        if !n.crossings.is_empty() {
-            o["crossings"] = n
-                .crossings
-                .iter()
-                .map(|c| json!({"object": c.object, "object_kind": world.scene.objects.get(c.object as usize).map(|o| o.shape.kind_name()), "t": c.t, "point": jv(c.point), "kt": jv(c.kt)}))
-                .collect();
-        }
-        if let Some(h) = &n.hit {
-            let m = &h.material;
-            o["hit"] = json!({
-                "t": h.hit.t,
-                "object": h.hit.object,
-                "object_kind": world.scene.objects.get(h.hit.object as usize).map(|o| o.shape.kind_name()),
-                "object_name": world.scene.objects.get(h.hit.object as usize).and_then(|o| o.name.clone()),
-                "point": jv(h.hit.point),
-                "geometric_normal": jv(h.hit.geometric_normal),
-                "shading_normal": jv(h.normal),
-                "leaving": h.leaving,
-                "uv": [h.hit.uv.x, h.hit.uv.y],
-                "triangle": h.hit.triangle.map(|t| json!({"index": t.triangle, "bary": t.bary})),
-                "material": {
-                    "ke": jv(m.ke), "ka": jv(m.ka), "kd": jv(m.kd), "ks": jv(m.ks),
-                    "kr": jv(m.kr), "kt": jv(m.kt), "shininess": m.shininess, "index": m.index,
-                },
-            });
-        }
-        if let Some((ke, amb)) = n.local {
-            o["emissive"] = jv(ke);
-            o["ambient"] = jv(amb);
-        }
-        if !n.lights.is_empty() {
-            o["lights"] = n
-                .lights
-                .iter()
-                .map(|(t, s)| {
-                    json!({
-                        "light": t.light + 1, "L": jv(t.l), "N_dot_L": t.n_dot_l, "H": jv(t.h), "N_dot_H": t.n_dot_h,
-                        "distance": t.distance, "distance_attenuation": t.distance_attenuation,
-                        "shadow_attenuation": jv(t.shadow_attenuation), "diffuse": jv(t.diffuse),
-                        "specular": jv(t.specular), "contribution": jv(t.contribution), "behind": t.behind,
-                        "shadow_ray": s.map(|i| tree.nodes[i].id.clone()),
-                    })
-                })
-                .collect();
-        }
-        if let Some(r) = &n.reflect {
-            o["reflect"] = json!({"kr": jv(r.kr), "R": jv(r.r)});
-            if let Some(f) = r.fresnel {
-                o["reflect"]["F"] = json!(f);
-            }
-        }
-        if let Some(r) = &n.refract {
-            o["refract"] = json!({"kt": jv(r.kt), "n_i": r.n_i, "n_t": r.n_t, "cos_i": r.cos_i, "sin2_t": r.sin2_t, "tir": r.t.is_none(), "T": r.t.map(jv)});
-            if let Some(f) = r.fresnel {
-                o["refract"]["F"] = json!(f);
-            }
-        }
-        if let Some(a) = &n.absorption {
-            o["absorption"] = json!({"distance": a.distance, "factor": jv(a.factor)});
-        }
-        o
-    }
     let s = &tree.settings;
     let (i, j) = course_coords(s.height, tree.x, tree.y);
+    let root = if tree.nodes.is_empty() {
+        Value::Null
+    } else {
+        serde_json::to_value(nested(world, tree, 0)).unwrap_or(Value::Null)
+    };
     json!({
         "schema": "raystep-raytree/1",
         "scene": tree.scene,
@@ -568,23 +494,20 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
         "image": [s.width, s.height],
         "depth": s.opts.max_depth,
         "epsilon": s.opts.epsilon.name(),
-        "color": jv(tree.color),
+        "color": tree.color.to_array(),
         "rgb8": tree.rgb8(),
-        "root": if tree.nodes.is_empty() { Value::Null } else { node(world, tree, 0) },
+        "root": root,
     })
 }
 
 /// A Graphviz DOT rendering of the tree.
 pub fn to_dot(world: &World, tree: &PixelTree) -> String {
     let mut out = String::from("digraph raytree {\n  node [shape=box, fontname=\"monospace\"];\n");
-    for n in &tree.nodes {
+    for (i, node) in tree.nodes.iter().enumerate() {
+        let n = describe(world, tree, i);
         let what = match &n.hit {
-            Some(h) => format!(
-                "hit {} t={}",
-                object_label(world, h.hit.object),
-                num(h.hit.t)
-            ),
-            None if n.start.kind == RayKind::Shadow => format!("atten {}", v3(n.color)),
+            Some(h) => format!("hit {} t={}", h.label(), num(h.t)),
+            None if n.kind == RayKind::Shadow => format!("atten {}", v3(n.color.0)),
             None => "miss".into(),
         };
         let _ = writeln!(
@@ -592,12 +515,12 @@ pub fn to_dot(world: &World, tree: &PixelTree) -> String {
             "  \"{}\" [label=\"{} {}\\n{}\\ncolor {}\\n{}\"];",
             n.id,
             n.id,
-            n.start.kind.name(),
+            n.kind.name(),
             what,
-            v3(n.color),
+            v3(n.color.0),
             n.end.map_or("", |e| e.name())
         );
-        if let Some(p) = n.parent {
+        if let Some(p) = node.parent {
             let _ = writeln!(out, "  \"{}\" -> \"{}\";", tree.nodes[p].id, n.id);
         }
     }

@@ -504,3 +504,86 @@ fn nonuniform_scale_normal_is_inverse_transpose() {
     close(term.n_dot_l, n.dot(l));
     insta::assert_snapshot!("nonuniform_scale", to_text(&w, &t));
 }
+
+/// The JSON dump is the node description's serde form: today's field names (`docs/raytree.md`),
+/// and the hand-checked values of the transparent shadow case, read back from the JSON.
+#[test]
+fn json_dump_keeps_the_schema_field_names() {
+    let w = load("transparent_shadow");
+    let t = record(&w, 20, 3, CX, CY);
+    let j = raystep::tree::to_json(&w, &t);
+    let keys =
+        |v: &serde_json::Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
+    let root = &j["root"];
+    assert_eq!(
+        keys(root),
+        [
+            "ambient",
+            "children",
+            "color",
+            "depth",
+            "direction",
+            "emissive",
+            "end",
+            "epsilon",
+            "hit",
+            "id",
+            "kind",
+            "lights",
+            "offset_origin",
+            "origin"
+        ]
+    );
+    assert_eq!(
+        keys(&root["hit"]),
+        [
+            "geometric_normal",
+            "leaving",
+            "material",
+            "object",
+            "object_kind",
+            "object_name",
+            "point",
+            "shading_normal",
+            "t",
+            "triangle",
+            "uv"
+        ]
+    );
+    assert_eq!(
+        keys(&root["lights"][0]),
+        [
+            "H",
+            "L",
+            "N_dot_H",
+            "N_dot_L",
+            "behind",
+            "contribution",
+            "diffuse",
+            "distance",
+            "distance_attenuation",
+            "light",
+            "shadow_attenuation",
+            "shadow_ray",
+            "specular"
+        ]
+    );
+    assert!((root["hit"]["t"].as_f64().unwrap() - 5.0).abs() < TOL);
+    assert_eq!(root["lights"][0]["shadow_ray"], "0.L1");
+    let shadow = &root["children"][0];
+    assert_eq!(
+        (&shadow["kind"], &shadow["light"]),
+        (&"shadow".into(), &1.into())
+    );
+    assert_eq!(shadow["end"], "reached light");
+    let crossings = shadow["crossings"].as_array().unwrap();
+    assert_eq!(
+        keys(&crossings[0]),
+        ["kt", "object", "object_kind", "point", "t"]
+    );
+    let ts: Vec<f64> = crossings.iter().map(|c| c["t"].as_f64().unwrap()).collect();
+    for (t, expect) in ts.iter().zip([2.0, 3.0, 5.5, 6.5]) {
+        assert!((t - expect).abs() < TOL, "{ts:?}");
+    }
+    assert_eq!(crossings[2]["object_kind"], "sphere");
+}

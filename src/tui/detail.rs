@@ -1,8 +1,10 @@
-//! The numbers of one node, as labelled lines: the same values and formatting as the `raytree v1`
-//! dump ([`raystep::tree::num`]), one quantity per line, only the sections the node has.
+//! The numbers of one node, as labelled lines: the node's description ([`raystep::node`]) with
+//! the `raytree v1` dump's formatting ([`raystep::tree::num`]), one quantity per line, only the
+//! sections the node has.
 
 use glam::DVec3;
 use ratatui::text::{Line, Span};
+use raystep::node::describe;
 use raystep::render::to_rgb8;
 use raystep::trace::RayKind;
 use raystep::tree::{Node, PixelTree, num};
@@ -68,8 +70,7 @@ impl Out<'_> {
 
 /// The detail lines of node `i`.
 pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Line<'static>> {
-    let n = &tree.nodes[i];
-    let st = &n.start;
+    let n = describe(world, tree, i);
     let mut o = Out {
         lines: Vec::new(),
         theme,
@@ -77,129 +78,110 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
     o.heading(format!(
         "{} {} · step {}/{} · depth {}",
         n.id,
-        st.kind.name(),
+        n.kind.name(),
         i + 1,
         tree.nodes.len(),
-        st.depth
+        n.depth
     ));
-    if let Some(j) = st.light {
-        let kind = world.scene.lights.get(j).map_or("?", |l| l.kind_name());
-        o.kv("light", format!("L{} ({kind})", j + 1));
+    if let Some(j) = n.light {
+        o.kv("light", format!("L{j} ({})", n.light_kind.unwrap_or("?")));
     }
-    o.kv("origin", v3(st.origin));
-    if let Some(off) = st.offset_origin {
-        o.kv("offset", v3(off));
+    o.kv("origin", v3(n.origin.0));
+    if let Some(off) = n.offset_origin {
+        o.kv("offset", v3(off.0));
     }
-    o.kv("epsilon", format!("t > {}", num(st.t_min)));
-    o.kv("dir", v3(st.dir));
+    o.kv("epsilon", format!("t > {}", num(n.epsilon)));
+    o.kv("dir", v3(n.direction.0));
     for c in &n.crossings {
-        o.kv(
-            "crosses",
-            format!("{} t={}", object_label(world, c.object), num(c.t)),
-        );
-        o.kv("  kt", v3(c.kt));
+        o.kv("crosses", format!("{} t={}", c.label(), num(c.t)));
+        o.kv("  kt", v3(c.kt.0));
     }
     if let Some(h) = &n.hit {
         o.heading("hit");
-        o.kv(
-            "object",
-            format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)),
-        );
-        o.kv("point", v3(h.hit.point));
-        o.kv("N geom", v3(h.hit.geometric_normal));
-        o.kv("N shade", v3(h.normal));
+        o.kv("object", format!("{} t={}", h.label(), num(h.t)));
+        o.kv("point", v3(h.point.0));
+        o.kv("N geom", v3(h.geometric_normal.0));
+        o.kv("N shade", v3(h.shading_normal.0));
         if h.leaving {
             o.warn("leaving the object: normal flipped");
         } else {
             o.kv("side", "entering (outside)");
         }
-        if let Some(t) = h.hit.triangle {
-            o.kv(
-                "tri",
-                format!(
-                    "{} bary ({} {} {})",
-                    t.triangle,
-                    num(t.bary[0]),
-                    num(t.bary[1]),
-                    num(t.bary[2])
-                ),
-            );
+        if let Some(t) = h.triangle {
+            let [a, b, c] = t.bary.map(num);
+            o.kv("tri", format!("{} bary ({a} {b} {c})", t.index));
         }
         let m = &h.material;
         o.heading("material");
-        o.kv("ke", v3(m.ke));
-        o.kv("ka", v3(m.ka));
-        o.kv("kd", v3(m.kd));
-        o.kv("ks", v3(m.ks));
-        o.kv("kr", v3(m.kr));
-        o.kv("kt", v3(m.kt));
+        o.kv("ke", v3(m.ke.0));
+        o.kv("ka", v3(m.ka.0));
+        o.kv("kd", v3(m.kd.0));
+        o.kv("ks", v3(m.ks.0));
+        o.kv("kr", v3(m.kr.0));
+        o.kv("kt", v3(m.kt.0));
         o.kv("shine n", num(m.shininess));
         o.kv("index", num(m.index));
     }
-    if let Some((ke, amb)) = n.local {
+    if let Some(local) = &n.local {
         o.heading("local terms");
-        o.kv("emit", v3(ke));
-        o.kv("ambient", v3(amb));
+        o.kv("emit", v3(local.emissive.0));
+        o.kv("ambient", v3(local.ambient.0));
     }
-    for (t, shadow) in &n.lights {
-        let kind = world
-            .scene
-            .lights
-            .get(t.light)
-            .map_or("?", |l| l.kind_name());
-        o.heading(format!("light L{} ({kind})", t.light + 1));
-        o.kv("L", v3(t.l));
-        o.kv("N.L", num(t.n_dot_l));
+    for t in &n.lights {
+        o.heading(format!("light L{} ({})", t.light, t.kind));
+        o.kv("L", v3(t.L.0));
+        o.kv("N.L", num(t.N_dot_L));
         if t.behind {
             o.warn("behind the surface: no shadow ray, adds 0");
         }
-        o.kv("H", v3(t.h));
-        o.kv("N.H", num(t.n_dot_h));
+        o.kv("H", v3(t.H.0));
+        o.kv("N.H", num(t.N_dot_H));
         if let Some(d) = t.distance {
             o.kv("dist", num(d));
         }
         o.kv("f_dist", num(t.distance_attenuation));
-        let ray = shadow
-            .map(|s| format!("  ray {}", tree.nodes[s].id))
+        let ray = t
+            .shadow_ray
+            .map(|id| format!("  ray {id}"))
             .unwrap_or_default();
-        o.kv("shadow", format!("{}{ray}", v3(t.shadow_attenuation)));
-        o.kv("diffuse", v3(t.diffuse));
-        o.kv("spec", v3(t.specular));
-        o.kv("adds", v3(t.contribution));
+        o.kv("shadow", format!("{}{ray}", v3(t.shadow_attenuation.0)));
+        o.kv("diffuse", v3(t.diffuse.0));
+        o.kv("spec", v3(t.specular.0));
+        o.kv("adds", v3(t.contribution.0));
     }
     if let Some(r) = &n.reflect {
         o.heading("reflection");
-        o.kv("kr", v3(r.kr));
-        if let Some(f) = r.fresnel {
+        o.kv("kr", v3(r.kr.0));
+        if let Some(f) = r.F {
             o.kv("F", format!("{}  (kr + F kt)", num(f)));
         }
-        o.kv("R", v3(r.r));
+        o.kv("R", v3(r.R.0));
     }
     if let Some(r) = &n.refract {
         o.heading("refraction");
-        o.kv("kt", v3(r.kt));
+        o.kv("kt", v3(r.kt.0));
         o.kv("n_i n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
         o.kv("cos_i", num(r.cos_i));
         o.kv("sin²t", num(r.sin2_t));
-        match r.t {
-            Some(t) => o.kv("T", v3(t)),
+        match r.T {
+            Some(t) => o.kv("T", v3(t.0)),
             None => o.warn("TIR: sin²t > 1, no refracted ray"),
         }
-        if let Some(f) = r.fresnel {
+        if let Some(f) = r.F {
             o.kv("F", format!("{}  ((1 - F) kt)", num(f)));
         }
     }
     if let Some(a) = &n.absorption {
         o.heading("absorption (Beer)");
         o.kv("distance", num(a.distance));
-        o.kv("factor", v3(a.factor));
+        o.kv("factor", v3(a.factor.0));
     }
     o.heading("result");
-    if st.kind == RayKind::Shadow {
-        o.kv("atten", v3(n.color));
+    if n.kind == RayKind::Shadow {
+        o.kv("atten", v3(n.color.0));
     } else {
-        o.kv("color", v3(n.color));
-        if n.parent.is_none() {
+        o.kv("color", v3(n.color.0));
+        if tree.nodes[i].parent.is_none() {
             let b = to_rgb8(tree.color);
             o.kv("rgb8", format!("({} {} {})", b[0], b[1], b[2]));
         }
