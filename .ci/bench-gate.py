@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Gate the deterministic targets of `raystep bench` (issue 6) that main has reached.
+"""Gate the deterministic targets of the benchmark harness (`cargo run --release -p raystep-bench`) that main has reached.
 
 Timings are not gated: the CI machine is shared and noisy, and issue 6 asks for ratios from one
 run, reported in docs/PERFORMANCE.md. What does not depend on the machine's load is gated here:

@@ -1,4 +1,4 @@
-//! `raystep bench`: the performance figures of issue 6, measured side by side with POV-Ray 3.7 in
+//! `cargo run --release -p raystep-bench`: the performance figures of issue 6, measured side by side with POV-Ray 3.7 in
 //! one run (docs/PERFORMANCE.md explains every row).
 //!
 //! 1. **Whitted spheres** (`scenes/bench/spheres5.ray` and its twin `spheres5.pov`, embedded here):
@@ -30,9 +30,9 @@ use raystep::scene::{Light, Scene, Shape};
 use raystep::trace::TraceOptions;
 use raystep::world::World;
 
-const SPHERES_RAY: &str = include_str!("../scenes/bench/spheres5.ray");
-const SPHERES_POV: &str = include_str!("../scenes/bench/spheres5.pov");
-const CHECKER_PNG: &[u8] = include_bytes!("../scenes/bench/checker.png");
+const SPHERES_RAY: &str = include_str!("../../../scenes/bench/spheres5.ray");
+const SPHERES_POV: &str = include_str!("../../../scenes/bench/spheres5.pov");
+const CHECKER_PNG: &[u8] = include_bytes!("../../../scenes/bench/checker.png");
 /// The harness that traces the terrain's rays with Embree 3 (compiled at run time).
 const EMBREE_RAYS_C: &str = include_str!("../benches/embree/rays.c");
 
@@ -54,6 +54,9 @@ pub struct BenchArgs {
     /// and libembree-dev is installed with apt-get when missing and root).
     #[arg(long)]
     no_embree: bool,
+    /// The `raystep` program to time (default: the one beside this harness).
+    #[arg(long)]
+    raystep: Option<PathBuf>,
     /// Directory of the course's reference scenes (default: ../shared/reference if it exists).
     #[arg(long)]
     reference: Option<PathBuf>,
@@ -630,6 +633,24 @@ fn fmt_s(s: f64) -> String {
 
 // ----- the benchmark ---------------------------------------------------------------------------
 
+/// The `raystep` program the process timings run: `--raystep`, or the one built beside this
+/// harness (`cargo build --release` puts both in `target/release/`).
+fn raystep_exe(given: Option<&Path>) -> Result<PathBuf> {
+    let exe = match given {
+        Some(p) => p.to_path_buf(),
+        None => std::env::current_exe()
+            .context("cannot find this program's directory")?
+            .with_file_name(format!("raystep{}", std::env::consts::EXE_SUFFIX)),
+    };
+    if !exe.is_file() {
+        bail!(
+            "'{}' not found: build it first (cargo build --release), or name it with --raystep",
+            exe.display()
+        );
+    }
+    Ok(exe)
+}
+
 pub fn run(a: BenchArgs) -> Result<ExitCode> {
     // Fail before minutes of timings, not after them.
     if let Some(r) = &a.reference {
@@ -638,7 +659,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
         }
     }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let exe = std::env::current_exe().context("cannot find the raystep executable")?;
+    let exe = raystep_exe(a.raystep.as_deref())?;
     let (dir, temporary) = match &a.keep {
         Some(d) => {
             std::fs::create_dir_all(d)
@@ -984,6 +1005,33 @@ fn collect_rays(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: BenchArgs,
+    }
+
+    #[test]
+    fn a_missing_reference_directory_fails_at_once() {
+        use clap::Parser as _;
+        let keep = std::env::temp_dir().join(format!("raystep-bench-ref-{}", std::process::id()));
+        let keep_arg = keep.to_str().unwrap();
+        let args = [
+            "raystep-bench",
+            "--no-povray",
+            "--reference",
+            "/nonexistent-raystep-reference",
+        ];
+        let cli = Cli::try_parse_from(args.into_iter().chain(["--keep", keep_arg])).unwrap();
+        let e = run(cli.args).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--reference '/nonexistent-raystep-reference' is not a directory"
+        );
+        // Nothing was generated: the check comes before the benchmark's scenes are written.
+        assert!(!keep.exists());
+    }
 
     /// The bench's terrain at `grid` vertices a side, loaded as `raystep bench` loads it.
     fn terrain_world(grid: u32) -> World {

@@ -143,7 +143,7 @@ fn main() -> ExitCode {
     if scenes.is_empty() {
         scenes.push("@whitted".into());
         let reflect = concat!(
-            env!("CARGO_MANIFEST_DIR"),
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../.."),
             "/../shared/reference/simple/box_cyl_reflect.ray"
         );
         if std::path::Path::new(reflect).exists() {

@@ -61,8 +61,6 @@ enum Command {
     GradeSandbox(crate::cmd_grade::SandboxArgs),
     /// Dump the ray tree of one pixel (text, JSON or Graphviz DOT).
     Tree(TreeArgs),
-    /// Measure raystep against POV-Ray 3.7 and the targets of docs/PERFORMANCE.md.
-    Bench(crate::bench::BenchArgs),
     /// Open the terminal stepper: preview the scene, pick a pixel, step through its ray tree.
     Step(StepArgs),
     /// List the lessons, or run one (by number or name) in the stepper or as plain text.
@@ -361,7 +359,6 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::TreeDiff(a)) => crate::cmd_grade::run_tree_diff(a),
         Some(Command::GradeSandbox(a)) => crate::cmd_grade::run_sandbox(a),
         Some(Command::Tree(a)) => cmd_tree(a),
-        Some(Command::Bench(a)) => crate::bench::run(a),
         Some(Command::Cost(a)) => {
             remove_temp_files_on_signals()?;
             crate::cmd_cost::run(a)

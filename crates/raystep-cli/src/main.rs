@@ -12,7 +12,6 @@ macro_rules! out {
     ($($arg:tt)*) => { $crate::emit(&format!($($arg)*)) };
 }
 
-mod bench;
 mod cli;
 mod cmd_cost;
 mod cmd_grade;

@@ -274,23 +274,11 @@ fn tree_formats_and_pixel_bounds() {
 }
 
 #[test]
-fn bench_with_a_missing_reference_directory_fails_at_once() {
-    let d = tmp("bench-ref");
-    let keep = d.join("keep");
-    let o = run(&[
-        "bench",
-        "--no-povray",
-        "--reference",
-        "/nonexistent-raystep-reference",
-        "--keep",
-        keep.to_str().unwrap(),
-    ]);
-    assert_one_line_error(
-        &o,
-        "--reference '/nonexistent-raystep-reference' is not a directory",
-    );
-    // Nothing was generated: the check comes before the benchmark's scenes are written.
-    assert!(!keep.exists());
+fn bench_is_not_a_command_of_the_user_binary() {
+    // The harness is `cargo run --release -p raystep-bench`: it compiles C and runs processes.
+    let o = run(&["bench", "--no-povray"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unrecognized subcommand 'bench'"));
 }
 
 #[test]
@@ -1147,4 +1135,36 @@ fn cost_prints_json_and_writes_a_chart_only_when_asked() {
     assert_eq!(files(), ["c.png", "s.ray"]);
     let png = std::fs::read(d.join("c.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// The `objfile` size limit end to end (its message is checked in the library's tests): one line,
+/// exit status 2, no abort.
+#[test]
+fn a_huge_objfile_is_one_error_line_and_status_2() {
+    let d = std::env::temp_dir().join(format!("raystep-cli-objfile-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let start = std::time::Instant::now();
+    // A sparse file of 3 GiB of zeros (it takes no space on disk).
+    std::fs::File::create(d.join("sparse.obj"))
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    std::fs::write(
+        d.join("s.ray"),
+        "SBT-raytracer 1.0\ntrimesh { objfile = \"sparse.obj\"; }\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_raystep"))
+        .args(["check", d.join("s.ray").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("the file is too large (3221225472 bytes"),
+        "{err}"
+    );
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -18,7 +18,7 @@ if [ $# -ne 1 ] || [ ! -x "$1" ]; then
     exit 2
 fi
 BIN=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
-SCENES=$(cd "$(dirname "$0")/../scenes/tests" && pwd)
+SCENES=$(cd "$(dirname "$0")/../../../scenes/tests" && pwd)
 if ! command -v tmux >/dev/null; then
     echo "tui_tmux: FAIL: tmux is not installed (apt-get install tmux)" >&2
     exit 2

@@ -14,7 +14,7 @@ use raystep::tree::{TreeRecorder, record_pixel};
 use raystep::world::World;
 
 fn scenes() -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let shared = root.join("../shared/reference");
     let mut v = Vec::new();
     let dir = if shared.is_dir() {

@@ -23,51 +23,51 @@ use crate::world::World;
 pub const LESSON_FILES: &[(&str, &str)] = &[
     (
         "01-eye-rays.toml",
-        include_str!("../lessons/01-eye-rays.toml"),
+        include_str!("../../../lessons/01-eye-rays.toml"),
     ),
     (
         "02-shading-equation.toml",
-        include_str!("../lessons/02-shading-equation.toml"),
+        include_str!("../../../lessons/02-shading-equation.toml"),
     ),
     (
         "03-shadows.toml",
-        include_str!("../lessons/03-shadows.toml"),
+        include_str!("../../../lessons/03-shadows.toml"),
     ),
     (
         "04-reflection.toml",
-        include_str!("../lessons/04-reflection.toml"),
+        include_str!("../../../lessons/04-reflection.toml"),
     ),
     (
         "05-refraction-tir.toml",
-        include_str!("../lessons/05-refraction-tir.toml"),
+        include_str!("../../../lessons/05-refraction-tir.toml"),
     ),
     (
         "06-entering-leaving.toml",
-        include_str!("../lessons/06-entering-leaving.toml"),
+        include_str!("../../../lessons/06-entering-leaving.toml"),
     ),
     (
         "07-epsilons-acne.toml",
-        include_str!("../lessons/07-epsilons-acne.toml"),
+        include_str!("../../../lessons/07-epsilons-acne.toml"),
     ),
     (
         "08-ray-sphere.toml",
-        include_str!("../lessons/08-ray-sphere.toml"),
+        include_str!("../../../lessons/08-ray-sphere.toml"),
     ),
     (
         "09-ray-triangle.toml",
-        include_str!("../lessons/09-ray-triangle.toml"),
+        include_str!("../../../lessons/09-ray-triangle.toml"),
     ),
     (
         "10-transformed-geometry.toml",
-        include_str!("../lessons/10-transformed-geometry.toml"),
+        include_str!("../../../lessons/10-transformed-geometry.toml"),
     ),
     (
         "11-terminating-recursion.toml",
-        include_str!("../lessons/11-terminating-recursion.toml"),
+        include_str!("../../../lessons/11-terminating-recursion.toml"),
     ),
     (
         "12-accuracy-costs-time.toml",
-        include_str!("../lessons/12-accuracy-costs-time.toml"),
+        include_str!("../../../lessons/12-accuracy-costs-time.toml"),
     ),
 ];
 
@@ -76,19 +76,19 @@ pub const SCENE_FILES: &[(&str, &str)] = &[
     ("whitted.ray", crate::builtin::WHITTED),
     (
         "lessons/prism.ray",
-        include_str!("../scenes/lessons/prism.ray"),
+        include_str!("../../../scenes/lessons/prism.ray"),
     ),
     (
         "lessons/mesh.ray",
-        include_str!("../scenes/lessons/mesh.ray"),
+        include_str!("../../../scenes/lessons/mesh.ray"),
     ),
     (
         "lessons/ellipsoid.ray",
-        include_str!("../scenes/lessons/ellipsoid.ray"),
+        include_str!("../../../scenes/lessons/ellipsoid.ray"),
     ),
     (
         "lessons/mirrors.ray",
-        include_str!("../scenes/lessons/mirrors.ray"),
+        include_str!("../../../scenes/lessons/mirrors.ray"),
     ),
 ];
 

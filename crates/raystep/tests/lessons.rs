@@ -6,7 +6,7 @@ use std::path::Path;
 use raystep::lesson::{self, LESSON_FILES, SCENE_FILES};
 
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 #[test]

@@ -124,23 +124,6 @@ fn a_huge_objfile_is_refused_by_its_size_before_it_is_read() {
         "s.ray:2:11: cannot load OBJ file 'sparse.obj': the file is too large \
          (3221225472 bytes; at most 2147483648)"
     );
-    // And end to end: one line, exit status 2, no abort.
-    std::fs::write(
-        d.join("s.ray"),
-        "SBT-raytracer 1.0\ntrimesh { objfile = \"sparse.obj\"; }\n",
-    )
-    .unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_raystep"))
-        .args(["check", d.join("s.ray").to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("the file is too large (3221225472 bytes"),
-        "{err}"
-    );
     assert!(start.elapsed() < std::time::Duration::from_secs(10));
     let _ = std::fs::remove_dir_all(&d);
 }

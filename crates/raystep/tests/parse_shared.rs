@@ -2,30 +2,17 @@
 //! repository) when they are present, and checks the verdicts of `corpus/INDEX.tsv`. Skipped with a
 //! note when the folder is absent. The scene files are read in place, never copied.
 
+use crate::helpers::ray_files;
 use std::path::{Path, PathBuf};
 
 use raystep::parse::load_scene;
 
 fn shared_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("../shared");
     if dir.join("reference").is_dir() {
         Some(dir)
     } else {
         None
-    }
-}
-
-fn ray_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            ray_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "ray") {
-            out.push(p);
-        }
     }
 }
 

@@ -1,27 +1,17 @@
 //! Every scene the project ships in `scenes/` loads, and renders without a non-finite sample.
 
+use crate::helpers::ray_files;
 use std::path::Path;
 
 use raystep::render::{RenderSettings, render};
 use raystep::trace::TraceOptions;
 use raystep::world::World;
 
-fn ray_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            ray_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "ray") {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn every_project_scene_loads_and_renders() {
     let mut files = Vec::new();
     ray_files(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
+        &Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes"),
         &mut files,
     );
     assert!(!files.is_empty());
@@ -37,9 +27,10 @@ fn every_project_scene_loads_and_renders() {
 
 #[test]
 fn builtin_scene_is_the_shipped_whitted_file() {
-    let file =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted.ray"))
-            .unwrap();
+    let file = std::fs::read_to_string(
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes/whitted.ray"),
+    )
+    .unwrap();
     assert_eq!(file, raystep::builtin::WHITTED);
     let scene = raystep::builtin::whitted().unwrap();
     // The sky, two spheres and a 16 x 20 checkerboard of squares.

@@ -392,7 +392,8 @@ fn cube_mesh_is_watertight_at_edges_and_diagonals() {
 // Each such ray must hit a triangle on either side of the edge.
 
 fn load_test_scene(name: &str) -> World {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let dir =
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes/tests");
     let src = std::fs::read_to_string(dir.join(name)).unwrap();
     World::new(parse_scene(&src, name, Some(&dir)).unwrap_or_else(|e| panic!("{e}")))
 }
@@ -473,7 +474,8 @@ fn rays_along_the_edge_two_quads_share_hit_one_of_them() {
 fn shadow_rays_along_a_shared_edge_are_blocked() {
     // Every pixel of the centre column (x = 0 exactly) looks like its two neighbours wherever
     // those two agree: no lit seam in the shadow, no dark seam across the quads.
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let path =
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes/tests");
     let src = std::fs::read_to_string(path.join("shared_edge_shadow.ray")).unwrap();
     for scene in [src.clone(), with_far_spheres(&src)] {
         let w = world(&scene);

@@ -9,6 +9,7 @@
 //! JSON has `schema`, `pixel`, `rgb8` and a `root` whose nodes all have `id`, `kind` and
 //! `children`, with one JSON node per tree node.
 
+use crate::helpers::ray_files;
 use std::path::{Path, PathBuf};
 
 use raystep::parse::{load_scene, parse_scene};
@@ -28,7 +29,7 @@ enum Dumps {
 }
 
 fn manifest() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 /// Walks a JSON node: every node has `id`, `kind`, `children`; a child's id extends its parent's.
@@ -257,20 +258,6 @@ fn test_scenes_every_pixel() {
         for (width, depth) in [(20, 3), (33, 0), (33, 5)] {
             let s = RenderSettings::for_width(&world, width, opts(depth));
             check_scene(&world, &name, &s, Dumps::All);
-        }
-    }
-}
-
-fn ray_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            ray_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "ray") {
-            out.push(p);
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Ray-tree snapshots of the analytic scenes in `scenes/tests/`: for each case the tree of one pixel
 //! is recorded through the renderer's own recursion (`raystep::tree::record_pixel`), its key facts
 //! are asserted against values computed here by hand, and its `raytree v1` text dump is
-//! snapshotted with insta (`tests/snapshots/tree_snapshots__*.snap`).
+//! snapshotted with insta (`tests/snapshots/main__tree_snapshots__*.snap`).
 //!
 //! # How the snapshots were checked
 //!
@@ -16,7 +16,7 @@
 //! (object, t, point, kt) and its attenuation, the diffuse, specular and added terms, kr and R,
 //! n_i, n_t, cos_i, sin²θt, T or TIR, the node's colour, why it ended, and the pixel's linear and
 //! 8-bit colour, prints them in the `raytree v1` line format and compares the whole dump with the
-//! `.snap` file: `python3 tests/snapshots/verify_trees.py` reports all nine snapshots identical.
+//! `.snap` file: `python3 crates/raystep/tests/snapshots/verify_trees.py` reports all nine snapshots identical.
 //! On top of that, the analytic values in each test's assertions were derived by hand (in the
 //! comments of each test and in the scene's header comment).
 //!
@@ -34,7 +34,7 @@
 //! | `nonuniform_scale` | p = (0, 3, 5)/13, t = sqrt(3609)/13, n = normalize(0, 48, 5); N.L = 0.776562; (0.175343, 0.262999, 0.701280); (44 67 178) |
 //!
 //! To regenerate after an intended format change:
-//! `INSTA_UPDATE=always cargo test --release --test tree_snapshots`, then read every changed
+//! `INSTA_UPDATE=always cargo test --release -p raystep --test main tree_snapshots`, then read every changed
 //! `.snap` and re-run the Python check.
 
 use std::path::Path;
@@ -51,7 +51,7 @@ const TOL: f64 = 1e-9;
 /// Loads `scenes/tests/<name>.ray` under the stable relative name `scenes/tests/<name>.ray` (the
 /// dump's header shows the scene name, so it must not contain the checkout's absolute path).
 fn load(name: &str) -> World {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes/tests");
     let file = dir.join(format!("{name}.ray"));
     let src = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     let scene = parse_scene(&src, &format!("scenes/tests/{name}.ray"), Some(&dir))
@@ -411,7 +411,7 @@ fn total_internal_reflection_in_a_glass_block() {
 /// reflection traces nothing and ends with `total internal reflection`.
 #[test]
 fn tir_without_reflection_ends_with_tir() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tests");
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("scenes/tests");
     let src = std::fs::read_to_string(dir.join("tir_box.ray"))
         .unwrap()
         .replace("reflective = (0.1, 0.1, 0.1);", "reflective = (0, 0, 0);");

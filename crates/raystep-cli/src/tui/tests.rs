@@ -1093,7 +1093,7 @@ fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
 /// `scenes/tests/exploding_tree.ray`: its tree grows about 1.5 times a level of depth.
 fn exploding_world() -> Arc<World> {
     let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../.."),
         "/scenes/tests/exploding_tree.ray"
     );
     Arc::new(World::new(
@@ -1984,7 +1984,10 @@ fn a_deep_tree_shows_each_rays_kind_on_a_narrow_pane() {
     // Two facing mirrors at depth 12: the chain leaves the slabs after ten reflections, its ids
     // grow to 0.R.R.R.R.R.R.R.R.R.R.L1 and, indented two columns a level, pushed the kind off a
     // 60-column screen's tree pane.
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/tests/mirror_chain.ray");
+    let path = concat!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../.."),
+        "/scenes/tests/mirror_chain.ray"
+    );
     let world = Arc::new(World::new(
         raystep::parse::load_scene(std::path::Path::new(path)).unwrap(),
     ));

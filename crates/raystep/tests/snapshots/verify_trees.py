@@ -484,7 +484,7 @@ def main():
     bad = 0
     for name, (scn, w, x, y, depth) in CASES.items():
         exp = dump(scenes[scn], w, x, y, depth)
-        path = os.path.join(here, "tree_snapshots__%s.snap" % name)
+        path = os.path.join(here, "main__tree_snapshots__%s.snap" % name)
         if not os.path.exists(path):
             print("MISSING %s" % path)
             print("\n".join(exp))
