@@ -3,6 +3,7 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::str::FromStr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
@@ -11,7 +12,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use raystep::files::{Output, find_input};
 use raystep::imageio::{self, write_png_atomic};
-use raystep::render::{self, MAX_PIXELS, MAX_SIDE, RenderSettings};
+use raystep::render::{self, RenderSettings};
 use raystep::scene::Scene;
 use raystep::summary::summarize;
 use raystep::trace::{EpsilonPolicy, Fresnel, TraceOptions};
@@ -103,7 +104,7 @@ pub struct TraceArgs {
     #[arg(short = 'r', long = "depth", default_value_t = 3)]
     depth: u32,
     /// Epsilon policy for spawned rays: `course` (t > 1e-5, the default), `zero`, `auto`, or a number.
-    #[arg(long, default_value = "course", value_parser = parse_epsilon)]
+    #[arg(long, default_value = "course", value_parser = EpsilonPolicy::from_str)]
     epsilon: EpsilonPolicy,
     /// Adaptive termination: skip secondary rays whose accumulated weight (product of kr/kt along
     /// the path, largest channel) is below this (0, the default: off).
@@ -111,20 +112,11 @@ pub struct TraceArgs {
     threshold: f64,
     /// Fresnel reflectance on transmissive surfaces instead of constant kr/kt (beyond the course):
     /// `off` (default), `schlick` or `exact`.
-    #[arg(long, default_value = "off", value_parser = parse_fresnel)]
+    #[arg(long, default_value = "off", value_parser = Fresnel::from_str)]
     fresnel: Fresnel,
     /// Beer's law: kt is absorption per unit length inside transmissive objects (beyond the course).
     #[arg(long)]
     beer: bool,
-}
-
-fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
-    match s {
-        "off" => Ok(Fresnel::Off),
-        "schlick" => Ok(Fresnel::Schlick),
-        "exact" => Ok(Fresnel::Exact),
-        v => Err(format!("'{v}' is not off, schlick or exact")),
-    }
 }
 
 #[derive(Args, Debug)]
@@ -145,7 +137,7 @@ struct RenderArgs {
     stats: bool,
     /// Primary rays per pixel (antialiasing, beyond the course): `1` (the course's corner sample,
     /// default), `N` (a square: regular grid), `jitter:N`, `adaptive` or `adaptive:THRESHOLD`.
-    #[arg(long, default_value = "1", value_parser = render::Sampling::parse)]
+    #[arg(long, default_value = "1", value_parser = render::Sampling::from_str)]
     samples: render::Sampling,
 }
 
@@ -169,10 +161,6 @@ struct TreeArgs {
     format: TreeFormat,
 }
 
-fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
-    raystep::lesson::parse_epsilon(s)
-}
-
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
     let (x, y) = s
         .split_once(',')
@@ -187,43 +175,7 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
 
 /// Loads a scene file, or the built-in scene for `@whitted`.
 pub fn load(scene: &str) -> Result<Scene> {
-    if scene == "@whitted" {
-        return Ok(raystep::builtin::whitted()?);
-    }
-    Ok(raystep::parse::load_scene(Path::new(scene))?)
-}
-
-/// A number for a message: as Rust prints it, or in scientific notation when that is long
-/// (`1e-300`, not three hundred digits).
-pub fn shown(x: f64) -> String {
-    raystep::text::number(x)
-}
-
-/// The height of a `width`-wide image of `world` (from the camera's aspect ratio), once both
-/// sides are in range (1 to [`MAX_SIDE`]).
-pub fn image_height(world: &World, width: u32) -> Result<u32> {
-    if width == 0 || width > MAX_SIDE {
-        bail!("width {width} is out of range (1 to {MAX_SIDE})");
-    }
-    let height = world.scene.camera.height_for_width(width);
-    if height == 0 || height > MAX_SIDE {
-        bail!(
-            "image height {height} (from width {width} and aspect ratio {}) is out of range (1 to {MAX_SIDE})",
-            shown(world.scene.camera.aspect)
-        );
-    }
-    Ok(height)
-}
-
-/// Refuses, before any memory is taken for it, a whole-image render of more than [`MAX_PIXELS`].
-pub fn check_pixels(width: u32, height: u32) -> Result<()> {
-    let pixels = u64::from(width) * u64::from(height);
-    if pixels > MAX_PIXELS {
-        bail!(
-            "a {width}x{height} image is too large to render: {pixels} pixels, at most {MAX_PIXELS} (e.g. 8192x8192)"
-        );
-    }
-    Ok(())
+    Ok(raystep::builtin::load(scene)?)
 }
 
 /// Refuses, before any work, an output that cannot take a PNG or that is one of the command's
@@ -247,19 +199,6 @@ fn check_output_path(
     remove_temp_files_on_signals()
 }
 
-/// What one of `scene`'s [`Scene::input_files`] is, for a message: "the scene file" or "a file
-/// the scene reads ('tex.png')".
-pub fn input_role(scene: &Scene, input: &Path) -> String {
-    if scene.input_files.first().is_some_and(|f| f == input) {
-        "the scene file".to_string()
-    } else {
-        format!(
-            "a file the scene reads ('{}')",
-            raystep::text::printable_path(input)
-        )
-    }
-}
-
 /// See [`raystep::files::remove_temp_files_on_signals`].
 pub fn remove_temp_files_on_signals() -> Result<()> {
     #[cfg(unix)]
@@ -277,13 +216,6 @@ fn write_png(out: &Output, img: &imageio::Rgb8Image) -> Result<()> {
 }
 
 fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
-    image_height(world, t.width)?;
-    if t.depth > 64 {
-        bail!("depth {} is out of range (0 to 64)", t.depth);
-    }
-    if !(t.threshold.is_finite() && t.threshold >= 0.0) {
-        bail!("--threshold {} is not a non-negative number", t.threshold);
-    }
     let opts = TraceOptions {
         max_depth: t.depth,
         epsilon: t.epsilon,
@@ -292,7 +224,7 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
         beer: t.beer,
         ..TraceOptions::default()
     };
-    Ok(RenderSettings::for_width(world, t.width, opts))
+    Ok(RenderSettings::new(world, t.width, opts)?)
 }
 
 /// clap's message for a bad command line on one line, as every other error here: the error and
@@ -369,10 +301,10 @@ pub fn run() -> Result<ExitCode> {
 fn cmd_render(a: RenderArgs) -> Result<ExitCode> {
     let world = World::new(load(&a.scene)?);
     let s = settings(&world, &a.trace)?;
-    check_pixels(s.width, s.height)?;
+    s.check_whole_image()?;
     let out = Output::from_arg(&a.out);
     check_output_path(&out, &world.scene.input_files, |i| {
-        input_role(&world.scene, i)
+        world.scene.input_role(i)
     })?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {

@@ -95,9 +95,9 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
         Effort::Default
     };
     let width = a.width.unwrap_or(effort.width());
-    let world = raystep::world::World::new(crate::cli::load(&a.scene)?);
-    let height = crate::cli::image_height(&world, width)?;
-    crate::cli::check_pixels(width, height)?;
+    let world = raystep::world::World::new(raystep::builtin::load(&a.scene)?);
+    let s = raystep::render::RenderSettings::new(&world, width, Default::default())?;
+    s.check_whole_image()?;
     // Before the sweep, which takes a while: the chart must have somewhere to go.
     if let Some(chart) = &a.chart {
         check_output(chart)?;
@@ -105,7 +105,7 @@ pub fn run(a: CostArgs) -> Result<std::process::ExitCode> {
             bail!(
                 "cannot write the chart '{}': it is {}; choose another --chart",
                 chart.display(),
-                crate::cli::input_role(&world.scene, input)
+                world.scene.input_role(input)
             );
         }
     }

@@ -9,6 +9,17 @@ pub const WHITTED: &str = include_str!("../../../scenes/whitted.ray");
 /// The name under which the built-in scene is shown.
 pub const WHITTED_NAME: &str = "whitted.ray (built-in)";
 
+/// The name that stands for the built-in scene wherever a scene file is asked for.
+pub const WHITTED_ARG: &str = "@whitted";
+
+/// Loads a scene file, or the built-in scene for [`WHITTED_ARG`].
+pub fn load(scene: &str) -> Result<Scene, SceneError> {
+    if scene == WHITTED_ARG {
+        return whitted();
+    }
+    crate::parse::load_scene(std::path::Path::new(scene))
+}
+
 /// Parses the built-in default scene.
 pub fn whitted() -> Result<Scene, SceneError> {
     parse_scene(WHITTED, WHITTED_NAME, None)

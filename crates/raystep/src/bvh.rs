@@ -56,7 +56,7 @@ const TRAVERSAL_COST: f32 = 1.0;
 /// the tree's depth is then at most `SAH_DEPTH + 32`, and traversal stacks of `STACK` entries suffice.
 const SAH_DEPTH: usize = 48;
 /// The deepest a built tree can be (the wide BVH's traversal stack is sized from it).
-pub(crate) const MAX_DEPTH: usize = SAH_DEPTH + 32;
+pub(crate) const MAX_BVH_DEPTH: usize = SAH_DEPTH + 32;
 const STACK: usize = SAH_DEPTH + 40;
 
 /// A flattened node (32 bytes). For an interior node the left child is the next node in the array
@@ -2045,7 +2045,7 @@ pub(crate) mod tests {
         ]
     }
 
-    /// The wide BVH's traversal stack is sized by `MAX_DEPTH`: no build may go deeper, the
+    /// The wide BVH's traversal stack is sized by `MAX_BVH_DEPTH`: no build may go deeper, the
     /// deep input (median splits below `SAH_DEPTH`) and a sampled build included.
     #[test]
     fn no_build_is_deeper_than_max_depth() {
@@ -2054,7 +2054,7 @@ pub(crate) mod tests {
         assert!(inputs.last().unwrap().1.len() > SAMPLED_TOP_MIN);
         for (name, boxes) in inputs {
             let d = Bvh::build(&boxes).depth();
-            assert!(d <= MAX_DEPTH, "{name}: depth {d}");
+            assert!(d <= MAX_BVH_DEPTH, "{name}: depth {d}");
         }
     }
 

@@ -24,12 +24,12 @@ use std::cell::RefCell;
 
 use glam::{DVec3, Vec4};
 
-use crate::bvh::{Bvh, MAX_DEPTH, round_up_fast};
+use crate::bvh::{Bvh, MAX_BVH_DEPTH, round_up_fast};
 use crate::geometry::{SLAB_SLACK, slab_interval};
 
-/// The binary tree's depth is at most [`MAX_DEPTH`], and the collapse never makes a path
+/// The binary tree's depth is at most [`MAX_BVH_DEPTH`], and the collapse never makes a path
 /// longer; a traversal holds at most three pending children per level plus four at the bottom.
-const STACK: usize = 3 * MAX_DEPTH + 4;
+const STACK: usize = 3 * MAX_BVH_DEPTH + 4;
 
 /// Which lane test a traversal runs: `f32` ([`Node4::hit32`]), or the binary tree's `f64` test
 /// for rays outside the `f32` test's range, with the NaN-aware general path for directions with
@@ -544,7 +544,10 @@ fn half_area(bin: &Bvh, i: usize) -> f32 {
 /// Emits the wide node for the binary interior node `i` (and, depth first, its subtree); returns
 /// its index.
 fn collapse(bin: &Bvh, i: usize, out: &mut Vec<Node4>, depth: usize) -> u32 {
-    assert!(depth <= MAX_DEPTH, "BVH deeper than the traversal stack");
+    assert!(
+        depth <= MAX_BVH_DEPTH,
+        "BVH deeper than the traversal stack"
+    );
     let at = out.len();
     out.push(empty_node());
     let (_, _, right, _) = bin.node_parts(i);

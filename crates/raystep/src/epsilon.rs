@@ -82,6 +82,25 @@ impl EpsilonPolicy {
     }
 }
 
+impl std::str::FromStr for EpsilonPolicy {
+    type Err = String;
+
+    /// `course`, `zero`, `auto` or a non-negative number (a fixed `t_min`).
+    fn from_str(s: &str) -> Result<EpsilonPolicy, String> {
+        match s {
+            "course" => Ok(EpsilonPolicy::Course),
+            "zero" => Ok(EpsilonPolicy::Zero),
+            "auto" => Ok(EpsilonPolicy::Auto),
+            v => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
+                _ => Err(format!(
+                    "epsilon '{v}' is not course, zero, auto or a non-negative number"
+                )),
+            },
+        }
+    }
+}
+
 /// A ray ready to trace, with its `t_min`, and where it was spawned if the policy moved it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpawnedRay {

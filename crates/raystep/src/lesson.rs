@@ -180,7 +180,7 @@ pub fn parse_lesson(file: &str, text: &str) -> Result<Lesson, LessonError> {
             return Err(err(file, "a step has an answer but no question"));
         }
         if let Some(e) = &s.settings.epsilon {
-            parse_epsilon(e).map_err(|m| err(file, m))?;
+            e.parse::<EpsilonPolicy>().map_err(|m| err(file, m))?;
         }
         for c in &s.claims {
             Claim::parse(c).map_err(|m| err(file, m))?;
@@ -259,20 +259,6 @@ pub fn load_world(l: &Lesson) -> Result<World, LessonError> {
     Ok(World::new(scene))
 }
 
-pub fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
-    match s {
-        "course" => Ok(EpsilonPolicy::Course),
-        "zero" => Ok(EpsilonPolicy::Zero),
-        "auto" => Ok(EpsilonPolicy::Auto),
-        v => match v.parse::<f64>() {
-            Ok(x) if x.is_finite() && x >= 0.0 => Ok(EpsilonPolicy::Fixed(x)),
-            _ => Err(format!(
-                "epsilon '{v}' is not course, zero, auto or a non-negative number"
-            )),
-        },
-    }
-}
-
 impl Lesson {
     /// The trace options of a step: the lesson's depth, then the step's settings.
     pub fn options(&self, step: &Step) -> TraceOptions {
@@ -290,7 +276,7 @@ impl Lesson {
             epsilon: s
                 .epsilon
                 .as_deref()
-                .map_or(base.epsilon, |e| parse_epsilon(e).unwrap_or(base.epsilon)),
+                .map_or(base.epsilon, |e| e.parse().unwrap_or(base.epsilon)),
             threshold: s.threshold.unwrap_or(base.threshold),
             ..base
         }

@@ -21,7 +21,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::imageio::{Rgb8Image, to_byte};
-use crate::trace::{NoRecord, RayCounts, Recorder, TraceOptions, Tracer};
+use crate::trace::{MAX_RECURSION, NoRecord, RayCounts, Recorder, TraceOptions, Tracer};
 use crate::world::{WorkCells, WorkCounter, WorkCounts, World};
 
 /// Image size and what to simulate.
@@ -32,7 +32,74 @@ pub struct RenderSettings {
     pub opts: TraceOptions,
 }
 
+/// Settings a render or a tree refuses, each with the message the command prints.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// The width is 0 or above [`MAX_SIDE`].
+    #[error("width {0} is out of range (1 to {MAX_SIDE})")]
+    Width(u32),
+    /// The height that follows from the width and the camera is 0 or above [`MAX_SIDE`].
+    #[error("image height {height} (from width {width} and aspect ratio {}) is out of range (1 to {MAX_SIDE})", crate::text::number(*.aspect))]
+    Height {
+        /// The height that followed.
+        height: u32,
+        /// The width asked for.
+        width: u32,
+        /// The camera's aspect ratio.
+        aspect: f64,
+    },
+    /// The recursion depth is above [`MAX_RECURSION`].
+    #[error("depth {0} is out of range (0 to {MAX_RECURSION})")]
+    Depth(u32),
+    /// The adaptive threshold is negative or not a number.
+    #[error("--threshold {0} is not a non-negative number")]
+    Threshold(f64),
+    /// A whole image of more than [`MAX_PIXELS`].
+    #[error("a {width}x{height} image is too large to render: {} pixels, at most {MAX_PIXELS} (e.g. 8192x8192)", u64::from(*.width) * u64::from(*.height))]
+    TooManyPixels {
+        /// The image width.
+        width: u32,
+        /// The image height.
+        height: u32,
+    },
+}
+
 impl RenderSettings {
+    /// Settings for a `width`-wide image of `world` (the height follows from the camera), once
+    /// both sides, the depth and the threshold are in range. A tree may be asked of any such
+    /// image; a whole render checks [`RenderSettings::check_whole_image`] too.
+    pub fn new(world: &World, width: u32, opts: TraceOptions) -> Result<Self, SettingsError> {
+        if width == 0 || width > MAX_SIDE {
+            return Err(SettingsError::Width(width));
+        }
+        let camera = &world.scene.camera;
+        let height = camera.height_for_width(width);
+        if height == 0 || height > MAX_SIDE {
+            let aspect = camera.aspect;
+            return Err(SettingsError::Height {
+                height,
+                width,
+                aspect,
+            });
+        }
+        if opts.max_depth > MAX_RECURSION {
+            return Err(SettingsError::Depth(opts.max_depth));
+        }
+        if !(opts.threshold.is_finite() && opts.threshold >= 0.0) {
+            return Err(SettingsError::Threshold(opts.threshold));
+        }
+        Ok(RenderSettings {
+            width,
+            height,
+            opts,
+        })
+    }
+
+    /// Refuses, before any memory is taken for it, a whole image of more than [`MAX_PIXELS`].
+    pub fn check_whole_image(&self) -> Result<(), SettingsError> {
+        check_pixels(self.width, self.height)
+    }
+
     /// The course's sizing: the height follows from the width and the camera's aspect ratio.
     pub fn for_width(world: &World, width: u32, opts: TraceOptions) -> RenderSettings {
         RenderSettings {
@@ -42,6 +109,18 @@ impl RenderSettings {
         }
     }
 }
+
+/// Refuses, before any memory is taken for it, a whole `width x height` image of more than
+/// [`MAX_PIXELS`].
+pub fn check_pixels(width: u32, height: u32) -> Result<(), SettingsError> {
+    if u64::from(width) * u64::from(height) > MAX_PIXELS {
+        return Err(SettingsError::TooManyPixels { width, height });
+    }
+    Ok(())
+}
+
+/// The largest grid of samples a pixel takes a side (64 x 64 = 4096 rays).
+const MAX_GRID_SIDE: u32 = 64;
 
 /// How many primary rays a pixel gets, and where (see the module docs for the footprint).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,16 +138,18 @@ pub enum Sampling {
     Adaptive { threshold: f64, levels: u32 },
 }
 
-impl Sampling {
-    /// Parses `1` (the course), `N` (a perfect square: regular grid), `jitter:N`, `adaptive` or
+impl std::str::FromStr for Sampling {
+    type Err = String;
+
+    /// `1` (the course), `N` (a perfect square: regular grid), `jitter:N`, `adaptive` or
     /// `adaptive:THRESHOLD`.
-    pub fn parse(s: &str) -> Result<Sampling, String> {
+    fn from_str(s: &str) -> Result<Sampling, String> {
         let square = |v: &str| -> Result<u32, String> {
             let n: u32 = v
                 .parse()
                 .map_err(|_| format!("'{v}' is not a number of samples"))?;
             let r = (n as f64).sqrt().round() as u32;
-            if n == 0 || r * r != n || r > 64 {
+            if n == 0 || r * r != n || r > MAX_GRID_SIDE {
                 return Err(format!(
                     "{n} samples is not a perfect square from 1 to 4096 (1, 4, 9, 16, ...)"
                 ));
@@ -98,7 +179,9 @@ impl Sampling {
             n => Ok(Sampling::Grid(n)),
         }
     }
+}
 
+impl Sampling {
     /// A short label: `1 (course)`, `4 grid`, `16 jitter`, `adaptive 0.1`.
     pub fn name(&self) -> String {
         match *self {
@@ -529,29 +612,62 @@ pub fn render_sampled(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::str::FromStr;
+
+    #[test]
+    fn settings_are_checked_by_the_library() {
+        let world = World::new(crate::builtin::whitted().unwrap());
+        let opts = |max_depth, threshold| TraceOptions {
+            max_depth,
+            threshold,
+            ..TraceOptions::default()
+        };
+        let s = RenderSettings::new(&world, 300, opts(MAX_RECURSION, 0.0)).unwrap();
+        assert_eq!(
+            (s.width, s.height),
+            (300, world.scene.camera.height_for_width(300))
+        );
+        let err = |w, d, t| RenderSettings::new(&world, w, opts(d, t)).unwrap_err();
+        assert_eq!(err(0, 3, 0.0), SettingsError::Width(0));
+        assert_eq!(
+            err(MAX_SIDE + 1, 3, 0.0),
+            SettingsError::Width(MAX_SIDE + 1)
+        );
+        assert_eq!(err(300, MAX_RECURSION + 1, 0.0), SettingsError::Depth(65));
+        assert_eq!(
+            err(300, 3, -1.0).to_string(),
+            "--threshold -1 is not a non-negative number"
+        );
+        assert!(matches!(err(300, 3, f64::NAN), SettingsError::Threshold(_)));
+        // 8192 x 8192 is the most a whole image may have; the tree of one pixel has no such limit.
+        let big = RenderSettings::new(&world, 16384, opts(3, 0.0)).unwrap();
+        assert!(big.check_whole_image().is_err());
+        assert_eq!(check_pixels(8192, 8192), Ok(()));
+        assert!(check_pixels(8192, 8193).is_err());
+    }
 
     #[test]
     fn sampling_specs() {
-        assert_eq!(Sampling::parse("1"), Ok(Sampling::Corner));
-        assert_eq!(Sampling::parse("4"), Ok(Sampling::Grid(2)));
-        assert_eq!(Sampling::parse("16"), Ok(Sampling::Grid(4)));
-        assert_eq!(Sampling::parse("jitter:16"), Ok(Sampling::Jittered(4)));
+        assert_eq!(Sampling::from_str("1"), Ok(Sampling::Corner));
+        assert_eq!(Sampling::from_str("4"), Ok(Sampling::Grid(2)));
+        assert_eq!(Sampling::from_str("16"), Ok(Sampling::Grid(4)));
+        assert_eq!(Sampling::from_str("jitter:16"), Ok(Sampling::Jittered(4)));
         assert_eq!(
-            Sampling::parse("adaptive"),
+            Sampling::from_str("adaptive"),
             Ok(Sampling::Adaptive {
                 threshold: 0.1,
                 levels: 2
             })
         );
         assert_eq!(
-            Sampling::parse("adaptive:0.25"),
+            Sampling::from_str("adaptive:0.25"),
             Ok(Sampling::Adaptive {
                 threshold: 0.25,
                 levels: 2
             })
         );
         for bad in ["0", "3", "x", "jitter:5", "adaptive:-1", "adaptive:nan"] {
-            assert!(Sampling::parse(bad).is_err(), "{bad}");
+            assert!(Sampling::from_str(bad).is_err(), "{bad}");
         }
     }
 

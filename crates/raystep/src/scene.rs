@@ -488,3 +488,18 @@ pub struct Scene {
     /// file (each once). Empty for a scene built from text alone. Outputs must be none of them.
     pub input_files: Vec<std::path::PathBuf>,
 }
+
+impl Scene {
+    /// What one of [`Scene::input_files`] is, for a message: "the scene file" or "a file the
+    /// scene reads ('tex.png')".
+    pub fn input_role(&self, input: &std::path::Path) -> String {
+        if self.input_files.first().is_some_and(|f| f == input) {
+            "the scene file".to_string()
+        } else {
+            format!(
+                "a file the scene reads ('{}')",
+                crate::text::printable_path(input)
+            )
+        }
+    }
+}

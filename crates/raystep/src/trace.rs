@@ -81,11 +81,26 @@ impl Fresnel {
         }
     }
 
+    /// The mode's name as the command line spells it.
     pub fn name(self) -> &'static str {
         match self {
             Fresnel::Off => "off",
             Fresnel::Schlick => "schlick",
             Fresnel::Exact => "exact",
+        }
+    }
+}
+
+impl std::str::FromStr for Fresnel {
+    type Err = String;
+
+    /// `off`, `schlick` or `exact`.
+    fn from_str(s: &str) -> Result<Fresnel, String> {
+        match s {
+            "off" => Ok(Fresnel::Off),
+            "schlick" => Ok(Fresnel::Schlick),
+            "exact" => Ok(Fresnel::Exact),
+            v => Err(format!("'{v}' is not off, schlick or exact")),
         }
     }
 }
@@ -147,6 +162,10 @@ pub fn beer_attenuation(kt: DVec3, distance: f64) -> DVec3 {
     let kt = kt.max(DVec3::ZERO);
     DVec3::new(kt.x.powf(d), kt.y.powf(d), kt.z.powf(d))
 }
+
+/// The deepest recursion any command traces (`TraceOptions::max_depth`): a tree of depth `d` may
+/// hold `2^d` rays, and 64 is far beyond any picture's need.
+pub const MAX_RECURSION: u32 = 64;
 
 /// What the tracer simulates. The default reproduces the course's sample solution at depth 3.
 ///

@@ -25,7 +25,7 @@ use super::theme::Theme;
 use super::ui;
 
 /// The largest max depth the toggles go to (as the command line allows).
-pub const MAX_DEPTH: u32 = 64;
+pub use raystep::trace::MAX_RECURSION;
 
 /// Which screen is up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -555,7 +555,7 @@ impl App {
     fn export(&mut self) {
         // The limits of `raystep render`: the stepper opens on images of any size up to the
         // largest side (it traces one pixel at a time), but an export renders the whole image.
-        if let Err(e) = crate::cli::check_pixels(self.width, self.height) {
+        if let Err(e) = raystep::render::check_pixels(self.width, self.height) {
             self.message = Some(strings::export_failed(&format!("{e:#}")));
             return;
         }
@@ -604,7 +604,7 @@ impl App {
             Action::First => self.set_step(0),
             Action::Last => self.set_step(usize::MAX),
             Action::DepthUp => {
-                if self.opts.max_depth < MAX_DEPTH {
+                if self.opts.max_depth < MAX_RECURSION {
                     self.opts.max_depth += 1;
                     self.options_changed();
                 }

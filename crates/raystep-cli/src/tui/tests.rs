@@ -27,7 +27,7 @@ use raystep::trace::{AIR_INDEX, EpsilonPolicy, RayKind, TraceOptions};
 use raystep::tree::Unrecorded;
 use raystep::world::World;
 
-use super::app::{App, Effect, MAX_DEPTH, Mode, Msg, Side, TraceRequest, update};
+use super::app::{App, Effect, MAX_RECURSION, Mode, Msg, Side, TraceRequest, update};
 use super::keys::{self, Action, BINDINGS};
 use super::preview::{self, PreviewImage};
 use super::theme::{self, ColorMode, Theme};
@@ -1219,7 +1219,7 @@ fn depth_up_to_64_never_traces_on_the_ui_thread_and_only_the_newest_request_coun
     for _ in 0..70 {
         update(&mut a, key_event(KeyCode::Char('+'), KeyModifiers::NONE));
     }
-    assert_eq!(a.opts.max_depth, MAX_DEPTH);
+    assert_eq!(a.opts.max_depth, MAX_RECURSION);
     // Nothing was traced meanwhile: the old tree is shown until the new one arrives.
     assert_eq!(a.traced.as_ref().unwrap().tree.nodes.len(), small);
     assert!(a.trace.pending);

@@ -39,7 +39,7 @@
 //! * **Validation the course left undefined is an error with a location:** negative face indices,
 //!   singular or non-finite transforms, zero rotation axes, zero light directions and
 //!   quaternions, `fov` outside (0, 180), `aspectratio <= 0`, cone `height <= 0`, nesting deeper
-//!   than [`parser::MAX_DEPTH`], meshes larger than [`build::MAX_MESH_ELEMENTS`], more objects than
+//!   than [`parser::MAX_NESTING`], meshes larger than [`build::MAX_MESH_ELEMENTS`], more objects than
 //!   [`Limits::max_objects`] (refused by the parser, before their descriptions are stored),
 //!   textures larger than [`build::MAX_TEXELS`] or past the scene's texture budget, `objfile`s past
 //!   the limits of [`Limits`] (see `obj_guard.rs`).

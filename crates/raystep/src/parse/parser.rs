@@ -10,7 +10,7 @@
 //! * raystep's extension `objfile = "file.obj";` in a trimesh (see [`super::build`]).
 //!
 //! Errors point at the offending token. Nesting of transforms and groups is capped at
-//! [`MAX_DEPTH`].
+//! [`MAX_NESTING`].
 
 use glam::{DVec2, DVec3, DVec4};
 
@@ -21,7 +21,7 @@ use super::lexer::{Kind, Lexer, Token, clip};
 use crate::scene::Span;
 
 /// Maximum nesting of transforms and groups.
-pub const MAX_DEPTH: usize = 256;
+pub const MAX_NESTING: usize = 256;
 
 type PResult<T> = Result<T, Located>;
 
@@ -629,10 +629,10 @@ impl<'s> Parser<'s> {
     /// A primitive, a transform or a group. `parent` names the enclosing transform for messages.
     fn transformable(&mut self, parent: &str) -> PResult<Node> {
         let t = self.peek();
-        if self.depth >= MAX_DEPTH {
+        if self.depth >= MAX_NESTING {
             return self.error(
                 t,
-                format!("nesting too deep: more than {MAX_DEPTH} nested transforms and groups"),
+                format!("nesting too deep: more than {MAX_NESTING} nested transforms and groups"),
             );
         }
         self.depth += 1;
