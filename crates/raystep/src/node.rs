@@ -1,14 +1,13 @@
 //! One description of a ray-tree node: every quantity the recursion recorded for it, with the
-//! names the readers need (object and light kinds, shadow ray ids) resolved once. The JSON dump
-//! is its serde form (field names are the `raystep-raytree/1` schema's); the text and DOT dumps
-//! and the stepper's detail pane walk it. A new quantity is added here, then to each walker.
+//! names the readers need (object and light kinds, shadow ray ids) resolved once (by the tree
+//! module's `describe`). The JSON dump is its serde form (field names are the `raystep-raytree/1`
+//! schema's); the text and DOT dumps and the stepper's detail pane walk it. A new quantity is
+//! added here and in `describe`, then to each walker.
 
 use glam::DVec3;
 use serde::{Serialize, Serializer};
 
 use crate::trace::{EndReason, RayKind};
-use crate::tree::PixelTree;
-use crate::world::World;
 
 /// A vector, serialized as `[x, y, z]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -239,112 +238,6 @@ pub struct AbsorptionView {
     pub distance: f64,
     /// What was left of the light.
     pub factor: V3,
-}
-
-/// Node `i` of `tree`, described.
-pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView<'t> {
-    let n = &tree.nodes[i];
-    let st = &n.start;
-    let objects = &world.scene.objects;
-    let object_kind = |o: u32| objects.get(o as usize).map(|o| o.shape.kind_name());
-    let light_kind = |j: usize| world.scene.lights.get(j).map_or("?", |l| l.kind_name());
-    NodeView {
-        id: &n.id,
-        kind: st.kind,
-        depth: st.depth,
-        light: st.light.map(|j| j + 1),
-        light_kind: st.light.map(light_kind),
-        origin: V3(st.origin),
-        offset_origin: st.offset_origin.map(V3),
-        epsilon: st.t_min,
-        direction: V3(st.dir),
-        crossings: n
-            .crossings
-            .iter()
-            .map(|c| CrossingView {
-                object: c.object,
-                object_kind: object_kind(c.object),
-                t: c.t,
-                point: V3(c.point),
-                kt: V3(c.kt),
-            })
-            .collect(),
-        hit: n.hit.as_ref().map(|h| {
-            let m = &h.material;
-            HitView {
-                t: h.hit.t,
-                object: h.hit.object,
-                object_kind: object_kind(h.hit.object),
-                object_name: objects
-                    .get(h.hit.object as usize)
-                    .and_then(|o| o.name.as_deref()),
-                point: V3(h.hit.point),
-                geometric_normal: V3(h.hit.geometric_normal),
-                shading_normal: V3(h.normal),
-                leaving: h.leaving,
-                uv: h.hit.uv.to_array(),
-                triangle: h.hit.triangle.map(|t| TriangleView {
-                    index: t.triangle,
-                    bary: t.bary,
-                }),
-                material: MaterialView {
-                    ke: V3(m.ke),
-                    ka: V3(m.ka),
-                    kd: V3(m.kd),
-                    ks: V3(m.ks),
-                    kr: V3(m.kr),
-                    kt: V3(m.kt),
-                    shininess: m.shininess,
-                    index: m.index,
-                },
-            }
-        }),
-        local: n.local.map(|(ke, amb)| LocalView {
-            emissive: V3(ke),
-            ambient: V3(amb),
-        }),
-        lights: n
-            .lights
-            .iter()
-            .map(|(t, s)| LightView {
-                light: t.light + 1,
-                kind: light_kind(t.light),
-                L: V3(t.l),
-                N_dot_L: t.n_dot_l,
-                H: V3(t.h),
-                N_dot_H: t.n_dot_h,
-                distance: t.distance,
-                distance_attenuation: t.distance_attenuation,
-                shadow_attenuation: V3(t.shadow_attenuation),
-                diffuse: V3(t.diffuse),
-                specular: V3(t.specular),
-                contribution: V3(t.contribution),
-                behind: t.behind,
-                shadow_ray: s.map(|i| tree.nodes[i].id.as_str()),
-            })
-            .collect(),
-        reflect: n.reflect.map(|r| ReflectView {
-            kr: V3(r.kr),
-            R: V3(r.r),
-            F: r.fresnel,
-        }),
-        refract: n.refract.map(|r| RefractView {
-            kt: V3(r.kt),
-            n_i: r.n_i,
-            n_t: r.n_t,
-            cos_i: r.cos_i,
-            sin2_t: r.sin2_t,
-            tir: r.t.is_none(),
-            T: r.t.map(V3),
-            F: r.fresnel,
-        }),
-        absorption: n.absorption.map(|a| AbsorptionView {
-            distance: a.distance,
-            factor: V3(a.factor),
-        }),
-        color: V3(n.color),
-        end: n.end,
-    }
 }
 
 /// An object as `kind#index`, e.g. `sphere#2` (`?#index` for an index the scene lacks).

@@ -1,13 +1,12 @@
-//! The numbers of one node, as labelled lines: the node's description ([`raystep::node`]) with
+//! The numbers of one node, as labelled lines: the node's description ([`raystep::tree::describe`]) with
 //! the `raytree v1` dump's formatting ([`raystep::tree::num`]), one quantity per line, only the
 //! sections the node has.
 
 use glam::DVec3;
 use ratatui::text::{Line, Span};
-use raystep::node::describe;
 use raystep::render::to_rgb8;
 use raystep::trace::RayKind;
-use raystep::tree::{Node, PixelTree, num};
+use raystep::tree::{Node, PixelTree, describe, num};
 use raystep::world::World;
 
 use super::theme::Theme;
