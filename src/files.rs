@@ -17,6 +17,8 @@
 //!   streamed there rather than renamed over the `/dev/stdout` link. It must not be a terminal.
 //! * **Signals.** After [`remove_temp_files_on_signals`], SIGTERM, SIGINT, SIGHUP and SIGQUIT
 //!   remove the temporary files in progress before the process ends by the signal.
+//! * **Secrets** (a server's private key) go through [`create_private`]: the same temporary file,
+//!   created readable by its owner only, then linked into place only if nothing is there yet.
 //!
 //! **Inputs** read whole (scene files, images to compare) go through [`open_input`]: regular
 //! files only (opening a FIFO can block forever and reading a device may never end), opened
@@ -100,7 +102,7 @@ impl Output {
 /// removed at once), and is not a symbolic link, directory, FIFO, device or socket.
 pub fn check_output(path: &Path) -> Result<(), FileError> {
     let (dir, name) = output_parts(path)?;
-    drop(TempFile::create(&dir, &name, path)?);
+    drop(TempFile::create(&dir, &name, path, Access::AsBefore)?);
     Ok(())
 }
 
@@ -226,7 +228,7 @@ pub fn write_atomic(
 ) -> Result<(), FileError> {
     let fail = |reason: String| write_error(path, reason);
     let (dir, name) = output_parts(path)?;
-    let tmp = TempFile::create(&dir, &name, path)?;
+    let tmp = TempFile::create(&dir, &name, path, Access::AsBefore)?;
     {
         let mut out = BufWriter::new(tmp.file());
         fill(&mut out).map_err(fail)?;
@@ -238,6 +240,31 @@ pub fn write_atomic(
 /// [`write_atomic`] of the bytes `bytes`.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     write_atomic(path, |w| w.write_all(bytes).map_err(|e| io_reason(&e)))
+}
+
+/// Creates the new file `path` with the content `bytes`, readable and writable by its owner only
+/// (mode 0600 on Unix, from the moment it exists), for secrets such as a private key. Atomic like
+/// [`write_atomic`], but it never replaces anything: the complete temporary file is hard-linked
+/// to `path`, which fails if anything (a file, a link, even a dangling one) is already there, and
+/// the temporary name is removed. Two processes racing to create the file: one wins, the other
+/// gets an error and the winner's file stays.
+pub fn create_private(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let fail = |reason: String| write_error(path, reason);
+    let (dir, name) = output_parts(path)?;
+    let tmp = TempFile::create(&dir, &name, path, Access::OwnerOnly)?;
+    tmp.file()
+        .write_all(bytes)
+        .map_err(|e| fail(io_reason(&e)))?;
+    tmp.link_new(path, &dir).map_err(fail)
+}
+
+/// Who may read a temporary file's content.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Access {
+    /// As the file it replaces (the process's default for a new file).
+    AsBefore,
+    /// Its owner only, from its creation on.
+    OwnerOnly,
 }
 
 /// `.<file name>.tmp-<pid>-<counter>`: hidden, unique within this process and across processes.
@@ -268,12 +295,22 @@ struct TempFile {
 impl TempFile {
     /// Creates a new temporary file for the output `target` in `dir`. `create_new`: a file that
     /// is not ours is never clobbered (or later removed).
-    fn create(dir: &Path, name: &OsStr, target: &Path) -> Result<TempFile, FileError> {
+    fn create(
+        dir: &Path,
+        name: &OsStr,
+        target: &Path,
+        access: Access,
+    ) -> Result<TempFile, FileError> {
         let path = dir.join(temp_name(name));
         let mut registry = temp_files();
-        let file = fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
+        let mut opts = fs::OpenOptions::new();
+        opts.write(true).create_new(true);
+        #[cfg(unix)]
+        if access == Access::OwnerOnly {
+            use std::os::unix::fs::OpenOptionsExt;
+            opts.mode(0o600);
+        }
+        let file = opts
             .open(&path)
             .map_err(|e| {
                 write_error(
@@ -288,10 +325,11 @@ impl TempFile {
         registry.push(path.clone());
         drop(registry);
         // The new file replaces the old one: keep who may read it.
-        if let Ok(m) = fs::symlink_metadata(target) {
-            if m.is_file() {
-                let _ = file.set_permissions(m.permissions());
-            }
+        if access == Access::AsBefore
+            && let Ok(m) = fs::symlink_metadata(target)
+            && m.is_file()
+        {
+            let _ = file.set_permissions(m.permissions());
         }
         Ok(TempFile {
             path,
@@ -321,6 +359,30 @@ impl TempFile {
         self.path = PathBuf::new();
         // The rename itself reaches the disk with the directory. Best effort: some file systems
         // cannot sync a directory, and the file is in place either way.
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+impl TempFile {
+    /// Flushes the file to disk and gives it the name `target` (in `dir`) if nothing has that
+    /// name: a hard link, which never replaces (nor follows) anything there; then the temporary
+    /// name is removed.
+    fn link_new(mut self, target: &Path, dir: &Path) -> Result<(), String> {
+        if let Some(file) = self.file.take() {
+            file.sync_all().map_err(|e| io_reason(&e))?;
+        }
+        fs::hard_link(&self.path, target).map_err(|e| {
+            if e.kind() == io::ErrorKind::AlreadyExists {
+                "it exists already (raystep does not replace it)".to_string()
+            } else {
+                format!("cannot create the file: {}", io_reason(&e))
+            }
+        })?;
+        // Drop removes the temporary name; the content stays under `target`.
+        drop(self);
         if let Ok(d) = File::open(dir) {
             let _ = d.sync_all();
         }
@@ -622,6 +684,29 @@ mod tests {
         assert!(fs::symlink_metadata(&p).unwrap().file_type().is_symlink());
         assert_eq!(fs::read(&victim).unwrap(), b"precious");
         assert_eq!(d.entries(), vec!["out.txt", "victim.txt"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_private_file_is_owner_only_and_never_replaces_anything() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = Scratch::new("private");
+        let p = d.path("host_key");
+        create_private(&p, b"secret").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"secret");
+        let mode = fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600, "{mode:o}");
+        assert_eq!(d.entries(), vec!["host_key"]);
+        // An existing file is kept as it was.
+        let err = create_private(&p, b"other").unwrap_err().to_string();
+        assert!(err.contains("exists already"), "{err}");
+        assert_eq!(fs::read(&p).unwrap(), b"secret");
+        // A link, even a dangling one, is neither followed nor replaced.
+        let link = d.path("linked_key");
+        std::os::unix::fs::symlink(d.path("elsewhere"), &link).unwrap();
+        assert!(create_private(&link, b"secret").is_err());
+        assert!(!d.path("elsewhere").exists());
+        assert_eq!(d.entries(), vec!["host_key", "linked_key"]);
     }
 
     #[test]
