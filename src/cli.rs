@@ -67,6 +67,22 @@ enum Command {
     /// Sweep the accuracy knobs (depth, threshold, sampling, epsilon, Fresnel/Beer): time, rays by
     /// kind and error against a converged reference, as a table and a PNG chart.
     Cost(crate::cmd_cost::CostArgs),
+    /// Serve the stepper over SSH to a class: a stepper for each student, following the
+    /// instructor's pixel and lesson step (see docs/serve.md).
+    Serve(ServeCmd),
+}
+
+#[derive(Args, Debug)]
+struct ServeCmd {
+    /// The `.ray` file (default: the built-in Whitted scene).
+    scene: Option<String>,
+    /// Serve this lesson (number or name) instead of a scene.
+    #[arg(long, conflicts_with = "scene")]
+    lesson: Option<String>,
+    #[command(flatten)]
+    trace: TraceArgs,
+    #[command(flatten)]
+    serve: crate::serve::ServeArgs,
 }
 
 #[derive(Args, Debug)]
@@ -346,6 +362,7 @@ pub fn run() -> Result<ExitCode> {
             remove_temp_files_on_signals()?;
             crate::cmd_cost::run(a)
         }
+        Some(Command::Serve(a)) => cmd_serve(a),
     }
 }
 
@@ -610,5 +627,35 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
         color: crate::tui::ColorChoice::Auto,
         lesson: Some(l),
     })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_serve(a: ServeCmd) -> Result<ExitCode> {
+    use std::sync::Arc;
+    let served = if let Some(name) = &a.lesson {
+        let l = raystep::lesson::find(name)?;
+        let world = raystep::lesson::load_world(&l)?;
+        let first = &l.steps[0];
+        crate::serve::session::Served {
+            scene_label: format!("{} (lesson {})", world.scene.name, l.title),
+            pixel: Some(l.pixel(first)),
+            width: l.width,
+            opts: l.options(first),
+            world: Arc::new(world),
+            lesson: Some(l),
+        }
+    } else {
+        let world = World::new(load(a.scene.as_deref().unwrap_or("@whitted"))?);
+        let s = settings(&world, &a.trace)?;
+        crate::serve::session::Served {
+            scene_label: world.scene.name.clone(),
+            pixel: None,
+            width: s.width,
+            opts: s.opts,
+            world: Arc::new(world),
+            lesson: None,
+        }
+    };
+    crate::serve::run(served, a.serve)?;
     Ok(ExitCode::SUCCESS)
 }

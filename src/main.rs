@@ -16,6 +16,7 @@ mod bench;
 mod cli;
 mod cmd_cost;
 mod huge_pages;
+mod serve;
 mod tui;
 
 #[global_allocator]

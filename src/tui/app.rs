@@ -768,6 +768,73 @@ impl App {
     }
 }
 
+/// Where a stepper is, as another stepper on the same scene follows it (`raystep serve`: the
+/// students follow the instructor): its options, cursor, traced pixel, selected node and lesson
+/// step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Lead {
+    pub opts: TraceOptions,
+    pub cursor: (u32, u32),
+    pub traced: Option<(u32, u32)>,
+    /// The selected node's id (`0.R.T`).
+    pub node: Option<String>,
+    pub lesson_step: Option<usize>,
+}
+
+impl App {
+    /// Where this stepper is, for others to follow.
+    pub fn lead(&self) -> Lead {
+        Lead {
+            opts: self.opts,
+            cursor: self.cursor,
+            traced: self.trace.pixel,
+            node: self
+                .traced
+                .as_ref()
+                .and_then(|t| t.tree.nodes.get(t.step))
+                .map(|n| n.id.clone()),
+            lesson_step: self.lesson.as_ref().map(|l| l.step),
+        }
+    }
+
+    /// Goes where `lead` is, tracing and rendering as the keys that lead there would. Returns
+    /// whether anything changed.
+    pub fn follow(&mut self, lead: &Lead) -> bool {
+        let before = self.lead();
+        if let Some(k) = lead.lesson_step {
+            if self.lesson.as_ref().is_some_and(|l| l.step != k) {
+                self.enter_lesson_step(k);
+            }
+        }
+        self.cursor = (
+            lead.cursor.0.min(self.width - 1),
+            lead.cursor.1.min(self.height - 1),
+        );
+        let opts_changed = lead.opts != self.opts;
+        if opts_changed {
+            self.opts = lead.opts;
+            self.request_render();
+        }
+        match lead.traced {
+            Some(p) if self.trace.pixel != Some(p) => self.request_trace(p, false),
+            Some(_) if opts_changed => self.retrace(),
+            _ => {}
+        }
+        if let Some(id) = &lead.node {
+            if self.trace.pending {
+                self.trace.highlight = Some(id.clone());
+            } else if let Some(i) = self
+                .traced
+                .as_ref()
+                .and_then(|t| t.tree.nodes.iter().position(|n| &n.id == id))
+            {
+                self.set_step(i);
+            }
+        }
+        self.lead() != before || self.trace.request.is_some()
+    }
+}
+
 /// Applies one message. Returns whether anything on screen may have changed (the loop redraws
 /// only then).
 pub fn update(app: &mut App, msg: Msg) -> bool {

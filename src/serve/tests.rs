@@ -1,0 +1,1 @@
+//! Tests of the real server on loopback, driven by a russh client.
