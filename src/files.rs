@@ -310,18 +310,16 @@ impl TempFile {
             use std::os::unix::fs::OpenOptionsExt;
             opts.mode(0o600);
         }
-        let file = opts
-            .open(&path)
-            .map_err(|e| {
-                write_error(
-                    target,
-                    format!(
-                        "cannot create a file in '{}': {}",
-                        printable_path(dir),
-                        io_reason(&e)
-                    ),
-                )
-            })?;
+        let file = opts.open(&path).map_err(|e| {
+            write_error(
+                target,
+                format!(
+                    "cannot create a file in '{}': {}",
+                    printable_path(dir),
+                    io_reason(&e)
+                ),
+            )
+        })?;
         registry.push(path.clone());
         drop(registry);
         // The new file replaces the old one: keep who may read it.

@@ -121,6 +121,12 @@ impl Pool {
         self.inner.traces_ready.notify_all();
     }
 
+    /// Sessions in the pool.
+    #[cfg(test)]
+    pub fn sessions(&self) -> usize {
+        self.lock().sessions.len()
+    }
+
     /// (previews rendered, trees traced) so far.
     #[cfg(test)]
     pub fn done(&self) -> (u64, u64) {
