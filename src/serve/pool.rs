@@ -24,6 +24,13 @@ use crate::tui::worker;
 /// Finished previews kept for other sessions (each at most the pty's pixels, about 200 KB).
 const CACHE: usize = 16;
 
+/// Finished trees kept for other sessions (each at most the stepper's tree limit): a class
+/// following the instructor asks for the same tree at once.
+const TREE_CACHE: usize = 4;
+
+/// A finished tree: the pixel and settings it is of, and the result.
+type TreeResult = Result<raystep::tree::PixelTree, raystep::tree::Unrecorded>;
+
 /// The shared pool; cheap to clone.
 #[derive(Clone)]
 pub struct Pool {
@@ -45,6 +52,7 @@ struct State {
     preview_turns: VecDeque<u64>,
     trace_turns: VecDeque<u64>,
     cache: VecDeque<PreviewImage>,
+    trees: VecDeque<(TraceRequest, TreeResult)>,
     closed: bool,
     /// Jobs carried out (for tests and the benchmark).
     previews_rendered: u64,
@@ -188,6 +196,8 @@ impl Pool {
                     }
                     let mut s = self.lock();
                     s.traces_done += 1;
+                    s.trees.push_front((request.clone(), result.clone()));
+                    s.trees.truncate(TREE_CACHE);
                     if let Some(slot) = s.sessions.get(&id) {
                         let _ = slot.out.send(Msg::TraceFinished {
                             generation: request.generation,
@@ -257,6 +267,16 @@ impl State {
                     let Some(request) = slot.trace.take() else {
                         continue;
                     };
+                    let same = |r: &TraceRequest| {
+                        (r.x, r.y, r.settings) == (request.x, request.y, request.settings)
+                    };
+                    if let Some((_, hit)) = self.trees.iter().find(|(r, _)| same(r)) {
+                        let _ = slot.out.send(Msg::TraceFinished {
+                            generation: request.generation,
+                            result: hit.clone(),
+                        });
+                        continue;
+                    }
                     slot.trace_cancel.store(false, Ordering::Relaxed);
                     return Some(Job::Trace {
                         id,

@@ -483,3 +483,64 @@ fn no_modifiers(k: &KeyEvent) -> bool {
 
 /// What a served session says when `e` is pressed.
 pub const EXPORT_OFF: &str = "export is off over SSH: nothing is written on the server";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tui::worker;
+
+    /// Traces what the app asked for, as the pool would, until nothing is asked.
+    fn settle(app: &mut App) {
+        while let Some(r) = app.take_trace_request() {
+            let result = worker::trace(&app.world.clone(), &r, None);
+            update(
+                app,
+                Msg::TraceFinished {
+                    generation: r.generation,
+                    result,
+                },
+            );
+        }
+        app.take_effects();
+    }
+
+    #[test]
+    fn a_follower_goes_to_the_leaders_lesson_step_pixel_options_and_node() {
+        let l = raystep::lesson::find("1").unwrap();
+        assert!(l.steps.len() >= 2);
+        let world = Arc::new(raystep::lesson::load_world(&l).unwrap());
+        let make = || {
+            let first = &l.steps[0];
+            let mut a = App::new(
+                world.clone(),
+                "lesson".into(),
+                l.width,
+                l.options(first),
+                Theme::new(ColorMode::Mono),
+                Some(l.pixel(first)),
+            );
+            a.start_lesson(l.clone());
+            update(&mut a, Msg::Resize(80, 24));
+            settle(&mut a);
+            a
+        };
+        let key = |c| Msg::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE));
+        let mut leader = make();
+        let mut follower = make();
+        // The leader: the next lesson step, the depth down one, a pixel to the right traced,
+        // the second node.
+        for c in ['N', '-', 'l', 't', 'n'] {
+            update(&mut leader, key(c));
+            settle(&mut leader);
+        }
+        let there = leader.lead();
+        assert_eq!(there.lesson_step, Some(1));
+        assert!(there.node.is_some());
+        assert_ne!(follower.lead(), there);
+        assert!(follower.follow(&there));
+        settle(&mut follower);
+        assert_eq!(follower.lead(), there);
+        // Already there: nothing changes.
+        assert!(!follower.follow(&there));
+    }
+}

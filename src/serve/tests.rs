@@ -46,6 +46,15 @@ impl Drop for TestServer {
 /// A server on 127.0.0.1 and a free port, serving the built-in scene, with the student and
 /// instructor keys above in its authorized_keys files.
 async fn server(name: &str, max_sessions: usize, max_per_ip: usize) -> TestServer {
+    server_idle(name, max_sessions, max_per_ip, Duration::from_secs(600)).await
+}
+
+async fn server_idle(
+    name: &str,
+    max_sessions: usize,
+    max_per_ip: usize,
+    idle_timeout: Duration,
+) -> TestServer {
     let dir = std::env::temp_dir().join(format!("raystep-serve-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -69,7 +78,7 @@ async fn server(name: &str, max_sessions: usize, max_per_ip: usize) -> TestServe
         open: false,
         max_sessions,
         max_per_ip,
-        idle_timeout: Duration::from_secs(600),
+        idle_timeout,
     };
     let running = start(prepare(served, args).unwrap()).await.unwrap();
     TestServer { running, dir }
@@ -271,6 +280,8 @@ async fn follow_mode_carries_the_instructors_pixel_pick_to_a_student() {
         "{}",
         pupil.screen.screen().contents()
     );
+    // The student's tree was the instructor's, traced once.
+    assert_eq!(s.running.pool.done().1, 1);
     // `f`: free; the instructor's next pick no longer moves the student.
     pupil.send(b"f").await;
     assert!(
@@ -449,4 +460,17 @@ async fn a_student_cannot_export_and_shutdown_tells_the_students() {
     let said = t.rest().await;
     assert!(said.contains("the server is shutting down"), "{said}");
     assert!(!t.screen.screen().alternate_screen());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_idle_session_is_closed_with_a_message() {
+    let s = server_idle("idle", 10, 4, Duration::from_secs(1)).await;
+    let mut t = Term::open(&s, student(), 80, 24).await;
+    assert!(t.until(|sc| drawn_at(sc, 80, 24)).await);
+    let start = Instant::now();
+    let said = t.rest().await;
+    assert!(said.contains("idle too long"), "{said}");
+    assert!(start.elapsed() < Duration::from_secs(10));
+    let seats = s.running.seats.clone();
+    assert!(eventually(|| seats.count() == 0).await);
 }
