@@ -8,7 +8,10 @@
 //! 2. busy: every client moves the cursor (`l`, `h`, in turn) every 100-300 ms (each student
 //!    several keys a second, all at once), for SECONDS: the keypress-to-frame latency of each
 //!    move, from the key sent to the status bar showing the new pixel, and the server's CPU time;
-//! 3. the server's resident memory with no session and with CLIENTS sessions.
+//! 3. follow: one instructor and CLIENTS - 1 following students; the instructor moves the cursor
+//!    every 200 ms, and the latency is from the instructor's key to each student's screen showing
+//!    the new pixel (the fan-out a class sees);
+//! 4. the server's resident memory with no session and with CLIENTS sessions.
 //!
 //! The server's CPU is read from `/proc/PID/stat` (user + system), so the clients' own work in
 //! this process is not counted.
@@ -125,9 +128,15 @@ async fn main() {
     let dir = std::env::temp_dir().join(format!("raystep-serve-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let key = Arc::new(PrivateKey::from(Ed25519Keypair::from_seed(&[5; 32])));
+    let lead_key = Arc::new(PrivateKey::from(Ed25519Keypair::from_seed(&[6; 32])));
     std::fs::write(
         dir.join("authorized_keys"),
         key.public_key().to_openssh().unwrap() + "\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("instructor_keys"),
+        lead_key.public_key().to_openssh().unwrap() + "\n",
     )
     .unwrap();
     let mut server = Command::new(&bin)
@@ -136,6 +145,8 @@ async fn main() {
         .arg(dir.join("host_key"))
         .arg("--authorized-keys")
         .arg(dir.join("authorized_keys"))
+        .arg("--instructor-keys")
+        .arg(dir.join("instructor_keys"))
         .stderr(Stdio::piped())
         .spawn()
         .unwrap_or_else(|e| panic!("cannot start {}: {e}", bin.display()));
@@ -231,6 +242,62 @@ async fn main() {
         100.0 * busy / wall
     );
     drop(terms);
+    tokio::time::sleep(Duration::from_secs(2)).await;
+
+    // Follow: the students start following; the instructor leads.
+    let mut students = Vec::new();
+    for _ in 1..clients {
+        students.push(open(port, key.clone()).await);
+    }
+    for t in &mut students {
+        assert!(t.until("following").await, "a student was not drawn");
+    }
+    let mut lead = open(port, lead_key.clone()).await;
+    assert!(lead.until("instructor").await);
+    let c0 = cpu_seconds(pid);
+    let start = Instant::now();
+    let mut fan = Vec::new();
+    let mut right = true;
+    while start.elapsed() < Duration::from_secs(seconds) {
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        let (k, want) = if right {
+            (b"l", "pixel 151,112")
+        } else {
+            (b"h", "pixel 150,112")
+        };
+        right = !right;
+        let t0 = Instant::now();
+        lead.channel.data_bytes(k.to_vec()).await.expect("send");
+        let mut waits = Vec::new();
+        for (i, mut t) in std::mem::take(&mut students).into_iter().enumerate() {
+            waits.push(tokio::spawn(async move {
+                if !t.until(want).await {
+                    panic!("student {i}: no frame for {want}");
+                }
+                (t0.elapsed().as_secs_f64() * 1000.0, t)
+            }));
+        }
+        for w in waits {
+            let (ms, t) = w.await.expect("student task");
+            fan.push(ms);
+            students.push(t);
+        }
+        assert!(lead.until(want).await);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let busy = cpu_seconds(pid) - c0;
+    fan.sort_by(f64::total_cmp);
+    println!(
+        "follow: 1 instructor, {} students, {} frames in {wall:.1} s: instructor's key to a student's frame p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms; server CPU {busy:.2} s ({:.0}% of one core)",
+        clients - 1,
+        fan.len(),
+        percentile(&fan, 0.5),
+        percentile(&fan, 0.95),
+        fan.last().copied().unwrap_or(f64::NAN),
+        100.0 * busy / wall
+    );
+    drop(students);
+    drop(lead);
     tokio::time::sleep(Duration::from_secs(2)).await;
     let c0 = cpu_seconds(pid);
     tokio::time::sleep(Duration::from_secs(5)).await;

@@ -306,8 +306,8 @@ pub fn run(served: Served, args: ServeArgs) -> Result<()> {
         let _ = running.done.await;
         Ok::<_, anyhow::Error>(())
     })?;
-    // Sessions that did not close in time are not waited for.
-    rt.shutdown_timeout(Duration::from_secs(1));
+    // The sessions have closed (or were given up on after a few seconds): nothing is waited for.
+    rt.shutdown_background();
     Ok(())
 }
 
