@@ -98,6 +98,8 @@ pub struct Running {
     pub addr: SocketAddr,
     pub shutdown: watch::Sender<bool>,
     pub seats: Seats,
+    /// The shared workers (the tests count their jobs).
+    #[cfg(test)]
     pub pool: pool::Pool,
     pub done: tokio::task::JoinHandle<()>,
 }
@@ -195,6 +197,7 @@ pub async fn start(p: Prepared) -> Result<Running> {
         addr,
         shutdown,
         seats,
+        #[cfg(test)]
         pool,
         done,
     })
