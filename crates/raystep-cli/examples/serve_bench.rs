@@ -1,6 +1,6 @@
 //! Benchmark of `raystep serve` (run by hand, not a test): N simulated students on loopback.
 //!
-//! `cargo build --release && cargo run --release --example serve_bench -- [CLIENTS] [SECONDS]`
+//! `cargo build --release && cargo run --release -p raystep-cli --example serve_bench -- [CLIENTS] [SECONDS]`
 //! (defaults 30 and 20). Starts the release binary's server (`target/release/raystep serve`) in
 //! its own process, connects CLIENTS russh clients at 80x24, each drawing through a terminal
 //! emulator, then:

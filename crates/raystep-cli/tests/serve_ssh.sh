@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end test of `raystep serve` with the real OpenSSH client (`ssh -tt` in tmux).
 #
-#   tests/serve_ssh.sh target/release/raystep
+#   crates/raystep-cli/tests/serve_ssh.sh target/release/raystep
 #
 # Builds nothing. Makes throwaway keys, starts the server on 127.0.0.1 and a port it picks
 # itself, and checks: the host key is made 0600 and readable by ssh-keygen; an unknown key is
