@@ -16,6 +16,7 @@ mod cli;
 mod cmd_cost;
 mod cmd_grade;
 mod huge_pages;
+mod serve;
 mod tui;
 
 #[global_allocator]
