@@ -153,7 +153,10 @@ struct RenderArgs {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum TreeFormat {
+    /// `raytree-text v2`: a line per part of a node, significant digits (for snapshot diffs).
     Text,
+    /// `raytree v1`: a line per node, six fixed decimals.
+    Line,
     Json,
     Dot,
 }
@@ -560,7 +563,8 @@ fn cmd_tree(a: TreeArgs) -> Result<ExitCode> {
         );
     };
     match a.format {
-        TreeFormat::Text => out!("{}", tree::to_text(&world, &t)),
+        TreeFormat::Text => out!("{}", raystep::tree_text::to_text_lines(&world, &t)),
+        TreeFormat::Line => out!("{}", tree::to_text(&world, &t)),
         TreeFormat::Json => outln!(
             "{}",
             serde_json::to_string_pretty(&tree::to_json(&world, &t))?

@@ -263,7 +263,10 @@ fn tree_formats_and_pixel_bounds() {
     let o = run(&["tree", "@whitted", "--pixel", "150,100"]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success());
-    assert!(text.starts_with("raytree v1\n"));
+    assert!(text.starts_with("raytree-text v2\nscene whitted.ray (built-in)\n"), "{text}");
+    assert!(text.contains("\nnode 0.T.R reflected depth=2\n"), "{text}");
+    let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "line"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("raytree v1\n"));
     let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("valid JSON");
     assert_eq!(v["pixel"], serde_json::json!([150, 100]));
@@ -1037,6 +1040,13 @@ fn a_newline_in_the_scene_file_name_stays_inside_the_tree_header() {
     let s = write(&d, "two\nlines.ray", SPHERE);
     let o = run(&["tree", s.to_str().unwrap(), "--pixel", "150,150", "-r", "0"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[..2], ["raytree-text v2", "scene two\\nlines.ray"]);
+    assert!(lines[2].starts_with("pixel 150,150 "), "{text}");
+    assert_eq!(lines[3], "node 0 primary depth=0", "{text}");
+    let args = [s.to_str().unwrap(), "--pixel", "150,150", "-r", "0"];
+    let o = run(&[&["tree", "--format", "line"][..], &args].concat());
     let text = String::from_utf8_lossy(&o.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "raytree v1");

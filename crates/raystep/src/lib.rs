@@ -31,6 +31,7 @@ pub mod summary;
 pub mod text;
 pub mod trace;
 pub mod tree;
+pub mod tree_text;
 pub mod treediff;
 pub mod world;
 
