@@ -11,7 +11,7 @@ use std::sync::Arc;
 use ratatui::crossterm::event::{
     Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
 };
-use ratatui::layout::{Position, Rect};
+use ratatui::layout::Position;
 use raystep::lesson::{Lesson, Step};
 use raystep::render::RenderSettings;
 use raystep::trace::{EpsilonPolicy, TraceOptions};
@@ -22,7 +22,7 @@ use super::keys::{self, Action};
 use super::preview::{self, PreviewImage};
 use super::strings;
 use super::theme::Theme;
-use super::ui;
+use super::view::View;
 
 /// The largest max depth the toggles go to (as the command line allows).
 pub const MAX_DEPTH: u32 = 64;
@@ -185,8 +185,12 @@ pub struct App {
     pub lesson: Option<LessonState>,
     /// The terminal size.
     pub screen: (u16, u16),
+    /// The geometry of the last frame drawn.
+    pub view: View,
     pub preview: PreviewState,
     pub detail_scroll: u16,
+    /// The lesson step points at a term of the node pane ("diffuse"): scroll to it once drawn.
+    look_pending: bool,
     /// How far the help overlay scrolled (it scrolls when the screen is too small for it).
     pub help_scroll: u16,
     pub mouse_capture: bool,
@@ -224,8 +228,10 @@ impl App {
             trace: TraceState::default(),
             lesson: None,
             screen: (0, 0),
+            view: View::default(),
             preview: PreviewState::default(),
             detail_scroll: 0,
+            look_pending: false,
             help_scroll: 0,
             mouse_capture: true,
             message: None,
@@ -276,7 +282,9 @@ impl App {
             }
             self.trace_cursor();
         }
+        self.look_pending = false;
         if let Some(h) = highlight {
+            self.look_pending = true;
             if self.trace.pending {
                 self.trace.highlight = Some(h);
             } else if let Some(i) = self
@@ -301,18 +309,8 @@ impl App {
         }
     }
 
-    /// How many lines the lesson pane has and how many it shows, when it is on screen.
-    fn lesson_extent(&self) -> Option<(usize, usize)> {
-        let r = ui::panes(self.area(), self)?.lesson?;
-        let inner = ui::inner(r);
-        Some((
-            ui::lesson_lines(self, inner.width as usize).len(),
-            inner.height as usize,
-        ))
-    }
-
     fn scroll_lesson(&mut self, down: bool) {
-        let max = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h)) as u16;
+        let max = self.view.lesson_max_scroll();
         if let Some(ls) = &mut self.lesson {
             ls.scroll = if down {
                 (ls.scroll + 5).min(max)
@@ -336,27 +334,39 @@ impl App {
         std::mem::take(&mut self.effects)
     }
 
-    /// The screen area.
-    pub fn area(&self) -> Rect {
-        Rect::new(0, 0, self.screen.0, self.screen.1)
-    }
-
-    /// The preview resolution the current layout wants, if the terminal is large enough.
-    pub fn wanted_preview(&self) -> Option<(u32, u32)> {
-        let p = ui::panes(self.area(), self)?;
-        let inner = ui::inner(p.preview);
-        (inner.width > 0 && inner.height > 0).then(|| {
-            preview::fit(
-                &self.world.scene.camera,
-                inner.width,
-                inner.height,
-                self.width,
-            )
-        })
+    /// Takes the geometry of the frame just drawn: clamps what scrolled to what the panes now
+    /// hold, and asks for a preview of the resolution the layout wants when that changed.
+    /// Returns whether the screen must be drawn again.
+    pub fn drawn(&mut self, view: View) -> bool {
+        self.view = view;
+        self.detail_scroll = self.detail_scroll.min(self.view.detail_max_scroll);
+        self.help_scroll = self.help_scroll.min(self.view.help_max_scroll);
+        if let Some(ls) = &mut self.lesson {
+            ls.scroll = ls.scroll.min(self.view.lesson_max_scroll());
+        }
+        if self
+            .view
+            .wanted_preview
+            .is_some_and(|want| self.preview.requested != Some(want))
+        {
+            self.request_render();
+        }
+        // The "Look at" term's line, a little below the pane's top (the heading above it shows).
+        if self.look_pending {
+            if let Some(row) = self.view.detail_look_row {
+                self.look_pending = false;
+                let scroll = row.saturating_sub(2).min(self.view.detail_max_scroll);
+                if scroll != self.detail_scroll {
+                    self.detail_scroll = scroll;
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     fn request_render(&mut self) {
-        let Some((w, h)) = self.wanted_preview() else {
+        let Some((w, h)) = self.view.wanted_preview else {
             return;
         };
         self.preview.generation += 1;
@@ -500,31 +510,15 @@ impl App {
     /// Whether PgDn/PgUp scroll the lesson pane: it is on screen, and either the detail pane is
     /// not or the lesson text does not fit.
     fn scrolls_lesson(&self) -> bool {
-        let Some(p) = ui::panes(self.area(), self) else {
+        let Some(p) = &self.view.panes else {
             return false;
         };
         p.lesson.is_some()
-            && (p.detail.is_none() || self.lesson_extent().is_some_and(|(n, h)| n > h))
-    }
-
-    /// The furthest the node pane scrolls: until its last wrapped row is at the bottom (0 when
-    /// the pane is not on screen).
-    fn detail_max_scroll(&self) -> u16 {
-        let Some(r) = ui::panes(self.area(), self).and_then(|p| p.detail) else {
-            return 0;
-        };
-        let inner = ui::inner(r);
-        ui::detail_rows(self, inner.width).saturating_sub(inner.height as usize) as u16
-    }
-
-    /// The furthest the help overlay scrolls.
-    fn help_max_scroll(&self) -> u16 {
-        let (r, lines) = ui::help_layout(self, self.area());
-        lines.len().saturating_sub(ui::inner(r).height as usize) as u16
+            && (p.detail.is_none() || self.view.lesson_extent.is_some_and(|(n, h)| n > h))
     }
 
     fn scroll_help(&mut self, delta: i32) {
-        let s = (self.help_scroll as i32 + delta).clamp(0, self.help_max_scroll() as i32);
+        let s = (self.help_scroll as i32 + delta).clamp(0, self.view.help_max_scroll as i32);
         self.help_scroll = s as u16;
     }
 
@@ -640,7 +634,9 @@ impl App {
                 self.options_changed();
             }
             Action::SwitchPane
-                if ui::panes(self.area(), self)
+                if self
+                    .view
+                    .panes
                     .is_some_and(|p| p.detail.is_some() && p.diagram.is_some()) =>
             {
                 self.message = Some(strings::ALL_PANES_SHOWN.into());
@@ -662,10 +658,8 @@ impl App {
                         ls.revealed = !ls.revealed;
                         if ls.revealed {
                             // The answer is the pane's last line: scroll it into view.
-                            let end = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h));
-                            if let Some(ls) = &mut self.lesson {
-                                ls.scroll = ls.scroll.max(end as u16);
-                            }
+                            // (Its row is known at the next draw, which clamps.)
+                            ls.scroll = u16::MAX;
                         }
                     } else {
                         self.message = Some(strings::NO_QUESTION.into());
@@ -676,7 +670,7 @@ impl App {
                 self.scroll_lesson(action == Action::ScrollDown)
             }
             Action::ScrollDown => {
-                self.detail_scroll = (self.detail_scroll + 5).min(self.detail_max_scroll());
+                self.detail_scroll = (self.detail_scroll + 5).min(self.view.detail_max_scroll);
             }
             Action::ScrollUp => self.detail_scroll = self.detail_scroll.saturating_sub(5),
             Action::Export => self.export(),
@@ -711,13 +705,13 @@ impl App {
             self.scroll_help(delta);
             return self.help_scroll != before;
         }
-        let Some(p) = ui::panes(self.area(), self) else {
+        let Some(p) = self.view.panes else {
             return false;
         };
         let at = Position::new(m.column, m.row);
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
-                if let Some((img, pw, ph)) = ui::preview_image_rect(self, &p) {
+                if let Some((img, pw, ph)) = self.view.preview_image {
                     if img.contains(at) {
                         self.cursor = preview::cell_to_image(
                             m.column - img.x,
@@ -730,13 +724,13 @@ impl App {
                         return true;
                     }
                 }
-                let tree_inner = ui::inner(p.tree);
+                let Some((tree_inner, offset)) = self.view.tree_rows else {
+                    return false;
+                };
                 let Some(t) = &self.traced else { return false };
                 if !tree_inner.contains(at) {
                     return false;
                 }
-                let offset =
-                    ui::tree_offset(t.step, t.tree.nodes.len(), tree_inner.height as usize);
                 let i = offset + (m.row - tree_inner.y) as usize;
                 if i < t.tree.nodes.len() {
                     self.set_step(i);
@@ -782,16 +776,9 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
         }
         Msg::Mouse(m) => app.mouse(m),
         Msg::Resize(w, h) => {
+            // The next draw lays the screen out again; `drawn` then clamps what scrolled and
+            // asks for a preview of the new size.
             app.screen = (w, h);
-            // What scrolled may fit now.
-            app.detail_scroll = app.detail_scroll.min(app.detail_max_scroll());
-            app.help_scroll = app.help_scroll.min(app.help_max_scroll());
-            if app
-                .wanted_preview()
-                .is_some_and(|want| app.preview.requested != Some(want))
-            {
-                app.request_render();
-            }
             true
         }
         Msg::Progress(rows) => {

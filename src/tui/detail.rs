@@ -44,6 +44,16 @@ pub fn summary(world: &World, n: &Node) -> String {
     }
 }
 
+/// The line of `lines` a lesson's term ("diffuse", "ambient") points at: the first whose label
+/// is the term, else the first heading or value that mentions it.
+pub fn find_term(lines: &[Line], term: &str) -> Option<usize> {
+    let label = |l: &Line| l.spans.first().map(|s| s.content.trim().to_string());
+    lines
+        .iter()
+        .position(|l| label(l).as_deref() == Some(term))
+        .or_else(|| lines.iter().position(|l| l.to_string().contains(term)))
+}
+
 struct Out<'t> {
     lines: Vec<Line<'static>>,
     theme: &'t Theme,

@@ -263,7 +263,7 @@ impl Widget for DiagramView<'_> {
                 if n.chars().count() <= width {
                     vec![n.clone()]
                 } else {
-                    super::ui::wrap(n, width)
+                    super::wrap::wrap(n, width)
                 }
             })
             .collect();

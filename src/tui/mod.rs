@@ -3,7 +3,9 @@
 //! Pieces, each in its own module:
 //! - [`app`]: the `App` state, `Mode`, and `update(&mut App, Msg)`, the one state machine (lesson
 //!   mode included: the lesson's steps set the pixel, the options and the selected node);
-//! - [`ui`]: the layout and `impl Widget for &App` (drawing only);
+//! - [`ui`]: the layout and drawing, which returns the frame's geometry as a [`view::View`]
+//!   that `update` reads (scroll limits, where the panes are): `app` never lays anything out,
+//!   and imports neither `ui` nor the widgets' modules;
 //! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
 //! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
 //! - [`sgr16`]: the 16-colour mode's writer (ANSI codes instead of palette selections);
@@ -25,7 +27,9 @@ pub mod strings;
 pub mod term;
 pub mod theme;
 pub mod ui;
+pub mod view;
 pub mod worker;
+pub mod wrap;
 
 #[cfg(test)]
 mod tests;
@@ -44,20 +48,9 @@ use ratatui::crossterm::terminal::{EnterAlternateScreen, enable_raw_mode};
 use raystep::world::World;
 
 use app::{App, Effect, Msg, update};
+pub use theme::ColorChoice;
 use theme::{ColorMode, Theme};
 use worker::Worker;
-
-/// How the preview uses colour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ColorChoice {
-    Auto,
-    Truecolor,
-    #[value(name = "256")]
-    Ansi256,
-    #[value(name = "16")]
-    Ansi16,
-    Mono,
-}
 
 /// Everything the stepper starts from.
 pub struct StepConfig {
@@ -249,10 +242,13 @@ pub fn event_loop<B: Backend>(
     let mut dirty = true;
     while !app.quit {
         if dirty {
+            let mut view = None;
             terminal
-                .draw(|f| f.render_widget(&*app, f.area()))
+                .draw(|f| view = Some(ui::draw(app, f.area(), f.buffer_mut())))
                 .map_err(err)?;
-            dirty = false;
+            dirty = view.is_some_and(|v| app.drawn(v));
+            // A preview of the size just laid out is asked for at once.
+            perform(app, worker)?;
         }
         // The workers wake the wait when they finish; the timeout paces the progress shown.
         let wait = if app.preview.rendering || app.trace.pending {

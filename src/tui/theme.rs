@@ -8,7 +8,17 @@
 use ratatui::style::{Color, Modifier, Style};
 use raystep::trace::RayKind;
 
-use super::ColorChoice;
+/// How the preview uses colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ColorChoice {
+    Auto,
+    Truecolor,
+    #[value(name = "256")]
+    Ansi256,
+    #[value(name = "16")]
+    Ansi16,
+    Mono,
+}
 
 /// The colour model actually used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -197,6 +207,11 @@ impl Theme {
         } else {
             Style::new().add_modifier(Modifier::DIM)
         }
+    }
+
+    /// The node pane's line a lesson step points at (also named in the lesson pane).
+    pub fn look(&self) -> Style {
+        Style::new().add_modifier(Modifier::BOLD | Modifier::UNDERLINED)
     }
 
     pub fn warn(&self) -> Style {

@@ -11,7 +11,7 @@
 //! first.
 
 use ratatui::buffer::Buffer;
-use ratatui::layout::{Constraint, Layout, Margin, Rect};
+use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
@@ -25,27 +25,8 @@ use super::diagram::{self, DiagramView};
 use super::keys::{self, Action, BINDINGS};
 use super::preview::{self, Mark, PreviewView};
 use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
-
-/// Where each pane is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Panes {
-    pub compact: bool,
-    pub preview: Rect,
-    pub tree: Rect,
-    pub detail: Option<Rect>,
-    pub diagram: Option<Rect>,
-    /// The step summary under the preview (small layout).
-    pub summary: Option<Rect>,
-    /// The lesson text (lesson mode).
-    pub lesson: Option<Rect>,
-    pub status: Rect,
-    pub hint: Rect,
-}
-
-/// The inside of a bordered pane.
-pub fn inner(r: Rect) -> Rect {
-    r.inner(Margin::new(1, 1))
-}
+use super::view::{Panes, View, inner};
+use super::wrap::{paragraphs, wrap};
 
 /// The layout for a screen, or `None` when it is below the minimum size.
 pub fn panes(area: Rect, app: &App) -> Option<Panes> {
@@ -172,31 +153,54 @@ fn eps_name(e: EpsilonPolicy) -> String {
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let Some(p) = panes(area, self) else {
-            too_small(self, area, buf);
-            return;
-        };
-        draw_preview(self, &p, buf);
-        draw_tree(self, p.tree, buf);
-        if let Some(r) = p.detail {
-            draw_detail(self, r, buf);
-        }
-        if let Some(r) = p.diagram {
-            draw_diagram(self, r, buf);
-        }
-        if let Some(r) = p.summary {
-            draw_summary(self, r, buf);
-        }
-        if let Some(r) = p.lesson {
-            draw_lesson(self, r, buf);
-        }
-        draw_status(self, p.status, buf);
-        let hint = keys::hint_line(p.hint.width as usize, self.lesson.is_some());
-        Line::styled(hint, self.theme.hint()).render(p.hint, buf);
-        if self.mode == Mode::Help {
-            draw_help(self, area, buf);
-        }
+        draw(self, area, buf);
     }
+}
+
+/// Draws the whole screen and returns its geometry, for [`App::drawn`](super::app::App::drawn).
+pub fn draw(app: &App, area: Rect, buf: &mut Buffer) -> View {
+    let mut view = View {
+        area,
+        ..View::default()
+    };
+    let (help_box, help_lines) = help_layout(app, area);
+    view.help_max_scroll = help_lines
+        .len()
+        .saturating_sub(inner(help_box).height as usize) as u16;
+    let Some(p) = panes(area, app) else {
+        too_small(app, area, buf);
+        return view;
+    };
+    view.panes = Some(p);
+    view.preview_image = preview_image_rect(app, &p);
+    let pi = inner(p.preview);
+    view.wanted_preview = (pi.width > 0 && pi.height > 0)
+        .then(|| preview::fit(&app.world.scene.camera, pi.width, pi.height, app.width));
+    draw_preview(app, &p, buf);
+    view.tree_rows = draw_tree(app, p.tree, buf);
+    if let Some(r) = p.detail {
+        (view.detail_max_scroll, view.detail_look_row) = draw_detail(app, r, buf);
+    }
+    if let Some(r) = p.lesson {
+        view.lesson_extent = Some(draw_lesson(app, r, buf));
+    }
+    paint_rest(app, &p, buf);
+    if app.mode == Mode::Help {
+        draw_help(app, (help_box, help_lines), buf);
+    }
+    view
+}
+
+fn paint_rest(app: &App, p: &Panes, buf: &mut Buffer) {
+    if let Some(r) = p.diagram {
+        draw_diagram(app, r, buf);
+    }
+    if let Some(r) = p.summary {
+        draw_summary(app, r, buf);
+    }
+    draw_status(app, p.status, buf);
+    let hint = keys::hint_line(p.hint.width as usize, app.lesson.is_some());
+    Line::styled(hint, app.theme.hint()).render(p.hint, buf);
 }
 
 fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
@@ -335,10 +339,11 @@ fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
         .render(r, buf);
 }
 
-fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
+/// Draws the tree pane; returns its inside and the first line shown, when there is a tree.
+fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) -> Option<(Rect, usize)> {
     let Some(t) = &app.traced else {
         draw_no_tree(app, r, buf);
-        return;
+        return None;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
     if app.trace.pending {
@@ -391,6 +396,7 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
         })
         .collect();
     Paragraph::new(lines).render(inner_r, buf);
+    Some((inner_r, offset))
 }
 
 /// Columns of indentation per tree level: two, or one when a deep tree would spend more than a
@@ -435,39 +441,48 @@ pub fn tree_line(
     }
 }
 
-/// The node pane's text, wrapped (its vectors do not fit narrow panes on one line).
-fn detail_paragraph(app: &App) -> Option<Paragraph<'static>> {
+/// The term of the shading equation the lesson step points at ("diffuse"), when it names no
+/// node of the tree.
+fn look_term(app: &App) -> Option<&str> {
+    let h = app.lesson.as_ref()?.current().highlight.as_deref()?;
     let t = app.traced.as_ref()?;
-    let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
-    Some(Paragraph::new(lines).wrap(Wrap { trim: false }))
+    t.tree.node(h).is_none().then_some(h)
 }
 
-/// How many rows the node pane's text takes at `width` columns, once wrapped.
-pub fn detail_rows(app: &App, width: u16) -> usize {
-    detail_paragraph(app).map_or(0, |p| p.line_count(width))
-}
-
-fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
-    let (Some(t), Some(p)) = (&app.traced, detail_paragraph(app)) else {
+/// Draws the node pane (its text wrapped: vectors do not fit narrow panes on one line), the
+/// lesson's "Look at" term highlighted. Returns how far it scrolls and the wrapped row of that
+/// term.
+fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) -> (u16, Option<u16>) {
+    let Some(t) = &app.traced else {
         block(app, format!(" {} ", strings::DETAIL)).render(r, buf);
-        return;
+        return (0, None);
     };
+    let mut lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
+    let width = inner(r).width;
+    let look_row = look_term(app)
+        .and_then(|term| detail::find_term(&lines, term))
+        .map(|k| {
+            lines[k] = std::mem::take(&mut lines[k]).patch_style(app.theme.look());
+            let before = Paragraph::new(lines[..k].to_vec()).wrap(Wrap { trim: false });
+            before.line_count(width).min(u16::MAX as usize) as u16
+        });
+    let p = Paragraph::new(lines).wrap(Wrap { trim: false });
     let node = &t.tree.nodes[t.step];
     let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
-    let total = p.line_count(inner(r).width);
+    let total = p.line_count(width);
+    let max = total
+        .saturating_sub(inner(r).height as usize)
+        .min(u16::MAX as usize) as u16;
+    let scroll = app.detail_scroll.min(max);
     let b = if total > inner(r).height as usize {
         b.title_bottom(
-            Line::from(format!(
-                " {}/{} PgDn/PgUp ",
-                app.detail_scroll as usize + 1,
-                total
-            ))
-            .right_aligned(),
+            Line::from(format!(" {}/{} PgDn/PgUp ", scroll as usize + 1, total)).right_aligned(),
         )
     } else {
         b
     };
-    p.block(b).scroll((app.detail_scroll, 0)).render(r, buf);
+    p.block(b).scroll((scroll, 0)).render(r, buf);
+    (max, look_row.map(|row| row.min(max)))
 }
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
@@ -670,64 +685,21 @@ pub fn help_layout(app: &App, area: Rect) -> (Rect, Vec<Line<'static>>) {
     (r, lines)
 }
 
-fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
-    let (r, lines) = help_layout(app, area);
+fn draw_help(app: &App, (r, lines): (Rect, Vec<Line<'static>>), buf: &mut Buffer) {
     let mut b = block(app, format!(" {} ", strings::HELP));
     let total = lines.len();
+    let max = total.saturating_sub(inner(r).height as usize) as u16;
+    let scroll = app.help_scroll.min(max);
     if total > inner(r).height as usize {
         b = b.title_bottom(
-            Line::from(format!(" {}/{} ↓/↑ ", app.help_scroll as usize + 1, total)).right_aligned(),
+            Line::from(format!(" {}/{} ↓/↑ ", scroll as usize + 1, total)).right_aligned(),
         );
     }
     Clear.render(r, buf);
     Paragraph::new(lines)
         .block(b)
-        .scroll((app.help_scroll, 0))
+        .scroll((scroll, 0))
         .render(r, buf);
-}
-
-/// Greedy word wrap to `width` columns (a word longer than the line is cut).
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
-    let width = width.max(1);
-    let mut out = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        let mut word = word.to_string();
-        loop {
-            let (lw, ww) = (line.chars().count(), word.chars().count());
-            if lw > 0 && lw + 1 + ww <= width {
-                line.push(' ');
-                line.push_str(&word);
-                break;
-            }
-            if lw > 0 {
-                out.push(std::mem::take(&mut line));
-            }
-            if ww <= width {
-                line = word;
-                break;
-            }
-            let cut: String = word.chars().take(width).collect();
-            word = word.chars().skip(width).collect();
-            out.push(cut);
-        }
-    }
-    if !line.is_empty() || out.is_empty() {
-        out.push(line);
-    }
-    out
-}
-
-/// Text as paragraphs (blank lines separate them; single line breaks are reflowed), wrapped.
-fn paragraphs(text: &str, width: usize) -> Vec<String> {
-    let mut out = Vec::new();
-    for (i, para) in text.trim().split("\n\n").enumerate() {
-        if i > 0 {
-            out.push(String::new());
-        }
-        out.extend(wrap(para, width));
-    }
-    out
 }
 
 /// The lesson pane's lines, wrapped to `width`: the lesson title, the step text, what to look
@@ -780,8 +752,11 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
     lines
 }
 
-fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) {
-    let Some(ls) = &app.lesson else { return };
+/// Draws the lesson pane; returns how many lines it has and how many rows it shows.
+fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) -> (usize, usize) {
+    let Some(ls) = &app.lesson else {
+        return (0, 0);
+    };
     let title = format!(
         " {} ",
         strings::lesson_title(ls.step + 1, ls.lesson.steps.len())
@@ -789,14 +764,17 @@ fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) {
     let inner_r = inner(r);
     let lines = lesson_lines(app, inner_r.width as usize);
     let total = lines.len();
+    let shown = inner_r.height as usize;
+    let scroll = ls.scroll.min(total.saturating_sub(shown) as u16);
     let mut b = block(app, title);
-    if total > inner_r.height as usize {
+    if total > shown {
         b = b.title_bottom(
-            Line::from(format!(" {}/{} PgDn/PgUp ", ls.scroll as usize + 1, total)).right_aligned(),
+            Line::from(format!(" {}/{} PgDn/PgUp ", scroll as usize + 1, total)).right_aligned(),
         );
     }
     Paragraph::new(lines)
         .block(b)
-        .scroll((ls.scroll, 0))
+        .scroll((scroll, 0))
         .render(r, buf);
+    (total, shown)
 }

@@ -1,0 +1,331 @@
+//! Colour modes and the preview/diagram widgets against a `Buffer`.
+
+use super::*;
+
+#[test]
+fn auto_colour_follows_no_color_colorterm_term() {
+    let env = |pairs: &'static [(&'static str, &'static str)]| {
+        move |k: &str| {
+            pairs
+                .iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        }
+    };
+    let auto = ColorChoice::Auto;
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("COLORTERM", "truecolor"), ("TERM", "xterm")])),
+        ColorMode::Truecolor
+    );
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("COLORTERM", "24bit")])),
+        ColorMode::Truecolor
+    );
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("TERM", "xterm-256color")])),
+        ColorMode::Ansi256
+    );
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("TERM", "xterm")])),
+        ColorMode::Ansi16
+    );
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("TERM", "dumb")])),
+        ColorMode::Mono
+    );
+    assert_eq!(ColorMode::detect(auto, env(&[])), ColorMode::Mono);
+    assert_eq!(
+        ColorMode::detect(
+            auto,
+            env(&[
+                ("NO_COLOR", "1"),
+                ("COLORTERM", "truecolor"),
+                ("TERM", "xterm-256color")
+            ])
+        ),
+        ColorMode::Mono
+    );
+    assert_eq!(
+        ColorMode::detect(auto, env(&[("NO_COLOR", ""), ("TERM", "xterm-256color")])),
+        ColorMode::Ansi256,
+        "empty NO_COLOR is unset"
+    );
+    // An explicit choice wins over the environment.
+    assert_eq!(
+        ColorMode::detect(ColorChoice::Ansi256, env(&[("NO_COLOR", "1")])),
+        ColorMode::Ansi256
+    );
+    assert_eq!(
+        ColorMode::detect(ColorChoice::Mono, env(&[("COLORTERM", "truecolor")])),
+        ColorMode::Mono
+    );
+}
+
+#[test]
+fn the_256_colour_cube_and_grey_ramp() {
+    assert_eq!(theme::ansi256([0, 0, 0]), 16);
+    assert_eq!(theme::ansi256([255, 255, 255]), 231);
+    assert_eq!(theme::ansi256([255, 0, 0]), 196);
+    assert_eq!(theme::ansi256([95, 135, 175]), 16 + 36 + 12 + 3);
+    assert_eq!(
+        theme::ansi256([100, 130, 180]),
+        16 + 36 + 12 + 3,
+        "nearest level per channel"
+    );
+    // Greys between cube levels go to the ramp (8 + 10 k).
+    assert_eq!(theme::ansi256([128, 128, 128]), 232 + 12);
+    assert_eq!(theme::ansi256([238, 238, 238]), 255);
+    assert_eq!(theme::ansi16([200, 10, 10]), ratatui::style::Color::Red);
+    assert_eq!(theme::ansi16([250, 250, 250]), ratatui::style::Color::White);
+    assert_eq!(ColorMode::Mono.color([1, 2, 3]), None);
+}
+
+#[test]
+fn mono_ramp_goes_dark_to_bright() {
+    assert_eq!(theme::ramp_char(0), ' ');
+    assert_eq!(theme::ramp_char(255), '@');
+    let mut last = 0;
+    for l in 0..=255u8 {
+        let i = theme::RAMP
+            .iter()
+            .position(|&c| c as char == theme::ramp_char(l))
+            .unwrap();
+        assert!(i >= last);
+        last = i;
+    }
+}
+
+#[test]
+fn fit_keeps_the_camera_aspect() {
+    let w = world();
+    let cam = &w.scene.camera;
+    assert_eq!(preview::fit(cam, 38, 15, 300), (38, 29));
+    // Height-limited: 10 rows = 20 pixels -> 26 wide at 4:3.
+    let (pw, ph) = preview::fit(cam, 100, 10, 300);
+    assert!(ph <= 20 && (25..=27).contains(&pw), "{pw}x{ph}");
+    assert_eq!(
+        preview::fit(cam, 100, 100, 40),
+        (40, 30),
+        "never wider than the image"
+    );
+}
+
+#[test]
+fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
+    let mut img = raystep::imageio::Rgb8Image::new(2, 3);
+    img.set(0, 0, [255, 0, 0]);
+    img.set(0, 1, [0, 0, 255]);
+    img.set(1, 2, [255, 255, 255]);
+    let area = Rect::new(0, 0, 2, 2);
+    let mut buf = Buffer::empty(area);
+    preview::PreviewView {
+        image: &img,
+        pw: 2,
+        ph: 3,
+        mode: ColorMode::Truecolor,
+        marks: &[],
+    }
+    .render(area, &mut buf);
+    use ratatui::style::Color::Rgb;
+    assert_eq!(buf[(0, 0)].symbol(), "▀");
+    assert_eq!(
+        (buf[(0, 0)].fg, buf[(0, 0)].bg),
+        (Rgb(255, 0, 0), Rgb(0, 0, 255))
+    );
+    assert_eq!(
+        buf[(1, 1)].fg,
+        Rgb(255, 255, 255),
+        "the odd last row is an upper half"
+    );
+    let mut mono = Buffer::empty(area);
+    let marks = [preview::Mark {
+        px: 0,
+        py: 1,
+        glyph: 'X',
+    }];
+    preview::PreviewView {
+        image: &img,
+        pw: 2,
+        ph: 3,
+        mode: ColorMode::Mono,
+        marks: &marks,
+    }
+    .render(area, &mut mono);
+    assert_eq!(buffer_text(&mono), "X \n @\n");
+}
+
+#[test]
+fn preview_and_image_coordinates_round_trip() {
+    for (w, h, pw, ph) in [(80, 60, 38, 29), (300, 225, 58, 44), (80, 60, 80, 60)] {
+        for (x, y) in [(0, 0), (w - 1, h - 1), (w / 2, h / 3)] {
+            let (px, py) = preview::to_preview(x, y, w, h, pw, ph);
+            let (x2, y2) = preview::cell_to_image(px as u16, (py / 2) as u16, w, h, pw, ph);
+            let (px2, py2) = preview::to_preview(x2, y2, w, h, pw, ph);
+            assert_eq!(
+                (px2, py2 / 2),
+                (px, py / 2),
+                "{w}x{h} at {pw}x{ph}: {x},{y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn raster_uses_upper_lower_and_full_blocks() {
+    let mut r = diagram::Raster::new(3, 2);
+    r.set(0, 0, None);
+    r.set(1, 1, None);
+    r.set(2, 0, None);
+    r.set(2, 1, None);
+    let area = Rect::new(0, 0, 3, 1);
+    let mut buf = Buffer::empty(area);
+    r.render(area, &mut buf);
+    assert_eq!(buffer_text(&buf), "▀▄█\n");
+    let mut l = diagram::Raster::new(5, 5);
+    l.line((0.0, 0.0), (4.0, 4.0), None);
+    for i in 0..5 {
+        assert!(l.get(i, i).is_some());
+    }
+    assert!(l.get(1, 0).is_none());
+}
+
+#[test]
+fn diagram_notes_wrap_rather_than_lose_their_end() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    step_to_kind(&mut a, RayKind::Shadow);
+    let t = a.traced.as_ref().unwrap();
+    let end = t.tree.nodes[t.step].end.unwrap().name();
+    let d = diagram::for_node(&t.tree, t.step).unwrap();
+    let long = d.notes.iter().map(|n| n.chars().count()).max().unwrap();
+    // The diagram pane's inside at 80x24 is 38 columns; at 60x16, 29.
+    for w in [38, 29] {
+        assert!(
+            long > w as usize,
+            "a note longer than the pane: {:?}",
+            d.notes
+        );
+        let area = Rect::new(0, 0, w, 14);
+        let mut buf = Buffer::empty(area);
+        diagram::DiagramView {
+            diagram: &d,
+            theme: a.theme,
+        }
+        .render(area, &mut buf);
+        let text = words(&buffer_text(&buf));
+        assert!(text.contains(end), "{w} columns: '{end}' in {text}");
+        assert!(text.contains(&words(d.notes.last().unwrap())), "{text}");
+    }
+}
+
+#[test]
+fn diagram_labels_keep_a_space_between_them() {
+    // Glass to air, every incidence angle, at the diagram sizes of 60x16 to 120x40: no two
+    // labels may run together (at the built-in scene's pixel 150,112, node 0.T, "θc" and "d"
+    // read "θcd").
+    let c = (AIR_INDEX / 1.5).asin();
+    let ray = |label: &str, dir: (f64, f64), incoming| diagram::DRay {
+        label: label.into(),
+        dir,
+        incoming,
+        color: ratatui::style::Color::White,
+    };
+    let labels = ["N", "d", "R", "θc", "T"];
+    for deg in 1..90 {
+        let i = (deg as f64).to_radians();
+        let mut rays = vec![
+            ray("N", (0.0, 1.0), false),
+            ray("d", (i.sin(), -i.cos()), true),
+            ray("R", (i.sin(), i.cos()), false),
+            ray("θc", (-c.sin(), c.cos()), false),
+        ];
+        let s = 1.5 / AIR_INDEX * i.sin();
+        if s < 1.0 {
+            rays.push(ray("T", (s, -(1.0 - s * s).sqrt()), false));
+        }
+        let d = diagram::Diagram {
+            rays,
+            notes: vec![],
+        };
+        for (w, h) in [(58, 9), (58, 13), (38, 8), (38, 12), (29, 6), (29, 10)] {
+            let area = Rect::new(0, 0, w, h);
+            let mut buf = Buffer::empty(area);
+            diagram::DiagramView {
+                diagram: &d,
+                theme: Theme::new(ColorMode::Mono),
+            }
+            .render(area, &mut buf);
+            let text = buffer_text(&buf);
+            for a in labels {
+                for b in labels {
+                    let pair = format!("{a}{b}");
+                    assert!(
+                        !text.contains(&pair),
+                        "{deg}° at {w}x{h}: '{pair}' in\n{text}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn diagram_of_a_refracted_ray_inside_glass() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    step_to_kind(&mut a, RayKind::Refracted);
+    let t = a.traced.as_ref().unwrap();
+    let node = &t.tree.nodes[t.step];
+    assert!(
+        node.hit.unwrap().leaving,
+        "0.T hits the far side of the sphere from inside"
+    );
+    let d = diagram::for_node(&t.tree, t.step).unwrap();
+    let ray = |l: &str| {
+        d.rays
+            .iter()
+            .find(|r| r.label == l)
+            .unwrap_or_else(|| panic!("no {l} in {d:?}"))
+    };
+    assert_eq!(ray("N").dir, (0.0, 1.0));
+    let inc = ray("d");
+    assert!(
+        inc.incoming && inc.dir.1 < 0.0 && inc.dir.0 >= 0.0,
+        "d arrives from the upper left: {inc:?}"
+    );
+    let r = ray("R");
+    assert!(
+        (r.dir.0 - inc.dir.0).abs() < 1e-9 && (r.dir.1 + inc.dir.1).abs() < 1e-9,
+        "mirror of d about N"
+    );
+    // Glass to air: the critical angle matters.
+    let c = ray("θc");
+    let theta_c = (AIR_INDEX / 1.5).asin();
+    assert!((c.dir.0 + theta_c.sin()).abs() < 1e-9 && (c.dir.1 - theta_c.cos()).abs() < 1e-9);
+    assert!(
+        d.notes.iter().any(|n| n.contains("n_i 1.5000 → n_t 1")),
+        "{:?}",
+        d.notes
+    );
+    if let Ok(tr) = std::panic::catch_unwind(|| ray("T").clone()) {
+        assert!(
+            tr.dir.1 < 0.0 && tr.dir.0 > inc.dir.0,
+            "T bends away from N leaving glass: {tr:?}"
+        );
+    } else {
+        assert!(d.notes.iter().any(|n| n.starts_with("TIR")));
+    }
+}
+
+#[test]
+fn diagram_of_a_shadow_ray_shows_its_light() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    type_keys(&mut a, "n");
+    assert_eq!(current_id(&a), "0.L1");
+    let t = a.traced.as_ref().unwrap();
+    let d = diagram::for_node(&t.tree, t.step).unwrap();
+    let l = d
+        .rays
+        .iter()
+        .find(|r| r.label == "L1")
+        .expect("the light direction");
+    assert!(l.dir.1 > 0.0, "a shadow ray leaves on the normal's side");
+}
