@@ -25,6 +25,7 @@ pub mod mesh;
 pub mod parse;
 pub mod render;
 pub mod scene;
+pub mod sketch;
 pub mod summary;
 pub mod text;
 pub mod trace;

@@ -633,6 +633,10 @@ impl App {
                 };
                 self.options_changed();
             }
+            Action::CycleThreshold => {
+                self.opts.threshold = next_threshold(self.opts.threshold);
+                self.options_changed();
+            }
             Action::SwitchPane
                 if self
                     .view
@@ -690,7 +694,8 @@ impl App {
                 self.mode = Mode::Help;
                 self.help_scroll = 0;
             }
-            Action::Back | Action::Quit => self.quit = true,
+            Action::Back => self.message = Some(strings::ESC_DOES_NOT_QUIT.into()),
+            Action::Quit => self.quit = true,
         }
     }
 
@@ -760,6 +765,19 @@ impl App {
             _ => false,
         }
     }
+}
+
+/// The thresholds `T` cycles through: off, then a branch is cut below 0.1 %, 1 %, 10 % of the
+/// pixel (a threshold set on the command line goes back to off).
+const THRESHOLDS: [f64; 4] = [0.0, 0.001, 0.01, 0.1];
+
+fn next_threshold(t: f64) -> f64 {
+    THRESHOLDS
+        .iter()
+        .copied()
+        .find(|&x| x > t)
+        .filter(|_| t < THRESHOLDS[THRESHOLDS.len() - 1])
+        .unwrap_or(0.0)
 }
 
 /// Applies one message. Returns whether anything on screen may have changed (the loop redraws

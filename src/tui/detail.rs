@@ -1,16 +1,29 @@
-//! The numbers of one node, as labelled lines: the same values and formatting as the `raytree v1`
-//! dump ([`raystep::tree::num`]), one quantity per line, only the sections the node has.
+//! The numbers of one node, as labelled lines: the same values as the `raytree v1` dump, one
+//! quantity per line, only the sections the node has. Every number the stepper prints goes
+//! through [`num`]: significant digits ([`raystep::text::significant`], like C's `%g`), so that a
+//! self-hit's `t` of 1e-16 reads 1e-16 and an offset origin differs visibly from the origin.
 
 use glam::DVec3;
 use ratatui::text::{Line, Span};
 use raystep::render::to_rgb8;
 use raystep::trace::RayKind;
-use raystep::tree::{Node, PixelTree, num};
+use raystep::text::{SIGNIFICANT_DIGITS, significant};
+use raystep::tree::{Node, PixelTree};
 use raystep::world::World;
 
 use super::theme::Theme;
 
-pub use raystep::tree::{object_label, v3};
+pub use raystep::tree::object_label;
+
+/// A number as the stepper prints it: [`SIGNIFICANT_DIGITS`] significant digits.
+pub fn num(x: f64) -> String {
+    significant(x, SIGNIFICANT_DIGITS)
+}
+
+/// A vector as `(x y z)` with [`num`] components.
+pub fn v3(v: DVec3) -> String {
+    format!("({} {} {})", num(v.x), num(v.y), num(v.z))
+}
 
 /// How deep node `i` sits in the tree (the primary ray is 0; a shadow ray is one below its hit).
 pub fn tree_depth(nodes: &[Node], i: usize) -> usize {

@@ -11,7 +11,9 @@ use ratatui::layout::Rect;
 use ratatui::style::{Color, Style};
 use ratatui::widgets::Widget;
 use raystep::trace::RayKind;
-use raystep::tree::{PixelTree, num};
+use raystep::tree::PixelTree;
+
+use super::detail::num;
 
 use super::strings;
 use super::theme::{Theme, kind_color};
@@ -34,7 +36,7 @@ pub struct Diagram {
 }
 
 fn deg(rad: f64) -> String {
-    format!("{:.1}°", rad.to_degrees())
+    format!("{}°", num(rad.to_degrees()))
 }
 
 /// The diagram of node `i`: its own hit, or for a shadow ray the hit it leaves from.
@@ -111,9 +113,9 @@ pub fn for_node(tree: &PixelTree, i: usize) -> Result<Diagram, &'static str> {
         notes.push(angles);
         notes.push(format!(
             "n_i {} → n_t {}  sin²θt {}",
-            short(rf.n_i),
-            short(rf.n_t),
-            short(rf.sin2_t)
+            num(rf.n_i),
+            num(rf.n_t),
+            num(rf.sin2_t)
         ));
         if rf.t.is_none() {
             let c = (rf.n_t / rf.n_i).asin();
@@ -139,7 +141,7 @@ pub fn for_node(tree: &PixelTree, i: usize) -> Result<Diagram, &'static str> {
         let what = node.end.map_or("", |e| e.name());
         notes.push(format!(
             "L{j} N.L {} ({} out of plane) {what}",
-            short(l.dot(n)),
+            num(l.dot(n)),
             deg(out_of_plane)
         ));
     }
@@ -154,15 +156,6 @@ pub fn for_node(tree: &PixelTree, i: usize) -> Result<Diagram, &'static str> {
         notes.push(format!("from the hit of {}: {side}", frame.id));
     }
     Ok(Diagram { rays, notes })
-}
-
-fn short(x: f64) -> String {
-    let s = num(x);
-    // Four decimals are plenty in a diagram caption.
-    match s.find('.') {
-        Some(dot) if s.len() > dot + 5 => s[..dot + 5].to_string(),
-        _ => s,
-    }
 }
 
 /// A grid of half-block pixels, each empty or coloured.

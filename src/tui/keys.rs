@@ -26,6 +26,8 @@ pub enum Action {
     ToggleRefractions,
     ToggleTransparentShadows,
     CycleEpsilon,
+    /// The adaptive threshold: off, 0.001, 0.01, 0.1.
+    CycleThreshold,
     SwitchPane,
     ScrollDown,
     ScrollUp,
@@ -36,7 +38,8 @@ pub enum Action {
     LessonPrev,
     RevealAnswer,
     Help,
-    /// Esc: closes an overlay, or quits.
+    /// Esc: closes an overlay or a prompt; never quits (a lone Esc also arrives when a key's
+    /// escape sequence is split in two, and a demo must not end on it).
     Back,
     Quit,
 }
@@ -230,6 +233,12 @@ pub const BINDINGS: &[Binding] = &[
         lesson: false,
     },
     Binding {
+        keys: &[Char('T')],
+        action: Action::CycleThreshold,
+        help: "threshold off/.001/.01/.1",
+        lesson: false,
+    },
+    Binding {
         keys: &[Code(KeyCode::Tab), Char('d')],
         action: Action::SwitchPane,
         help: "detail / diagram pane",
@@ -286,7 +295,7 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         keys: &[Code(KeyCode::Esc)],
         action: Action::Back,
-        help: "close overlay / quit",
+        help: "close overlay / prompt",
         lesson: false,
     },
     Binding {

@@ -64,6 +64,9 @@ pub fn cursor_moved(x: u32, y: u32) -> String {
 pub const ALL_PANES_SHOWN: &str =
     "every pane is shown at this size (Tab switches panes below 110x32)";
 
+/// Esc on the main screen: nothing to close.
+pub const ESC_DOES_NOT_QUIT: &str = "Esc closes overlays and prompts; q or Ctrl+C quits";
+
 pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
 pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";
 

@@ -67,6 +67,16 @@ impl ColorMode {
         }
     }
 
+    /// The mode as the status bar names it.
+    pub fn label(self) -> &'static str {
+        match self {
+            ColorMode::Truecolor => "truecolor",
+            ColorMode::Ansi256 => "256 colours",
+            ColorMode::Ansi16 => "16 colours",
+            ColorMode::Mono => "mono",
+        }
+    }
+
     /// The terminal colour of an 8-bit RGB pixel; `None` in mono.
     pub fn color(self, rgb: [u8; 3]) -> Option<Color> {
         match self {

@@ -148,7 +148,10 @@ fn on(b: bool) -> &'static str {
 }
 
 fn eps_name(e: EpsilonPolicy) -> String {
-    e.name()
+    match e {
+        EpsilonPolicy::Fixed(v) => detail::num(v),
+        other => other.name(),
+    }
 }
 
 impl Widget for &App {
@@ -597,6 +600,10 @@ pub fn status_text(app: &App, width: usize) -> String {
             segments.push("mouse off".into());
         }
         segments.push(format!("eps {}", eps_name(o.epsilon)));
+        // Only when active: a branch below it is not traced, which changes the tree.
+        if o.threshold > 0.0 {
+            segments.push(format!("thresh {}", detail::num(o.threshold)));
+        }
         if let Some(img) = &app.preview.image {
             let c = &img.counts;
             segments.push(format!(
@@ -605,7 +612,7 @@ pub fn status_text(app: &App, width: usize) -> String {
                 img.elapsed.as_millis()
             ));
         }
-        segments.push(format!("{} colour", app.theme.mode.name()));
+        segments.push(app.theme.mode.label().to_string());
         segments
     };
     let join = |segments: Vec<String>| {

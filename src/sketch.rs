@@ -1,0 +1,507 @@
+//! A scene and one pixel's ray tree seen from outside, as 2D line drawings: the stepper's scene
+//! view draws them (top, side and front orthographic views, and the camera's own perspective),
+//! and its preview marks where the tree's hit points lie in the picture.
+//!
+//! Outlines are exact for what the format has: every primitive is convex (a mesh is drawn as its
+//! convex hull), and the projection of a convex body, orthographic or perspective, is the convex
+//! hull of the projections of its boundary. So each shape gives loops of points on its boundary
+//! in object space (a sphere its parallels, a box its faces, a cylinder its rims), the object's
+//! transform takes them to the world, the view projects them, and a 2D convex hull is the
+//! outline: a scaled sphere becomes the right ellipse, a rotated box the right hexagon. In the
+//! camera view, loop segments are first cut at a near plane, so that what lies behind the eye
+//! (a floor under the camera) is cut off rather than folded over.
+
+use glam::{DVec2, DVec3};
+
+use crate::geometry::Ray;
+use crate::scene::{Camera, Light, Object, Shape};
+use crate::trace::RayKind;
+use crate::tree::PixelTree;
+use crate::world::World;
+
+/// Where the scene is seen from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Projection {
+    /// Looking down the y axis: x to the right, z downward.
+    Top,
+    /// Looking along the x axis: z to the right, y up.
+    Side,
+    /// Looking along the z axis: x to the right, y up.
+    Front,
+    /// The scene camera's perspective: the image plane at distance 1, its frame drawn.
+    Camera,
+}
+
+impl Projection {
+    /// The view's name with its axes, as the pane title shows it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Projection::Top => "top (x →, z ↓)",
+            Projection::Side => "side (z →, y ↑)",
+            Projection::Front => "front (x →, y ↑)",
+            Projection::Camera => "camera view",
+        }
+    }
+}
+
+/// Points closer to the eye than this (along the view direction) are cut in the camera view.
+const NEAR: f64 = 1e-3;
+
+/// Projects world points for one view.
+#[derive(Clone, Copy, Debug)]
+pub struct Projector {
+    pub projection: Projection,
+    camera: Camera,
+}
+
+impl Projector {
+    pub fn new(projection: Projection, camera: Camera) -> Projector {
+        Projector { projection, camera }
+    }
+
+    fn camera_depth(&self, p: DVec3) -> f64 {
+        (p - self.camera.eye).dot(self.camera.look)
+    }
+
+    /// The 2D point of `p` (y up), or `None` for a point at or behind the camera's near plane.
+    pub fn point(&self, p: DVec3) -> Option<DVec2> {
+        match self.projection {
+            Projection::Top => Some(DVec2::new(p.x, -p.z)),
+            Projection::Side => Some(DVec2::new(p.z, p.y)),
+            Projection::Front => Some(DVec2::new(p.x, p.y)),
+            Projection::Camera => {
+                let d = p - self.camera.eye;
+                let z = d.dot(self.camera.look);
+                // Half the near distance: a segment cut at the near plane keeps its end.
+                if z < NEAR / 2.0 {
+                    return None;
+                }
+                let (u, v) = (self.camera.u.normalize(), self.camera.v.normalize());
+                Some(DVec2::new(d.dot(u) / z, d.dot(v) / z))
+            }
+        }
+    }
+
+    /// The segment `a`-`b` projected; in the camera view, cut at the near plane (`None` when it
+    /// lies wholly behind it).
+    pub fn segment(&self, a: DVec3, b: DVec3) -> Option<(DVec2, DVec2)> {
+        if self.projection != Projection::Camera {
+            return Some((self.point(a)?, self.point(b)?));
+        }
+        let (za, zb) = (self.camera_depth(a), self.camera_depth(b));
+        if za < NEAR && zb < NEAR {
+            return None;
+        }
+        let cut = |from: DVec3, zf: f64, to: DVec3, zt: f64| {
+            from + (to - from) * ((NEAR - zf) / (zt - zf))
+        };
+        let a2 = if za < NEAR { cut(a, za, b, zb) } else { a };
+        let b2 = if zb < NEAR { cut(b, zb, a, za) } else { b };
+        Some((self.point(a2)?, self.point(b2)?))
+    }
+
+    /// The image frame in the camera view (the image plane at distance 1): `(min, max)`.
+    pub fn frame(&self) -> Option<(DVec2, DVec2)> {
+        (self.projection == Projection::Camera).then(|| {
+            let h = DVec2::new(self.camera.u.length(), self.camera.v.length()) / 2.0;
+            (-h, h)
+        })
+    }
+}
+
+/// Loops of points on a shape's boundary, in object space.
+fn boundary_loops(shape: &Shape) -> Vec<Vec<DVec3>> {
+    let circle = |z: f64, r: f64, n: usize| -> Vec<DVec3> {
+        (0..n)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / n as f64;
+                DVec3::new(r * a.cos(), r * a.sin(), z)
+            })
+            .collect()
+    };
+    match shape {
+        Shape::Sphere => {
+            // Parallels and meridians: the hull of their projections is the ellipse to within
+            // a fraction of a percent.
+            let mut loops: Vec<Vec<DVec3>> = (1..12)
+                .map(|k| {
+                    let th = k as f64 * std::f64::consts::PI / 12.0;
+                    circle(th.cos(), th.sin(), 48)
+                })
+                .collect();
+            for k in 0..12 {
+                let ph = k as f64 * std::f64::consts::PI / 12.0;
+                loops.push(
+                    (0..48)
+                        .map(|j| {
+                            let a = j as f64 * std::f64::consts::TAU / 48.0;
+                            DVec3::new(a.sin() * ph.cos(), a.sin() * ph.sin(), a.cos())
+                        })
+                        .collect(),
+                );
+            }
+            loops
+        }
+        Shape::Box => {
+            let c = |x: f64, y: f64, z: f64| DVec3::new(x, y, z) * 0.5;
+            let mut loops = Vec::new();
+            for s in [-1.0, 1.0] {
+                loops.push(vec![c(s, -1., -1.), c(s, 1., -1.), c(s, 1., 1.), c(s, -1., 1.)]);
+                loops.push(vec![c(-1., s, -1.), c(1., s, -1.), c(1., s, 1.), c(-1., s, 1.)]);
+                loops.push(vec![c(-1., -1., s), c(1., -1., s), c(1., 1., s), c(-1., 1., s)]);
+            }
+            loops
+        }
+        Shape::Square => vec![vec![
+            DVec3::new(-0.5, -0.5, 0.0),
+            DVec3::new(0.5, -0.5, 0.0),
+            DVec3::new(0.5, 0.5, 0.0),
+            DVec3::new(-0.5, 0.5, 0.0),
+        ]],
+        Shape::Cylinder { .. } => vec![circle(0.0, 1.0, 48), circle(1.0, 1.0, 48)],
+        Shape::Cone {
+            height,
+            bottom_radius,
+            top_radius,
+            ..
+        } => vec![
+            circle(0.0, *bottom_radius, 48),
+            circle(*height, *top_radius, 48),
+        ],
+        Shape::Mesh(m) => {
+            // The vertices (every one up to a bound: the hull needs no more than a sample of a
+            // huge mesh's to look right at terminal resolution).
+            let step = (m.positions.len() / 20_000).max(1);
+            vec![m.positions.iter().step_by(step).copied().collect()]
+        }
+    }
+}
+
+/// The 2D convex hull of points, counter-clockwise (Andrew's monotone chain). Fewer than three
+/// points, or collinear ones, give the extreme points (a segment seen edge-on).
+pub fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.retain(|p| p.is_finite());
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::with_capacity(pts.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        // Collinear: the two extremes.
+        return vec![pts[0], pts[pts.len() - 1]];
+    }
+    hull
+}
+
+/// The outline of one object in a view: a closed polygon (empty when it is wholly behind the
+/// camera).
+pub fn outline(object: &Object, view: &Projector) -> Vec<DVec2> {
+    let m = object.transform.world_from_object;
+    let mut pts = Vec::new();
+    for lp in boundary_loops(&object.shape) {
+        let world: Vec<DVec3> = lp.iter().map(|&p| m.transform_point3(p)).collect();
+        if view.projection == Projection::Camera && world.len() > 1 {
+            for k in 0..world.len() {
+                let (a, b) = (world[k], world[(k + 1) % world.len()]);
+                if let Some((p, q)) = view.segment(a, b) {
+                    pts.push(p);
+                    pts.push(q);
+                }
+            }
+        } else {
+            pts.extend(world.iter().filter_map(|&p| view.point(p)));
+        }
+    }
+    convex_hull(pts)
+}
+
+/// How a drawn ray ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RayEnd {
+    /// At the surface it hit.
+    Hit,
+    /// A shadow ray at its (point) light: nothing in between blocks it fully.
+    Light,
+    /// A shadow ray at the opaque surface that blocks it.
+    Blocked,
+    /// It hit nothing (or a directional light's shadow ray was not blocked): it runs on.
+    Escapes,
+}
+
+/// One ray of a tree as a segment in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RaySegment {
+    /// Index into the tree's nodes.
+    pub node: usize,
+    pub kind: RayKind,
+    pub from: DVec3,
+    pub dir: DVec3,
+    /// Where it ends, unless it escapes.
+    pub to: Option<DVec3>,
+    pub end: RayEnd,
+}
+
+/// The tree's rays: a hit ray ends at its hit; a shadow ray at its occluder when one blocks it
+/// (`kt` zero), else at its point light, else runs on; a ray that hit nothing runs on.
+pub fn ray_segments(world: &World, tree: &PixelTree) -> Vec<RaySegment> {
+    tree.nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let s = &n.start;
+            let from = s.origin;
+            let (to, end) = if s.kind == RayKind::Shadow {
+                match n.crossings.last() {
+                    Some(c) if c.kt == DVec3::ZERO => (Some(c.point), RayEnd::Blocked),
+                    _ => match s.light.and_then(|j| world.scene.lights.get(j)) {
+                        Some(Light::Point { position, .. }) => (Some(*position), RayEnd::Light),
+                        _ => (None, RayEnd::Escapes),
+                    },
+                }
+            } else if let Some(h) = &n.hit {
+                (Some(h.hit.point), RayEnd::Hit)
+            } else {
+                (None, RayEnd::Escapes)
+            };
+            RaySegment {
+                node: i,
+                kind: s.kind,
+                from,
+                dir: s.dir,
+                to,
+                end,
+            }
+        })
+        .collect()
+}
+
+/// The part of segment `a`-`b` inside the box `lo`-`hi` (Liang-Barsky), if any.
+pub fn clip(a: DVec2, b: DVec2, lo: DVec2, hi: DVec2) -> Option<(DVec2, DVec2)> {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-d.x, a.x - lo.x),
+        (d.x, hi.x - a.x),
+        (-d.y, a.y - lo.y),
+        (d.y, hi.y - a.y),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some((a + d * t0, a + d * t1))
+}
+
+/// The 2D segment of a ray in a view, an escaping ray run far enough to leave any fitted view
+/// (the drawing clips it at the edge).
+pub fn ray_2d(seg: &RaySegment, view: &Projector, reach: f64) -> Option<(DVec2, DVec2)> {
+    let to = seg.to.unwrap_or(seg.from + seg.dir * reach);
+    view.segment(seg.from, to)
+}
+
+/// The bounds `(min, max)` that hold the tree's points (where rays start and end; escaping rays
+/// count by their start), with a margin; in the camera view the image frame too.
+pub fn fit(segments: &[RaySegment], view: &Projector) -> (DVec2, DVec2) {
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    let mut add = |p: DVec2| {
+        if p.is_finite() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    };
+    for s in segments {
+        if let Some(p) = view.point(s.from) {
+            add(p);
+        }
+        if let Some(p) = s.to.and_then(|t| view.point(t)) {
+            add(p);
+        }
+    }
+    if let Some((a, b)) = view.frame() {
+        add(a);
+        add(b);
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (DVec2::splat(-1.0), DVec2::splat(1.0));
+    }
+    let size = (hi - lo).max(DVec2::splat(1e-3));
+    let margin = size * 0.08;
+    (lo - margin, hi + margin)
+}
+
+/// A hit point of the tree as the camera sees it: the node, and where in the image (PNG
+/// coordinates, `(0, 0)` the top-left corner, in `[0, width) x [0, height)`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeenHit {
+    pub node: usize,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// The tree's hit points the camera sees: inside the image frame, and not hidden behind another
+/// surface (the eye's ray toward the point hits nothing closer). The primary ray's own hit is
+/// left out (it is the pixel itself).
+pub fn seen_hits(world: &World, tree: &PixelTree, width: u32, height: u32) -> Vec<SeenHit> {
+    let cam = &world.scene.camera;
+    let view = Projector::new(Projection::Camera, *cam);
+    let (lo, hi) = view.frame().expect("the camera view has a frame");
+    let mut out = Vec::new();
+    for (i, n) in tree.nodes.iter().enumerate() {
+        let Some(h) = &n.hit else { continue };
+        if n.parent.is_none() {
+            continue;
+        }
+        let p = h.hit.point;
+        let Some(q) = view.point(p) else { continue };
+        if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
+            continue;
+        }
+        let d = p - cam.eye;
+        let dist = d.length();
+        let ray = Ray::new(cam.eye, d / dist);
+        // Hidden when something is hit clearly before the point (a relative tolerance: the
+        // point was found by another ray, with its own rounding).
+        let hidden = world
+            .intersect(&ray, 1e-9, dist * (1.0 - 1e-7))
+            .is_some_and(|hit| hit.t < dist * (1.0 - 1e-6));
+        if hidden {
+            continue;
+        }
+        let fx = (q.x - lo.x) / (hi.x - lo.x);
+        let fy = (hi.y - q.y) / (hi.y - lo.y);
+        out.push(SeenHit {
+            node: i,
+            x: (fx * width as f64).clamp(0.0, width as f64 - 1e-9),
+            y: (fy * height as f64).clamp(0.0, height as f64 - 1e-9),
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Transform;
+    use glam::DMat4;
+    use std::sync::Arc;
+
+    fn object(shape: Shape, m: DMat4) -> Object {
+        Object {
+            shape,
+            transform: Arc::new(Transform::new(m).unwrap()),
+            material: Arc::default(),
+            span: Default::default(),
+            name: None,
+        }
+    }
+
+    fn extent(pts: &[DVec2]) -> (DVec2, DVec2) {
+        pts.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
+    }
+
+    #[test]
+    fn a_scaled_sphere_projects_to_its_ellipse() {
+        // scale(2, 1, 0.5) then translate (3, 0, 0): seen from the front, an ellipse of
+        // half-axes 2 and 1 about (3, 0); from the top, half-axes 2 and 0.5.
+        let m = DMat4::from_translation(DVec3::new(3.0, 0.0, 0.0))
+            * DMat4::from_scale(DVec3::new(2.0, 1.0, 0.5));
+        let o = object(Shape::Sphere, m);
+        let front = outline(&o, &Projector::new(Projection::Front, Camera::default()));
+        let (lo, hi) = extent(&front);
+        assert!((lo - DVec2::new(1.0, -1.0)).abs().max_element() < 1e-9, "{lo}");
+        assert!((hi - DVec2::new(5.0, 1.0)).abs().max_element() < 1e-9, "{hi}");
+        // Every outline point lies on the ellipse (x-3)²/4 + y² = 1, to the sampling's
+        // accuracy from inside.
+        for p in &front {
+            let r = ((p.x - 3.0) / 2.0).powi(2) + p.y.powi(2);
+            assert!(r <= 1.0 + 1e-9 && r > 0.98, "{p} {r}");
+        }
+        let top = outline(&o, &Projector::new(Projection::Top, Camera::default()));
+        let (lo, hi) = extent(&top);
+        assert!((hi.y - lo.y - 1.0).abs() < 1e-9, "depth 2 x 0.5: {lo} {hi}");
+    }
+
+    #[test]
+    fn a_rotated_box_seen_from_the_top_is_its_rotated_square() {
+        let m = DMat4::from_rotation_y(std::f64::consts::FRAC_PI_4);
+        let o = object(Shape::Box, m);
+        let top = outline(&o, &Projector::new(Projection::Top, Camera::default()));
+        assert_eq!(top.len(), 4, "{top:?}");
+        let (lo, hi) = extent(&top);
+        let half_diag = 0.5 * 2f64.sqrt();
+        assert!((hi.x - half_diag).abs() < 1e-12 && (lo.x + half_diag).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hull_of_a_square_with_inner_points_is_its_corners() {
+        let mut pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        pts.push(DVec2::new(0.5, 0.5));
+        pts.push(DVec2::new(0.5, 0.0));
+        let h = convex_hull(pts);
+        assert_eq!(h.len(), 4, "{h:?}");
+        // Collinear points: the two ends.
+        let h = convex_hull(vec![DVec2::ZERO, DVec2::X, DVec2::X * 2.0]);
+        assert_eq!(h, vec![DVec2::ZERO, DVec2::X * 2.0]);
+    }
+
+    #[test]
+    fn camera_view_cuts_what_is_behind_the_eye() {
+        let cam = Camera::default(); // at the origin looking down -z
+        let v = Projector::new(Projection::Camera, cam);
+        assert!(v.point(DVec3::new(0.0, 0.0, 1.0)).is_none());
+        let p = v.point(DVec3::new(1.0, 0.5, -2.0)).unwrap();
+        assert!((p - DVec2::new(0.5, 0.25)).length() < 1e-12);
+        // A segment from behind to in front is cut at the near plane.
+        let (a, b) = v
+            .segment(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 1.0, -1.0))
+            .unwrap();
+        assert!(b == DVec2::new(0.0, 1.0) && a.y > 1.0, "{a} {b}");
+    }
+
+    #[test]
+    fn clip_keeps_the_inside_part() {
+        let (lo, hi) = (DVec2::ZERO, DVec2::ONE);
+        let (a, b) = clip(DVec2::new(-1.0, 0.5), DVec2::new(2.0, 0.5), lo, hi).unwrap();
+        assert_eq!((a, b), (DVec2::new(0.0, 0.5), DVec2::new(1.0, 0.5)));
+        assert!(clip(DVec2::new(-1.0, 2.0), DVec2::new(2.0, 2.0), lo, hi).is_none());
+    }
+}
