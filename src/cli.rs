@@ -75,6 +75,8 @@ enum Command {
         /// Check every claim the lesson makes about its ray trees (exit 1 if one fails).
         #[arg(long)]
         check: bool,
+        #[command(flatten)]
+        display: DisplayArgs,
     },
     /// Sweep the accuracy knobs (depth, threshold, sampling, epsilon, Fresnel/Beer): time, rays by
     /// kind and error against a converged reference, as a table and a PNG chart.
@@ -90,9 +92,49 @@ struct StepArgs {
     pixel: Option<(u32, u32)>,
     #[command(flatten)]
     trace: TraceArgs,
-    /// Colour mode of the preview; `auto` looks at NO_COLOR, COLORTERM and TERM.
+    #[command(flatten)]
+    display: DisplayArgs,
+}
+
+/// How the stepper shows things (`step` and `lesson`).
+#[derive(Args, Debug, Clone)]
+struct DisplayArgs {
+    /// Colour mode of the preview; `auto` looks at NO_COLOR, COLORTERM and TERM (over SSH,
+    /// COLORTERM is not forwarded unless the client sends it: see the README).
     #[arg(long, value_enum, default_value_t = crate::tui::ColorChoice::Auto)]
     color: crate::tui::ColorChoice,
+    /// Ordered dithering of the preview in 256, 16 colours and mono.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    dither: OnOff,
+    /// The directory `e` (export) offers by default.
+    #[arg(long, default_value = ".")]
+    export_dir: std::path::PathBuf,
+}
+
+impl Default for DisplayArgs {
+    fn default() -> Self {
+        DisplayArgs {
+            color: crate::tui::ColorChoice::Auto,
+            dither: OnOff::On,
+            export_dir: ".".into(),
+        }
+    }
+}
+
+impl DisplayArgs {
+    fn options(&self) -> crate::tui::Display {
+        crate::tui::Display {
+            color: self.color,
+            dither: self.dither == OnOff::On,
+            export_dir: self.export_dir.clone(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
 }
 
 /// Options shared by everything that traces.
@@ -345,10 +387,15 @@ pub fn run() -> Result<ExitCode> {
                 fresnel: Fresnel::Off,
                 beer: false,
             },
-            color: crate::tui::ColorChoice::Auto,
+            display: DisplayArgs::default(),
         }),
         Some(Command::Step(a)) => cmd_step(a),
-        Some(Command::Lesson { name, plain, check }) => cmd_lesson(name.as_deref(), plain, check),
+        Some(Command::Lesson {
+            name,
+            plain,
+            check,
+            display,
+        }) => cmd_lesson(name.as_deref(), plain, check, display),
         Some(Command::Render(a)) => cmd_render(a),
         Some(Command::Check { scene }) => cmd_check(&scene),
         Some(Command::Diff {
@@ -590,13 +637,18 @@ fn cmd_step(a: StepArgs) -> Result<ExitCode> {
         pixel: a.pixel,
         width: s.width,
         opts: s.opts,
-        color: a.color,
+        display: a.display.options(),
         lesson: None,
     })?;
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> {
+fn cmd_lesson(
+    name: Option<&str>,
+    plain: bool,
+    check: bool,
+    display: DisplayArgs,
+) -> Result<ExitCode> {
     use raystep::lesson;
     let Some(name) = name else {
         for (i, l) in lesson::all()?.iter().enumerate() {
@@ -634,7 +686,7 @@ fn cmd_lesson(name: Option<&str>, plain: bool, check: bool) -> Result<ExitCode> 
         pixel: Some(l.pixel(first)),
         width: l.width,
         opts: l.options(first),
-        color: crate::tui::ColorChoice::Auto,
+        display: display.options(),
         lesson: Some(l),
     })?;
     Ok(ExitCode::SUCCESS)

@@ -22,6 +22,7 @@ pub mod imageio;
 pub mod lesson;
 pub mod material;
 pub mod mesh;
+pub mod palette;
 pub mod parse;
 pub mod render;
 pub mod scene;

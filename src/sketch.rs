@@ -146,9 +146,24 @@ fn boundary_loops(shape: &Shape) -> Vec<Vec<DVec3>> {
             let c = |x: f64, y: f64, z: f64| DVec3::new(x, y, z) * 0.5;
             let mut loops = Vec::new();
             for s in [-1.0, 1.0] {
-                loops.push(vec![c(s, -1., -1.), c(s, 1., -1.), c(s, 1., 1.), c(s, -1., 1.)]);
-                loops.push(vec![c(-1., s, -1.), c(1., s, -1.), c(1., s, 1.), c(-1., s, 1.)]);
-                loops.push(vec![c(-1., -1., s), c(1., -1., s), c(1., 1., s), c(-1., 1., s)]);
+                loops.push(vec![
+                    c(s, -1., -1.),
+                    c(s, 1., -1.),
+                    c(s, 1., 1.),
+                    c(s, -1., 1.),
+                ]);
+                loops.push(vec![
+                    c(-1., s, -1.),
+                    c(1., s, -1.),
+                    c(1., s, 1.),
+                    c(-1., s, 1.),
+                ]);
+                loops.push(vec![
+                    c(-1., -1., s),
+                    c(1., -1., s),
+                    c(1., 1., s),
+                    c(-1., 1., s),
+                ]);
             }
             loops
         }
@@ -196,7 +211,8 @@ pub fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
             Box::new(pts.iter().rev())
         };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
             {
                 hull.pop();
             }
@@ -442,8 +458,14 @@ mod tests {
         let o = object(Shape::Sphere, m);
         let front = outline(&o, &Projector::new(Projection::Front, Camera::default()));
         let (lo, hi) = extent(&front);
-        assert!((lo - DVec2::new(1.0, -1.0)).abs().max_element() < 1e-9, "{lo}");
-        assert!((hi - DVec2::new(5.0, 1.0)).abs().max_element() < 1e-9, "{hi}");
+        assert!(
+            (lo - DVec2::new(1.0, -1.0)).abs().max_element() < 1e-9,
+            "{lo}"
+        );
+        assert!(
+            (hi - DVec2::new(5.0, 1.0)).abs().max_element() < 1e-9,
+            "{hi}"
+        );
         // Every outline point lies on the ellipse (x-3)²/4 + y² = 1, to the sampling's
         // accuracy from inside.
         for p in &front {

@@ -14,18 +14,23 @@ use ratatui::crossterm::event::{
 use ratatui::layout::Position;
 use raystep::lesson::{Lesson, Step};
 use raystep::render::RenderSettings;
+use raystep::sketch::{self, Projection, SeenHit};
 use raystep::trace::{EpsilonPolicy, TraceOptions};
 use raystep::tree::{MAX_TREE_NODES, PixelTree, Unrecorded};
 use raystep::world::World;
 
 use super::keys::{self, Action};
 use super::preview::{self, PreviewImage};
+use super::scene_view::Framing;
 use super::strings;
 use super::theme::Theme;
 use super::view::View;
 
 /// The largest max depth the toggles go to (as the command line allows).
 pub const MAX_DEPTH: u32 = 64;
+
+/// At most this many of a tree's hit points are marked in the preview.
+const MAX_SEEN: usize = 64;
 
 /// Which screen is up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,6 +40,41 @@ pub enum Mode {
     /// The key overlay over them.
     Help,
 }
+
+/// What a prompt asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PromptKind {
+    /// A pixel, `x,y`.
+    Pixel,
+    /// The directory an export writes into.
+    ExportDir,
+}
+
+/// A line being typed in the status bar.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Prompt {
+    pub kind: PromptKind,
+    pub text: String,
+    /// Why the last Enter was refused.
+    pub error: Option<String>,
+}
+
+/// The diagram pane's choice of view, and how the scene views are framed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneState {
+    /// `None`: the local diagram about the normal.
+    pub projection: Option<Projection>,
+    pub framing: Framing,
+    pub braille: bool,
+}
+
+/// The views `v` goes through, after the local diagram.
+pub const VIEWS: [Projection; 4] = [
+    Projection::Top,
+    Projection::Side,
+    Projection::Front,
+    Projection::Camera,
+];
 
 /// Which pane the small layout shows next to the tree (the large one shows all).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,10 +143,12 @@ pub enum Effect {
         settings: RenderSettings,
     },
     /// Write the tree's text dump (if any; written out on the worker, as a large tree takes a
-    /// while) and a full-resolution PNG.
+    /// while), a full-resolution PNG, and a copy of it with `pixel` marked.
     Export {
         txt: Option<(PathBuf, Arc<PixelTree>)>,
         png: PathBuf,
+        marked: PathBuf,
+        pixel: (u32, u32),
         settings: RenderSettings,
     },
     MouseCapture(bool),
@@ -151,6 +193,8 @@ pub struct Traced {
     pub tree: Arc<PixelTree>,
     /// Index into `tree.nodes` (evaluation order).
     pub step: usize,
+    /// The tree's hit points the camera sees, where they are in the image.
+    pub seen: Vec<SeenHit>,
 }
 
 /// The preview's render state.
@@ -194,6 +238,13 @@ pub struct App {
     /// How far the help overlay scrolled (it scrolls when the screen is too small for it).
     pub help_scroll: u16,
     pub mouse_capture: bool,
+    /// The diagram pane's view.
+    pub scene: SceneState,
+    /// Presentation: the preview on the whole screen.
+    pub present: bool,
+    pub prompt: Option<Prompt>,
+    /// Where an export writes by default (the prompt shows it, editable).
+    pub export_dir: PathBuf,
     /// A one-off message for the status bar (cleared by the next key).
     pub message: Option<String>,
     pub quit: bool,
@@ -234,6 +285,14 @@ impl App {
             look_pending: false,
             help_scroll: 0,
             mouse_capture: true,
+            scene: SceneState {
+                projection: None,
+                framing: Framing::default(),
+                braille: true,
+            },
+            present: false,
+            prompt: None,
+            export_dir: PathBuf::from("."),
             message: None,
             quit: false,
             effects: Vec::new(),
@@ -456,9 +515,13 @@ impl App {
                 if kept.is_none() {
                     self.detail_scroll = 0;
                 }
+                // Bounded: each is one query of the scene, on this thread.
+                let mut seen = sketch::seen_hits(&self.world, &tree, self.width, self.height);
+                seen.truncate(MAX_SEEN);
                 self.traced = Some(Traced {
                     tree: Arc::new(tree),
                     step,
+                    seen,
                 });
                 self.trace.too_large = None;
             }
@@ -546,7 +609,17 @@ impl App {
         if s.is_empty() { "scene".into() } else { s }
     }
 
-    fn export(&mut self) {
+    /// `e`: asks where to export, the last place (or `--export-dir`) filled in.
+    fn ask_export(&mut self) {
+        self.prompt = Some(Prompt {
+            kind: PromptKind::ExportDir,
+            text: self.export_dir.display().to_string(),
+            error: None,
+        });
+    }
+
+    /// Exports into `dir`: the tree dump, the image, and the image with the pixel marked.
+    fn export(&mut self, dir: PathBuf) {
         // The limits of `raystep render`: the stepper opens on images of any size up to the
         // largest side (it traces one pixel at a time), but an export renders the whole image.
         if let Err(e) = crate::cli::check_pixels(self.width, self.height) {
@@ -561,16 +634,100 @@ impl App {
         let txt = self
             .traced
             .as_ref()
-            .map(|t| (PathBuf::from(format!("{base}.txt")), t.tree.clone()));
+            .map(|t| (dir.join(format!("{base}.txt")), t.tree.clone()));
         self.effects.push(Effect::Export {
             txt,
-            png: PathBuf::from(format!("{base}.png")),
+            png: dir.join(format!("{base}.png")),
+            marked: dir.join(format!("{base}-marked.png")),
+            pixel: (x, y),
             settings: self.settings(),
         });
-        self.message = Some(format!("exporting {base}..."));
+        self.message = Some(format!("exporting {}...", dir.join(&base).display()));
+    }
+
+    /// A key while a prompt is open: typing, Backspace, Enter (submit), Esc (cancel). Ctrl+C
+    /// still quits.
+    fn prompt_key(&mut self, k: &KeyEvent) -> bool {
+        use ratatui::crossterm::event::{KeyCode, KeyModifiers};
+        let Some(p) = &mut self.prompt else {
+            return false;
+        };
+        let ctrl = k.modifiers.contains(KeyModifiers::CONTROL);
+        match k.code {
+            KeyCode::Char('c') if ctrl => self.quit = true,
+            KeyCode::Esc => self.prompt = None,
+            KeyCode::Backspace => {
+                p.text.pop();
+                p.error = None;
+            }
+            KeyCode::Char(c) if !ctrl && !k.modifiers.contains(KeyModifiers::ALT) => {
+                if p.text.chars().count() < 4096 {
+                    p.text.push(c);
+                }
+                p.error = None;
+            }
+            KeyCode::Enter => {
+                let (kind, text) = (p.kind, p.text.clone());
+                match kind {
+                    PromptKind::Pixel => match parse_pixel(&text, self.width, self.height) {
+                        Ok(px) => {
+                            self.prompt = None;
+                            self.cursor = px;
+                            self.trace_cursor();
+                        }
+                        Err(e) => p.error = Some(e),
+                    },
+                    PromptKind::ExportDir => {
+                        let dir = PathBuf::from(if text.trim().is_empty() {
+                            "."
+                        } else {
+                            text.as_str()
+                        });
+                        if dir.is_dir() {
+                            self.prompt = None;
+                            self.export_dir = dir.clone();
+                            self.export(dir);
+                        } else {
+                            p.error = Some(strings::not_a_directory(&dir));
+                        }
+                    }
+                }
+            }
+            _ => return false,
+        }
+        true
     }
 
     fn act(&mut self, action: Action) {
+        if self.present && !matches!(action, Action::Help | Action::Quit) {
+            match action {
+                // Esc and z leave the presentation; moving and tracing work in it.
+                Action::Back | Action::Present => {
+                    self.present = false;
+                    return;
+                }
+                Action::Left
+                | Action::Right
+                | Action::Up
+                | Action::Down
+                | Action::Left10
+                | Action::Right10
+                | Action::Up10
+                | Action::Down10
+                | Action::Trace
+                | Action::Next
+                | Action::Prev
+                | Action::First
+                | Action::Last
+                | Action::GotoPixel
+                | Action::LessonNext
+                | Action::LessonPrev => {}
+                _ => {
+                    self.message = Some(strings::PRESENT_KEYS.into());
+                    return;
+                }
+            }
+        }
         if self.mode == Mode::Help {
             match action {
                 Action::Help | Action::Back => self.mode = Mode::Normal,
@@ -654,6 +811,42 @@ impl App {
                     Side::Diagram => Side::Detail,
                 }
             }
+            Action::CycleView => {
+                let next = match self.scene.projection {
+                    None => Some(VIEWS[0]),
+                    Some(p) => VIEWS
+                        .iter()
+                        .position(|&v| v == p)
+                        .and_then(|i| VIEWS.get(i + 1).copied()),
+                };
+                self.scene.projection = next;
+                // The pane must be on screen to see it.
+                if self.view.panes.is_some_and(|p| p.diagram.is_none()) {
+                    self.side = Side::Diagram;
+                }
+            }
+            Action::ZoomIn => self.scene.framing.zoom = (self.scene.framing.zoom * 1.5).min(1e4),
+            Action::ZoomOut => self.scene.framing.zoom = (self.scene.framing.zoom / 1.5).max(0.05),
+            Action::PanLeft | Action::PanRight | Action::PanUp | Action::PanDown => {
+                let step = 0.2 / self.scene.framing.zoom;
+                let d = match action {
+                    Action::PanLeft => (-step, 0.0),
+                    Action::PanRight => (step, 0.0),
+                    Action::PanUp => (0.0, step),
+                    _ => (0.0, -step),
+                };
+                self.scene.framing.pan += glam::DVec2::new(d.0, d.1);
+            }
+            Action::ResetView => self.scene.framing = Framing::default(),
+            Action::ToggleBraille => self.scene.braille = !self.scene.braille,
+            Action::Present => self.present = true,
+            Action::GotoPixel => {
+                self.prompt = Some(Prompt {
+                    kind: PromptKind::Pixel,
+                    text: String::new(),
+                    error: None,
+                })
+            }
             Action::LessonNext => self.lesson_by(1),
             Action::LessonPrev => self.lesson_by(-1),
             Action::RevealAnswer => {
@@ -677,7 +870,7 @@ impl App {
                 self.detail_scroll = (self.detail_scroll + 5).min(self.view.detail_max_scroll);
             }
             Action::ScrollUp => self.detail_scroll = self.detail_scroll.saturating_sub(5),
-            Action::Export => self.export(),
+            Action::Export => self.ask_export(),
             Action::ToggleMouse => {
                 self.mouse_capture = !self.mouse_capture;
                 self.effects.push(Effect::MouseCapture(self.mouse_capture));
@@ -767,6 +960,24 @@ impl App {
     }
 }
 
+/// A typed pixel: `x,y` (or `x y`), inside a `width x height` image; otherwise why not.
+pub fn parse_pixel(text: &str, width: u32, height: u32) -> Result<(u32, u32), String> {
+    let parts: Vec<&str> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .collect();
+    let [xs, ys] = parts[..] else {
+        return Err(strings::PIXEL_SYNTAX.into());
+    };
+    let (Ok(x), Ok(y)) = (xs.parse::<u32>(), ys.parse::<u32>()) else {
+        return Err(strings::PIXEL_SYNTAX.into());
+    };
+    if x >= width || y >= height {
+        return Err(strings::pixel_outside(x, y, width, height));
+    }
+    Ok((x, y))
+}
+
 /// The thresholds `T` cycles through: off, then a branch is cut below 0.1 %, 1 %, 10 % of the
 /// pixel (a threshold set on the command line goes back to off).
 const THRESHOLDS: [f64; 4] = [0.0, 0.001, 0.01, 0.1];
@@ -784,6 +995,10 @@ fn next_threshold(t: f64) -> f64 {
 /// only then).
 pub fn update(app: &mut App, msg: Msg) -> bool {
     match msg {
+        Msg::Key(k) if app.prompt.is_some() => {
+            app.message = None;
+            app.prompt_key(&k)
+        }
         Msg::Key(k) => {
             let Some(action) = keys::action_in(&k, app.lesson.is_some()) else {
                 return false;

@@ -29,6 +29,22 @@ pub enum Action {
     /// The adaptive threshold: off, 0.001, 0.01, 0.1.
     CycleThreshold,
     SwitchPane,
+    /// The diagram pane: local diagram, top, side, front, camera view.
+    CycleView,
+    ZoomIn,
+    ZoomOut,
+    PanLeft,
+    PanRight,
+    PanUp,
+    PanDown,
+    /// The scene view fits the tree again.
+    ResetView,
+    /// Braille or half blocks in the scene view.
+    ToggleBraille,
+    /// The preview on the whole screen.
+    Present,
+    /// A prompt for the pixel to go to.
+    GotoPixel,
     ScrollDown,
     ScrollUp,
     Export,
@@ -55,6 +71,8 @@ pub enum Key {
     Code(KeyCode),
     /// A named key with Shift.
     Shift(KeyCode),
+    /// A named key with Ctrl.
+    CtrlCode(KeyCode),
 }
 
 impl Key {
@@ -66,6 +84,7 @@ impl Key {
             Key::Ctrl(c) => ev.code == KeyCode::Char(c) && m.contains(KeyModifiers::CONTROL),
             Key::Code(k) => ev.code == k && no_ctrl_alt && !m.contains(KeyModifiers::SHIFT),
             Key::Shift(k) => ev.code == k && m.contains(KeyModifiers::SHIFT),
+            Key::CtrlCode(k) => ev.code == k && m.contains(KeyModifiers::CONTROL),
         }
     }
 
@@ -94,6 +113,7 @@ impl Key {
             Key::Ctrl(c) => format!("Ctrl+{}", c.to_ascii_uppercase()),
             Key::Code(k) => code(k),
             Key::Shift(k) => format!("S-{}", code(k)),
+            Key::CtrlCode(k) => format!("C-{}", code(k)),
         }
     }
 }
@@ -179,7 +199,7 @@ pub const BINDINGS: &[Binding] = &[
         lesson: false,
     },
     Binding {
-        keys: &[Code(KeyCode::Home), Char('g')],
+        keys: &[Code(KeyCode::Home)],
         action: Action::First,
         help: "first step",
         lesson: false,
@@ -235,13 +255,60 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         keys: &[Char('T')],
         action: Action::CycleThreshold,
-        help: "threshold off/.001/.01/.1",
+        help: "threshold 0/.001/.01/.1",
         lesson: false,
     },
     Binding {
         keys: &[Code(KeyCode::Tab), Char('d')],
         action: Action::SwitchPane,
         help: "detail / diagram pane",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('v')],
+        action: Action::CycleView,
+        help: "diagram ↔ scene views",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('{'), Char('}')],
+        action: Action::ZoomOut,
+        help: "scene view zoom out/in",
+        lesson: false,
+    },
+    Binding {
+        keys: &[
+            Key::CtrlCode(KeyCode::Left),
+            Key::CtrlCode(KeyCode::Right),
+            Key::CtrlCode(KeyCode::Up),
+            Key::CtrlCode(KeyCode::Down),
+        ],
+        action: Action::PanLeft,
+        help: "pan the scene view",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('0')],
+        action: Action::ResetView,
+        help: "scene view fits the tree",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('b')],
+        action: Action::ToggleBraille,
+        help: "braille/blocks in views",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('z')],
+        action: Action::Present,
+        help: "preview full screen",
+        lesson: false,
+    },
+    Binding {
+        keys: &[Char('g')],
+        action: Action::GotoPixel,
+        help: "go to pixel (type x,y)",
         lesson: false,
     },
     Binding {
@@ -259,7 +326,7 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         keys: &[Char('e')],
         action: Action::Export,
-        help: "export tree .txt + .png",
+        help: "export (asks where)",
         lesson: false,
     },
     Binding {
@@ -311,15 +378,27 @@ pub fn bindings(lesson: bool) -> impl Iterator<Item = &'static Binding> {
     BINDINGS.iter().filter(move |b| lesson || !b.lesson)
 }
 
-/// The action of a key press, if any (the lesson keys only in lesson mode).
+/// The action of a key press, if any (the lesson keys only in lesson mode). The zoom and pan
+/// rows of the table are one row each (the help stays one screen at 80x24); the key says which
+/// way.
 pub fn action_in(ev: &KeyEvent, lesson: bool) -> Option<Action> {
-    bindings(lesson)
+    let action = bindings(lesson)
         .find(|b| b.keys.iter().any(|k| k.matches(ev)))
-        .map(|b| b.action)
+        .map(|b| b.action)?;
+    Some(match (action, ev.code) {
+        (Action::ZoomOut, KeyCode::Char('}')) => Action::ZoomIn,
+        (Action::PanLeft, KeyCode::Right) => Action::PanRight,
+        (Action::PanLeft, KeyCode::Up) => Action::PanUp,
+        (Action::PanLeft, KeyCode::Down) => Action::PanDown,
+        (a, _) => a,
+    })
 }
 
 /// The keys of a binding as the help overlay writes them (`←/h`).
 pub fn keys_label(b: &Binding) -> String {
+    if b.keys.len() == 4 && b.keys.iter().all(|k| matches!(k, Key::CtrlCode(_))) {
+        return "C-arrows".into();
+    }
     b.keys
         .iter()
         .map(|k| k.label())
@@ -351,6 +430,9 @@ const HINTS: &[(&[Action], &str)] = &[
         "toggles",
     ),
     (&[Action::CycleEpsilon], "epsilon"),
+    (&[Action::Present], "present"),
+    (&[Action::CycleView], "view"),
+    (&[Action::GotoPixel], "go to"),
     (&[Action::Export], "export"),
     (&[Action::SwitchPane], "pane"),
 ];

@@ -22,6 +22,7 @@ pub mod detail;
 pub mod diagram;
 pub mod keys;
 pub mod preview;
+pub mod scene_view;
 pub mod sgr16;
 pub mod strings;
 pub mod term;
@@ -52,6 +53,25 @@ pub use theme::ColorChoice;
 use theme::{ColorMode, Theme};
 use worker::Worker;
 
+/// How the stepper shows things: the colour mode asked for, dithering, the export directory
+/// offered.
+#[derive(Clone, Debug)]
+pub struct Display {
+    pub color: ColorChoice,
+    pub dither: bool,
+    pub export_dir: std::path::PathBuf,
+}
+
+impl Default for Display {
+    fn default() -> Self {
+        Display {
+            color: ColorChoice::Auto,
+            dither: true,
+            export_dir: ".".into(),
+        }
+    }
+}
+
 /// Everything the stepper starts from.
 pub struct StepConfig {
     pub world: World,
@@ -62,22 +82,30 @@ pub struct StepConfig {
     /// The render width whose pixel coordinates the stepper shows (as `raystep render -w`).
     pub width: u32,
     pub opts: raystep::trace::TraceOptions,
-    pub color: ColorChoice,
+    pub display: Display,
     /// Lesson mode: the lesson pane, its steps entered with N/P (`raystep lesson`).
     pub lesson: Option<raystep::lesson::Lesson>,
 }
 
 /// Builds the app of a configuration (the colour mode decided from the environment).
 pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App {
-    let mode = ColorMode::detect(config.color, env);
+    let d = config.display;
+    let mode = ColorMode::detect(d.color, &env);
+    let mut theme = Theme::new(mode);
+    theme.dither = d.dither;
+    // The Linux console has eight background colours (no 100-107).
+    theme.linux = env("TERM").is_some_and(|t| t == "linux" || t.starts_with("linux-"));
     let mut app = App::new(
         Arc::new(config.world),
         config.scene_label,
         config.width,
         config.opts,
-        Theme::new(mode),
+        theme,
         config.pixel,
     );
+    app.export_dir = d.export_dir;
+    // Braille is missing from the Linux console's fonts; in mono, half blocks read better.
+    app.scene.braille = !(theme.linux || mode == ColorMode::Mono);
     if let Some(lesson) = config.lesson {
         app.start_lesson(lesson);
     }
@@ -128,7 +156,9 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
         .and_then(|_| execute!(stdout(), EnterAlternateScreen, EnableMouseCapture))
         .and_then(|_| {
             let sixteen = app.theme.mode == ColorMode::Ansi16;
-            Terminal::new(CrosstermBackend::new(sgr16::Sgr16::new(stdout(), sixteen)))
+            let mut w = sgr16::Sgr16::new(stdout(), sixteen);
+            w.linux = app.theme.linux;
+            Terminal::new(CrosstermBackend::new(w))
         });
     let mut terminal = match opened {
         Ok(t) => t,

@@ -16,7 +16,9 @@ use raystep::render::RenderSettings;
 use raystep::scene::Camera;
 use raystep::trace::RayCounts;
 
-use super::theme::{ColorMode, luma, ramp_char};
+use raystep::palette;
+
+use super::theme::{ColorMode, Theme, luma};
 
 /// A finished preview render.
 #[derive(Debug, Clone)]
@@ -82,7 +84,7 @@ pub struct PreviewView<'a> {
     /// The preview resolution `area` stands for.
     pub pw: u32,
     pub ph: u32,
-    pub mode: ColorMode,
+    pub theme: Theme,
     pub marks: &'a [Mark],
 }
 
@@ -117,14 +119,32 @@ impl Widget for PreviewView<'_> {
                 let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else {
                     continue;
                 };
-                match self.mode {
+                let th = self.theme;
+                match th.mode {
                     ColorMode::Mono => {
-                        cell.set_char(ramp_char(luma(average(upper, lower))));
+                        // One bit a pixel, two pixels a cell, dithered: twice the rows of a
+                        // character ramp, and greys as dot densities.
+                        let on = |p: [u8; 3], y| palette::lit(luma(p), px, y, th.dither);
+                        let top = on(upper, py);
+                        let bot = lower.is_some_and(|l| on(l, py + 1));
+                        cell.set_char(match (top, bot) {
+                            (false, false) => ' ',
+                            (true, false) => '▀',
+                            (false, true) => '▄',
+                            (true, true) => '█',
+                        });
                     }
-                    mode => {
+                    _ => {
                         cell.set_char('▀');
-                        cell.set_fg(mode.color(upper).unwrap_or(Color::Reset));
-                        cell.set_bg(lower.and_then(|l| mode.color(l)).unwrap_or(Color::Reset));
+                        cell.set_fg(
+                            th.preview_color(upper, px, py, false)
+                                .unwrap_or(Color::Reset),
+                        );
+                        cell.set_bg(
+                            lower
+                                .and_then(|l| th.preview_color(l, px, py + 1, true))
+                                .unwrap_or(Color::Reset),
+                        );
                     }
                 }
             }
@@ -142,9 +162,9 @@ impl Widget for PreviewView<'_> {
                 continue;
             };
             cell.set_char(m.glyph);
-            match self.mode {
+            match self.theme.mode {
                 ColorMode::Mono => {
-                    cell.set_style(Style::new().add_modifier(Modifier::BOLD));
+                    cell.set_style(Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED));
                 }
                 mode => {
                     let contrast = if luma(avg) > 110 {
@@ -153,7 +173,7 @@ impl Widget for PreviewView<'_> {
                         [255, 255, 255]
                     };
                     let fg = mode.color(contrast).unwrap_or(Color::Reset);
-                    let bg = mode.color(avg).unwrap_or(Color::Reset);
+                    let bg = self.theme.mark_bg(avg).unwrap_or(Color::Reset);
                     cell.set_style(Style::new().fg(fg).bg(bg).add_modifier(Modifier::BOLD));
                 }
             }

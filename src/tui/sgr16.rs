@@ -14,6 +14,9 @@ use std::io::{self, Write};
 pub struct Sgr16<W: Write> {
     inner: W,
     enabled: bool,
+    /// The Linux console: bright backgrounds (8-15) become their normal ones (40-47), the
+    /// only background codes it has.
+    pub linux: bool,
     buf: Vec<u8>,
 }
 
@@ -22,6 +25,7 @@ impl<W: Write> Sgr16<W> {
         Sgr16 {
             inner,
             enabled,
+            linux: false,
             buf: Vec::new(),
         }
     }
@@ -35,7 +39,7 @@ impl<W: Write> Write for Sgr16<W> {
 
     fn flush(&mut self) -> io::Result<()> {
         if self.enabled {
-            let out = rewrite(&self.buf);
+            let out = rewrite_for(&self.buf, self.linux);
             self.inner.write_all(&out)?;
         } else {
             self.inner.write_all(&self.buf)?;
@@ -53,6 +57,11 @@ impl<W: Write> Drop for Sgr16<W> {
 
 /// `bytes` with every SGR sequence (`ESC [ params m`) rewritten by [`sgr_params`].
 pub fn rewrite(bytes: &[u8]) -> Vec<u8> {
+    rewrite_for(bytes, false)
+}
+
+/// [`rewrite`], for the Linux console when `linux`.
+pub fn rewrite_for(bytes: &[u8], linux: bool) -> Vec<u8> {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
@@ -67,7 +76,7 @@ pub fn rewrite(bytes: &[u8]) -> Vec<u8> {
                 if bytes[end] == b'm' {
                     if let Ok(params) = std::str::from_utf8(&bytes[start..end]) {
                         out.extend_from_slice(b"\x1b[");
-                        out.extend_from_slice(sgr_params(params).as_bytes());
+                        out.extend_from_slice(sgr_params(params, linux).as_bytes());
                         out.push(b'm');
                         i = end + 1;
                         continue;
@@ -85,7 +94,7 @@ pub fn rewrite(bytes: &[u8]) -> Vec<u8> {
 }
 
 /// One SGR parameter list with `38;5;N` and `48;5;N` for `N < 16` replaced by the ANSI codes.
-fn sgr_params(params: &str) -> String {
+fn sgr_params(params: &str, linux: bool) -> String {
     let p: Vec<&str> = params.split(';').collect();
     let mut out: Vec<String> = Vec::with_capacity(p.len());
     let mut k = 0;
@@ -98,6 +107,7 @@ fn sgr_params(params: &str) -> String {
                         (true, true) => 30 + n as u16,
                         (true, false) => 90 + (n - 8) as u16,
                         (false, true) => 40 + n as u16,
+                        (false, false) if linux => 40 + (n - 8) as u16,
                         (false, false) => 100 + (n - 8) as u16,
                     };
                     out.push(code.to_string());
@@ -140,6 +150,19 @@ mod tests {
         assert_eq!(rw("\x1b[48;5;12m"), "\x1b[104m");
         assert_eq!(rw("\x1b[38;5;1;48;5;12m"), "\x1b[31;104m");
         assert_eq!(rw("\x1b[1;38;5;9;4m"), "\x1b[1;91;4m");
+    }
+
+    #[test]
+    fn the_linux_console_gets_no_bright_backgrounds() {
+        let rw = |s: &str| String::from_utf8(rewrite_for(s.as_bytes(), true)).unwrap();
+        assert_eq!(rw("\x1b[48;5;12m"), "\x1b[44m");
+        assert_eq!(rw("\x1b[48;5;15m"), "\x1b[47m");
+        assert_eq!(rw("\x1b[48;5;3m"), "\x1b[43m");
+        // Bright foregrounds stay (the console has 90-97).
+        assert_eq!(rw("\x1b[38;5;9;48;5;9m"), "\x1b[91;41m");
+        for code in 100..=107 {
+            assert!(!rw(&format!("\x1b[48;5;{}m", code - 92)).contains(&format!("{code}")));
+        }
     }
 
     #[test]

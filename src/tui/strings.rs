@@ -15,6 +15,9 @@ pub const TREE: &str = "Ray tree";
 pub const DETAIL: &str = "Node";
 pub const DIAGRAM: &str = "Diagram";
 pub const STEP: &str = "Step";
+pub const SCENE: &str = "Scene";
+/// The scene view's legend (its bottom border).
+pub const SCENE_LEGEND: &str = " L light · C camera · x blocked · ▶ selected · v {} ";
 pub const HELP: &str = "Keys";
 pub const HELP_FOOTER: &str = "Esc or ? closes this help";
 
@@ -66,6 +69,25 @@ pub const ALL_PANES_SHOWN: &str =
 
 /// Esc on the main screen: nothing to close.
 pub const ESC_DOES_NOT_QUIT: &str = "Esc closes overlays and prompts; q or Ctrl+C quits";
+
+/// Keys that do nothing in the presentation.
+pub const PRESENT_KEYS: &str =
+    "presentation: arrows move, Enter traces, n/p step, g goes to; z or Esc leaves";
+
+pub const PIXEL_SYNTAX: &str = "type the pixel as x,y (two whole numbers), e.g. 123,45";
+
+pub fn pixel_outside(x: u32, y: u32, w: u32, h: u32) -> String {
+    format!("{x},{y} is outside the {w}x{h} image (x < {w}, y < {h})")
+}
+
+pub fn not_a_directory(dir: &std::path::Path) -> String {
+    format!("no such directory: {}", raystep::text::printable_path(dir))
+}
+
+/// The prompts' labels.
+pub const PROMPT_PIXEL: &str = "go to pixel x,y: ";
+pub const PROMPT_EXPORT: &str = "export into directory: ";
+pub const PROMPT_KEYS: &str = "Enter ok · Esc cancels";
 
 pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
 pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";

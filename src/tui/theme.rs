@@ -6,6 +6,7 @@
 //! here has a symbol or a label next to it on screen, so mono mode loses nothing but looks.
 
 use ratatui::style::{Color, Modifier, Style};
+use raystep::palette::{self, Palette};
 use raystep::trace::RayKind;
 
 /// How the preview uses colour.
@@ -88,91 +89,69 @@ impl ColorMode {
     }
 }
 
-/// The levels of the xterm 6x6x6 colour cube.
-pub const CUBE_LEVELS: [u8; 6] = [0, 95, 135, 175, 215, 255];
-
-fn nearest_level(v: u8) -> usize {
-    let mut best = 0;
-    for (i, &l) in CUBE_LEVELS.iter().enumerate() {
-        if (v as i32 - l as i32).abs() < (v as i32 - CUBE_LEVELS[best] as i32).abs() {
-            best = i;
-        }
-    }
-    best
-}
-
-fn dist2(a: [u8; 3], b: [u8; 3]) -> i32 {
-    (0..3).map(|i| (a[i] as i32 - b[i] as i32).pow(2)).sum()
-}
-
-/// The nearest xterm-256 index: the colour cube (16..=231) or the grey ramp (232..=255, levels
-/// 8, 18, ..., 238), whichever is closer.
+/// The nearest xterm-256 index by perceived colour (OKLab), over the cube and the grey ramp.
 pub fn ansi256(rgb: [u8; 3]) -> u8 {
-    let [r, g, b] = rgb.map(nearest_level);
-    let cube = [CUBE_LEVELS[r], CUBE_LEVELS[g], CUBE_LEVELS[b]];
-    let cube_index = 16 + 36 * r + 6 * g + b;
-    let mean = (rgb[0] as i32 + rgb[1] as i32 + rgb[2] as i32) / 3;
-    let k = ((mean - 8 + 5) / 10).clamp(0, 23);
-    let grey = (8 + 10 * k) as u8;
-    if dist2(rgb, [grey; 3]) < dist2(rgb, cube) {
-        (232 + k) as u8
-    } else {
-        cube_index as u8
-    }
+    palette::nearest(rgb)
 }
 
-/// The 16 ANSI colours with xterm's default RGB values.
-const ANSI16: [(Color, [u8; 3]); 16] = [
-    (Color::Black, [0, 0, 0]),
-    (Color::Red, [205, 0, 0]),
-    (Color::Green, [0, 205, 0]),
-    (Color::Yellow, [205, 205, 0]),
-    (Color::Blue, [0, 0, 238]),
-    (Color::Magenta, [205, 0, 205]),
-    (Color::Cyan, [0, 205, 205]),
-    (Color::Gray, [229, 229, 229]),
-    (Color::DarkGray, [127, 127, 127]),
-    (Color::LightRed, [255, 0, 0]),
-    (Color::LightGreen, [0, 255, 0]),
-    (Color::LightYellow, [255, 255, 0]),
-    (Color::LightBlue, [92, 92, 255]),
-    (Color::LightMagenta, [255, 0, 255]),
-    (Color::LightCyan, [0, 255, 255]),
-    (Color::White, [255, 255, 255]),
-];
-
-/// The nearest of the 16 ANSI colours (by xterm's default palette).
+/// The nearest of the 16 ANSI colours (by xterm's default palette, in OKLab).
 pub fn ansi16(rgb: [u8; 3]) -> Color {
-    ANSI16
-        .iter()
-        .min_by_key(|(_, c)| dist2(rgb, *c))
-        .map(|(c, _)| *c)
-        .unwrap_or(Color::Reset)
+    Color::Indexed(palette::Palette::ansi16().nearest(rgb))
 }
-
-/// The mono preview's brightness ramp, darkest first.
-pub const RAMP: &[u8] = b" .:-=+*#%@";
 
 /// Perceived brightness of an 8-bit pixel, 0..=255 (Rec. 601 weights).
 pub fn luma(rgb: [u8; 3]) -> u8 {
     ((299 * rgb[0] as u32 + 587 * rgb[1] as u32 + 114 * rgb[2] as u32) / 1000) as u8
 }
 
-/// The ramp character for a brightness.
-pub fn ramp_char(l: u8) -> char {
-    let i = (l as usize * RAMP.len()) / 256;
-    RAMP[i.min(RAMP.len() - 1)] as char
-}
-
 /// The styles of the interface for one colour mode.
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub mode: ColorMode,
+    /// Ordered dithering of the preview (on by default; `--dither off`).
+    pub dither: bool,
+    /// The Linux console (`TERM=linux`): eight background colours, no bright ones (100-107).
+    pub linux: bool,
 }
 
 impl Theme {
     pub fn new(mode: ColorMode) -> Theme {
-        Theme { mode }
+        Theme {
+            mode,
+            dither: true,
+            linux: false,
+        }
+    }
+
+    /// The terminal colour of preview pixel `(x, y)`: the perceptually nearest palette entry
+    /// of the pixel, dithered unless dithering is off; `bg` for a background (on the Linux
+    /// console, one of eight). `None` in mono.
+    pub fn preview_color(&self, rgb: [u8; 3], x: u32, y: u32, bg: bool) -> Option<Color> {
+        let (pal, spread) = match self.mode {
+            ColorMode::Truecolor => return Some(Color::Rgb(rgb[0], rgb[1], rgb[2])),
+            ColorMode::Mono => return None,
+            ColorMode::Ansi256 => (Palette::xterm256(), palette::DITHER_SPREAD),
+            ColorMode::Ansi16 if bg && self.linux => {
+                (Palette::ansi8(), 2.5 * palette::DITHER_SPREAD)
+            }
+            ColorMode::Ansi16 => (Palette::ansi16(), 2.0 * palette::DITHER_SPREAD),
+        };
+        Some(Color::Indexed(palette::quantize(
+            pal,
+            rgb,
+            x,
+            y,
+            self.dither,
+            spread,
+        )))
+    }
+
+    /// A background for a mark on the preview (no dithering).
+    pub fn mark_bg(&self, rgb: [u8; 3]) -> Option<Color> {
+        if self.mode == ColorMode::Ansi16 && self.linux {
+            return Some(Color::Indexed(Palette::ansi8().nearest(rgb)));
+        }
+        self.mode.color(rgb)
     }
 
     fn fg(&self, c: Color) -> Style {

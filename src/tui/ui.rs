@@ -19,11 +19,12 @@ use raystep::render::course_coords;
 use raystep::trace::{EpsilonPolicy, RayKind};
 use raystep::tree::MAX_TREE_NODES;
 
-use super::app::{App, Mode, Side};
+use super::app::{App, Mode, PromptKind, Side};
 use super::detail::{self, tree_depth};
 use super::diagram::{self, DiagramView};
 use super::keys::{self, Action, BINDINGS};
 use super::preview::{self, Mark, PreviewView};
+use super::scene_view::SceneView;
 use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
 use super::view::{Panes, View, inner};
 use super::wrap::{paragraphs, wrap};
@@ -51,10 +52,12 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         app.width,
     );
     let natural = ph.div_ceil(2) as u16 + 2;
+    // The large layout leaves the diagram a dozen rows and gives the preview the rest it can
+    // fill: on a big terminal the picture fills its pane in both directions.
     let max = if compact {
         main.height.saturating_sub(4)
     } else {
-        main.height * 65 / 100
+        main.height.saturating_sub(12).max(main.height * 65 / 100)
     };
     let mut preview_h = natural.min(max).max(4);
     if main.height - preview_h < 4 {
@@ -110,12 +113,9 @@ pub fn preview_image_rect(app: &App, p: &Panes) -> Option<(Rect, u32, u32)> {
     if inner.width == 0 || inner.height == 0 {
         return None;
     }
-    let (pw, ph) = preview::fit(
-        &app.world.scene.camera,
-        inner.width,
-        inner.height,
-        app.width,
-    );
+    // Shown at the pane's size even when rendered smaller (nearest neighbour): a small image
+    // still fills a big pane.
+    let (pw, ph) = preview::fit(&app.world.scene.camera, inner.width, inner.height, u32::MAX);
     Some((preview::image_rect(inner, pw, ph), pw, ph))
 }
 
@@ -170,6 +170,13 @@ pub fn draw(app: &App, area: Rect, buf: &mut Buffer) -> View {
     view.help_max_scroll = help_lines
         .len()
         .saturating_sub(inner(help_box).height as usize) as u16;
+    if app.present && area.width >= MIN_WIDTH && area.height >= MIN_HEIGHT {
+        draw_present(app, area, buf, &mut view);
+        if app.mode == Mode::Help {
+            draw_help(app, (help_box, help_lines), buf);
+        }
+        return view;
+    }
     let Some(p) = panes(area, app) else {
         too_small(app, area, buf);
         return view;
@@ -221,6 +228,113 @@ fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
     p.render(Rect::new(area.x, y, area.width, h), buf);
 }
 
+/// The presentation: the preview on the whole screen but one line, aspect-correct, and a
+/// one-line summary of the tree (or the prompt, or a message) under it.
+fn draw_present(app: &App, area: Rect, buf: &mut Buffer, view: &mut View) {
+    let pic = Rect::new(area.x, area.y, area.width, area.height - 1);
+    let line = Rect::new(area.x, area.bottom() - 1, area.width, 1);
+    let cam = &app.world.scene.camera;
+    let (pw, ph) = preview::fit(cam, pic.width, pic.height, u32::MAX);
+    let rect = preview::image_rect(pic, pw, ph);
+    view.preview_image = Some((rect, pw, ph));
+    view.wanted_preview = Some(preview::fit(cam, pic.width, pic.height, app.width));
+    paint_preview(app, rect, pw, ph, buf);
+    if app.prompt.is_some() {
+        draw_status(app, line, buf);
+    } else {
+        let text = app
+            .message
+            .clone()
+            .unwrap_or_else(|| present_summary(app, line.width as usize));
+        buf.set_style(line, app.theme.status());
+        buf.set_stringn(
+            line.x,
+            line.y,
+            text,
+            line.width as usize,
+            app.theme.status(),
+        );
+    }
+}
+
+/// The presentation's one line: the scene, the pixel, the tree in counts, the selected step.
+pub fn present_summary(app: &App, width: usize) -> String {
+    let (x, y) = app.cursor;
+    let mut parts = vec![format!(" {} · pixel {x},{y}", app.scene_stem())];
+    match &app.traced {
+        Some(t) => {
+            let counts = kind_counts(app, usize::MAX);
+            parts.push(format!("{} rays:{}", t.tree.nodes.len(), counts.trim_end()));
+            let n = &t.tree.nodes[t.step];
+            parts.push(format!(
+                "▶ {} {} {}",
+                n.id,
+                n.start.kind.name(),
+                detail::summary(&app.world, n)
+            ));
+            let b = t.tree.rgb8();
+            parts.push(format!("rgb8 {} {} {}", b[0], b[1], b[2]));
+        }
+        None => parts.push("Enter traces the pixel".into()),
+    }
+    parts.push("z/Esc back".into());
+    let mut out = String::new();
+    for p in parts {
+        let sep = if out.is_empty() { "" } else { " │ " };
+        if out.chars().count() + sep.len() + p.chars().count() <= width {
+            out.push_str(sep);
+            out.push_str(&p);
+        }
+    }
+    out
+}
+
+/// The preview image with its marks (the cursor, the traced pixel, the hit points the camera
+/// sees) into `rect`, which stands for a `pw x ph` preview.
+fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
+    let Some(img) = &app.preview.image else {
+        let msg = format!("{}...", strings::RENDERING);
+        Line::from(msg).centered().render(
+            Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1),
+            buf,
+        );
+        return;
+    };
+    let mut marks = Vec::new();
+    if let Some(t) = &app.traced {
+        for s in &t.seen {
+            let (px, py) =
+                preview::to_preview(s.x as u32, s.y as u32, app.width, app.height, pw, ph);
+            let n = &t.tree.nodes[s.node];
+            let glyph = if s.node == t.step {
+                '●'
+            } else {
+                n.start
+                    .kind
+                    .name()
+                    .chars()
+                    .next()
+                    .map_or('*', |c| c.to_ascii_uppercase())
+            };
+            marks.push(Mark { px, py, glyph });
+        }
+        if (t.tree.x, t.tree.y) != app.cursor {
+            let (px, py) = preview::to_preview(t.tree.x, t.tree.y, app.width, app.height, pw, ph);
+            marks.push(Mark { px, py, glyph: 'o' });
+        }
+    }
+    let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
+    marks.push(Mark { px, py, glyph: 'X' });
+    PreviewView {
+        image: &img.image,
+        pw,
+        ph,
+        theme: app.theme,
+        marks: &marks,
+    }
+    .render(rect, buf);
+}
+
 fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
     let title = format!(" {} {}x{} ", strings::PREVIEW, app.width, app.height);
     let pv = &app.preview;
@@ -246,31 +360,7 @@ fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
     let Some((rect, pw, ph)) = preview_image_rect(app, p) else {
         return;
     };
-    let Some(img) = &pv.image else {
-        let msg = format!("{}...", strings::RENDERING);
-        Line::from(msg).centered().render(
-            Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1),
-            buf,
-        );
-        return;
-    };
-    let mut marks = Vec::new();
-    if let Some(t) = &app.traced {
-        if (t.tree.x, t.tree.y) != app.cursor {
-            let (px, py) = preview::to_preview(t.tree.x, t.tree.y, app.width, app.height, pw, ph);
-            marks.push(Mark { px, py, glyph: 'o' });
-        }
-    }
-    let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
-    marks.push(Mark { px, py, glyph: 'X' });
-    PreviewView {
-        image: &img.image,
-        pw,
-        ph,
-        mode: app.theme.mode,
-        marks: &marks,
-    }
-    .render(rect, buf);
+    paint_preview(app, rect, pw, ph, buf);
 }
 
 /// How many rays of each kind the tree has, only the kinds that occur; shorter names when the
@@ -489,6 +579,30 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) -> (u16, Option<u16>) {
 }
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
+    if let Some(projection) = app.scene.projection {
+        let f = app.scene.framing;
+        let mut title = format!(" {}: {} ", strings::SCENE, projection.title());
+        if f.zoom != 1.0 || f.pan != glam::DVec2::ZERO {
+            title.push_str(&format!(
+                "· zoom {} ",
+                detail::num((f.zoom * 100.0).round() / 100.0)
+            ));
+        }
+        let b = block(app, title).title_bottom(Line::from(strings::SCENE_LEGEND).right_aligned());
+        let inner_r = inner(r);
+        b.render(r, buf);
+        SceneView {
+            world: &app.world,
+            tree: app.traced.as_ref().map(|t| &*t.tree),
+            selected: app.traced.as_ref().map_or(usize::MAX, |t| t.step),
+            projection,
+            framing: f,
+            braille: app.scene.braille,
+            theme: app.theme,
+        }
+        .render(inner_r, buf);
+        return;
+    }
     let Some(t) = &app.traced else {
         let text = if app.trace.too_large.is_some() {
             strings::NO_DIAGRAM_TOO_LARGE
@@ -639,8 +753,32 @@ pub fn status_text(app: &App, width: usize) -> String {
     }
 }
 
+/// The status bar while a prompt is open: its label, the text typed and a cursor, then why the
+/// last Enter was refused, or the keys.
+pub fn prompt_text(app: &App, width: usize) -> Option<String> {
+    let p = app.prompt.as_ref()?;
+    let label = match p.kind {
+        PromptKind::Pixel => strings::PROMPT_PIXEL,
+        PromptKind::ExportDir => strings::PROMPT_EXPORT,
+    };
+    let after = p.error.as_deref().unwrap_or(strings::PROMPT_KEYS);
+    let head = format!(" {label}");
+    // The end of a long path stays in view, next to the cursor.
+    let room =
+        width.saturating_sub(head.chars().count() + 4 + after.chars().count().min(width / 3));
+    let n = p.text.chars().count();
+    let shown: String = if n > room {
+        let tail: String = p.text.chars().skip(n - room.saturating_sub(1)).collect();
+        format!("…{tail}")
+    } else {
+        p.text.clone()
+    };
+    Some(format!("{head}{shown}█  {after}"))
+}
+
 fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
-    let text = status_text(app, r.width as usize);
+    let text =
+        prompt_text(app, r.width as usize).unwrap_or_else(|| status_text(app, r.width as usize));
     buf.set_style(r, app.theme.status());
     buf.set_stringn(r.x, r.y, text, r.width as usize, app.theme.status());
 }

@@ -15,8 +15,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, TryRecvError, channel};
 
-use raystep::imageio::write_png_atomic;
+use raystep::imageio::{Rgb8Image, write_png_atomic};
 use raystep::render::{RenderSettings, render, render_cancellable};
+use raystep::text::printable_path;
 use raystep::tree::{self, MAX_TREE_NODES, PixelTree, Unrecorded};
 use raystep::world::World;
 
@@ -26,6 +27,8 @@ use super::preview::PreviewImage;
 struct Export {
     txt: Option<(PathBuf, Arc<PixelTree>)>,
     png: PathBuf,
+    marked: PathBuf,
+    pixel: (u32, u32),
     settings: RenderSettings,
 }
 
@@ -92,7 +95,12 @@ impl Worker {
         thread("raystep-export", move || {
             for job in rx {
                 let txt = job.txt.map(|(p, t)| (p, tree::to_text(&world, &t)));
-                let r = export(&world, txt.as_ref(), &job.png, &job.settings);
+                let r = export(
+                    &world,
+                    txt.as_ref(),
+                    (&job.png, &job.marked, job.pixel),
+                    &job.settings,
+                );
                 if !out.send(Msg::ExportFinished(r)) {
                     return;
                 }
@@ -124,9 +132,21 @@ impl Worker {
                 // Raised after the send, so that a render giving up finds the newer job queued.
                 self.preview_cancel.store(true, Ordering::Relaxed);
             }
-            Effect::Export { txt, png, settings } => {
+            Effect::Export {
+                txt,
+                png,
+                marked,
+                pixel,
+                settings,
+            } => {
                 if let Some(tx) = &self.exports {
-                    let _ = tx.send(Export { txt, png, settings });
+                    let _ = tx.send(Export {
+                        txt,
+                        png,
+                        marked,
+                        pixel,
+                        settings,
+                    });
                 }
             }
             Effect::MouseCapture(_) => {}
@@ -244,21 +264,73 @@ pub fn trace(
     tree::record_pixel_within(world, &r.settings, r.x, r.y, MAX_TREE_NODES, cancel)
 }
 
-/// Writes the tree text (if any) and renders and writes the full-resolution PNG. Returns the
-/// paths written, in that order.
+/// Writes the tree text (if any), renders and writes the full-resolution PNG, then a copy of it
+/// with the pixel marked. Returns the paths written, in that order. Nothing is written over one
+/// of the scene's input files (the scene, its textures and meshes), and every file goes through
+/// the library's atomic writer (never through a link, never half-written).
 pub fn export(
     world: &World,
     txt: Option<&(PathBuf, String)>,
-    png: &Path,
+    (png, marked, pixel): (&Path, &Path, (u32, u32)),
     settings: &RenderSettings,
 ) -> Result<Vec<String>, String> {
+    let inputs = &world.scene.input_files;
+    let targets = txt
+        .map(|(p, _)| p.as_path())
+        .into_iter()
+        .chain([png, marked]);
+    for path in targets {
+        if let Some(input) = raystep::files::find_input(path, inputs) {
+            return Err(format!(
+                "{} is an input of the scene ({}): not overwritten",
+                printable_path(path),
+                printable_path(input)
+            ));
+        }
+    }
     let mut written = Vec::new();
     if let Some((path, text)) = txt {
         raystep::files::write_bytes_atomic(path, text.as_bytes()).map_err(|e| e.to_string())?;
-        written.push(path.display().to_string());
+        written.push(printable_path(path));
     }
     let r = render(world, settings, None);
     write_png_atomic(png, &r.image).map_err(|e| e.to_string())?;
-    written.push(png.display().to_string());
+    written.push(printable_path(png));
+    let mut copy = r.image;
+    mark_pixel(&mut copy, pixel);
+    write_png_atomic(marked, &copy).map_err(|e| e.to_string())?;
+    written.push(printable_path(marked));
     Ok(written)
+}
+
+/// Draws a ring around pixel `(x, y)` (radius 3 to 5, the pixel itself and its neighbours left
+/// as they are): black where the image is bright, white where it is dark, with a red core ring,
+/// so that it shows on any picture.
+pub fn mark_pixel(img: &mut Rgb8Image, (x, y): (u32, u32)) {
+    let (cx, cy) = (x as i64, y as i64);
+    for dy in -5i64..=5 {
+        for dx in -5i64..=5 {
+            let r2 = dx * dx + dy * dy;
+            if !(9..=25).contains(&r2) {
+                continue;
+            }
+            let (px, py) = (cx + dx, cy + dy);
+            if px < 0 || py < 0 || px >= img.width as i64 || py >= img.height as i64 {
+                continue;
+            }
+            let (px, py) = (px as u32, py as u32);
+            let c = if (12..=18).contains(&r2) {
+                [255, 0, 0]
+            } else if raystep_luma(img.get(px, py)) > 128 {
+                [0, 0, 0]
+            } else {
+                [255, 255, 255]
+            };
+            img.set(px, py, c);
+        }
+    }
+}
+
+fn raystep_luma(c: [u8; 3]) -> u32 {
+    (299 * c[0] as u32 + 587 * c[1] as u32 + 114 * c[2] as u32) / 1000
 }

@@ -70,6 +70,8 @@ fn a_newer_preview_cancels_the_stale_one_and_nothing_is_lost() {
     w.submit(Effect::Export {
         txt: None,
         png: png.clone(),
+        marked: png.with_extension("marked.png"),
+        pixel: (1, 1),
         settings: settings(20),
     });
     let mut seen = Vec::new();

@@ -183,7 +183,7 @@ fn an_export_larger_than_render_allows_is_refused_in_the_status_bar() {
     redraw(&mut a);
     a.take_effects();
     assert_eq!(a.height, 12288);
-    type_keys(&mut a, "e");
+    type_keys(&mut a, "e\n");
     assert_eq!(a.take_effects(), vec![], "nothing is rendered");
     let m = a.message.clone().unwrap();
     assert!(
@@ -203,7 +203,7 @@ fn an_export_larger_than_render_allows_is_refused_in_the_status_bar() {
         Theme::new(ColorMode::Mono),
         None,
     );
-    type_keys(&mut b, "e");
+    type_keys(&mut b, "e\n");
     let effects = b.take_effects();
     assert!(
         matches!(effects.as_slice(), [Effect::Export { settings, .. }] if settings.width == 8192),

@@ -13,7 +13,10 @@ pub(super) fn lesson_app(name: &str, size: (u16, u16)) -> App {
         pixel: Some(l.pixel(first)),
         width: l.width,
         opts: l.options(first),
-        color: ColorChoice::Truecolor,
+        display: crate::tui::Display {
+            color: ColorChoice::Truecolor,
+            ..Default::default()
+        },
         lesson: Some(l),
     };
     let mut a = crate::tui::app_for(config, |_| None);
@@ -161,7 +164,7 @@ fn lesson_stepping_stops_at_the_first_and_last_step() {
         "the last step's node stays selected"
     );
     // The ordinary stepper keys still work inside a lesson.
-    type_keys(&mut a, "g");
+    press(&mut a, KeyCode::Home);
     assert_eq!(current_id(&a), "0");
 }
 

@@ -210,12 +210,12 @@ fn detail_names_shininess_and_refractive_index_apart() {
         .collect();
     assert!(
         text.iter()
-            .any(|l| l.starts_with("index") && l.ends_with("1.500000")),
+            .any(|l| l.starts_with("index") && l.ends_with(" 1.5")),
         "{text:#?}"
     );
     assert!(
         text.iter()
-            .any(|l| l.starts_with("shine n") && l.ends_with("100.000000")),
+            .any(|l| l.starts_with("shine n") && l.ends_with(" 100")),
         "{text:#?}"
     );
     assert!(!text.iter().any(|l| l.contains("n index")), "{text:#?}");

@@ -117,7 +117,7 @@ fn stepping_follows_evaluation_order_and_clamps() {
         n - 1,
         "no step after the last"
     );
-    type_keys(&mut a, "g");
+    press(&mut a, KeyCode::Home);
     assert_eq!(a.traced.as_ref().unwrap().step, 0);
 }
 
@@ -251,7 +251,11 @@ fn help_opens_and_closes_and_swallows_other_keys() {
     assert_eq!(a.mode, Mode::Normal, "Esc closes the overlay first");
     assert!(!a.quit);
     press(&mut a, KeyCode::Esc);
-    assert!(a.quit, "then Esc quits");
+    assert!(!a.quit, "Esc never quits");
+    assert_eq!(
+        a.message.as_deref(),
+        Some(crate::tui::strings::ESC_DOES_NOT_QUIT)
+    );
 }
 
 #[test]
@@ -274,7 +278,7 @@ fn unknown_keys_do_not_redraw() {
     let mut a = app();
     assert!(!update(
         &mut a,
-        key_event(KeyCode::Char('z'), KeyModifiers::NONE)
+        key_event(KeyCode::Char('x'), KeyModifiers::NONE)
     ));
     assert!(!update(
         &mut a,
@@ -432,19 +436,34 @@ fn m_toggles_mouse_capture() {
 fn export_names_files_after_scene_and_pixel_and_writes_them() {
     let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
     type_keys(&mut a, "e");
+    // The prompt offers the current directory; Enter takes it.
+    assert!(a.take_effects().is_empty(), "nothing before Enter");
+    assert!(
+        ui::prompt_text(&a, 80)
+            .unwrap()
+            .contains("export into directory: .█"),
+        "{:?}",
+        ui::prompt_text(&a, 80)
+    );
+    type_keys(&mut a, "\n");
     let effects = a.take_effects();
     let [
         Effect::Export {
             txt: Some((txt_path, tree)),
             png,
+            marked,
+            pixel,
             settings,
         },
     ] = effects.as_slice()
     else {
         panic!("one export with the tree: {effects:?}")
     };
-    assert_eq!(txt_path.to_str(), Some("raystep-t-50-30.txt"));
-    assert_eq!(png.to_str(), Some("raystep-t-50-30.png"));
+    let here = std::path::Path::new(".");
+    assert_eq!(txt_path, &here.join("raystep-t-50-30.txt"));
+    assert_eq!(png, &here.join("raystep-t-50-30.png"));
+    assert_eq!(marked, &here.join("raystep-t-50-30-marked.png"));
+    assert_eq!(*pixel, GLASS);
     assert!(
         Arc::ptr_eq(tree, &a.traced.as_ref().unwrap().tree),
         "the tree shown"
@@ -461,12 +480,27 @@ fn export_names_files_after_scene_and_pixel_and_writes_them() {
     w.submit(Effect::Export {
         txt: Some((dir.join(txt_path), tree.clone())),
         png: dir.join(png),
+        marked: dir.join(marked),
+        pixel: *pixel,
         settings: *settings,
     });
     let Ok(Msg::ExportFinished(Ok(written))) = w.done.recv_timeout(Duration::from_secs(120)) else {
         panic!("the export finishes")
     };
-    assert_eq!(written.len(), 2);
+    assert_eq!(written.len(), 3);
+    // The marked copy differs from the image only on a ring around the pixel (radius 3 to 5).
+    let plain = raystep::imageio::read_png(&dir.join(png)).unwrap();
+    let ring = raystep::imageio::read_png(&dir.join(marked)).unwrap();
+    for y in 0..plain.height {
+        for x in 0..plain.width {
+            let (dx, dy) = (x as i64 - GLASS.0 as i64, y as i64 - GLASS.1 as i64);
+            let r2 = dx * dx + dy * dy;
+            if !(9..=25).contains(&r2) {
+                assert_eq!(plain.get(x, y), ring.get(x, y), "{x},{y}");
+            }
+        }
+    }
+    assert_eq!(ring.get(GLASS.0 + 4, GLASS.1), [255, 0, 0], "the red ring");
     let text = std::fs::read_to_string(dir.join(txt_path)).unwrap();
     assert!(text.starts_with("raytree v1\n"));
     assert_eq!(text, raystep::tree::to_text(&a.world, tree));
@@ -500,7 +534,7 @@ fn export_never_writes_through_a_link_named_like_it() {
     let err = worker::export(
         &a.world,
         Some(&(txt.clone(), "raytree v1\n".into())),
-        &png,
+        (&png, &dir.join("m.png"), (0, 0)),
         &settings,
     )
     .unwrap_err();
@@ -519,7 +553,7 @@ fn export_never_writes_through_a_link_named_like_it() {
 #[test]
 fn export_without_a_tree_writes_only_the_png() {
     let mut a = app();
-    type_keys(&mut a, "e");
+    type_keys(&mut a, "e\n");
     let effects = a.take_effects();
     assert!(
         matches!(effects.as_slice(), [Effect::Export { txt: None, .. }]),

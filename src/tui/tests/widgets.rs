@@ -62,37 +62,62 @@ fn auto_colour_follows_no_color_colorterm_term() {
 }
 
 #[test]
-fn the_256_colour_cube_and_grey_ramp() {
+fn the_256_colour_palette_by_perceived_colour() {
+    // Colours of the palette are their own entries, the cube's and the ramp's.
     assert_eq!(theme::ansi256([0, 0, 0]), 16);
     assert_eq!(theme::ansi256([255, 255, 255]), 231);
     assert_eq!(theme::ansi256([255, 0, 0]), 196);
     assert_eq!(theme::ansi256([95, 135, 175]), 16 + 36 + 12 + 3);
-    assert_eq!(
-        theme::ansi256([100, 130, 180]),
-        16 + 36 + 12 + 3,
-        "nearest level per channel"
-    );
-    // Greys between cube levels go to the ramp (8 + 10 k).
     assert_eq!(theme::ansi256([128, 128, 128]), 232 + 12);
     assert_eq!(theme::ansi256([238, 238, 238]), 255);
-    assert_eq!(theme::ansi16([200, 10, 10]), ratatui::style::Color::Red);
-    assert_eq!(theme::ansi16([250, 250, 250]), ratatui::style::Color::White);
+    use ratatui::style::Color::Indexed;
+    assert_eq!(theme::ansi16([200, 10, 10]), Indexed(1), "red");
+    assert_eq!(theme::ansi16([250, 250, 250]), Indexed(15), "white");
     assert_eq!(ColorMode::Mono.color([1, 2, 3]), None);
 }
 
 #[test]
-fn mono_ramp_goes_dark_to_bright() {
-    assert_eq!(theme::ramp_char(0), ' ');
-    assert_eq!(theme::ramp_char(255), '@');
-    let mut last = 0;
-    for l in 0..=255u8 {
-        let i = theme::RAMP
-            .iter()
-            .position(|&c| c as char == theme::ramp_char(l))
-            .unwrap();
-        assert!(i >= last);
-        last = i;
-    }
+fn mono_preview_is_dithered_half_blocks() {
+    // A flat mid grey: about half the pixels lit, in both halves of the cells; black none,
+    // white all.
+    let lit_share = |v: u8, dither: bool| {
+        let mut img = raystep::imageio::Rgb8Image::new(16, 16);
+        for y in 0..16 {
+            for x in 0..16 {
+                img.set(x, y, [v; 3]);
+            }
+        }
+        let area = Rect::new(0, 0, 16, 8);
+        let mut buf = Buffer::empty(area);
+        let mut th = Theme::new(ColorMode::Mono);
+        th.dither = dither;
+        preview::PreviewView {
+            image: &img,
+            pw: 16,
+            ph: 16,
+            theme: th,
+            marks: &[],
+        }
+        .render(area, &mut buf);
+        let mut on = 0;
+        for y in 0..8 {
+            for x in 0..16 {
+                on += match buf[(x, y)].symbol() {
+                    " " => 0,
+                    "▀" | "▄" => 1,
+                    "█" => 2,
+                    other => panic!("{other:?}"),
+                };
+            }
+        }
+        on as f64 / 256.0
+    };
+    assert_eq!(lit_share(0, true), 0.0);
+    assert_eq!(lit_share(255, true), 1.0);
+    assert!((lit_share(128, true) - 0.5).abs() < 0.01);
+    assert!((lit_share(64, true) - 0.25).abs() < 0.07);
+    // Without dithering, a threshold: mid-dark grey is all dark.
+    assert_eq!(lit_share(100, false), 0.0);
 }
 
 #[test]
@@ -122,7 +147,7 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         image: &img,
         pw: 2,
         ph: 3,
-        mode: ColorMode::Truecolor,
+        theme: Theme::new(ColorMode::Truecolor),
         marks: &[],
     }
     .render(area, &mut buf);
@@ -147,11 +172,11 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         image: &img,
         pw: 2,
         ph: 3,
-        mode: ColorMode::Mono,
+        theme: Theme::new(ColorMode::Mono),
         marks: &marks,
     }
     .render(area, &mut mono);
-    assert_eq!(buffer_text(&mono), "X \n @\n");
+    assert_eq!(buffer_text(&mono), "X \n ▀\n");
 }
 
 #[test]
@@ -301,7 +326,7 @@ fn diagram_of_a_refracted_ray_inside_glass() {
     let theta_c = (AIR_INDEX / 1.5).asin();
     assert!((c.dir.0 + theta_c.sin()).abs() < 1e-9 && (c.dir.1 - theta_c.cos()).abs() < 1e-9);
     assert!(
-        d.notes.iter().any(|n| n.contains("n_i 1.5000 → n_t 1")),
+        d.notes.iter().any(|n| n.contains("n_i 1.5 → n_t 1.0003")),
         "{:?}",
         d.notes
     );

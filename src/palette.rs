@@ -1,0 +1,331 @@
+//! Terminal palettes and the perceptual quantizer of the stepper's preview.
+//!
+//! A terminal of 256 colours shows the xterm palette: a 6x6x6 cube (levels 0, 95, 135, 175, 215,
+//! 255) and 24 greys (8, 18, ..., 238); its first 16 entries are themed by every terminal and are
+//! left out. Rounding each channel to the nearest cube level picks colours far from the pixel as
+//! the eye sees it (an orange turns pink): [`nearest`] searches the whole palette for the
+//! perceptually nearest entry instead, by Euclidean distance in OKLab (Björn Ottosson's
+//! perceptual space, in which that distance tracks perceived difference much better than RGB
+//! does). Ordered dithering ([`bayer`]) then spreads the error over neighbouring pixels, so that
+//! a small block of them averages to the true colour.
+
+use std::sync::OnceLock;
+
+/// A colour in OKLab: lightness `l` in [0, 1], `a` green-red, `b` blue-yellow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lab {
+    pub l: f64,
+    pub a: f64,
+    pub b: f64,
+}
+
+impl Lab {
+    /// Squared Euclidean distance.
+    pub fn dist2(self, o: Lab) -> f64 {
+        (self.l - o.l).powi(2) + (self.a - o.a).powi(2) + (self.b - o.b).powi(2)
+    }
+
+    /// ΔE in OKLab, scaled by 100 so that 1 is about a just-noticeable difference (as CIE ΔE
+    /// roughly is).
+    pub fn delta_e(self, o: Lab) -> f64 {
+        100.0 * self.dist2(o).sqrt()
+    }
+}
+
+/// sRGB byte to linear light.
+fn linear_table() -> &'static [f64; 256] {
+    static T: OnceLock<[f64; 256]> = OnceLock::new();
+    T.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let c = i as f64 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        })
+    })
+}
+
+/// Linear-light RGB (each in [0, 1]) to OKLab.
+pub fn oklab_linear(r: f64, g: f64, b: f64) -> Lab {
+    let l = 0.4122214708 * r + 0.5363325363 * g + 0.0514459929 * b;
+    let m = 0.2119034982 * r + 0.6806995451 * g + 0.1073969566 * b;
+    let s = 0.0883024619 * r + 0.2817188376 * g + 0.6299787005 * b;
+    let (l, m, s) = (l.cbrt(), m.cbrt(), s.cbrt());
+    Lab {
+        l: 0.2104542553 * l + 0.7936177850 * m - 0.0040720468 * s,
+        a: 1.9779984951 * l - 2.4285922050 * m + 0.4505937099 * s,
+        b: 0.0259040371 * l + 0.7827717662 * m - 0.8086757660 * s,
+    }
+}
+
+/// An sRGB byte triple to OKLab.
+pub fn oklab(rgb: [u8; 3]) -> Lab {
+    let t = linear_table();
+    oklab_linear(t[rgb[0] as usize], t[rgb[1] as usize], t[rgb[2] as usize])
+}
+
+/// The mean of sRGB pixels, taken in linear light (as the eye averages neighbouring dots), in
+/// OKLab.
+pub fn mean_oklab(pixels: &[[u8; 3]]) -> Lab {
+    let t = linear_table();
+    let n = pixels.len().max(1) as f64;
+    let mut sum = [0.0; 3];
+    for p in pixels {
+        for c in 0..3 {
+            sum[c] += t[p[c] as usize];
+        }
+    }
+    oklab_linear(sum[0] / n, sum[1] / n, sum[2] / n)
+}
+
+/// The levels of the xterm 6x6x6 colour cube.
+pub const CUBE_LEVELS: [u8; 6] = [0, 95, 135, 175, 215, 255];
+
+/// The RGB value of xterm-256 entry `i` (16..=255; 0..=15 as xterm's defaults).
+pub fn xterm256(i: u8) -> [u8; 3] {
+    match i {
+        0..=15 => ANSI16[i as usize],
+        16..=231 => {
+            let k = i as usize - 16;
+            [
+                CUBE_LEVELS[k / 36],
+                CUBE_LEVELS[(k / 6) % 6],
+                CUBE_LEVELS[k % 6],
+            ]
+        }
+        232..=255 => [8 + 10 * (i - 232); 3],
+    }
+}
+
+/// xterm's default RGB values of the 16 ANSI colours, in index order (black, red, green,
+/// yellow, blue, magenta, cyan, white, then the bright ones).
+pub const ANSI16: [[u8; 3]; 16] = [
+    [0, 0, 0],
+    [205, 0, 0],
+    [0, 205, 0],
+    [205, 205, 0],
+    [0, 0, 238],
+    [205, 0, 205],
+    [0, 205, 205],
+    [229, 229, 229],
+    [127, 127, 127],
+    [255, 0, 0],
+    [0, 255, 0],
+    [255, 255, 0],
+    [92, 92, 255],
+    [255, 0, 255],
+    [0, 255, 255],
+    [255, 255, 255],
+];
+
+/// A palette to quantize to: its entries' terminal indices, and their colours in OKLab.
+pub struct Palette {
+    pub indices: Vec<u8>,
+    labs: Vec<Lab>,
+}
+
+impl Palette {
+    fn of(indices: impl Iterator<Item = u8>) -> Palette {
+        let indices: Vec<u8> = indices.collect();
+        let labs = indices.iter().map(|&i| oklab(xterm256(i))).collect();
+        Palette { indices, labs }
+    }
+
+    /// The 240 entries 16..=255: the cube and the greys.
+    pub fn xterm256() -> &'static Palette {
+        static P: OnceLock<Palette> = OnceLock::new();
+        P.get_or_init(|| Palette::of(16..=255))
+    }
+
+    /// The 16 ANSI colours.
+    pub fn ansi16() -> &'static Palette {
+        static P: OnceLock<Palette> = OnceLock::new();
+        P.get_or_init(|| Palette::of(0..=15))
+    }
+
+    /// The 8 normal ANSI colours: the backgrounds the Linux console has.
+    pub fn ansi8() -> &'static Palette {
+        static P: OnceLock<Palette> = OnceLock::new();
+        P.get_or_init(|| Palette::of(0..=7))
+    }
+
+    /// The terminal index of the entry perceptually nearest to `lab` (the first of equals).
+    pub fn nearest_lab(&self, lab: Lab) -> u8 {
+        let mut best = (f64::INFINITY, 0);
+        for (k, e) in self.labs.iter().enumerate() {
+            let d = lab.dist2(*e);
+            if d < best.0 {
+                best = (d, k);
+            }
+        }
+        self.indices[best.1]
+    }
+
+    /// [`Palette::nearest_lab`] of an sRGB pixel.
+    pub fn nearest(&self, rgb: [u8; 3]) -> u8 {
+        self.nearest_lab(oklab(rgb))
+    }
+}
+
+/// The nearest xterm-256 entry (16..=255) by OKLab distance.
+pub fn nearest(rgb: [u8; 3]) -> u8 {
+    Palette::xterm256().nearest(rgb)
+}
+
+/// Per-channel rounding to the cube (what most programs do, and what this module replaces): the
+/// baseline the tests measure against.
+pub fn cube_rounding(rgb: [u8; 3]) -> u8 {
+    let level = |v: u8| {
+        (0..6)
+            .min_by_key(|&i| (v as i32 - CUBE_LEVELS[i] as i32).abs())
+            .unwrap_or(0)
+    };
+    let [r, g, b] = rgb.map(level);
+    (16 + 36 * r + 6 * g + b) as u8
+}
+
+/// The 4x4 Bayer matrix, thresholds 0..16.
+const BAYER4: [[u8; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
+
+/// The ordered-dither offset of pixel `(x, y)`, in (-0.5, 0.5).
+pub fn bayer(x: u32, y: u32) -> f64 {
+    (BAYER4[(y % 4) as usize][(x % 4) as usize] as f64 + 0.5) / 16.0 - 0.5
+}
+
+/// How far dithering moves a channel (in bytes) at most either way: about the gap between two
+/// cube levels, so that a colour between them is shown as a mix of both.
+pub const DITHER_SPREAD: f64 = 40.0;
+
+/// `rgb` moved by pixel `(x, y)`'s dither offset, `spread` bytes at most.
+pub fn dithered(rgb: [u8; 3], x: u32, y: u32, spread: f64) -> [u8; 3] {
+    let o = bayer(x, y) * spread;
+    rgb.map(|c| (c as f64 + o).round().clamp(0.0, 255.0) as u8)
+}
+
+/// The palette index for pixel `(x, y)` of a preview: dithered or not.
+pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool, spread: f64) -> u8 {
+    if dither {
+        palette.nearest(dithered(rgb, x, y, spread))
+    } else {
+        palette.nearest(rgb)
+    }
+}
+
+/// Whether pixel `(x, y)` of brightness `luma` (0..=255) is lit in a one-bit picture: ordered
+/// dithering against the Bayer matrix, or a plain threshold at the middle.
+pub fn lit(luma: u8, x: u32, y: u32, dither: bool) -> bool {
+    let threshold = if dither {
+        (bayer(x, y) + 0.5) * 255.0
+    } else {
+        127.5
+    };
+    luma as f64 > threshold
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn oklab_of_white_black_and_a_primary() {
+        // Reference values from Ottosson's definition: white (1, 0, 0), black 0, sRGB red
+        // (0.627955, 0.224863, 0.125846).
+        let w = oklab([255, 255, 255]);
+        assert!(
+            (w.l - 1.0).abs() < 1e-4 && w.a.abs() < 1e-4 && w.b.abs() < 1e-4,
+            "{w:?}"
+        );
+        let k = oklab([0, 0, 0]);
+        assert!(k.l.abs() < 1e-12);
+        let r = oklab([255, 0, 0]);
+        assert!((r.l - 0.627955).abs() < 1e-4, "{r:?}");
+        assert!(
+            (r.a - 0.224863).abs() < 1e-4 && (r.b - 0.125846).abs() < 1e-4,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn palette_colours_are_xterms() {
+        assert_eq!(xterm256(16), [0, 0, 0]);
+        assert_eq!(xterm256(231), [255, 255, 255]);
+        assert_eq!(xterm256(16 + 36 * 5 + 6 * 2 + 1), [255, 135, 95]);
+        assert_eq!(xterm256(232), [8, 8, 8]);
+        assert_eq!(xterm256(255), [238, 238, 238]);
+    }
+
+    /// The nearest entry found by an independent search: every one of the 240 entries' RGB
+    /// values converted here, compared by the same distance written out.
+    fn brute_force(rgb: [u8; 3]) -> u8 {
+        let p = oklab(rgb);
+        let mut best = (f64::INFINITY, 0u8);
+        for i in 16..=255u8 {
+            let q = oklab(xterm256(i));
+            let d = (p.l - q.l).powi(2) + (p.a - q.a).powi(2) + (p.b - q.b).powi(2);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn the_quantizer_finds_what_a_brute_force_search_finds() {
+        // Every colour on a lattice of step 5 (52^3 = 140608 colours), the palette's own
+        // colours, and the greys.
+        let mut n = 0;
+        for r in (0..=255).step_by(5) {
+            for g in (0..=255).step_by(5) {
+                for b in (0..=255).step_by(5) {
+                    let c = [r as u8, g as u8, b as u8];
+                    assert_eq!(nearest(c), brute_force(c), "{c:?}");
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 52 * 52 * 52);
+        for i in 16..=255u8 {
+            // A palette colour is its own nearest (the cube's and ramp's values are distinct).
+            assert_eq!(xterm256(nearest(xterm256(i))), xterm256(i), "entry {i}");
+        }
+        for v in 0..=255u8 {
+            assert_eq!(nearest([v; 3]), brute_force([v; 3]));
+        }
+    }
+
+    #[test]
+    fn perceptual_nearest_keeps_an_orange_orange() {
+        // The dragon's orange: channel rounding gives (255, 135, 95)... and an olive one gives a
+        // grey-green; by OKLab the hue stays.
+        let orange = [230, 120, 40];
+        let p = nearest(orange);
+        let c = xterm256(p);
+        assert!(c[0] > c[1] && c[1] > c[2], "{c:?}");
+        assert!(
+            oklab(orange).delta_e(oklab(c))
+                <= oklab(orange).delta_e(oklab(xterm256(cube_rounding(orange)))),
+        );
+    }
+
+    #[test]
+    fn bayer_offsets_average_to_zero_and_lit_follows_brightness() {
+        let mut sum = 0.0;
+        for y in 0..4 {
+            for x in 0..4 {
+                sum += bayer(x, y);
+            }
+        }
+        assert!(sum.abs() < 1e-12);
+        let count = |l: u8| {
+            (0..4)
+                .flat_map(|y| (0..4).map(move |x| (x, y)))
+                .filter(|&(x, y)| lit(l, x, y, true))
+                .count()
+        };
+        assert_eq!(count(0), 0);
+        assert_eq!(count(255), 16);
+        assert_eq!(count(128), 8);
+    }
+}
