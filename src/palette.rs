@@ -194,23 +194,36 @@ pub fn bayer(x: u32, y: u32) -> f64 {
     (BAYER4[(y % 4) as usize][(x % 4) as usize] as f64 + 0.5) / 16.0 - 0.5
 }
 
-/// How far dithering moves a channel (in bytes) at most either way: about the gap between two
-/// cube levels, so that a colour between them is shown as a mix of both.
-pub const DITHER_SPREAD: f64 = 40.0;
+/// The 2x2 ordered-dither matrix: each 2x2 block of pixels shows the four entries of a plan once.
+const ORDER2: [[usize; 2]; 2] = [[0, 2], [3, 1]];
 
-/// `rgb` moved by pixel `(x, y)`'s dither offset, `spread` bytes at most.
-pub fn dithered(rgb: [u8; 3], x: u32, y: u32, spread: f64) -> [u8; 3] {
-    let o = bayer(x, y) * spread;
-    rgb.map(|c| (c as f64 + o).round().clamp(0.0, 255.0) as u8)
-}
-
-/// The palette index for pixel `(x, y)` of a preview: dithered or not.
-pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool, spread: f64) -> u8 {
-    if dither {
-        palette.nearest(dithered(rgb, x, y, spread))
-    } else {
-        palette.nearest(rgb)
+/// The palette index for pixel `(x, y)` of a preview: the nearest entry, or with `dither` the
+/// entry of a four-colour mixing plan whose mean (in linear light) is the pixel's colour, chosen
+/// by the pixel's place in a 2x2 ordered pattern (Yliluoma's pattern dithering). A flat area then
+/// shows, in every 2x2 block, colours that average to its own, where the nearest entry alone
+/// can be far (the cube's first step is 0 to 95).
+pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool) -> u8 {
+    if !dither {
+        return palette.nearest(rgb);
     }
+    let t = linear_table();
+    let target = [0, 1, 2].map(|c| t[rgb[c] as usize]);
+    let mut err = [0.0f64; 3];
+    let mut plan = [(0.0f64, 0u8); 4];
+    for slot in plan.iter_mut() {
+        let attempt = [0, 1, 2].map(|c| (target[c] + err[c]).clamp(0.0, 1.0));
+        let lab = oklab_linear(attempt[0], attempt[1], attempt[2]);
+        let i = palette.nearest_lab(lab);
+        let c = xterm256(i);
+        let lin = [0, 1, 2].map(|k| t[c[k] as usize]);
+        for k in 0..3 {
+            err[k] += target[k] - lin[k];
+        }
+        *slot = (oklab(c).l, i);
+    }
+    // Darkest first, so that the pattern places light and dark dots evenly.
+    plan.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    plan[ORDER2[(y % 2) as usize][(x % 2) as usize]].1
 }
 
 /// Whether pixel `(x, y)` of brightness `luma` (0..=255) is lit in a one-bit picture: ordered

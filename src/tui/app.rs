@@ -208,6 +208,10 @@ pub struct PreviewState {
     pub image: Option<PreviewImage>,
     pub rendering: bool,
     pub rows_done: u64,
+    /// Counts the images that arrived: the quantized colours' cache key.
+    pub image_id: u64,
+    /// The palette colours of the image at the size last drawn (filled by the draw).
+    pub quantized: std::cell::RefCell<Option<preview::Quantized>>,
 }
 
 /// The stepper's whole state.
@@ -341,18 +345,19 @@ impl App {
             }
             self.trace_cursor();
         }
-        self.look_pending = false;
-        if let Some(h) = highlight {
-            self.look_pending = true;
-            if self.trace.pending {
-                self.trace.highlight = Some(h);
-            } else if let Some(i) = self
+        // The step's node is selected: the one it highlights, else (a term of the shading
+        // equation, or nothing) the primary ray, whatever the step before had selected.
+        self.look_pending = highlight.is_some();
+        let target = highlight.unwrap_or_else(|| "0".into());
+        if self.trace.pending {
+            self.trace.highlight = Some(target);
+        } else {
+            let i = self
                 .traced
                 .as_ref()
-                .and_then(|t| t.tree.nodes.iter().position(|n| n.id == h))
-            {
-                self.set_step(i);
-            }
+                .and_then(|t| t.tree.nodes.iter().position(|n| n.id == target))
+                .unwrap_or(0);
+            self.set_step(i);
         }
     }
 
@@ -503,7 +508,7 @@ impl App {
                 let last = tree.nodes.len().saturating_sub(1);
                 let step = highlight
                     .as_deref()
-                    .and_then(find)
+                    .map(|h| find(h).unwrap_or(0))
                     .or_else(|| {
                         kept.as_ref().map(|(id, old_step)| {
                             id.as_deref()
@@ -1024,6 +1029,7 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
                 return false;
             }
             app.preview.image = Some(image);
+            app.preview.image_id += 1;
             app.preview.rendering = false;
             true
         }

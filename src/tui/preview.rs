@@ -86,6 +86,66 @@ pub struct PreviewView<'a> {
     pub ph: u32,
     pub theme: Theme,
     pub marks: &'a [Mark],
+    /// The terminal colours of the preview pixels, computed before ([`Quantized`]); without
+    /// them each frame quantizes again.
+    pub colors: Option<&'a Quantized>,
+}
+
+/// The palette colours of a whole preview at one display size: quantizing (four palette
+/// searches a pixel with dithering) is done once per image and size, not once per frame, so a
+/// cursor move costs only the cells that change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantized {
+    pub key: QuantKey,
+    /// Per preview pixel, row by row: as a foreground, as a background.
+    pub colors: Vec<(Color, Color)>,
+}
+
+/// What a [`Quantized`] was computed for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuantKey {
+    pub image: u64,
+    pub pw: u32,
+    pub ph: u32,
+    pub mode: ColorMode,
+    pub dither: bool,
+    pub linux: bool,
+}
+
+impl Quantized {
+    pub fn new(key: QuantKey, image: &Rgb8Image, theme: Theme) -> Quantized {
+        let view = PreviewView {
+            image,
+            pw: key.pw,
+            ph: key.ph,
+            theme,
+            marks: &[],
+            colors: None,
+        };
+        let mut colors = Vec::with_capacity((key.pw * key.ph) as usize);
+        for py in 0..key.ph {
+            for px in 0..key.pw {
+                let rgb = view.pixel(px, py).unwrap_or([0; 3]);
+                let fg = theme
+                    .preview_color(rgb, px, py, false)
+                    .unwrap_or(Color::Reset);
+                let bg = if theme.linux {
+                    theme
+                        .preview_color(rgb, px, py, true)
+                        .unwrap_or(Color::Reset)
+                } else {
+                    fg
+                };
+                colors.push((fg, bg));
+            }
+        }
+        Quantized { key, colors }
+    }
+
+    fn get(&self, px: u32, py: u32, bg: bool) -> Option<Color> {
+        let c = self.colors.get((py * self.key.pw + px) as usize)?;
+        Some(if bg { c.1 } else { c.0 })
+    }
 }
 
 impl PreviewView<'_> {
@@ -135,16 +195,15 @@ impl Widget for PreviewView<'_> {
                         });
                     }
                     _ => {
+                        let colour = |rgb: [u8; 3], y: u32, bg: bool| {
+                            self.colors
+                                .and_then(|q| q.get(px, y, bg))
+                                .or_else(|| th.preview_color(rgb, px, y, bg))
+                                .unwrap_or(Color::Reset)
+                        };
                         cell.set_char('▀');
-                        cell.set_fg(
-                            th.preview_color(upper, px, py, false)
-                                .unwrap_or(Color::Reset),
-                        );
-                        cell.set_bg(
-                            lower
-                                .and_then(|l| th.preview_color(l, px, py + 1, true))
-                                .unwrap_or(Color::Reset),
-                        );
+                        cell.set_fg(colour(upper, py, false));
+                        cell.set_bg(lower.map_or(Color::Reset, |l| colour(l, py + 1, true)));
                     }
                 }
             }

@@ -127,14 +127,12 @@ impl Theme {
     /// of the pixel, dithered unless dithering is off; `bg` for a background (on the Linux
     /// console, one of eight). `None` in mono.
     pub fn preview_color(&self, rgb: [u8; 3], x: u32, y: u32, bg: bool) -> Option<Color> {
-        let (pal, spread) = match self.mode {
+        let pal = match self.mode {
             ColorMode::Truecolor => return Some(Color::Rgb(rgb[0], rgb[1], rgb[2])),
             ColorMode::Mono => return None,
-            ColorMode::Ansi256 => (Palette::xterm256(), palette::DITHER_SPREAD),
-            ColorMode::Ansi16 if bg && self.linux => {
-                (Palette::ansi8(), 2.5 * palette::DITHER_SPREAD)
-            }
-            ColorMode::Ansi16 => (Palette::ansi16(), 2.0 * palette::DITHER_SPREAD),
+            ColorMode::Ansi256 => Palette::xterm256(),
+            ColorMode::Ansi16 if bg && self.linux => Palette::ansi8(),
+            ColorMode::Ansi16 => Palette::ansi16(),
         };
         Some(Color::Indexed(palette::quantize(
             pal,
@@ -142,7 +140,6 @@ impl Theme {
             x,
             y,
             self.dither,
-            spread,
         )))
     }
 

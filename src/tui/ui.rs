@@ -23,9 +23,10 @@ use super::app::{App, Mode, PromptKind, Side};
 use super::detail::{self, tree_depth};
 use super::diagram::{self, DiagramView};
 use super::keys::{self, Action, BINDINGS};
-use super::preview::{self, Mark, PreviewView};
+use super::preview::{self, Mark, PreviewView, QuantKey, Quantized};
 use super::scene_view::SceneView;
 use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
+use super::theme::ColorMode;
 use super::view::{Panes, View, inner};
 use super::wrap::{paragraphs, wrap};
 
@@ -325,12 +326,28 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
     }
     let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
     marks.push(Mark { px, py, glyph: 'X' });
+    let th = app.theme;
+    let mut cache = app.preview.quantized.borrow_mut();
+    if th.mode != ColorMode::Mono && th.mode != ColorMode::Truecolor {
+        let key = QuantKey {
+            image: app.preview.image_id,
+            pw,
+            ph,
+            mode: th.mode,
+            dither: th.dither,
+            linux: th.linux,
+        };
+        if cache.as_ref().is_none_or(|q| q.key != key) {
+            *cache = Some(Quantized::new(key, &img.image, th));
+        }
+    }
     PreviewView {
         image: &img.image,
         pw,
         ph,
-        theme: app.theme,
+        theme: th,
         marks: &marks,
+        colors: cache.as_ref().filter(|q| q.key.pw == pw && q.key.ph == ph),
     }
     .render(rect, buf);
 }

@@ -265,3 +265,44 @@ fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
         "a new step starts at the top"
     );
 }
+
+#[test]
+fn a_step_pointing_at_a_term_selects_the_primary_ray_again() {
+    // Lesson 2: step 3 selects the shadow ray 0.L1; back on step 2 ("Look at: diffuse") the
+    // selection returns to node 0, whose detail has the diffuse term.
+    let mut a = lesson_app("shading-equation", (80, 24));
+    type_keys(&mut a, "NN");
+    assert_eq!(current_id(&a), "0.L1");
+    type_keys(&mut a, "P");
+    assert_eq!(lesson_step(&a), 1);
+    assert_eq!(current_id(&a), "0");
+}
+
+#[test]
+fn look_at_a_term_scrolls_the_node_pane_to_it_and_highlights_it() {
+    let mut a = lesson_app("shading-equation", (120, 40));
+    type_keys(&mut a, "N");
+    let term = "diffuse";
+    assert_eq!(
+        a.lesson.as_ref().unwrap().current().highlight.as_deref(),
+        Some(term)
+    );
+    let p = panes(&a);
+    let detail = inner(p.detail.unwrap());
+    assert!(a.detail_scroll > 0, "scrolled down to the light's terms");
+    // The line is on screen, underlined.
+    let mut buf = Buffer::empty(Rect::new(0, 0, 120, 40));
+    ui::draw(&a, buf.area, &mut buf);
+    let row = (detail.y..detail.bottom()).find(|&y| {
+        (detail.x..detail.right())
+            .map(|x| buf[(x, y)].symbol().to_string())
+            .collect::<String>()
+            .starts_with(term)
+    });
+    let row = row.expect("the diffuse line is in the node pane");
+    assert!(
+        buf[(detail.x, row)]
+            .modifier
+            .contains(ratatui::style::Modifier::UNDERLINED)
+    );
+}

@@ -693,3 +693,39 @@ fn every_action_has_a_binding_and_no_key_is_bound_twice() {
         Some(Action::Help)
     );
 }
+
+#[test]
+fn the_last_nodes_detail_opens_at_its_header() {
+    // `raystep step -r 5 --pixel 170,100`, then G: the detail pane starts at the node's
+    // heading, not scrolled past it.
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    let opts = TraceOptions {
+        max_depth: 5,
+        ..TraceOptions::default()
+    };
+    let mut a = App::new(
+        world,
+        "whitted".into(),
+        300,
+        opts,
+        Theme::new(ColorMode::Truecolor),
+        Some((170, 100)),
+    );
+    update(&mut a, Msg::Resize(80, 24));
+    settle(&mut a);
+    type_keys(&mut a, "]]]");
+    assert!(a.detail_scroll > 0);
+    type_keys(&mut a, "G");
+    let t = a.traced.as_ref().unwrap();
+    assert_eq!(t.step, t.tree.nodes.len() - 1);
+    assert_eq!(a.detail_scroll, 0);
+    let s = screen(&a);
+    let id = &t.tree.nodes[t.step].id;
+    let detail_top = s.lines().nth(p_detail_row(&a)).unwrap().to_string();
+    assert!(detail_top.contains(&format!("{id} ")), "{s}");
+}
+
+/// The first row inside the node pane.
+fn p_detail_row(a: &App) -> usize {
+    inner(panes(a).detail.unwrap()).y as usize
+}

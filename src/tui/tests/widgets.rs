@@ -97,6 +97,7 @@ fn mono_preview_is_dithered_half_blocks() {
             ph: 16,
             theme: th,
             marks: &[],
+            colors: None,
         }
         .render(area, &mut buf);
         let mut on = 0;
@@ -149,6 +150,7 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         ph: 3,
         theme: Theme::new(ColorMode::Truecolor),
         marks: &[],
+        colors: None,
     }
     .render(area, &mut buf);
     use ratatui::style::Color::Rgb;
@@ -174,6 +176,7 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         ph: 3,
         theme: Theme::new(ColorMode::Mono),
         marks: &marks,
+        colors: None,
     }
     .render(area, &mut mono);
     assert_eq!(buffer_text(&mono), "X \n ▀\n");
@@ -353,4 +356,91 @@ fn diagram_of_a_shadow_ray_shows_its_light() {
         .find(|r| r.label == "L1")
         .expect("the light direction");
     assert!(l.dir.1 > 0.0, "a shadow ray leaves on the normal's side");
+}
+
+/// Mean ΔE (OKLab x 100) of the 2x2-pixel blocks of `img` shown through `index` (pixel and its
+/// coordinates to an xterm-256 index), against the blocks of the image itself, each block's
+/// colours averaged in linear light as the eye averages neighbouring dots.
+fn mean_block_delta_e(
+    img: &raystep::imageio::Rgb8Image,
+    index: impl Fn([u8; 3], u32, u32) -> u8,
+) -> f64 {
+    use raystep::palette::{mean_oklab, xterm256};
+    let (mut sum, mut n) = (0.0, 0);
+    for by in 0..img.height / 2 {
+        for bx in 0..img.width / 2 {
+            let px: Vec<(u32, u32)> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .iter()
+                .map(|&(dx, dy)| (2 * bx + dx, 2 * by + dy))
+                .collect();
+            let truth: Vec<[u8; 3]> = px.iter().map(|&(x, y)| img.get(x, y)).collect();
+            let shown: Vec<[u8; 3]> = px
+                .iter()
+                .map(|&(x, y)| xterm256(index(img.get(x, y), x, y)))
+                .collect();
+            sum += mean_oklab(&truth).delta_e(mean_oklab(&shown));
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn the_256_colour_preview_is_at_least_30_percent_closer_than_cube_rounding() {
+    // The preview path itself (Theme::preview_color, dithering on), on the Whitted scene and on
+    // this file's scene, at preview resolutions.
+    let theme = Theme::new(ColorMode::Ansi256);
+    let ours = |rgb, x, y| match theme.preview_color(rgb, x, y, false) {
+        Some(ratatui::style::Color::Indexed(i)) => i,
+        other => panic!("{other:?}"),
+    };
+    let mut plain = Theme::new(ColorMode::Ansi256);
+    plain.dither = false;
+    let undithered = |rgb, x, y| match plain.preview_color(rgb, x, y, false) {
+        Some(ratatui::style::Color::Indexed(i)) => i,
+        other => panic!("{other:?}"),
+    };
+    let whitted = World::new(raystep::builtin::whitted().unwrap());
+    for (name, w, width) in [("whitted", &whitted, 160u32), ("t.ray", &*world(), 80)] {
+        let settings = RenderSettings::for_width(w, width, TraceOptions::default());
+        let img = render(w, &settings, None).image;
+        let rounding = mean_block_delta_e(&img, |rgb, _, _| raystep::palette::cube_rounding(rgb));
+        let nearest = mean_block_delta_e(&img, undithered);
+        let dithered = mean_block_delta_e(&img, ours);
+        println!(
+            "{name} {}x{}: mean ΔE of 2x2 blocks: cube rounding {rounding:.3}, perceptual nearest {nearest:.3}, nearest + ordered dithering {dithered:.3} ({:.0} % closer)",
+            img.width,
+            img.height,
+            100.0 * (1.0 - dithered / rounding)
+        );
+        assert!(
+            dithered <= 0.7 * rounding,
+            "{name}: {dithered} vs {rounding}"
+        );
+    }
+}
+
+#[test]
+fn linux_console_backgrounds_are_the_eight_normal_colours() {
+    let mut th = Theme::new(ColorMode::Ansi16);
+    th.linux = true;
+    for rgb in [
+        [255, 255, 255],
+        [92, 92, 255],
+        [255, 255, 0],
+        [128, 128, 128],
+    ] {
+        for (x, y) in [(0, 0), (1, 0), (0, 1), (3, 3)] {
+            match th.preview_color(rgb, x, y, true) {
+                Some(ratatui::style::Color::Indexed(i)) => assert!(i < 8, "{rgb:?}: {i}"),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+    // Foregrounds may still be bright.
+    th.dither = false;
+    assert_eq!(
+        th.preview_color([255, 255, 255], 0, 0, false),
+        Some(ratatui::style::Color::Indexed(15))
+    );
 }
