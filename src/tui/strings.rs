@@ -17,7 +17,7 @@ pub const DIAGRAM: &str = "Diagram";
 pub const STEP: &str = "Step";
 pub const SCENE: &str = "Scene";
 /// The scene view's legend (its bottom border).
-pub const SCENE_LEGEND: &str = " L light · C camera · x blocked · ▶ selected · v {} ";
+pub const SCENE_LEGEND: &str = " L light C camera x blocked ▶ selected ";
 pub const HELP: &str = "Keys";
 pub const HELP_FOOTER: &str = "Esc or ? closes this help";
 

@@ -50,7 +50,7 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         &app.world.scene.camera,
         left.width - 2,
         main.height - 2,
-        app.width,
+        u32::MAX,
     );
     let natural = ph.div_ceil(2) as u16 + 2;
     // The large layout leaves the diagram a dozen rows and gives the preview the rest it can
@@ -278,15 +278,18 @@ pub fn present_summary(app: &App, width: usize) -> String {
         }
         None => parts.push("Enter traces the pixel".into()),
     }
-    parts.push("z/Esc back".into());
+    // The way back stays, at the end.
+    let tail = " │ z/Esc back";
+    let room = width.saturating_sub(tail.chars().count());
     let mut out = String::new();
     for p in parts {
         let sep = if out.is_empty() { "" } else { " │ " };
-        if out.chars().count() + sep.len() + p.chars().count() <= width {
+        if out.chars().count() + sep.chars().count() + p.chars().count() <= room {
             out.push_str(sep);
             out.push_str(&p);
         }
     }
+    out.push_str(tail);
     out
 }
 

@@ -220,3 +220,160 @@ fn detail_names_shininess_and_refractive_index_apart() {
     );
     assert!(!text.iter().any(|l| l.contains("n index")), "{text:#?}");
 }
+
+/// The refracted node with the diagram pane on view `v` pressed `n` times.
+fn scene_view(size: (u16, u16), n: usize, mode: ColorMode) -> App {
+    let mut a = traced_refracted(mode, size);
+    for _ in 0..n {
+        type_keys(&mut a, "v");
+    }
+    a
+}
+
+#[test]
+fn snapshot_scene_views_80x24_and_120x40() {
+    for size in [(80, 24), (120, 40)] {
+        for (n, name) in [(1, "top"), (2, "side"), (3, "front"), (4, "camera")] {
+            let a = scene_view(size, n, ColorMode::Truecolor);
+            let s = screen(&a);
+            assert!(s.contains(&format!("Scene: {name}")), "{s}");
+            insta::assert_snapshot!(format!("scene_{name}_{}x{}", size.0, size.1), s);
+        }
+    }
+}
+
+#[test]
+fn snapshot_scene_view_mono_half_blocks_80x24() {
+    let mut a = scene_view((80, 24), 1, ColorMode::Mono);
+    // Half blocks, as mono and the Linux console start with (b toggles).
+    a.scene.braille = false;
+    insta::assert_snapshot!(screen(&a));
+}
+
+#[test]
+fn v_cycles_the_views_and_back_to_the_diagram() {
+    let mut a = traced_refracted(ColorMode::Truecolor, (80, 24));
+    assert_eq!(a.side, Side::Detail);
+    type_keys(&mut a, "v");
+    assert_eq!(a.side, Side::Diagram, "v brings the diagram pane on screen");
+    let seen: Vec<_> = (0..4)
+        .map(|_| {
+            let p = a.scene.projection;
+            type_keys(&mut a, "v");
+            p
+        })
+        .collect();
+    use raystep::sketch::Projection as P;
+    assert_eq!(
+        seen,
+        vec![Some(P::Top), Some(P::Side), Some(P::Front), Some(P::Camera)]
+    );
+    assert_eq!(a.scene.projection, None);
+    assert!(screen(&a).contains("Diagram 0.T"));
+}
+
+#[test]
+fn the_scene_view_draws_the_selected_ray_and_marks_a_blocked_shadow_ray() {
+    // The top view of the refracted node: its id at the ray, braille dots, the lights.
+    let a = scene_view((120, 40), 1, ColorMode::Truecolor);
+    let s = screen(&a);
+    assert!(s.contains("▶0.T"), "{s}");
+    assert!(s.contains("L1"), "{s}");
+    assert!(
+        s.chars().any(|c| ('\u{2801}'..='\u{28ff}').contains(&c)),
+        "braille: {s}"
+    );
+    // Zoom and pan change the framing; 0 fits again.
+    let mut a = a;
+    type_keys(&mut a, "}}");
+    assert!((a.scene.framing.zoom - 2.25).abs() < 1e-12);
+    assert!(screen(&a).contains("zoom 2.25"));
+    update(&mut a, key_event(KeyCode::Right, KeyModifiers::CONTROL));
+    assert!(a.scene.framing.pan.x > 0.0);
+    type_keys(&mut a, "0");
+    assert_eq!(a.scene.framing, crate::tui::scene_view::Framing::default());
+}
+
+#[test]
+fn snapshot_present_80x24_and_120x40() {
+    for size in [(80, 24), (120, 40)] {
+        let mut a = app_with(ColorMode::Truecolor, Some(GLASS), size);
+        type_keys(&mut a, "z");
+        settle(&mut a);
+        let s = screen(&a);
+        assert!(s.contains("z/Esc back"), "{s}");
+        insta::assert_snapshot!(format!("present_{}x{}", size.0, size.1), s);
+    }
+}
+
+#[test]
+fn present_covers_70_percent_of_80x24_for_a_4_3_scene() {
+    // @whitted is 4:3; at 80x24 the preview must cover at least 70 % of the screen.
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    assert!((world.scene.camera.aspect - 4.0 / 3.0).abs() < 1e-6);
+    let mut a = App::new(
+        world,
+        "whitted".into(),
+        300,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Truecolor),
+        None,
+    );
+    update(&mut a, Msg::Resize(80, 24));
+    settle(&mut a);
+    type_keys(&mut a, "z");
+    settle(&mut a);
+    let (rect, pw, ph) = a.view.preview_image.unwrap();
+    let covered = (rect.width as f64 * rect.height as f64) / (80.0 * 24.0);
+    println!(
+        "present at 80x24: preview {}x{} cells ({pw}x{ph} pixels), {:.1} % of the screen",
+        rect.width,
+        rect.height,
+        100.0 * covered
+    );
+    assert!(covered >= 0.70, "{covered}");
+    // Aspect-correct: pixels are square (two a cell vertically).
+    let aspect = pw as f64 / ph as f64;
+    assert!((aspect - 4.0 / 3.0).abs() < 0.05, "{aspect}");
+    // The preview rendered is the size shown.
+    assert_eq!(a.preview.requested, Some((pw, ph)));
+    // Esc leaves, and does not quit.
+    press(&mut a, KeyCode::Esc);
+    assert!(!a.present && !a.quit);
+}
+
+#[test]
+fn the_preview_fills_a_big_terminals_pane_in_both_directions() {
+    let mut a = app_with(ColorMode::Truecolor, None, (200, 60));
+    let p = panes(&a);
+    let (rect, pw, ph) = a.view.preview_image.unwrap();
+    let inner = inner(p.preview);
+    // The image touches the pane's sides in one direction and leaves at most a cell in the
+    // other (it is aspect-correct), even though its render is at most 80 pixels wide.
+    let gap_w = inner.width - rect.width;
+    let gap_h = inner.height - rect.height;
+    assert!(
+        gap_w.min(gap_h) == 0 && gap_w.max(gap_h) <= 8,
+        "{rect:?} in {inner:?}"
+    );
+    assert!(pw > W, "shown larger than rendered: {pw}x{ph}");
+    assert_eq!(a.preview.requested.unwrap().0, W);
+    type_keys(&mut a, "z");
+    assert!(a.present);
+}
+
+#[test]
+fn snapshot_prompts_80x24() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    type_keys(&mut a, "g12,x\n");
+    let s = screen(&a);
+    assert!(
+        s.contains("go to pixel x,y: 12,x█  type the pixel as x,y"),
+        "bad input says why: {s}"
+    );
+    insta::assert_snapshot!("prompt_pixel_bad_80x24", s);
+    press(&mut a, KeyCode::Esc);
+    assert!(a.prompt.is_none() && !a.quit, "Esc cancels");
+    type_keys(&mut a, "e");
+    insta::assert_snapshot!("prompt_export_80x24", screen(&a));
+}

@@ -729,3 +729,107 @@ fn the_last_nodes_detail_opens_at_its_header() {
 fn p_detail_row(a: &App) -> usize {
     inner(panes(a).detail.unwrap()).y as usize
 }
+
+#[test]
+fn g_goes_to_a_typed_pixel_and_refuses_bad_input_with_a_reason() {
+    let mut a = app_with(ColorMode::Truecolor, None, (80, 24));
+    type_keys(&mut a, "g");
+    assert!(a.prompt.is_some());
+    // Keys go to the prompt, not the key map ('q' does not quit, 'l' does not move).
+    type_keys(&mut a, "ql");
+    assert!(!a.quit);
+    assert_eq!(a.prompt.as_ref().unwrap().text, "ql");
+    press(&mut a, KeyCode::Backspace);
+    press(&mut a, KeyCode::Backspace);
+    type_keys(&mut a, "80,3\n");
+    let err = a.prompt.as_ref().unwrap().error.clone().unwrap();
+    assert_eq!(err, "80,3 is outside the 80x60 image (x < 80, y < 60)");
+    for _ in 0..4 {
+        press(&mut a, KeyCode::Backspace);
+    }
+    type_keys(&mut a, "12, 45\n");
+    assert!(a.prompt.is_none());
+    assert_eq!(a.cursor, (12, 45));
+    assert_eq!(
+        a.traced.as_ref().map(|t| (t.tree.x, t.tree.y)),
+        Some((12, 45))
+    );
+    // Ctrl+C quits from a prompt too.
+    type_keys(&mut a, "g");
+    update(&mut a, key_event(KeyCode::Char('c'), KeyModifiers::CONTROL));
+    assert!(a.quit);
+    assert_eq!(
+        crate::tui::app::parse_pixel("1;2", 80, 60),
+        Err(crate::tui::strings::PIXEL_SYNTAX.to_string())
+    );
+    assert_eq!(
+        crate::tui::app::parse_pixel(" 79 59 ", 80, 60),
+        Ok((79, 59))
+    );
+}
+
+#[test]
+fn export_asks_where_and_refuses_a_missing_directory() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    a.export_dir = "/no/such/dir".into();
+    type_keys(&mut a, "e");
+    assert_eq!(a.prompt.as_ref().unwrap().text, "/no/such/dir");
+    type_keys(&mut a, "\n");
+    assert!(a.take_effects().is_empty());
+    assert_eq!(
+        a.prompt.as_ref().unwrap().error.as_deref(),
+        Some("no such directory: /no/such/dir")
+    );
+    // Edited to an existing one: the export goes there.
+    let dir = std::env::temp_dir();
+    a.prompt.as_mut().unwrap().text = dir.display().to_string();
+    type_keys(&mut a, "\n");
+    let effects = a.take_effects();
+    let [Effect::Export { png, .. }] = effects.as_slice() else {
+        panic!("{effects:?}")
+    };
+    assert_eq!(png, &dir.join("raystep-t-50-30.png"));
+    assert_eq!(a.export_dir, dir, "the next export offers it again");
+}
+
+#[test]
+fn export_refuses_to_write_over_the_scenes_input_files() {
+    let dir = std::env::temp_dir().join(format!("raystep-tui-export-input-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_file = dir.join("raystep-t-50-30.png");
+    std::fs::write(&scene_file, "not really a scene").unwrap();
+    let mut scene = raystep::parse::parse_scene(SCENE, "t.ray", None).unwrap();
+    scene.input_files = vec![scene_file.clone()];
+    let world = World::new(scene);
+    let settings = RenderSettings::for_width(&world, 8, TraceOptions::default());
+    let err = worker::export(
+        &world,
+        None,
+        (&scene_file, &dir.join("m.png"), (1, 1)),
+        &settings,
+    )
+    .unwrap_err();
+    assert!(err.contains("is an input of the scene"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&scene_file).unwrap(),
+        "not really a scene"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn t_cycles_the_threshold_and_the_status_bar_shows_it() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    assert!(!ui::status_text(&a, 200).contains("thresh"));
+    type_keys(&mut a, "T");
+    assert_eq!(a.opts.threshold, 0.001);
+    assert!(ui::status_text(&a, 200).contains("thresh 0.001"));
+    type_keys(&mut a, "TT");
+    assert_eq!(a.opts.threshold, 0.1);
+    type_keys(&mut a, "T");
+    assert_eq!(a.opts.threshold, 0.0);
+    assert!(!ui::status_text(&a, 200).contains("thresh"));
+    assert!(ui::status_text(&a, 200).contains("truecolor"));
+    assert!(!ui::status_text(&a, 200).contains("truecolor colour"));
+}
