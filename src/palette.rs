@@ -194,6 +194,9 @@ pub fn bayer(x: u32, y: u32) -> f64 {
     (BAYER4[(y % 4) as usize][(x % 4) as usize] as f64 + 0.5) / 16.0 - 0.5
 }
 
+/// ΔE (OKLab x 100) under which the nearest entry is shown without dithering.
+pub const NO_DITHER_BELOW: f64 = 2.0;
+
 /// The 2x2 ordered-dither matrix: each 2x2 block of pixels shows the four entries of a plan once.
 const ORDER2: [[usize; 2]; 2] = [[0, 2], [3, 1]];
 
@@ -203,8 +206,11 @@ const ORDER2: [[usize; 2]; 2] = [[0, 2], [3, 1]];
 /// shows, in every 2x2 block, colours that average to its own, where the nearest entry alone
 /// can be far (the cube's first step is 0 to 95).
 pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool) -> u8 {
-    if !dither {
-        return palette.nearest(rgb);
+    let lab = oklab(rgb);
+    let near = palette.nearest_lab(lab);
+    // An entry too close to tell apart needs no pattern (a flat sky stays flat).
+    if !dither || lab.delta_e(oklab(xterm256(near))) <= NO_DITHER_BELOW {
+        return near;
     }
     let t = linear_table();
     let target = [0, 1, 2].map(|c| t[rgb[c] as usize]);

@@ -292,7 +292,7 @@ impl App {
             scene: SceneState {
                 projection: None,
                 framing: Framing::default(),
-                braille: true,
+                braille: false,
             },
             present: false,
             prompt: None,

@@ -104,8 +104,6 @@ pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App 
         config.pixel,
     );
     app.export_dir = d.export_dir;
-    // Braille is missing from the Linux console's fonts; in mono, half blocks read better.
-    app.scene.braille = !(theme.linux || mode == ColorMode::Mono);
     if let Some(lesson) = config.lesson {
         app.start_lesson(lesson);
     }

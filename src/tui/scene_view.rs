@@ -2,9 +2,10 @@
 //! perspective) with the traced tree's rays in it, drawn with ratatui's `Canvas`. The geometry
 //! (outlines, ray segments, fitting) is [`raystep::sketch`]'s; this module only scales and paints.
 //!
-//! Glyphs: braille by default (eight dots a cell, the finest lines a terminal draws), half
-//! blocks when braille is off (`b`) and by default in mono and on the Linux console, whose fonts
-//! often lack the braille block. Meaning is never carried by colour alone: lights, the camera,
+//! Glyphs: half blocks by default, braille with `b`. Braille draws the finest lines a terminal
+//! can (eight dots a cell), but many fonts lack the braille block (the Linux console's, and the
+//! font of the screenshots this view was checked with, which drew empty boxes), and a class
+//! must not see boxes: half blocks are in every font that has box drawing. Meaning is never carried by colour alone: lights, the camera,
 //! the occluder of a shadow ray and the selected ray carry letters.
 
 use glam::{DVec2, DVec3};

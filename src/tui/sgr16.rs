@@ -56,6 +56,7 @@ impl<W: Write> Drop for Sgr16<W> {
 }
 
 /// `bytes` with every SGR sequence (`ESC [ params m`) rewritten by [`sgr_params`].
+#[cfg(test)]
 pub fn rewrite(bytes: &[u8]) -> Vec<u8> {
     rewrite_for(bytes, false)
 }

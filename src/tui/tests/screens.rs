@@ -244,9 +244,8 @@ fn snapshot_scene_views_80x24_and_120x40() {
 
 #[test]
 fn snapshot_scene_view_mono_half_blocks_80x24() {
-    let mut a = scene_view((80, 24), 1, ColorMode::Mono);
-    // Half blocks, as mono and the Linux console start with (b toggles).
-    a.scene.braille = false;
+    let a = scene_view((80, 24), 1, ColorMode::Mono);
+    assert!(!a.scene.braille, "half blocks by default");
     insta::assert_snapshot!(screen(&a));
 }
 
@@ -275,7 +274,8 @@ fn v_cycles_the_views_and_back_to_the_diagram() {
 #[test]
 fn the_scene_view_draws_the_selected_ray_and_marks_a_blocked_shadow_ray() {
     // The top view of the refracted node: its id at the ray, braille dots, the lights.
-    let a = scene_view((120, 40), 1, ColorMode::Truecolor);
+    let mut a = scene_view((120, 40), 1, ColorMode::Truecolor);
+    type_keys(&mut a, "b");
     let s = screen(&a);
     assert!(s.contains("▶0.T"), "{s}");
     assert!(s.contains("L1"), "{s}");
@@ -284,7 +284,6 @@ fn the_scene_view_draws_the_selected_ray_and_marks_a_blocked_shadow_ray() {
         "braille: {s}"
     );
     // Zoom and pan change the framing; 0 fits again.
-    let mut a = a;
     type_keys(&mut a, "}}");
     assert!((a.scene.framing.zoom - 2.25).abs() < 1e-12);
     assert!(screen(&a).contains("zoom 2.25"));
