@@ -194,8 +194,9 @@ pub fn bayer(x: u32, y: u32) -> f64 {
     (BAYER4[(y % 4) as usize][(x % 4) as usize] as f64 + 0.5) / 16.0 - 0.5
 }
 
-/// ΔE (OKLab x 100) under which the nearest entry is shown without dithering.
-pub const NO_DITHER_BELOW: f64 = 2.0;
+/// ΔE (OKLab x 100) under which the nearest entry is shown without dithering: a pattern of two
+/// entries further apart than the error it removes reads as texture (a checkered sky).
+pub const NO_DITHER_BELOW: f64 = 4.0;
 
 /// The 2x2 ordered-dither matrix: each 2x2 block of pixels shows the four entries of a plan once.
 const ORDER2: [[usize; 2]; 2] = [[0, 2], [3, 1]];
@@ -241,6 +242,21 @@ pub fn lit(luma: u8, x: u32, y: u32, dither: bool) -> bool {
         127.5
     };
     luma as f64 > threshold
+}
+
+/// The mono preview's shades, darkest first: the block elements' densities.
+pub const SHADES: [char; 5] = [' ', '░', '▒', '▓', '█'];
+
+/// The shade of a cell of brightness `luma` at `(x, y)`: ordered dithering between the two
+/// nearest shades, or the nearest one.
+pub fn shade(luma: u8, x: u32, y: u32, dither: bool) -> char {
+    let v = luma as f64 / 255.0 * (SHADES.len() - 1) as f64;
+    let k = if dither {
+        (v + bayer(x, y) + 0.5).floor()
+    } else {
+        v.round()
+    };
+    SHADES[(k.max(0.0) as usize).min(SHADES.len() - 1)]
 }
 
 #[cfg(test)]

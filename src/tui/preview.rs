@@ -169,6 +169,28 @@ fn average(a: [u8; 3], b: Option<[u8; 3]>) -> [u8; 3] {
 
 impl Widget for PreviewView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
+        // Mono: the darkest and brightest cell of the picture span the whole ramp.
+        let (lo, hi) = if self.theme.mode == ColorMode::Mono {
+            let mut r = (255u8, 0u8);
+            for row in 0..area.height {
+                for col in 0..area.width {
+                    if let Some(u) = self.pixel(col as u32, 2 * row as u32) {
+                        let l = luma(average(u, self.pixel(col as u32, 2 * row as u32 + 1)));
+                        r = (r.0.min(l), r.1.max(l));
+                    }
+                }
+            }
+            r
+        } else {
+            (0, 255)
+        };
+        let stretch = |l: u8| -> u8 {
+            if hi <= lo {
+                l
+            } else {
+                ((l.saturating_sub(lo) as u32 * 255) / (hi - lo) as u32).min(255) as u8
+            }
+        };
         for row in 0..area.height {
             for col in 0..area.width {
                 let (px, py) = (col as u32, 2 * row as u32);
@@ -182,17 +204,12 @@ impl Widget for PreviewView<'_> {
                 let th = self.theme;
                 match th.mode {
                     ColorMode::Mono => {
-                        // One bit a pixel, two pixels a cell, dithered: twice the rows of a
-                        // character ramp, and greys as dot densities.
-                        let on = |p: [u8; 3], y| palette::lit(luma(p), px, y, th.dither);
-                        let top = on(upper, py);
-                        let bot = lower.is_some_and(|l| on(l, py + 1));
-                        cell.set_char(match (top, bot) {
-                            (false, false) => ' ',
-                            (true, false) => '▀',
-                            (false, true) => '▄',
-                            (true, true) => '█',
-                        });
+                        // Five shades a cell (the block elements' densities), the image's
+                        // brightness stretched to the full ramp and ordered-dithered between
+                        // neighbouring shades: smooth greys and clear edges, where one bit a
+                        // pixel turned every mid-tone into the same checkerboard.
+                        let l = stretch(luma(average(upper, lower)));
+                        cell.set_char(palette::shade(l, col as u32, row as u32, th.dither));
                     }
                     _ => {
                         let colour = |rgb: [u8; 3], y: u32, bg: bool| {

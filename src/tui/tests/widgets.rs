@@ -77,48 +77,48 @@ fn the_256_colour_palette_by_perceived_colour() {
 }
 
 #[test]
-fn mono_preview_is_dithered_half_blocks() {
-    // A flat mid grey: about half the pixels lit, in both halves of the cells; black none,
-    // white all.
-    let lit_share = |v: u8, dither: bool| {
-        let mut img = raystep::imageio::Rgb8Image::new(16, 16);
-        for y in 0..16 {
-            for x in 0..16 {
-                img.set(x, y, [v; 3]);
-            }
+fn mono_preview_is_a_dithered_shade_ramp() {
+    // A left-to-right gradient: shades grow darkest to brightest across (the image's range is
+    // stretched to the ramp), and every shade occurs.
+    let mut img = raystep::imageio::Rgb8Image::new(40, 8);
+    for y in 0..8 {
+        for x in 0..40 {
+            img.set(x, y, [(40 + x * 4) as u8; 3]);
         }
-        let area = Rect::new(0, 0, 16, 8);
-        let mut buf = Buffer::empty(area);
-        let mut th = Theme::new(ColorMode::Mono);
-        th.dither = dither;
-        preview::PreviewView {
-            image: &img,
-            pw: 16,
-            ph: 16,
-            theme: th,
-            marks: &[],
-            colors: None,
-        }
-        .render(area, &mut buf);
-        let mut on = 0;
-        for y in 0..8 {
-            for x in 0..16 {
-                on += match buf[(x, y)].symbol() {
-                    " " => 0,
-                    "▀" | "▄" => 1,
-                    "█" => 2,
-                    other => panic!("{other:?}"),
-                };
-            }
-        }
-        on as f64 / 256.0
+    }
+    let area = Rect::new(0, 0, 40, 4);
+    let mut buf = Buffer::empty(area);
+    preview::PreviewView {
+        image: &img,
+        pw: 40,
+        ph: 8,
+        theme: Theme::new(ColorMode::Mono),
+        marks: &[],
+        colors: None,
+    }
+    .render(area, &mut buf);
+    let level = |x: u16, y: u16| {
+        let c = buf[(x, y)].symbol().chars().next().unwrap();
+        raystep::palette::SHADES
+            .iter()
+            .position(|&s| s == c)
+            .unwrap()
     };
-    assert_eq!(lit_share(0, true), 0.0);
-    assert_eq!(lit_share(255, true), 1.0);
-    assert!((lit_share(128, true) - 0.5).abs() < 0.01);
-    assert!((lit_share(64, true) - 0.25).abs() < 0.07);
-    // Without dithering, a threshold: mid-dark grey is all dark.
-    assert_eq!(lit_share(100, false), 0.0);
+    let mean = |x0: u16| {
+        let mut sum = 0;
+        for x in x0..x0 + 8 {
+            for y in 0..4 {
+                sum += level(x, y);
+            }
+        }
+        sum as f64 / 32.0
+    };
+    assert!(mean(0) < 0.6, "{}", mean(0));
+    assert!(mean(32) > 3.4, "{}", mean(32));
+    assert!(mean(0) < mean(8) && mean(8) < mean(16) && mean(16) < mean(24) && mean(24) < mean(32));
+    for s in raystep::palette::SHADES {
+        assert!(buffer_text(&buf).contains(s), "{s:?}");
+    }
 }
 
 #[test]
@@ -179,7 +179,11 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         colors: None,
     }
     .render(area, &mut mono);
-    assert_eq!(buffer_text(&mono), "X \n ▀\n");
+    assert_eq!(
+        buffer_text(&mono),
+        "X \n █\n",
+        "white on black stretched: the full shade"
+    );
 }
 
 #[test]
