@@ -5,11 +5,13 @@
 #
 # Builds nothing. Starts `raystep step` in a detached 100x30 tmux session on a private tmux
 # server (never the user's), moves the cursor, traces, steps, opens the help, toggles an option
-# and mouse capture, exports, resizes the window below the minimum and back, quits with q, and
+# and mouse capture, exports (into the directory the prompt offers), resizes the window below the
+# minimum and back, quits with q, and
 # checks the exit status and that the terminal was restored (normal screen, no mouse reporting,
 # cursor shown, cooked mode). Further runs resize before any key and quit with Ctrl-C, end by
 # SIGTERM (within a second, while idle), SIGHUP and SIGQUIT, raise the depth of an exploding tree
-# until it is refused, and kill a tmux server under a stepper and check that the stepper ends
+# until it is refused, cycle the scene views, type a pixel, enter and leave the presentation, run
+# a lesson with --color truecolor, and kill a tmux server under a stepper and check that the stepper ends
 # with it (none is left running). Exits non-zero with a message on any failure.
 set -u
 
@@ -77,14 +79,14 @@ expect_flag() {
 # The cursor's pixel from the status bar: prints "X Y".
 cursor() { pane | sed -n 's/.*pixel \([0-9]*\),\([0-9]*\) (course.*/\1 \2/p' | head -n 1; }
 
-# start SESSION [ENV] [ARGS]: runs the stepper (with the environment assignments ENV and the
-# arguments ARGS, both optional) through a wrapper that records its exit status and the tty mode
+# start SESSION [ENV] [ARGS] [COMMAND]: runs the stepper (`raystep COMMAND`, `step` by default,
+# with the environment assignments ENV and the arguments ARGS, both optional) through a wrapper that records its exit status and the tty mode
 # after it returns, then keeps the pane open so the screen can be inspected.
 start() {
     SESSION=$1
     # `\\\$?`: tmux runs the command through sh, whose double quotes would otherwise expand `$?`
     # to its own status (0) before bash ever runs the stepper.
-    local cmd="cd '$WORK' && env ${2:-} '$BIN' step ${3:-}; echo \\\$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
+    local cmd="cd '$WORK' && env ${2:-} '$BIN' ${4:-step} ${3:-}; echo \\\$? > '$WORK/$1.rc'; stty -a > '$WORK/$1.stty'; echo RAYSTEP-EXITED; exec sleep 600"
     tm new-session -d -s "$1" -x 100 -y 30 "bash --norc --noprofile -c \"$cmd\"" || fail "cannot start tmux"
     wait_for "Preview"
     wait_for " rays " 30 # the first preview render finished (its cost is shown)
@@ -158,9 +160,12 @@ pane | grep -qE '▶ +0 primary' || fail "p did not step back to the primary ray
 
 tm send-keys -t e2e '?'
 wait_for "Esc or ? closes this help"
-wait_for "export tree .txt + .png"
+wait_for "export (asks where)"
 tm send-keys -t e2e Escape
 wait_gone "Esc or ? closes this help"
+# Esc on the main screen says how to quit, and does not.
+tm send-keys -t e2e Escape
+wait_for "q or Ctrl+C quits"
 
 tm send-keys -t e2e s
 for _ in $(seq 1 50); do pane | grep -qE 'shadows off|s- r\+' && break; sleep 0.1; done
@@ -176,9 +181,12 @@ tm send-keys -t e2e m
 expect_flag mouse_any_flag 1 "m turns mouse capture on again"
 
 tm send-keys -t e2e e
-wait_for "wrote raystep-" 30
+wait_for "export into directory: ."
+tm send-keys -t e2e Enter
+wait_for "wrote ./raystep-" 30
 ls "$WORK"/raystep-*-"$X"-"$Y".txt >/dev/null 2>&1 || fail "no exported tree text in the working directory"
 ls "$WORK"/raystep-*-"$X"-"$Y".png >/dev/null 2>&1 || fail "no exported PNG in the working directory"
+ls "$WORK"/raystep-*-"$X"-"$Y"-marked.png >/dev/null 2>&1 || fail "no PNG with the pixel marked"
 head -n 1 "$WORK"/raystep-*-"$X"-"$Y".txt | grep -qx "raytree v1" || fail "the exported text is not a raytree v1 dump"
 
 tm resize-window -t e2e -x 50 -y 12
@@ -240,6 +248,40 @@ tm send-keys -t e2e-bomb q
 ended_within "$PID" 2 "q with an exploding tree and an endless preview"
 finished e2e-bomb
 
+# --- run 10: the scene views (v), a typed pixel (g, refused then taken), Esc cancelling a prompt,
+# the presentation (z) left with Esc, none of which quits -----------------------------------------
+start e2e-views "" "--pixel 40,30"
+wait_for "Ray tree of 40,30"
+tm send-keys -t e2e-views v
+wait_for "Scene: top"
+tm send-keys -t e2e-views v
+wait_for "Scene: side"
+tm send-keys -t e2e-views g
+wait_for "go to pixel x,y:"
+tm send-keys -t e2e-views 1 2 , x Enter
+wait_for "type the pixel as x,y"
+tm send-keys -t e2e-views Escape
+wait_gone "go to pixel x,y:"
+tm send-keys -t e2e-views g
+wait_for "go to pixel x,y:"
+tm send-keys -t e2e-views 1 0 , 2 0 Enter
+wait_for "Ray tree of 10,20"
+wait_for "pixel 10,20 (course"
+tm send-keys -t e2e-views z
+wait_for "z/Esc back"
+pane | grep -qF "Ray tree" && fail "z left the panes on screen"
+tm send-keys -t e2e-views Escape
+wait_for "Ray tree of 10,20"
+tm send-keys -t e2e-views q
+finished e2e-views
+
+# --- run 11: `raystep lesson` takes --color: truecolor codes in a lesson -------------------------
+start e2e-lesson "TERM=xterm-256color" "2 --color truecolor" lesson
+wait_for "Lesson · step 1/"
+tm capture-pane -e -p -t e2e-lesson | grep -qF '38;2;' || fail "lesson --color truecolor sent no 24-bit colours"
+tm send-keys -t e2e-lesson q
+finished e2e-lesson
+
 # --- run 9: a stepper whose terminal goes away (tmux killed, an SSH connection dropped) ends ------
 SOCKET="$SOCKET0-gone"
 start e2e-gone
@@ -248,4 +290,4 @@ WATCH="$WATCH $PID"
 tm kill-server
 ended_within "$PID" 1 "its tmux server was killed"
 
-echo "tui_tmux: ok (move, trace, step, help, toggle, mouse, export, resize, q, Ctrl-C, --color over NO_COLOR, --color 16, SIGTERM, SIGHUP, SIGQUIT, exploding tree, terminal gone)"
+echo "tui_tmux: ok (move, trace, step, help, Esc, toggle, mouse, export, resize, q, Ctrl-C, views, g, z, lesson --color, --color over NO_COLOR, --color 16, SIGTERM, SIGHUP, SIGQUIT, exploding tree, terminal gone)"

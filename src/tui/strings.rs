@@ -92,8 +92,22 @@ pub const PROMPT_KEYS: &str = "Enter ok · Esc cancels";
 pub const MOUSE_ON: &str = "mouse capture on (m: off, to select text)";
 pub const MOUSE_OFF: &str = "mouse capture off: the terminal selects text (m: on)";
 
+/// The files an export wrote, the shared start said once: `wrote ./x.txt, .png, -marked.png`.
 pub fn exported(paths: &[String]) -> String {
-    format!("wrote {}", paths.join(", "))
+    let Some(first) = paths.first() else {
+        return "wrote nothing".into();
+    };
+    let base = first.rsplit_once('.').map_or(first.as_str(), |(b, _)| b);
+    let rest: Vec<&str> = paths[1..]
+        .iter()
+        .map(|p| p.strip_prefix(base).unwrap_or(p))
+        .collect();
+    let mut out = format!("wrote {first}");
+    for r in rest {
+        out.push_str(", ");
+        out.push_str(r);
+    }
+    out
 }
 
 pub fn export_failed(e: &str) -> String {

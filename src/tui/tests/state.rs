@@ -508,9 +508,10 @@ fn export_names_files_after_scene_and_pixel_and_writes_them() {
     assert_eq!((img.width, img.height), (80, 60));
     std::fs::remove_dir_all(&dir).unwrap();
     update(&mut a, Msg::ExportFinished(Ok(written.clone())));
+    let status = ui::status_text(&a, 300);
     assert!(
-        ui::status_text(&a, 300).contains(&written[1]),
-        "the status bar shows the paths"
+        status.contains(&format!("wrote {}, .png, -marked.png", written[0])),
+        "the status bar shows the paths: {status}"
     );
     // The next key clears the message.
     type_keys(&mut a, "l");
