@@ -103,7 +103,7 @@ struct DisplayArgs {
     /// COLORTERM is not forwarded unless the client sends it: see the README).
     #[arg(long, value_enum, default_value_t = crate::tui::ColorChoice::Auto)]
     color: crate::tui::ColorChoice,
-    /// Ordered dithering of the preview in 256, 16 colours and mono.
+    /// Ordered dithering of the preview in 256 and 16 colours.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     dither: OnOff,
     /// The directory `e` (export) offers by default.

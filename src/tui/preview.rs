@@ -205,11 +205,12 @@ impl Widget for PreviewView<'_> {
                 match th.mode {
                     ColorMode::Mono => {
                         // Five shades a cell (the block elements' densities), the image's
-                        // brightness stretched to the full ramp and ordered-dithered between
-                        // neighbouring shades: smooth greys and clear edges, where one bit a
-                        // pixel turned every mid-tone into the same checkerboard.
+                        // brightness stretched to the full ramp, not dithered: flat regions with
+                        // clear edges (a checkered floor reads as one). Dithering, one bit a
+                        // pixel or between shades, turned every mid-tone into the same texture
+                        // at 80x24.
                         let l = stretch(luma(average(upper, lower)));
-                        cell.set_char(palette::shade(l, col as u32, row as u32, th.dither));
+                        cell.set_char(palette::shade(l, col as u32, row as u32, false));
                     }
                     _ => {
                         let colour = |rgb: [u8; 3], y: u32, bg: bool| {

@@ -108,7 +108,7 @@ pub fn luma(rgb: [u8; 3]) -> u8 {
 #[derive(Clone, Copy, Debug)]
 pub struct Theme {
     pub mode: ColorMode,
-    /// Ordered dithering of the preview (on by default; `--dither off`).
+    /// Ordered dithering of the colour preview (on by default; `--dither off`).
     pub dither: bool,
     /// The Linux console (`TERM=linux`): eight background colours, no bright ones (100-107).
     pub linux: bool,

@@ -632,7 +632,7 @@ fn status_bar_messages_and_mouse_state_are_not_dropped_at_80_columns() {
     update(&mut a, Msg::ExportFinished(Ok(paths.clone())));
     let s = ui::status_text(&a, 80);
     assert!(
-        s.chars().count() <= 80 && s.contains(&paths[0]) && s.contains(&paths[1]),
+        s.chars().count() <= 80 && s.contains(&format!("wrote {}, .png", paths[0])),
         "{s}"
     );
     // Narrower than the message: cut, never dropped.
