@@ -7,8 +7,8 @@ use glam::DVec3;
 use ratatui::text::{Line, Span};
 use raystep::node::describe;
 use raystep::render::to_rgb8;
-use raystep::trace::RayKind;
 use raystep::text::{SIGNIFICANT_DIGITS, significant};
+use raystep::trace::RayKind;
 use raystep::tree::{Node, PixelTree};
 use raystep::world::World;
 

@@ -123,20 +123,29 @@ impl Quantized {
             colors: None,
         };
         let mut colors = Vec::with_capacity((key.pw * key.ph) as usize);
+        // The result depends only on the colour and the place in the 2x2 pattern: a preview
+        // shown larger than rendered repeats each pixel, and flat areas repeat colours.
+        let mut seen: std::collections::HashMap<([u8; 3], u32), (Color, Color)> =
+            std::collections::HashMap::new();
         for py in 0..key.ph {
             for px in 0..key.pw {
                 let rgb = view.pixel(px, py).unwrap_or([0; 3]);
-                let fg = theme
-                    .preview_color(rgb, px, py, false)
-                    .unwrap_or(Color::Reset);
-                let bg = if theme.linux {
-                    theme
-                        .preview_color(rgb, px, py, true)
-                        .unwrap_or(Color::Reset)
-                } else {
-                    fg
-                };
-                colors.push((fg, bg));
+                let c = *seen
+                    .entry((rgb, (px % 2) + 2 * (py % 2)))
+                    .or_insert_with(|| {
+                        let fg = theme
+                            .preview_color(rgb, px, py, false)
+                            .unwrap_or(Color::Reset);
+                        let bg = if theme.linux {
+                            theme
+                                .preview_color(rgb, px, py, true)
+                                .unwrap_or(Color::Reset)
+                        } else {
+                            fg
+                        };
+                        (fg, bg)
+                    });
+                colors.push(c);
             }
         }
         Quantized { key, colors }

@@ -276,3 +276,72 @@ fn a_newer_tree_request_replaces_the_one_being_traced() {
         "nothing after the newest"
     );
 }
+
+/// Keypress-to-frame latency at 200x60, in process: `update` for the key, then the draw into a
+/// `TestBackend` (what the event loop does before the terminal write), for a cursor move and for
+/// `z`, in truecolor and 256 colours, on the Whitted scene at its default width. Prints medians
+/// and ranges; asserts nothing about time (run with `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn measure_keypress_to_frame_at_200x60() {
+    use std::time::Instant;
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    for mode in [ColorMode::Truecolor, ColorMode::Ansi256] {
+        let mut a = App::new(
+            world.clone(),
+            "whitted".into(),
+            300,
+            TraceOptions::default(),
+            Theme::new(mode),
+            Some((150, 112)),
+        );
+        update(&mut a, Msg::Resize(200, 60));
+        settle(&mut a);
+        let mut terminal = Terminal::new(TestBackend::new(200, 60)).unwrap();
+        let mut frame = |a: &mut App, code: KeyCode| {
+            let t = Instant::now();
+            update(a, key_event(code, KeyModifiers::NONE));
+            let mut view = None;
+            terminal
+                .draw(|f| view = Some(ui::draw(a, f.area(), f.buffer_mut())))
+                .unwrap();
+            a.drawn(view.unwrap());
+            t.elapsed()
+        };
+        // Warm up (the first draw quantizes the preview in 256 colours).
+        frame(&mut a, KeyCode::Right);
+        let mut moves: Vec<f64> = (0..40)
+            .map(|k| {
+                let code = if k % 2 == 0 {
+                    KeyCode::Left
+                } else {
+                    KeyCode::Right
+                };
+                frame(&mut a, code).as_secs_f64() * 1e3
+            })
+            .collect();
+        let mut zs = Vec::new();
+        let mut renders = Vec::new();
+        for _ in 0..10 {
+            // z: the frame shows the present layout at once (the old image scaled) ...
+            zs.push(frame(&mut a, KeyCode::Char('z')).as_secs_f64() * 1e3);
+            // ... and the preview of the new size follows from the worker: its render time.
+            let t = Instant::now();
+            settle(&mut a);
+            renders.push(t.elapsed().as_secs_f64() * 1e3);
+            frame(&mut a, KeyCode::Char('z'));
+            settle(&mut a);
+        }
+        let stat = |v: &mut Vec<f64>| {
+            v.sort_by(|x, y| x.total_cmp(y));
+            (v[v.len() / 2], v[0], v[v.len() - 1])
+        };
+        let (m, lo, hi) = stat(&mut moves);
+        let (zm, zlo, zhi) = stat(&mut zs);
+        let (rm, rlo, rhi) = stat(&mut renders);
+        println!(
+            "{}: cursor move {m:.2} ms (range {lo:.2}-{hi:.2}); z frame {zm:.2} ms ({zlo:.2}-{zhi:.2}); z's full-screen preview render + redraw {rm:.1} ms ({rlo:.1}-{rhi:.1})",
+            mode.name()
+        );
+    }
+}
