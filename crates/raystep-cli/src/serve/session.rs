@@ -422,18 +422,21 @@ impl Session {
             (Role::Student, true) => " following · f: free ",
             (Role::Student, false) => " free · f: follow ",
         };
-        let app = &self.app;
-        let drawn = self.terminal.draw(|f| {
-            let area = f.area();
-            f.render_widget(app, area);
-            // The role on the hint bar's right end.
-            let w = tag.chars().count() as u16;
-            if area.width > w + 20 && area.height > 2 {
-                let r = Rect::new(area.width - w, area.height - 1, w, 1);
-                f.buffer_mut()
-                    .set_stringn(r.x, r.y, tag, w as usize, app.theme.status());
-            }
-        });
+        // `app` must not live across the await below: the App holds a RefCell (not Sync).
+        let drawn = {
+            let app = &self.app;
+            self.terminal.draw(|f| {
+                let area = f.area();
+                f.render_widget(app, area);
+                // The role on the hint bar's right end.
+                let w = tag.chars().count() as u16;
+                if area.width > w + 20 && area.height > 2 {
+                    let r = Rect::new(area.width - w, area.height - 1, w, 1);
+                    f.buffer_mut()
+                        .set_stringn(r.x, r.y, tag, w as usize, app.theme.status());
+                }
+            })
+        };
         if drawn.is_err() {
             return Err(End::Disconnected);
         }

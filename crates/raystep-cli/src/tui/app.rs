@@ -11,21 +11,26 @@ use std::sync::Arc;
 use ratatui::crossterm::event::{
     Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
 };
-use ratatui::layout::{Position, Rect};
+use ratatui::layout::Position;
 use raystep::lesson::{Lesson, Step};
 use raystep::render::RenderSettings;
+use raystep::sketch::{self, Projection, SeenHit};
 use raystep::trace::{EpsilonPolicy, TraceOptions};
 use raystep::tree::{MAX_TREE_NODES, PixelTree, Unrecorded};
 use raystep::world::World;
 
 use super::keys::{self, Action};
 use super::preview::{self, PreviewImage};
+use super::scene_view::Framing;
 use super::strings;
 use super::theme::Theme;
-use super::ui;
+use super::view::View;
 
 /// The largest max depth the toggles go to (as the command line allows).
 pub use raystep::trace::MAX_RECURSION;
+
+/// At most this many of a tree's hit points are marked in the preview.
+const MAX_SEEN: usize = 64;
 
 /// Which screen is up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,6 +40,41 @@ pub enum Mode {
     /// The key overlay over them.
     Help,
 }
+
+/// What a prompt asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PromptKind {
+    /// A pixel, `x,y`.
+    Pixel,
+    /// The directory an export writes into.
+    ExportDir,
+}
+
+/// A line being typed in the status bar.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Prompt {
+    pub kind: PromptKind,
+    pub text: String,
+    /// Why the last Enter was refused.
+    pub error: Option<String>,
+}
+
+/// The diagram pane's choice of view, and how the scene views are framed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneState {
+    /// `None`: the local diagram about the normal.
+    pub projection: Option<Projection>,
+    pub framing: Framing,
+    pub braille: bool,
+}
+
+/// The views `v` goes through, after the local diagram.
+pub const VIEWS: [Projection; 4] = [
+    Projection::Top,
+    Projection::Side,
+    Projection::Front,
+    Projection::Camera,
+];
 
 /// Which pane the small layout shows next to the tree (the large one shows all).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,10 +143,12 @@ pub enum Effect {
         settings: RenderSettings,
     },
     /// Write the tree's text dump (if any; written out on the worker, as a large tree takes a
-    /// while) and a full-resolution PNG.
+    /// while), a full-resolution PNG, and a copy of it with `pixel` marked.
     Export {
         txt: Option<(PathBuf, Arc<PixelTree>)>,
         png: PathBuf,
+        marked: PathBuf,
+        pixel: (u32, u32),
         settings: RenderSettings,
     },
     MouseCapture(bool),
@@ -151,6 +193,8 @@ pub struct Traced {
     pub tree: Arc<PixelTree>,
     /// Index into `tree.nodes` (evaluation order).
     pub step: usize,
+    /// The tree's hit points the camera sees, where they are in the image.
+    pub seen: Vec<SeenHit>,
 }
 
 /// The preview's render state.
@@ -164,6 +208,10 @@ pub struct PreviewState {
     pub image: Option<PreviewImage>,
     pub rendering: bool,
     pub rows_done: u64,
+    /// Counts the images that arrived: the quantized colours' cache key.
+    pub image_id: u64,
+    /// The palette colours of the image at the size last drawn (filled by the draw).
+    pub quantized: std::cell::RefCell<Option<preview::Quantized>>,
 }
 
 /// The stepper's whole state.
@@ -185,11 +233,22 @@ pub struct App {
     pub lesson: Option<LessonState>,
     /// The terminal size.
     pub screen: (u16, u16),
+    /// The geometry of the last frame drawn.
+    pub view: View,
     pub preview: PreviewState,
     pub detail_scroll: u16,
+    /// The lesson step points at a term of the node pane ("diffuse"): scroll to it once drawn.
+    look_pending: bool,
     /// How far the help overlay scrolled (it scrolls when the screen is too small for it).
     pub help_scroll: u16,
     pub mouse_capture: bool,
+    /// The diagram pane's view.
+    pub scene: SceneState,
+    /// Presentation: the preview on the whole screen.
+    pub present: bool,
+    pub prompt: Option<Prompt>,
+    /// Where an export writes by default (the prompt shows it, editable).
+    pub export_dir: PathBuf,
     /// A one-off message for the status bar (cleared by the next key).
     pub message: Option<String>,
     pub quit: bool,
@@ -224,10 +283,20 @@ impl App {
             trace: TraceState::default(),
             lesson: None,
             screen: (0, 0),
+            view: View::default(),
             preview: PreviewState::default(),
             detail_scroll: 0,
+            look_pending: false,
             help_scroll: 0,
             mouse_capture: true,
+            scene: SceneState {
+                projection: None,
+                framing: Framing::default(),
+                braille: false,
+            },
+            present: false,
+            prompt: None,
+            export_dir: PathBuf::from("."),
             message: None,
             quit: false,
             effects: Vec::new(),
@@ -276,16 +345,19 @@ impl App {
             }
             self.trace_cursor();
         }
-        if let Some(h) = highlight {
-            if self.trace.pending {
-                self.trace.highlight = Some(h);
-            } else if let Some(i) = self
+        // The step's node is selected: the one it highlights, else (a term of the shading
+        // equation, or nothing) the primary ray, whatever the step before had selected.
+        self.look_pending = highlight.is_some();
+        let target = highlight.unwrap_or_else(|| "0".into());
+        if self.trace.pending {
+            self.trace.highlight = Some(target);
+        } else {
+            let i = self
                 .traced
                 .as_ref()
-                .and_then(|t| t.tree.nodes.iter().position(|n| n.id == h))
-            {
-                self.set_step(i);
-            }
+                .and_then(|t| t.tree.nodes.iter().position(|n| n.id == target))
+                .unwrap_or(0);
+            self.set_step(i);
         }
     }
 
@@ -301,18 +373,8 @@ impl App {
         }
     }
 
-    /// How many lines the lesson pane has and how many it shows, when it is on screen.
-    fn lesson_extent(&self) -> Option<(usize, usize)> {
-        let r = ui::panes(self.area(), self)?.lesson?;
-        let inner = ui::inner(r);
-        Some((
-            ui::lesson_lines(self, inner.width as usize).len(),
-            inner.height as usize,
-        ))
-    }
-
     fn scroll_lesson(&mut self, down: bool) {
-        let max = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h)) as u16;
+        let max = self.view.lesson_max_scroll();
         if let Some(ls) = &mut self.lesson {
             ls.scroll = if down {
                 (ls.scroll + 5).min(max)
@@ -336,27 +398,39 @@ impl App {
         std::mem::take(&mut self.effects)
     }
 
-    /// The screen area.
-    pub fn area(&self) -> Rect {
-        Rect::new(0, 0, self.screen.0, self.screen.1)
-    }
-
-    /// The preview resolution the current layout wants, if the terminal is large enough.
-    pub fn wanted_preview(&self) -> Option<(u32, u32)> {
-        let p = ui::panes(self.area(), self)?;
-        let inner = ui::inner(p.preview);
-        (inner.width > 0 && inner.height > 0).then(|| {
-            preview::fit(
-                &self.world.scene.camera,
-                inner.width,
-                inner.height,
-                self.width,
-            )
-        })
+    /// Takes the geometry of the frame just drawn: clamps what scrolled to what the panes now
+    /// hold, and asks for a preview of the resolution the layout wants when that changed.
+    /// Returns whether the screen must be drawn again.
+    pub fn drawn(&mut self, view: View) -> bool {
+        self.view = view;
+        self.detail_scroll = self.detail_scroll.min(self.view.detail_max_scroll);
+        self.help_scroll = self.help_scroll.min(self.view.help_max_scroll);
+        if let Some(ls) = &mut self.lesson {
+            ls.scroll = ls.scroll.min(self.view.lesson_max_scroll());
+        }
+        if self
+            .view
+            .wanted_preview
+            .is_some_and(|want| self.preview.requested != Some(want))
+        {
+            self.request_render();
+        }
+        // The "Look at" term's line, a little below the pane's top (the heading above it shows).
+        if self.look_pending {
+            if let Some(row) = self.view.detail_look_row {
+                self.look_pending = false;
+                let scroll = row.saturating_sub(2).min(self.view.detail_max_scroll);
+                if scroll != self.detail_scroll {
+                    self.detail_scroll = scroll;
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     fn request_render(&mut self) {
-        let Some((w, h)) = self.wanted_preview() else {
+        let Some((w, h)) = self.view.wanted_preview else {
             return;
         };
         self.preview.generation += 1;
@@ -434,7 +508,7 @@ impl App {
                 let last = tree.nodes.len().saturating_sub(1);
                 let step = highlight
                     .as_deref()
-                    .and_then(find)
+                    .map(|h| find(h).unwrap_or(0))
                     .or_else(|| {
                         kept.as_ref().map(|(id, old_step)| {
                             id.as_deref()
@@ -446,9 +520,13 @@ impl App {
                 if kept.is_none() {
                     self.detail_scroll = 0;
                 }
+                // Bounded: each is one query of the scene, on this thread.
+                let mut seen = sketch::seen_hits(&self.world, &tree, self.width, self.height);
+                seen.truncate(MAX_SEEN);
                 self.traced = Some(Traced {
                     tree: Arc::new(tree),
                     step,
+                    seen,
                 });
                 self.trace.too_large = None;
             }
@@ -500,31 +578,15 @@ impl App {
     /// Whether PgDn/PgUp scroll the lesson pane: it is on screen, and either the detail pane is
     /// not or the lesson text does not fit.
     fn scrolls_lesson(&self) -> bool {
-        let Some(p) = ui::panes(self.area(), self) else {
+        let Some(p) = &self.view.panes else {
             return false;
         };
         p.lesson.is_some()
-            && (p.detail.is_none() || self.lesson_extent().is_some_and(|(n, h)| n > h))
-    }
-
-    /// The furthest the node pane scrolls: until its last wrapped row is at the bottom (0 when
-    /// the pane is not on screen).
-    fn detail_max_scroll(&self) -> u16 {
-        let Some(r) = ui::panes(self.area(), self).and_then(|p| p.detail) else {
-            return 0;
-        };
-        let inner = ui::inner(r);
-        ui::detail_rows(self, inner.width).saturating_sub(inner.height as usize) as u16
-    }
-
-    /// The furthest the help overlay scrolls.
-    fn help_max_scroll(&self) -> u16 {
-        let (r, lines) = ui::help_layout(self, self.area());
-        lines.len().saturating_sub(ui::inner(r).height as usize) as u16
+            && (p.detail.is_none() || self.view.lesson_extent.is_some_and(|(n, h)| n > h))
     }
 
     fn scroll_help(&mut self, delta: i32) {
-        let s = (self.help_scroll as i32 + delta).clamp(0, self.help_max_scroll() as i32);
+        let s = (self.help_scroll as i32 + delta).clamp(0, self.view.help_max_scroll as i32);
         self.help_scroll = s as u16;
     }
 
@@ -552,7 +614,17 @@ impl App {
         if s.is_empty() { "scene".into() } else { s }
     }
 
-    fn export(&mut self) {
+    /// `e`: asks where to export, the last place (or `--export-dir`) filled in.
+    fn ask_export(&mut self) {
+        self.prompt = Some(Prompt {
+            kind: PromptKind::ExportDir,
+            text: self.export_dir.display().to_string(),
+            error: None,
+        });
+    }
+
+    /// Exports into `dir`: the tree dump, the image, and the image with the pixel marked.
+    fn export(&mut self, dir: PathBuf) {
         // The limits of `raystep render`: the stepper opens on images of any size up to the
         // largest side (it traces one pixel at a time), but an export renders the whole image.
         if let Err(e) = raystep::render::check_pixels(self.width, self.height) {
@@ -567,16 +639,100 @@ impl App {
         let txt = self
             .traced
             .as_ref()
-            .map(|t| (PathBuf::from(format!("{base}.txt")), t.tree.clone()));
+            .map(|t| (dir.join(format!("{base}.txt")), t.tree.clone()));
         self.effects.push(Effect::Export {
             txt,
-            png: PathBuf::from(format!("{base}.png")),
+            png: dir.join(format!("{base}.png")),
+            marked: dir.join(format!("{base}-marked.png")),
+            pixel: (x, y),
             settings: self.settings(),
         });
-        self.message = Some(format!("exporting {base}..."));
+        self.message = Some(format!("exporting {}...", dir.join(&base).display()));
+    }
+
+    /// A key while a prompt is open: typing, Backspace, Enter (submit), Esc (cancel). Ctrl+C
+    /// still quits.
+    fn prompt_key(&mut self, k: &KeyEvent) -> bool {
+        use ratatui::crossterm::event::{KeyCode, KeyModifiers};
+        let Some(p) = &mut self.prompt else {
+            return false;
+        };
+        let ctrl = k.modifiers.contains(KeyModifiers::CONTROL);
+        match k.code {
+            KeyCode::Char('c') if ctrl => self.quit = true,
+            KeyCode::Esc => self.prompt = None,
+            KeyCode::Backspace => {
+                p.text.pop();
+                p.error = None;
+            }
+            KeyCode::Char(c) if !ctrl && !k.modifiers.contains(KeyModifiers::ALT) => {
+                if p.text.chars().count() < 4096 {
+                    p.text.push(c);
+                }
+                p.error = None;
+            }
+            KeyCode::Enter => {
+                let (kind, text) = (p.kind, p.text.clone());
+                match kind {
+                    PromptKind::Pixel => match parse_pixel(&text, self.width, self.height) {
+                        Ok(px) => {
+                            self.prompt = None;
+                            self.cursor = px;
+                            self.trace_cursor();
+                        }
+                        Err(e) => p.error = Some(e),
+                    },
+                    PromptKind::ExportDir => {
+                        let dir = PathBuf::from(if text.trim().is_empty() {
+                            "."
+                        } else {
+                            text.as_str()
+                        });
+                        if dir.is_dir() {
+                            self.prompt = None;
+                            self.export_dir = dir.clone();
+                            self.export(dir);
+                        } else {
+                            p.error = Some(strings::not_a_directory(&dir));
+                        }
+                    }
+                }
+            }
+            _ => return false,
+        }
+        true
     }
 
     fn act(&mut self, action: Action) {
+        if self.present && !matches!(action, Action::Help | Action::Quit) {
+            match action {
+                // Esc and z leave the presentation; moving and tracing work in it.
+                Action::Back | Action::Present => {
+                    self.present = false;
+                    return;
+                }
+                Action::Left
+                | Action::Right
+                | Action::Up
+                | Action::Down
+                | Action::Left10
+                | Action::Right10
+                | Action::Up10
+                | Action::Down10
+                | Action::Trace
+                | Action::Next
+                | Action::Prev
+                | Action::First
+                | Action::Last
+                | Action::GotoPixel
+                | Action::LessonNext
+                | Action::LessonPrev => {}
+                _ => {
+                    self.message = Some(strings::PRESENT_KEYS.into());
+                    return;
+                }
+            }
+        }
         if self.mode == Mode::Help {
             match action {
                 Action::Help | Action::Back => self.mode = Mode::Normal,
@@ -639,8 +795,14 @@ impl App {
                 };
                 self.options_changed();
             }
+            Action::CycleThreshold => {
+                self.opts.threshold = next_threshold(self.opts.threshold);
+                self.options_changed();
+            }
             Action::SwitchPane
-                if ui::panes(self.area(), self)
+                if self
+                    .view
+                    .panes
                     .is_some_and(|p| p.detail.is_some() && p.diagram.is_some()) =>
             {
                 self.message = Some(strings::ALL_PANES_SHOWN.into());
@@ -654,6 +816,42 @@ impl App {
                     Side::Diagram => Side::Detail,
                 }
             }
+            Action::CycleView => {
+                let next = match self.scene.projection {
+                    None => Some(VIEWS[0]),
+                    Some(p) => VIEWS
+                        .iter()
+                        .position(|&v| v == p)
+                        .and_then(|i| VIEWS.get(i + 1).copied()),
+                };
+                self.scene.projection = next;
+                // The pane must be on screen to see it.
+                if self.view.panes.is_some_and(|p| p.diagram.is_none()) {
+                    self.side = Side::Diagram;
+                }
+            }
+            Action::ZoomIn => self.scene.framing.zoom = (self.scene.framing.zoom * 1.5).min(1e4),
+            Action::ZoomOut => self.scene.framing.zoom = (self.scene.framing.zoom / 1.5).max(0.05),
+            Action::PanLeft | Action::PanRight | Action::PanUp | Action::PanDown => {
+                let step = 0.2 / self.scene.framing.zoom;
+                let d = match action {
+                    Action::PanLeft => (-step, 0.0),
+                    Action::PanRight => (step, 0.0),
+                    Action::PanUp => (0.0, step),
+                    _ => (0.0, -step),
+                };
+                self.scene.framing.pan += glam::DVec2::new(d.0, d.1);
+            }
+            Action::ResetView => self.scene.framing = Framing::default(),
+            Action::ToggleBraille => self.scene.braille = !self.scene.braille,
+            Action::Present => self.present = true,
+            Action::GotoPixel => {
+                self.prompt = Some(Prompt {
+                    kind: PromptKind::Pixel,
+                    text: String::new(),
+                    error: None,
+                })
+            }
             Action::LessonNext => self.lesson_by(1),
             Action::LessonPrev => self.lesson_by(-1),
             Action::RevealAnswer => {
@@ -662,10 +860,8 @@ impl App {
                         ls.revealed = !ls.revealed;
                         if ls.revealed {
                             // The answer is the pane's last line: scroll it into view.
-                            let end = self.lesson_extent().map_or(0, |(n, h)| n.saturating_sub(h));
-                            if let Some(ls) = &mut self.lesson {
-                                ls.scroll = ls.scroll.max(end as u16);
-                            }
+                            // (Its row is known at the next draw, which clamps.)
+                            ls.scroll = u16::MAX;
                         }
                     } else {
                         self.message = Some(strings::NO_QUESTION.into());
@@ -676,10 +872,10 @@ impl App {
                 self.scroll_lesson(action == Action::ScrollDown)
             }
             Action::ScrollDown => {
-                self.detail_scroll = (self.detail_scroll + 5).min(self.detail_max_scroll());
+                self.detail_scroll = (self.detail_scroll + 5).min(self.view.detail_max_scroll);
             }
             Action::ScrollUp => self.detail_scroll = self.detail_scroll.saturating_sub(5),
-            Action::Export => self.export(),
+            Action::Export => self.ask_export(),
             Action::ToggleMouse => {
                 self.mouse_capture = !self.mouse_capture;
                 self.effects.push(Effect::MouseCapture(self.mouse_capture));
@@ -696,7 +892,8 @@ impl App {
                 self.mode = Mode::Help;
                 self.help_scroll = 0;
             }
-            Action::Back | Action::Quit => self.quit = true,
+            Action::Back => self.message = Some(strings::ESC_DOES_NOT_QUIT.into()),
+            Action::Quit => self.quit = true,
         }
     }
 
@@ -711,13 +908,13 @@ impl App {
             self.scroll_help(delta);
             return self.help_scroll != before;
         }
-        let Some(p) = ui::panes(self.area(), self) else {
+        let Some(p) = self.view.panes else {
             return false;
         };
         let at = Position::new(m.column, m.row);
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
-                if let Some((img, pw, ph)) = ui::preview_image_rect(self, &p) {
+                if let Some((img, pw, ph)) = self.view.preview_image {
                     if img.contains(at) {
                         self.cursor = preview::cell_to_image(
                             m.column - img.x,
@@ -730,13 +927,13 @@ impl App {
                         return true;
                     }
                 }
-                let tree_inner = ui::inner(p.tree);
+                let Some((tree_inner, offset)) = self.view.tree_rows else {
+                    return false;
+                };
                 let Some(t) = &self.traced else { return false };
                 if !tree_inner.contains(at) {
                     return false;
                 }
-                let offset =
-                    ui::tree_offset(t.step, t.tree.nodes.len(), tree_inner.height as usize);
                 let i = offset + (m.row - tree_inner.y) as usize;
                 if i < t.tree.nodes.len() {
                     self.set_step(i);
@@ -835,10 +1032,45 @@ impl App {
     }
 }
 
+/// A typed pixel: `x,y` (or `x y`), inside a `width x height` image; otherwise why not.
+pub fn parse_pixel(text: &str, width: u32, height: u32) -> Result<(u32, u32), String> {
+    let parts: Vec<&str> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .collect();
+    let [xs, ys] = parts[..] else {
+        return Err(strings::PIXEL_SYNTAX.into());
+    };
+    let (Ok(x), Ok(y)) = (xs.parse::<u32>(), ys.parse::<u32>()) else {
+        return Err(strings::PIXEL_SYNTAX.into());
+    };
+    if x >= width || y >= height {
+        return Err(strings::pixel_outside(x, y, width, height));
+    }
+    Ok((x, y))
+}
+
+/// The thresholds `T` cycles through: off, then a branch is cut below 0.1 %, 1 %, 10 % of the
+/// pixel (a threshold set on the command line goes back to off).
+const THRESHOLDS: [f64; 4] = [0.0, 0.001, 0.01, 0.1];
+
+fn next_threshold(t: f64) -> f64 {
+    THRESHOLDS
+        .iter()
+        .copied()
+        .find(|&x| x > t)
+        .filter(|_| t < THRESHOLDS[THRESHOLDS.len() - 1])
+        .unwrap_or(0.0)
+}
+
 /// Applies one message. Returns whether anything on screen may have changed (the loop redraws
 /// only then).
 pub fn update(app: &mut App, msg: Msg) -> bool {
     match msg {
+        Msg::Key(k) if app.prompt.is_some() => {
+            app.message = None;
+            app.prompt_key(&k)
+        }
         Msg::Key(k) => {
             let Some(action) = keys::action_in(&k, app.lesson.is_some()) else {
                 return false;
@@ -849,16 +1081,9 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
         }
         Msg::Mouse(m) => app.mouse(m),
         Msg::Resize(w, h) => {
+            // The next draw lays the screen out again; `drawn` then clamps what scrolled and
+            // asks for a preview of the new size.
             app.screen = (w, h);
-            // What scrolled may fit now.
-            app.detail_scroll = app.detail_scroll.min(app.detail_max_scroll());
-            app.help_scroll = app.help_scroll.min(app.help_max_scroll());
-            if app
-                .wanted_preview()
-                .is_some_and(|want| app.preview.requested != Some(want))
-            {
-                app.request_render();
-            }
             true
         }
         Msg::Progress(rows) => {
@@ -871,6 +1096,7 @@ pub fn update(app: &mut App, msg: Msg) -> bool {
                 return false;
             }
             app.preview.image = Some(image);
+            app.preview.image_id += 1;
             app.preview.rendering = false;
             true
         }

@@ -1,17 +1,29 @@
-//! The numbers of one node, as labelled lines: the node's description ([`raystep::tree::describe`]) with
-//! the `raytree v1` dump's formatting ([`raystep::tree::num`]), one quantity per line, only the
-//! sections the node has.
+//! The numbers of one node, as labelled lines: the node's description ([`raystep::tree::describe`]), one
+//! quantity per line, only the sections the node has. Every number the stepper prints goes
+//! through [`num`]: significant digits ([`raystep::text::significant`], like C's `%g`), so that a
+//! self-hit's `t` of 1e-16 reads 1e-16 and an offset origin differs visibly from the origin.
 
 use glam::DVec3;
 use ratatui::text::{Line, Span};
 use raystep::render::to_rgb8;
+use raystep::text::{SIGNIFICANT_DIGITS, significant};
 use raystep::trace::RayKind;
-use raystep::tree::{Node, PixelTree, describe, num};
+use raystep::tree::{Node, PixelTree, describe};
 use raystep::world::World;
 
 use super::theme::Theme;
 
-pub use raystep::tree::{object_label, v3};
+pub use raystep::tree::object_label;
+
+/// A number as the stepper prints it: [`SIGNIFICANT_DIGITS`] significant digits.
+pub fn num(x: f64) -> String {
+    significant(x, SIGNIFICANT_DIGITS)
+}
+
+/// A vector as `(x y z)` with [`num`] components.
+pub fn v3(v: DVec3) -> String {
+    format!("({} {} {})", num(v.x), num(v.y), num(v.z))
+}
 
 /// How deep node `i` sits in the tree (the primary ray is 0; a shadow ray is one below its hit).
 pub fn tree_depth(nodes: &[Node], i: usize) -> usize {
@@ -43,6 +55,16 @@ pub fn summary(world: &World, n: &Node) -> String {
         (Some(h), _) => format!("{} t={}", object_label(world, h.hit.object), num(h.hit.t)),
         (None, _) => "miss".to_string(),
     }
+}
+
+/// The line of `lines` a lesson's term ("diffuse", "ambient") points at: the first whose label
+/// is the term, else the first heading or value that mentions it.
+pub fn find_term(lines: &[Line], term: &str) -> Option<usize> {
+    let label = |l: &Line| l.spans.first().map(|s| s.content.trim().to_string());
+    lines
+        .iter()
+        .position(|l| label(l).as_deref() == Some(term))
+        .or_else(|| lines.iter().position(|l| l.to_string().contains(term)))
 }
 
 struct Out<'t> {

@@ -3,7 +3,9 @@
 //! Pieces, each in its own module:
 //! - [`app`]: the `App` state, `Mode`, and `update(&mut App, Msg)`, the one state machine (lesson
 //!   mode included: the lesson's steps set the pixel, the options and the selected node);
-//! - [`ui`]: the layout and `impl Widget for &App` (drawing only);
+//! - [`ui`]: the layout and drawing, which returns the frame's geometry as a [`view::View`]
+//!   that `update` reads (scroll limits, where the panes are): `app` never lays anything out,
+//!   and imports neither `ui` nor the widgets' modules;
 //! - [`preview`], [`diagram`], [`detail`]: the half-block preview, the ray diagram, a node's numbers;
 //! - [`keys`], [`theme`], [`strings`]: the key map, colours, every sentence shown;
 //! - [`sgr16`]: the 16-colour mode's writer (ANSI codes instead of palette selections);
@@ -20,12 +22,15 @@ pub mod detail;
 pub mod diagram;
 pub mod keys;
 pub mod preview;
+pub mod scene_view;
 pub mod sgr16;
 pub mod strings;
 pub mod term;
 pub mod theme;
 pub mod ui;
+pub mod view;
 pub mod worker;
+pub mod wrap;
 
 #[cfg(test)]
 mod tests;
@@ -44,19 +49,27 @@ use ratatui::crossterm::terminal::{EnterAlternateScreen, enable_raw_mode};
 use raystep::world::World;
 
 use app::{App, Effect, Msg, update};
+pub use theme::ColorChoice;
 use theme::{ColorMode, Theme};
 use worker::Worker;
 
-/// How the preview uses colour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ColorChoice {
-    Auto,
-    Truecolor,
-    #[value(name = "256")]
-    Ansi256,
-    #[value(name = "16")]
-    Ansi16,
-    Mono,
+/// How the stepper shows things: the colour mode asked for, dithering, the export directory
+/// offered.
+#[derive(Clone, Debug)]
+pub struct Display {
+    pub color: ColorChoice,
+    pub dither: bool,
+    pub export_dir: std::path::PathBuf,
+}
+
+impl Default for Display {
+    fn default() -> Self {
+        Display {
+            color: ColorChoice::Auto,
+            dither: true,
+            export_dir: ".".into(),
+        }
+    }
 }
 
 /// Everything the stepper starts from.
@@ -69,22 +82,28 @@ pub struct StepConfig {
     /// The render width whose pixel coordinates the stepper shows (as `raystep render -w`).
     pub width: u32,
     pub opts: raystep::trace::TraceOptions,
-    pub color: ColorChoice,
+    pub display: Display,
     /// Lesson mode: the lesson pane, its steps entered with N/P (`raystep lesson`).
     pub lesson: Option<raystep::lesson::Lesson>,
 }
 
 /// Builds the app of a configuration (the colour mode decided from the environment).
 pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App {
-    let mode = ColorMode::detect(config.color, env);
+    let d = config.display;
+    let mode = ColorMode::detect(d.color, &env);
+    let mut theme = Theme::new(mode);
+    theme.dither = d.dither;
+    // The Linux console has eight background colours (no 100-107).
+    theme.linux = env("TERM").is_some_and(|t| t == "linux" || t.starts_with("linux-"));
     let mut app = App::new(
         Arc::new(config.world),
         config.scene_label,
         config.width,
         config.opts,
-        Theme::new(mode),
+        theme,
         config.pixel,
     );
+    app.export_dir = d.export_dir;
     if let Some(lesson) = config.lesson {
         app.start_lesson(lesson);
     }
@@ -135,7 +154,9 @@ pub fn run(config: StepConfig) -> anyhow::Result<()> {
         .and_then(|_| execute!(stdout(), EnterAlternateScreen, EnableMouseCapture))
         .and_then(|_| {
             let sixteen = app.theme.mode == ColorMode::Ansi16;
-            Terminal::new(CrosstermBackend::new(sgr16::Sgr16::new(stdout(), sixteen)))
+            let mut w = sgr16::Sgr16::new(stdout(), sixteen);
+            w.linux = app.theme.linux;
+            Terminal::new(CrosstermBackend::new(w))
         });
     let mut terminal = match opened {
         Ok(t) => t,
@@ -249,10 +270,13 @@ pub fn event_loop<B: Backend>(
     let mut dirty = true;
     while !app.quit {
         if dirty {
+            let mut view = None;
             terminal
-                .draw(|f| f.render_widget(&*app, f.area()))
+                .draw(|f| view = Some(ui::draw(app, f.area(), f.buffer_mut())))
                 .map_err(err)?;
-            dirty = false;
+            dirty = view.is_some_and(|v| app.drawn(v));
+            // A preview of the size just laid out is asked for at once.
+            perform(app, worker)?;
         }
         // The workers wake the wait when they finish; the timeout paces the progress shown.
         let wait = if app.preview.rendering || app.trace.pending {

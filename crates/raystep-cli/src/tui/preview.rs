@@ -16,7 +16,9 @@ use raystep::render::RenderSettings;
 use raystep::scene::Camera;
 use raystep::trace::RayCounts;
 
-use super::theme::{ColorMode, luma, ramp_char};
+use raystep::palette;
+
+use super::theme::{ColorMode, Theme, luma};
 
 /// A finished preview render.
 #[derive(Debug, Clone)]
@@ -82,8 +84,77 @@ pub struct PreviewView<'a> {
     /// The preview resolution `area` stands for.
     pub pw: u32,
     pub ph: u32,
-    pub mode: ColorMode,
+    pub theme: Theme,
     pub marks: &'a [Mark],
+    /// The terminal colours of the preview pixels, computed before ([`Quantized`]); without
+    /// them each frame quantizes again.
+    pub colors: Option<&'a Quantized>,
+}
+
+/// The palette colours of a whole preview at one display size: quantizing (four palette
+/// searches a pixel with dithering) is done once per image and size, not once per frame, so a
+/// cursor move costs only the cells that change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantized {
+    pub key: QuantKey,
+    /// Per preview pixel, row by row: as a foreground, as a background.
+    pub colors: Vec<(Color, Color)>,
+}
+
+/// What a [`Quantized`] was computed for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuantKey {
+    pub image: u64,
+    pub pw: u32,
+    pub ph: u32,
+    pub mode: ColorMode,
+    pub dither: bool,
+    pub linux: bool,
+}
+
+impl Quantized {
+    pub fn new(key: QuantKey, image: &Rgb8Image, theme: Theme) -> Quantized {
+        let view = PreviewView {
+            image,
+            pw: key.pw,
+            ph: key.ph,
+            theme,
+            marks: &[],
+            colors: None,
+        };
+        let mut colors = Vec::with_capacity((key.pw * key.ph) as usize);
+        // The result depends only on the colour and the place in the 2x2 pattern: a preview
+        // shown larger than rendered repeats each pixel, and flat areas repeat colours.
+        let mut seen: std::collections::HashMap<([u8; 3], u32), (Color, Color)> =
+            std::collections::HashMap::new();
+        for py in 0..key.ph {
+            for px in 0..key.pw {
+                let rgb = view.pixel(px, py).unwrap_or([0; 3]);
+                let c = *seen
+                    .entry((rgb, (px % 2) + 2 * (py % 2)))
+                    .or_insert_with(|| {
+                        let fg = theme
+                            .preview_color(rgb, px, py, false)
+                            .unwrap_or(Color::Reset);
+                        let bg = if theme.linux {
+                            theme
+                                .preview_color(rgb, px, py, true)
+                                .unwrap_or(Color::Reset)
+                        } else {
+                            fg
+                        };
+                        (fg, bg)
+                    });
+                colors.push(c);
+            }
+        }
+        Quantized { key, colors }
+    }
+
+    fn get(&self, px: u32, py: u32, bg: bool) -> Option<Color> {
+        let c = self.colors.get((py * self.key.pw + px) as usize)?;
+        Some(if bg { c.1 } else { c.0 })
+    }
 }
 
 impl PreviewView<'_> {
@@ -107,6 +178,28 @@ fn average(a: [u8; 3], b: Option<[u8; 3]>) -> [u8; 3] {
 
 impl Widget for PreviewView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
+        // Mono: the darkest and brightest cell of the picture span the whole ramp.
+        let (lo, hi) = if self.theme.mode == ColorMode::Mono {
+            let mut r = (255u8, 0u8);
+            for row in 0..area.height {
+                for col in 0..area.width {
+                    if let Some(u) = self.pixel(col as u32, 2 * row as u32) {
+                        let l = luma(average(u, self.pixel(col as u32, 2 * row as u32 + 1)));
+                        r = (r.0.min(l), r.1.max(l));
+                    }
+                }
+            }
+            r
+        } else {
+            (0, 255)
+        };
+        let stretch = |l: u8| -> u8 {
+            if hi <= lo {
+                l
+            } else {
+                ((l.saturating_sub(lo) as u32 * 255) / (hi - lo) as u32).min(255) as u8
+            }
+        };
         for row in 0..area.height {
             for col in 0..area.width {
                 let (px, py) = (col as u32, 2 * row as u32);
@@ -117,14 +210,27 @@ impl Widget for PreviewView<'_> {
                 let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) else {
                     continue;
                 };
-                match self.mode {
+                let th = self.theme;
+                match th.mode {
                     ColorMode::Mono => {
-                        cell.set_char(ramp_char(luma(average(upper, lower))));
+                        // Five shades a cell (the block elements' densities), the image's
+                        // brightness stretched to the full ramp, not dithered: flat regions with
+                        // clear edges (a checkered floor reads as one). Dithering, one bit a
+                        // pixel or between shades, turned every mid-tone into the same texture
+                        // at 80x24.
+                        let l = stretch(luma(average(upper, lower)));
+                        cell.set_char(palette::shade(l, col as u32, row as u32, false));
                     }
-                    mode => {
+                    _ => {
+                        let colour = |rgb: [u8; 3], y: u32, bg: bool| {
+                            self.colors
+                                .and_then(|q| q.get(px, y, bg))
+                                .or_else(|| th.preview_color(rgb, px, y, bg))
+                                .unwrap_or(Color::Reset)
+                        };
                         cell.set_char('▀');
-                        cell.set_fg(mode.color(upper).unwrap_or(Color::Reset));
-                        cell.set_bg(lower.and_then(|l| mode.color(l)).unwrap_or(Color::Reset));
+                        cell.set_fg(colour(upper, py, false));
+                        cell.set_bg(lower.map_or(Color::Reset, |l| colour(l, py + 1, true)));
                     }
                 }
             }
@@ -142,9 +248,9 @@ impl Widget for PreviewView<'_> {
                 continue;
             };
             cell.set_char(m.glyph);
-            match self.mode {
+            match self.theme.mode {
                 ColorMode::Mono => {
-                    cell.set_style(Style::new().add_modifier(Modifier::BOLD));
+                    cell.set_style(Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED));
                 }
                 mode => {
                     let contrast = if luma(avg) > 110 {
@@ -153,7 +259,7 @@ impl Widget for PreviewView<'_> {
                         [255, 255, 255]
                     };
                     let fg = mode.color(contrast).unwrap_or(Color::Reset);
-                    let bg = mode.color(avg).unwrap_or(Color::Reset);
+                    let bg = self.theme.mark_bg(avg).unwrap_or(Color::Reset);
                     cell.set_style(Style::new().fg(fg).bg(bg).add_modifier(Modifier::BOLD));
                 }
             }

@@ -11,7 +11,7 @@
 //! first.
 
 use ratatui::buffer::Buffer;
-use ratatui::layout::{Constraint, Layout, Margin, Rect};
+use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
@@ -19,33 +19,16 @@ use raystep::render::course_coords;
 use raystep::trace::{EpsilonPolicy, RayKind};
 use raystep::tree::MAX_TREE_NODES;
 
-use super::app::{App, Mode, Side};
+use super::app::{App, Mode, PromptKind, Side};
 use super::detail::{self, tree_depth};
 use super::diagram::{self, DiagramView};
 use super::keys::{self, Action, BINDINGS};
-use super::preview::{self, Mark, PreviewView};
+use super::preview::{self, Mark, PreviewView, QuantKey, Quantized};
+use super::scene_view::SceneView;
 use super::strings::{self, MIN_HEIGHT, MIN_WIDTH};
-
-/// Where each pane is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Panes {
-    pub compact: bool,
-    pub preview: Rect,
-    pub tree: Rect,
-    pub detail: Option<Rect>,
-    pub diagram: Option<Rect>,
-    /// The step summary under the preview (small layout).
-    pub summary: Option<Rect>,
-    /// The lesson text (lesson mode).
-    pub lesson: Option<Rect>,
-    pub status: Rect,
-    pub hint: Rect,
-}
-
-/// The inside of a bordered pane.
-pub fn inner(r: Rect) -> Rect {
-    r.inner(Margin::new(1, 1))
-}
+use super::theme::ColorMode;
+use super::view::{Panes, View, inner};
+use super::wrap::{paragraphs, wrap};
 
 /// The layout for a screen, or `None` when it is below the minimum size.
 pub fn panes(area: Rect, app: &App) -> Option<Panes> {
@@ -67,13 +50,15 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         &app.world.scene.camera,
         left.width - 2,
         main.height - 2,
-        app.width,
+        u32::MAX,
     );
     let natural = ph.div_ceil(2) as u16 + 2;
+    // The large layout leaves the diagram a dozen rows and gives the preview the rest it can
+    // fill: on a big terminal the picture fills its pane in both directions.
     let max = if compact {
         main.height.saturating_sub(4)
     } else {
-        main.height * 65 / 100
+        main.height.saturating_sub(12).max(main.height * 65 / 100)
     };
     let mut preview_h = natural.min(max).max(4);
     if main.height - preview_h < 4 {
@@ -129,12 +114,9 @@ pub fn preview_image_rect(app: &App, p: &Panes) -> Option<(Rect, u32, u32)> {
     if inner.width == 0 || inner.height == 0 {
         return None;
     }
-    let (pw, ph) = preview::fit(
-        &app.world.scene.camera,
-        inner.width,
-        inner.height,
-        app.width,
-    );
+    // Shown at the pane's size even when rendered smaller (nearest neighbour): a small image
+    // still fills a big pane.
+    let (pw, ph) = preview::fit(&app.world.scene.camera, inner.width, inner.height, u32::MAX);
     Some((preview::image_rect(inner, pw, ph), pw, ph))
 }
 
@@ -167,36 +149,69 @@ fn on(b: bool) -> &'static str {
 }
 
 fn eps_name(e: EpsilonPolicy) -> String {
-    e.name()
+    match e {
+        EpsilonPolicy::Fixed(v) => detail::num(v),
+        other => other.name(),
+    }
 }
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let Some(p) = panes(area, self) else {
-            too_small(self, area, buf);
-            return;
-        };
-        draw_preview(self, &p, buf);
-        draw_tree(self, p.tree, buf);
-        if let Some(r) = p.detail {
-            draw_detail(self, r, buf);
-        }
-        if let Some(r) = p.diagram {
-            draw_diagram(self, r, buf);
-        }
-        if let Some(r) = p.summary {
-            draw_summary(self, r, buf);
-        }
-        if let Some(r) = p.lesson {
-            draw_lesson(self, r, buf);
-        }
-        draw_status(self, p.status, buf);
-        let hint = keys::hint_line(p.hint.width as usize, self.lesson.is_some());
-        Line::styled(hint, self.theme.hint()).render(p.hint, buf);
-        if self.mode == Mode::Help {
-            draw_help(self, area, buf);
-        }
+        draw(self, area, buf);
     }
+}
+
+/// Draws the whole screen and returns its geometry, for [`App::drawn`](super::app::App::drawn).
+pub fn draw(app: &App, area: Rect, buf: &mut Buffer) -> View {
+    let mut view = View {
+        area,
+        ..View::default()
+    };
+    let (help_box, help_lines) = help_layout(app, area);
+    view.help_max_scroll = help_lines
+        .len()
+        .saturating_sub(inner(help_box).height as usize) as u16;
+    if app.present && area.width >= MIN_WIDTH && area.height >= MIN_HEIGHT {
+        draw_present(app, area, buf, &mut view);
+        if app.mode == Mode::Help {
+            draw_help(app, (help_box, help_lines), buf);
+        }
+        return view;
+    }
+    let Some(p) = panes(area, app) else {
+        too_small(app, area, buf);
+        return view;
+    };
+    view.panes = Some(p);
+    view.preview_image = preview_image_rect(app, &p);
+    let pi = inner(p.preview);
+    view.wanted_preview = (pi.width > 0 && pi.height > 0)
+        .then(|| preview::fit(&app.world.scene.camera, pi.width, pi.height, app.width));
+    draw_preview(app, &p, buf);
+    view.tree_rows = draw_tree(app, p.tree, buf);
+    if let Some(r) = p.detail {
+        (view.detail_max_scroll, view.detail_look_row) = draw_detail(app, r, buf);
+    }
+    if let Some(r) = p.lesson {
+        view.lesson_extent = Some(draw_lesson(app, r, buf));
+    }
+    paint_rest(app, &p, buf);
+    if app.mode == Mode::Help {
+        draw_help(app, (help_box, help_lines), buf);
+    }
+    view
+}
+
+fn paint_rest(app: &App, p: &Panes, buf: &mut Buffer) {
+    if let Some(r) = p.diagram {
+        draw_diagram(app, r, buf);
+    }
+    if let Some(r) = p.summary {
+        draw_summary(app, r, buf);
+    }
+    draw_status(app, p.status, buf);
+    let hint = keys::hint_line(p.hint.width as usize, app.lesson.is_some());
+    Line::styled(hint, app.theme.hint()).render(p.hint, buf);
 }
 
 fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
@@ -212,6 +227,132 @@ fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
     let h = (p.line_count(area.width) as u16).min(area.height);
     let y = area.y + (area.height - h) / 2;
     p.render(Rect::new(area.x, y, area.width, h), buf);
+}
+
+/// The presentation: the preview on the whole screen but one line, aspect-correct, and a
+/// one-line summary of the tree (or the prompt, or a message) under it.
+fn draw_present(app: &App, area: Rect, buf: &mut Buffer, view: &mut View) {
+    let pic = Rect::new(area.x, area.y, area.width, area.height - 1);
+    let line = Rect::new(area.x, area.bottom() - 1, area.width, 1);
+    let cam = &app.world.scene.camera;
+    let (pw, ph) = preview::fit(cam, pic.width, pic.height, u32::MAX);
+    let rect = preview::image_rect(pic, pw, ph);
+    view.preview_image = Some((rect, pw, ph));
+    view.wanted_preview = Some(preview::fit(cam, pic.width, pic.height, app.width));
+    paint_preview(app, rect, pw, ph, buf);
+    if app.prompt.is_some() {
+        draw_status(app, line, buf);
+    } else {
+        let text = app
+            .message
+            .clone()
+            .unwrap_or_else(|| present_summary(app, line.width as usize));
+        buf.set_style(line, app.theme.status());
+        buf.set_stringn(
+            line.x,
+            line.y,
+            text,
+            line.width as usize,
+            app.theme.status(),
+        );
+    }
+}
+
+/// The presentation's one line: the scene, the pixel, the tree in counts, the selected step.
+pub fn present_summary(app: &App, width: usize) -> String {
+    let (x, y) = app.cursor;
+    let mut parts = vec![format!(" {} · pixel {x},{y}", app.scene_stem())];
+    match &app.traced {
+        Some(t) => {
+            let counts = kind_counts(app, usize::MAX);
+            parts.push(format!("{} rays:{}", t.tree.nodes.len(), counts.trim_end()));
+            let n = &t.tree.nodes[t.step];
+            parts.push(format!(
+                "▶ {} {} {}",
+                n.id,
+                n.start.kind.name(),
+                detail::summary(&app.world, n)
+            ));
+            let b = t.tree.rgb8();
+            parts.push(format!("rgb8 {} {} {}", b[0], b[1], b[2]));
+        }
+        None => parts.push("Enter traces the pixel".into()),
+    }
+    // The way back stays, at the end.
+    let tail = " │ z/Esc back";
+    let room = width.saturating_sub(tail.chars().count());
+    let mut out = String::new();
+    for p in parts {
+        let sep = if out.is_empty() { "" } else { " │ " };
+        if out.chars().count() + sep.chars().count() + p.chars().count() <= room {
+            out.push_str(sep);
+            out.push_str(&p);
+        }
+    }
+    out.push_str(tail);
+    out
+}
+
+/// The preview image with its marks (the cursor, the traced pixel, the hit points the camera
+/// sees) into `rect`, which stands for a `pw x ph` preview.
+fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
+    let Some(img) = &app.preview.image else {
+        let msg = format!("{}...", strings::RENDERING);
+        Line::from(msg).centered().render(
+            Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1),
+            buf,
+        );
+        return;
+    };
+    let mut marks = Vec::new();
+    if let Some(t) = &app.traced {
+        for s in &t.seen {
+            let (px, py) =
+                preview::to_preview(s.x as u32, s.y as u32, app.width, app.height, pw, ph);
+            let n = &t.tree.nodes[s.node];
+            let glyph = if s.node == t.step {
+                '●'
+            } else {
+                n.start
+                    .kind
+                    .name()
+                    .chars()
+                    .next()
+                    .map_or('*', |c| c.to_ascii_uppercase())
+            };
+            marks.push(Mark { px, py, glyph });
+        }
+        if (t.tree.x, t.tree.y) != app.cursor {
+            let (px, py) = preview::to_preview(t.tree.x, t.tree.y, app.width, app.height, pw, ph);
+            marks.push(Mark { px, py, glyph: 'o' });
+        }
+    }
+    let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
+    marks.push(Mark { px, py, glyph: 'X' });
+    let th = app.theme;
+    let mut cache = app.preview.quantized.borrow_mut();
+    if th.mode != ColorMode::Mono && th.mode != ColorMode::Truecolor {
+        let key = QuantKey {
+            image: app.preview.image_id,
+            pw,
+            ph,
+            mode: th.mode,
+            dither: th.dither,
+            linux: th.linux,
+        };
+        if cache.as_ref().is_none_or(|q| q.key != key) {
+            *cache = Some(Quantized::new(key, &img.image, th));
+        }
+    }
+    PreviewView {
+        image: &img.image,
+        pw,
+        ph,
+        theme: th,
+        marks: &marks,
+        colors: cache.as_ref().filter(|q| q.key.pw == pw && q.key.ph == ph),
+    }
+    .render(rect, buf);
 }
 
 fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
@@ -239,31 +380,7 @@ fn draw_preview(app: &App, p: &Panes, buf: &mut Buffer) {
     let Some((rect, pw, ph)) = preview_image_rect(app, p) else {
         return;
     };
-    let Some(img) = &pv.image else {
-        let msg = format!("{}...", strings::RENDERING);
-        Line::from(msg).centered().render(
-            Rect::new(rect.x, rect.y + rect.height / 2, rect.width, 1),
-            buf,
-        );
-        return;
-    };
-    let mut marks = Vec::new();
-    if let Some(t) = &app.traced {
-        if (t.tree.x, t.tree.y) != app.cursor {
-            let (px, py) = preview::to_preview(t.tree.x, t.tree.y, app.width, app.height, pw, ph);
-            marks.push(Mark { px, py, glyph: 'o' });
-        }
-    }
-    let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
-    marks.push(Mark { px, py, glyph: 'X' });
-    PreviewView {
-        image: &img.image,
-        pw,
-        ph,
-        mode: app.theme.mode,
-        marks: &marks,
-    }
-    .render(rect, buf);
+    paint_preview(app, rect, pw, ph, buf);
 }
 
 /// How many rays of each kind the tree has, only the kinds that occur; shorter names when the
@@ -335,10 +452,11 @@ fn draw_no_tree(app: &App, r: Rect, buf: &mut Buffer) {
         .render(r, buf);
 }
 
-fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
+/// Draws the tree pane; returns its inside and the first line shown, when there is a tree.
+fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) -> Option<(Rect, usize)> {
     let Some(t) = &app.traced else {
         draw_no_tree(app, r, buf);
-        return;
+        return None;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
     if app.trace.pending {
@@ -391,6 +509,7 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
         })
         .collect();
     Paragraph::new(lines).render(inner_r, buf);
+    Some((inner_r, offset))
 }
 
 /// Columns of indentation per tree level: two, or one when a deep tree would spend more than a
@@ -435,42 +554,75 @@ pub fn tree_line(
     }
 }
 
-/// The node pane's text, wrapped (its vectors do not fit narrow panes on one line).
-fn detail_paragraph(app: &App) -> Option<Paragraph<'static>> {
+/// The term of the shading equation the lesson step points at ("diffuse"), when it names no
+/// node of the tree.
+fn look_term(app: &App) -> Option<&str> {
+    let h = app.lesson.as_ref()?.current().highlight.as_deref()?;
     let t = app.traced.as_ref()?;
-    let lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
-    Some(Paragraph::new(lines).wrap(Wrap { trim: false }))
+    t.tree.node(h).is_none().then_some(h)
 }
 
-/// How many rows the node pane's text takes at `width` columns, once wrapped.
-pub fn detail_rows(app: &App, width: u16) -> usize {
-    detail_paragraph(app).map_or(0, |p| p.line_count(width))
-}
-
-fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
-    let (Some(t), Some(p)) = (&app.traced, detail_paragraph(app)) else {
+/// Draws the node pane (its text wrapped: vectors do not fit narrow panes on one line), the
+/// lesson's "Look at" term highlighted. Returns how far it scrolls and the wrapped row of that
+/// term.
+fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) -> (u16, Option<u16>) {
+    let Some(t) = &app.traced else {
         block(app, format!(" {} ", strings::DETAIL)).render(r, buf);
-        return;
+        return (0, None);
     };
+    let mut lines = detail::lines(&app.world, &t.tree, t.step, &app.theme);
+    let width = inner(r).width;
+    let look_row = look_term(app)
+        .and_then(|term| detail::find_term(&lines, term))
+        .map(|k| {
+            lines[k] = std::mem::take(&mut lines[k]).patch_style(app.theme.look());
+            let before = Paragraph::new(lines[..k].to_vec()).wrap(Wrap { trim: false });
+            before.line_count(width).min(u16::MAX as usize) as u16
+        });
+    let p = Paragraph::new(lines).wrap(Wrap { trim: false });
     let node = &t.tree.nodes[t.step];
     let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
-    let total = p.line_count(inner(r).width);
+    let total = p.line_count(width);
+    let max = total
+        .saturating_sub(inner(r).height as usize)
+        .min(u16::MAX as usize) as u16;
+    let scroll = app.detail_scroll.min(max);
     let b = if total > inner(r).height as usize {
         b.title_bottom(
-            Line::from(format!(
-                " {}/{} PgDn/PgUp ",
-                app.detail_scroll as usize + 1,
-                total
-            ))
-            .right_aligned(),
+            Line::from(format!(" {}/{} PgDn/PgUp ", scroll as usize + 1, total)).right_aligned(),
         )
     } else {
         b
     };
-    p.block(b).scroll((app.detail_scroll, 0)).render(r, buf);
+    p.block(b).scroll((scroll, 0)).render(r, buf);
+    (max, look_row.map(|row| row.min(max)))
 }
 
 fn draw_diagram(app: &App, r: Rect, buf: &mut Buffer) {
+    if let Some(projection) = app.scene.projection {
+        let f = app.scene.framing;
+        let mut title = format!(" {}: {} ", strings::SCENE, projection.title());
+        if f.zoom != 1.0 || f.pan != glam::DVec2::ZERO {
+            title.push_str(&format!(
+                "· zoom {} ",
+                detail::num((f.zoom * 100.0).round() / 100.0)
+            ));
+        }
+        let b = block(app, title).title_bottom(Line::from(strings::SCENE_LEGEND).right_aligned());
+        let inner_r = inner(r);
+        b.render(r, buf);
+        SceneView {
+            world: &app.world,
+            tree: app.traced.as_ref().map(|t| &*t.tree),
+            selected: app.traced.as_ref().map_or(usize::MAX, |t| t.step),
+            projection,
+            framing: f,
+            braille: app.scene.braille,
+            theme: app.theme,
+        }
+        .render(inner_r, buf);
+        return;
+    }
     let Some(t) = &app.traced else {
         let text = if app.trace.too_large.is_some() {
             strings::NO_DIAGRAM_TOO_LARGE
@@ -582,6 +734,10 @@ pub fn status_text(app: &App, width: usize) -> String {
             segments.push("mouse off".into());
         }
         segments.push(format!("eps {}", eps_name(o.epsilon)));
+        // Only when active: a branch below it is not traced, which changes the tree.
+        if o.threshold > 0.0 {
+            segments.push(format!("thresh {}", detail::num(o.threshold)));
+        }
         if let Some(img) = &app.preview.image {
             let c = &img.counts;
             segments.push(format!(
@@ -590,7 +746,7 @@ pub fn status_text(app: &App, width: usize) -> String {
                 img.elapsed.as_millis()
             ));
         }
-        segments.push(format!("{} colour", app.theme.mode.name()));
+        segments.push(app.theme.mode.label().to_string());
         segments
     };
     let join = |segments: Vec<String>| {
@@ -617,8 +773,32 @@ pub fn status_text(app: &App, width: usize) -> String {
     }
 }
 
+/// The status bar while a prompt is open: its label, the text typed and a cursor, then why the
+/// last Enter was refused, or the keys.
+pub fn prompt_text(app: &App, width: usize) -> Option<String> {
+    let p = app.prompt.as_ref()?;
+    let label = match p.kind {
+        PromptKind::Pixel => strings::PROMPT_PIXEL,
+        PromptKind::ExportDir => strings::PROMPT_EXPORT,
+    };
+    let after = p.error.as_deref().unwrap_or(strings::PROMPT_KEYS);
+    let head = format!(" {label}");
+    // The end of a long path stays in view, next to the cursor.
+    let room =
+        width.saturating_sub(head.chars().count() + 4 + after.chars().count().min(width / 3));
+    let n = p.text.chars().count();
+    let shown: String = if n > room {
+        let tail: String = p.text.chars().skip(n - room.saturating_sub(1)).collect();
+        format!("…{tail}")
+    } else {
+        p.text.clone()
+    };
+    Some(format!("{head}{shown}█  {after}"))
+}
+
 fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
-    let text = status_text(app, r.width as usize);
+    let text =
+        prompt_text(app, r.width as usize).unwrap_or_else(|| status_text(app, r.width as usize));
     buf.set_style(r, app.theme.status());
     buf.set_stringn(r.x, r.y, text, r.width as usize, app.theme.status());
 }
@@ -670,64 +850,21 @@ pub fn help_layout(app: &App, area: Rect) -> (Rect, Vec<Line<'static>>) {
     (r, lines)
 }
 
-fn draw_help(app: &App, area: Rect, buf: &mut Buffer) {
-    let (r, lines) = help_layout(app, area);
+fn draw_help(app: &App, (r, lines): (Rect, Vec<Line<'static>>), buf: &mut Buffer) {
     let mut b = block(app, format!(" {} ", strings::HELP));
     let total = lines.len();
+    let max = total.saturating_sub(inner(r).height as usize) as u16;
+    let scroll = app.help_scroll.min(max);
     if total > inner(r).height as usize {
         b = b.title_bottom(
-            Line::from(format!(" {}/{} ↓/↑ ", app.help_scroll as usize + 1, total)).right_aligned(),
+            Line::from(format!(" {}/{} ↓/↑ ", scroll as usize + 1, total)).right_aligned(),
         );
     }
     Clear.render(r, buf);
     Paragraph::new(lines)
         .block(b)
-        .scroll((app.help_scroll, 0))
+        .scroll((scroll, 0))
         .render(r, buf);
-}
-
-/// Greedy word wrap to `width` columns (a word longer than the line is cut).
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
-    let width = width.max(1);
-    let mut out = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        let mut word = word.to_string();
-        loop {
-            let (lw, ww) = (line.chars().count(), word.chars().count());
-            if lw > 0 && lw + 1 + ww <= width {
-                line.push(' ');
-                line.push_str(&word);
-                break;
-            }
-            if lw > 0 {
-                out.push(std::mem::take(&mut line));
-            }
-            if ww <= width {
-                line = word;
-                break;
-            }
-            let cut: String = word.chars().take(width).collect();
-            word = word.chars().skip(width).collect();
-            out.push(cut);
-        }
-    }
-    if !line.is_empty() || out.is_empty() {
-        out.push(line);
-    }
-    out
-}
-
-/// Text as paragraphs (blank lines separate them; single line breaks are reflowed), wrapped.
-fn paragraphs(text: &str, width: usize) -> Vec<String> {
-    let mut out = Vec::new();
-    for (i, para) in text.trim().split("\n\n").enumerate() {
-        if i > 0 {
-            out.push(String::new());
-        }
-        out.extend(wrap(para, width));
-    }
-    out
 }
 
 /// The lesson pane's lines, wrapped to `width`: the lesson title, the step text, what to look
@@ -780,8 +917,11 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
     lines
 }
 
-fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) {
-    let Some(ls) = &app.lesson else { return };
+/// Draws the lesson pane; returns how many lines it has and how many rows it shows.
+fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) -> (usize, usize) {
+    let Some(ls) = &app.lesson else {
+        return (0, 0);
+    };
     let title = format!(
         " {} ",
         strings::lesson_title(ls.step + 1, ls.lesson.steps.len())
@@ -789,14 +929,17 @@ fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) {
     let inner_r = inner(r);
     let lines = lesson_lines(app, inner_r.width as usize);
     let total = lines.len();
+    let shown = inner_r.height as usize;
+    let scroll = ls.scroll.min(total.saturating_sub(shown) as u16);
     let mut b = block(app, title);
-    if total > inner_r.height as usize {
+    if total > shown {
         b = b.title_bottom(
-            Line::from(format!(" {}/{} PgDn/PgUp ", ls.scroll as usize + 1, total)).right_aligned(),
+            Line::from(format!(" {}/{} PgDn/PgUp ", scroll as usize + 1, total)).right_aligned(),
         );
     }
     Paragraph::new(lines)
         .block(b)
-        .scroll((ls.scroll, 0))
+        .scroll((scroll, 0))
         .render(r, buf);
+    (total, shown)
 }

@@ -1,0 +1,378 @@
+//! Whole screens on `TestBackend` as insta snapshots at 80x24 and 120x40.
+
+use super::*;
+
+fn traced_refracted(mode: ColorMode, size: (u16, u16)) -> App {
+    let mut a = app_with(mode, Some(GLASS), size);
+    step_to_kind(&mut a, RayKind::Refracted);
+    a
+}
+
+#[test]
+fn snapshot_start_80x24() {
+    insta::assert_snapshot!(screen(&app_with(ColorMode::Truecolor, None, (80, 24))));
+}
+
+#[test]
+fn snapshot_start_120x40() {
+    insta::assert_snapshot!(screen(&app_with(ColorMode::Truecolor, None, (120, 40))));
+}
+
+#[test]
+fn snapshot_refracted_80x24() {
+    insta::assert_snapshot!(screen(&traced_refracted(ColorMode::Truecolor, (80, 24))));
+}
+
+#[test]
+fn snapshot_refracted_diagram_80x24() {
+    let mut a = traced_refracted(ColorMode::Truecolor, (80, 24));
+    press(&mut a, KeyCode::Tab);
+    insta::assert_snapshot!(screen(&a));
+}
+
+#[test]
+fn snapshot_refracted_120x40() {
+    insta::assert_snapshot!(screen(&traced_refracted(ColorMode::Truecolor, (120, 40))));
+}
+
+#[test]
+fn snapshot_help_80x24() {
+    let mut a = app_with(ColorMode::Truecolor, None, (80, 24));
+    type_keys(&mut a, "?");
+    let s = screen(&a);
+    for b in BINDINGS.iter().filter(|b| b.lesson) {
+        assert!(!s.contains(b.help), "'{}' only in lesson mode", b.help);
+    }
+    for b in keys::bindings(false) {
+        assert!(s.contains(b.help), "help lists '{}'", b.help);
+        assert!(
+            s.contains(&keys::keys_label(b)),
+            "help lists '{}'",
+            keys::keys_label(b)
+        );
+    }
+    insta::assert_snapshot!(s);
+}
+
+#[test]
+fn snapshot_help_120x40() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    type_keys(&mut a, "?");
+    insta::assert_snapshot!(screen(&a));
+}
+
+#[test]
+fn snapshot_mono_80x24() {
+    insta::assert_snapshot!(screen(&app_with(ColorMode::Mono, None, (80, 24))));
+}
+
+#[test]
+fn snapshot_mono_refracted_120x40() {
+    insta::assert_snapshot!(screen(&traced_refracted(ColorMode::Mono, (120, 40))));
+}
+
+#[test]
+fn snapshot_lesson_80x24() {
+    let mut a = lesson_app("tir", (80, 24));
+    type_keys(&mut a, "N");
+    settle(&mut a);
+    let s = screen(&a);
+    assert!(
+        s.contains("Lesson · step 2/3") && s.contains("N/P lesson"),
+        "{s}"
+    );
+    insta::assert_snapshot!(s);
+}
+
+#[test]
+fn snapshot_too_small() {
+    let mut a = app();
+    update(&mut a, Msg::Resize(50, 12));
+    redraw(&mut a);
+    let s = screen(&a);
+    assert!(
+        s.contains("terminal too small (50x12): need at least 60x16"),
+        "{s}"
+    );
+    insta::assert_snapshot!(s);
+}
+
+#[test]
+fn smallest_supported_size_draws_every_pane() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (60, 16));
+    settle(&mut a);
+    let s = screen(&a);
+    assert!(
+        s.contains("Preview") && s.contains("Ray tree") && s.contains("pixel 50,30"),
+        "{s}"
+    );
+    for (w, h) in [
+        (60, 16),
+        (61, 17),
+        (79, 23),
+        (109, 31),
+        (110, 32),
+        (300, 100),
+    ] {
+        update(&mut a, Msg::Resize(w, h));
+        redraw(&mut a);
+        settle(&mut a);
+        let _ = screen(&a);
+        type_keys(&mut a, "?");
+        let _ = screen(&a);
+        type_keys(&mut a, "?\t");
+        let _ = screen(&a);
+    }
+}
+
+/// The screen's words, whatever the line breaks.
+pub(super) fn words(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn too_small_message_is_shown_whole_with_its_hint() {
+    let mut a = app();
+    for (w, h) in [(40, 10), (30, 12), (59, 15)] {
+        update(&mut a, Msg::Resize(w, h));
+        redraw(&mut a);
+        let s = words(&screen(&a));
+        assert!(
+            s.contains(&format!(
+                "terminal too small ({w}x{h}): need at least 60x16"
+            )),
+            "{w}x{h}: {s}"
+        );
+        assert!(
+            s.contains("enlarge the window, or press q to quit"),
+            "{w}x{h}: {s}"
+        );
+    }
+}
+
+#[test]
+fn detail_pane_scrolls_to_its_last_wrapped_line() {
+    // At 60x16 the node pane is narrow: its vectors wrap, so it has more rows than lines.
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (60, 16));
+    assert!(!screen(&a).contains("rgb8"));
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageDown);
+    }
+    let s = screen(&a);
+    assert!(s.contains("rgb8") && s.contains("traced"), "{s}");
+    // And back to the top.
+    for _ in 0..100 {
+        press(&mut a, KeyCode::PageUp);
+    }
+    assert_eq!(a.detail_scroll, 0);
+}
+
+#[test]
+fn detail_pane_does_not_scroll_what_fits() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    step_to_kind(&mut a, RayKind::Shadow);
+    press(&mut a, KeyCode::PageDown);
+    assert_eq!(a.detail_scroll, 0, "a shadow ray's few lines fit");
+}
+
+#[test]
+fn help_scrolls_to_every_key_on_small_terminals() {
+    for (w, h) in [(60, 16), (78, 30)] {
+        let mut a = app_with(ColorMode::Truecolor, None, (w, h));
+        type_keys(&mut a, "?");
+        let mut seen = screen(&a);
+        for _ in 0..40 {
+            press(&mut a, KeyCode::Down);
+            seen.push_str(&screen(&a));
+        }
+        for b in keys::bindings(false) {
+            assert!(seen.contains(b.help), "{w}x{h}: help lists '{}'", b.help);
+        }
+        assert!(seen.contains("Esc or ? closes this help"), "{w}x{h}");
+        assert_eq!(a.mode, Mode::Help, "scrolling keeps the help open");
+        assert_eq!(
+            a.cursor,
+            (W / 2, a.height / 2),
+            "and does not move the cursor"
+        );
+        press(&mut a, KeyCode::Esc);
+        assert_eq!(a.mode, Mode::Normal);
+    }
+}
+
+#[test]
+fn detail_names_shininess_and_refractive_index_apart() {
+    let a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    let t = a.traced.as_ref().unwrap();
+    let text: Vec<String> = crate::tui::detail::lines(&a.world, &t.tree, 0, &a.theme)
+        .iter()
+        .map(|l| l.to_string())
+        .collect();
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("index") && l.ends_with(" 1.5")),
+        "{text:#?}"
+    );
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("shine n") && l.ends_with(" 100")),
+        "{text:#?}"
+    );
+    assert!(!text.iter().any(|l| l.contains("n index")), "{text:#?}");
+}
+
+/// The refracted node with the diagram pane on view `v` pressed `n` times.
+fn scene_view(size: (u16, u16), n: usize, mode: ColorMode) -> App {
+    let mut a = traced_refracted(mode, size);
+    for _ in 0..n {
+        type_keys(&mut a, "v");
+    }
+    a
+}
+
+#[test]
+fn snapshot_scene_views_80x24_and_120x40() {
+    for size in [(80, 24), (120, 40)] {
+        for (n, name) in [(1, "top"), (2, "side"), (3, "front"), (4, "camera")] {
+            let a = scene_view(size, n, ColorMode::Truecolor);
+            let s = screen(&a);
+            assert!(s.contains(&format!("Scene: {name}")), "{s}");
+            insta::assert_snapshot!(format!("scene_{name}_{}x{}", size.0, size.1), s);
+        }
+    }
+}
+
+#[test]
+fn snapshot_scene_view_mono_half_blocks_80x24() {
+    let a = scene_view((80, 24), 1, ColorMode::Mono);
+    assert!(!a.scene.braille, "half blocks by default");
+    insta::assert_snapshot!(screen(&a));
+}
+
+#[test]
+fn v_cycles_the_views_and_back_to_the_diagram() {
+    let mut a = traced_refracted(ColorMode::Truecolor, (80, 24));
+    assert_eq!(a.side, Side::Detail);
+    type_keys(&mut a, "v");
+    assert_eq!(a.side, Side::Diagram, "v brings the diagram pane on screen");
+    let seen: Vec<_> = (0..4)
+        .map(|_| {
+            let p = a.scene.projection;
+            type_keys(&mut a, "v");
+            p
+        })
+        .collect();
+    use raystep::sketch::Projection as P;
+    assert_eq!(
+        seen,
+        vec![Some(P::Top), Some(P::Side), Some(P::Front), Some(P::Camera)]
+    );
+    assert_eq!(a.scene.projection, None);
+    assert!(screen(&a).contains("Diagram 0.T"));
+}
+
+#[test]
+fn the_scene_view_draws_the_selected_ray_and_marks_a_blocked_shadow_ray() {
+    // The top view of the refracted node: its id at the ray, braille dots, the lights.
+    let mut a = scene_view((120, 40), 1, ColorMode::Truecolor);
+    type_keys(&mut a, "b");
+    let s = screen(&a);
+    assert!(s.contains("▶0.T"), "{s}");
+    assert!(s.contains("L1"), "{s}");
+    assert!(
+        s.chars().any(|c| ('\u{2801}'..='\u{28ff}').contains(&c)),
+        "braille: {s}"
+    );
+    // Zoom and pan change the framing; 0 fits again.
+    type_keys(&mut a, "}}");
+    assert!((a.scene.framing.zoom - 2.25).abs() < 1e-12);
+    assert!(screen(&a).contains("zoom 2.25"));
+    update(&mut a, key_event(KeyCode::Right, KeyModifiers::CONTROL));
+    assert!(a.scene.framing.pan.x > 0.0);
+    type_keys(&mut a, "0");
+    assert_eq!(a.scene.framing, crate::tui::scene_view::Framing::default());
+}
+
+#[test]
+fn snapshot_present_80x24_and_120x40() {
+    for size in [(80, 24), (120, 40)] {
+        let mut a = app_with(ColorMode::Truecolor, Some(GLASS), size);
+        type_keys(&mut a, "z");
+        settle(&mut a);
+        let s = screen(&a);
+        assert!(s.contains("z/Esc back"), "{s}");
+        insta::assert_snapshot!(format!("present_{}x{}", size.0, size.1), s);
+    }
+}
+
+#[test]
+fn present_covers_70_percent_of_80x24_for_a_4_3_scene() {
+    // @whitted is 4:3; at 80x24 the preview must cover at least 70 % of the screen.
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    assert!((world.scene.camera.aspect - 4.0 / 3.0).abs() < 1e-6);
+    let mut a = App::new(
+        world,
+        "whitted".into(),
+        300,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Truecolor),
+        None,
+    );
+    update(&mut a, Msg::Resize(80, 24));
+    settle(&mut a);
+    type_keys(&mut a, "z");
+    settle(&mut a);
+    let (rect, pw, ph) = a.view.preview_image.unwrap();
+    let covered = (rect.width as f64 * rect.height as f64) / (80.0 * 24.0);
+    println!(
+        "present at 80x24: preview {}x{} cells ({pw}x{ph} pixels), {:.1} % of the screen",
+        rect.width,
+        rect.height,
+        100.0 * covered
+    );
+    assert!(covered >= 0.70, "{covered}");
+    // Aspect-correct: pixels are square (two a cell vertically).
+    let aspect = pw as f64 / ph as f64;
+    assert!((aspect - 4.0 / 3.0).abs() < 0.05, "{aspect}");
+    // The preview rendered is the size shown.
+    assert_eq!(a.preview.requested, Some((pw, ph)));
+    // Esc leaves, and does not quit.
+    press(&mut a, KeyCode::Esc);
+    assert!(!a.present && !a.quit);
+}
+
+#[test]
+fn the_preview_fills_a_big_terminals_pane_in_both_directions() {
+    let mut a = app_with(ColorMode::Truecolor, None, (200, 60));
+    let p = panes(&a);
+    let (rect, pw, ph) = a.view.preview_image.unwrap();
+    let inner = inner(p.preview);
+    // The image touches the pane's sides in one direction and leaves at most a cell in the
+    // other (it is aspect-correct), even though its render is at most 80 pixels wide.
+    let gap_w = inner.width - rect.width;
+    let gap_h = inner.height - rect.height;
+    assert!(
+        gap_w.min(gap_h) == 0 && gap_w.max(gap_h) <= 8,
+        "{rect:?} in {inner:?}"
+    );
+    assert!(pw > W, "shown larger than rendered: {pw}x{ph}");
+    assert_eq!(a.preview.requested.unwrap().0, W);
+    type_keys(&mut a, "z");
+    assert!(a.present);
+}
+
+#[test]
+fn snapshot_prompts_80x24() {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
+    type_keys(&mut a, "g12,x\n");
+    let s = screen(&a);
+    assert!(
+        s.contains("go to pixel x,y: 12,x█  type the pixel as x,y"),
+        "bad input says why: {s}"
+    );
+    insta::assert_snapshot!("prompt_pixel_bad_80x24", s);
+    press(&mut a, KeyCode::Esc);
+    assert!(a.prompt.is_none() && !a.quit, "Esc cancels");
+    type_keys(&mut a, "e");
+    insta::assert_snapshot!("prompt_export_80x24", screen(&a));
+}
