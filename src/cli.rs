@@ -121,12 +121,7 @@ pub struct TraceArgs {
 }
 
 fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
-    match s {
-        "off" => Ok(Fresnel::Off),
-        "schlick" => Ok(Fresnel::Schlick),
-        "exact" => Ok(Fresnel::Exact),
-        v => Err(format!("'{v}' is not off, schlick or exact")),
-    }
+    raystep::lesson::parse_fresnel(s)
 }
 
 #[derive(Args, Debug)]

@@ -13,9 +13,9 @@ use std::fmt::Write as _;
 
 use serde::Deserialize;
 
-use crate::render::RenderSettings;
+use crate::render::{RenderSettings, to_rgb8, trace_pixel};
 use crate::scene::Shape;
-use crate::trace::{EndReason, EpsilonPolicy, RayKind, TraceOptions};
+use crate::trace::{EndReason, EpsilonPolicy, Fresnel, NoRecord, RayKind, TraceOptions};
 use crate::tree::{PixelTree, record_pixel, to_text};
 use crate::world::World;
 
@@ -26,48 +26,80 @@ pub const LESSON_FILES: &[(&str, &str)] = &[
         include_str!("../lessons/01-eye-rays.toml"),
     ),
     (
-        "02-shading-equation.toml",
-        include_str!("../lessons/02-shading-equation.toml"),
+        "02-ray-casting.toml",
+        include_str!("../lessons/02-ray-casting.toml"),
     ),
     (
-        "03-shadows.toml",
-        include_str!("../lessons/03-shadows.toml"),
+        "03-whitted-stages.toml",
+        include_str!("../lessons/03-whitted-stages.toml"),
     ),
     (
-        "04-reflection.toml",
-        include_str!("../lessons/04-reflection.toml"),
+        "04-shading-equation.toml",
+        include_str!("../lessons/04-shading-equation.toml"),
     ),
     (
-        "05-refraction-tir.toml",
-        include_str!("../lessons/05-refraction-tir.toml"),
+        "05-shadows.toml",
+        include_str!("../lessons/05-shadows.toml"),
     ),
     (
-        "06-entering-leaving.toml",
-        include_str!("../lessons/06-entering-leaving.toml"),
+        "06-directional-lights.toml",
+        include_str!("../lessons/06-directional-lights.toml"),
     ),
     (
-        "07-epsilons-acne.toml",
-        include_str!("../lessons/07-epsilons-acne.toml"),
+        "07-reflection.toml",
+        include_str!("../lessons/07-reflection.toml"),
     ),
     (
-        "08-ray-sphere.toml",
-        include_str!("../lessons/08-ray-sphere.toml"),
+        "08-terminating-recursion.toml",
+        include_str!("../lessons/08-terminating-recursion.toml"),
     ),
     (
-        "09-ray-triangle.toml",
-        include_str!("../lessons/09-ray-triangle.toml"),
+        "09-refraction-tir.toml",
+        include_str!("../lessons/09-refraction-tir.toml"),
     ),
     (
-        "10-transformed-geometry.toml",
-        include_str!("../lessons/10-transformed-geometry.toml"),
+        "10-kr-kt-fresnel.toml",
+        include_str!("../lessons/10-kr-kt-fresnel.toml"),
     ),
     (
-        "11-terminating-recursion.toml",
-        include_str!("../lessons/11-terminating-recursion.toml"),
+        "11-branching-tree.toml",
+        include_str!("../lessons/11-branching-tree.toml"),
     ),
     (
-        "12-accuracy-costs-time.toml",
-        include_str!("../lessons/12-accuracy-costs-time.toml"),
+        "12-entering-leaving.toml",
+        include_str!("../lessons/12-entering-leaving.toml"),
+    ),
+    (
+        "13-beers-law.toml",
+        include_str!("../lessons/13-beers-law.toml"),
+    ),
+    (
+        "14-ray-sphere.toml",
+        include_str!("../lessons/14-ray-sphere.toml"),
+    ),
+    (
+        "15-ray-triangle.toml",
+        include_str!("../lessons/15-ray-triangle.toml"),
+    ),
+    (
+        "16-interpolating-vertex-properties.toml",
+        include_str!("../lessons/16-interpolating-vertex-properties.toml"),
+    ),
+    (
+        "17-epsilons-acne.toml",
+        include_str!("../lessons/17-epsilons-acne.toml"),
+    ),
+    (
+        "18-secondary-self-hits.toml",
+        include_str!("../lessons/18-secondary-self-hits.toml"),
+    ),
+    (
+        "19-transformed-geometry.toml",
+        include_str!("../lessons/19-transformed-geometry.toml"),
+    ),
+    (
+        "20-accuracy-costs-time.toml",
+        include_str!("../lessons/20-accuracy-costs-time.toml"),
     ),
 ];
 
@@ -90,6 +122,18 @@ pub const SCENE_FILES: &[(&str, &str)] = &[
         "lessons/mirrors.ray",
         include_str!("../scenes/lessons/mirrors.ray"),
     ),
+    (
+        "lessons/glass.ray",
+        include_str!("../scenes/lessons/glass.ray"),
+    ),
+    (
+        "lessons/beer.ray",
+        include_str!("../scenes/lessons/beer.ray"),
+    ),
+    (
+        "lessons/directional.ray",
+        include_str!("../scenes/lessons/directional.ray"),
+    ),
 ];
 
 /// Trace settings a step may change; unset fields keep the lesson's defaults.
@@ -104,6 +148,10 @@ pub struct Settings {
     /// `course`, `zero`, `auto` or a number.
     pub epsilon: Option<String>,
     pub threshold: Option<f64>,
+    /// `off`, `schlick` or `exact` (beyond the course).
+    pub fresnel: Option<String>,
+    /// Beer's law inside transmissive objects (beyond the course).
+    pub beer: Option<bool>,
 }
 
 /// One step of a lesson.
@@ -182,6 +230,9 @@ pub fn parse_lesson(file: &str, text: &str) -> Result<Lesson, LessonError> {
         if let Some(e) = &s.settings.epsilon {
             parse_epsilon(e).map_err(|m| err(file, m))?;
         }
+        if let Some(f) = &s.settings.fresnel {
+            parse_fresnel(f).map_err(|m| err(file, m))?;
+        }
         for c in &s.claims {
             Claim::parse(c).map_err(|m| err(file, m))?;
         }
@@ -215,14 +266,18 @@ pub fn find(key: &str) -> Result<Lesson, LessonError> {
         });
     }
     let key_l = key.to_lowercase();
+    // A full stem of another number (`07-epsilons-acne` from before lessons were renumbered)
+    // finds the lesson by its name.
+    let key_l = match key_l.split_once('-') {
+        Some((n, rest)) if n.parse::<usize>().is_ok() && !rest.is_empty() => rest.to_string(),
+        _ => key_l,
+    };
     let mut matches: Vec<Lesson> = lessons
         .into_iter()
         .filter(|l| {
             let stem = l.file.trim_end_matches(".toml");
-            stem == key_l
-                || stem
-                    .split_once('-')
-                    .is_some_and(|(_, rest)| rest == key_l || rest.split('-').any(|w| w == key_l))
+            stem.split_once('-')
+                .is_some_and(|(_, rest)| rest == key_l || rest.split('-').any(|w| w == key_l))
         })
         .collect();
     match matches.len() {
@@ -273,10 +328,89 @@ pub fn parse_epsilon(s: &str) -> Result<EpsilonPolicy, String> {
     }
 }
 
+/// Parses a Fresnel model name: `off`, `schlick` or `exact`.
+pub fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
+    match s {
+        "off" => Ok(Fresnel::Off),
+        "schlick" => Ok(Fresnel::Schlick),
+        "exact" => Ok(Fresnel::Exact),
+        v => Err(format!("'{v}' is not off, schlick or exact")),
+    }
+}
+
+impl Settings {
+    /// `self` with every field `over` sets replacing this one's.
+    fn overridden_by(&self, over: &Settings) -> Settings {
+        Settings {
+            depth: over.depth.or(self.depth),
+            shadows: over.shadows.or(self.shadows),
+            reflections: over.reflections.or(self.reflections),
+            refractions: over.refractions.or(self.refractions),
+            transparent_shadows: over.transparent_shadows.or(self.transparent_shadows),
+            epsilon: over.epsilon.clone().or_else(|| self.epsilon.clone()),
+            threshold: over.threshold.or(self.threshold),
+            fresnel: over.fresnel.clone().or_else(|| self.fresnel.clone()),
+            beer: over.beer.or(self.beer),
+        }
+    }
+
+    /// Parses a claim's settings: `step` (the step's own), or comma-separated `key=value` pairs
+    /// changed on top of the step's: `depth=1`, `shadows=off`, `epsilon=zero`, `fresnel=exact`,
+    /// `beer=on`, `threshold=0.01`, `transparent_shadows=off`.
+    pub fn parse_variant(s: &str) -> Result<Settings, String> {
+        let mut out = Settings::default();
+        if s == "step" {
+            return Ok(out);
+        }
+        for kv in s.split(',') {
+            let (k, v) = kv
+                .split_once('=')
+                .ok_or_else(|| format!("'{kv}' is not KEY=VALUE (or 'step')"))?;
+            let flag = || match v {
+                "on" | "true" => Ok(true),
+                "off" | "false" => Ok(false),
+                _ => Err(format!("'{kv}': expected on or off")),
+            };
+            match k.replace('-', "_").as_str() {
+                "depth" => {
+                    out.depth = Some(v.parse().map_err(|_| format!("'{kv}': not a depth"))?);
+                }
+                "shadows" => out.shadows = Some(flag()?),
+                "reflections" => out.reflections = Some(flag()?),
+                "refractions" => out.refractions = Some(flag()?),
+                "transparent_shadows" => out.transparent_shadows = Some(flag()?),
+                "beer" => out.beer = Some(flag()?),
+                "epsilon" => {
+                    parse_epsilon(v)?;
+                    out.epsilon = Some(v.to_string());
+                }
+                "fresnel" => {
+                    parse_fresnel(v)?;
+                    out.fresnel = Some(v.to_string());
+                }
+                "threshold" => {
+                    out.threshold = Some(
+                        v.parse()
+                            .ok()
+                            .filter(|t: &f64| t.is_finite() && *t >= 0.0)
+                            .ok_or_else(|| format!("'{kv}': not a threshold"))?,
+                    );
+                }
+                _ => return Err(format!("'{kv}': unknown setting '{k}'")),
+            }
+        }
+        Ok(out)
+    }
+}
+
 impl Lesson {
     /// The trace options of a step: the lesson's depth, then the step's settings.
     pub fn options(&self, step: &Step) -> TraceOptions {
-        let s = &step.settings;
+        self.options_with(&step.settings)
+    }
+
+    /// The trace options of settings `s` on top of the lesson's defaults.
+    pub fn options_with(&self, s: &Settings) -> TraceOptions {
         let base = TraceOptions {
             max_depth: self.depth,
             ..TraceOptions::default()
@@ -292,8 +426,18 @@ impl Lesson {
                 .as_deref()
                 .map_or(base.epsilon, |e| parse_epsilon(e).unwrap_or(base.epsilon)),
             threshold: s.threshold.unwrap_or(base.threshold),
+            fresnel: s
+                .fresnel
+                .as_deref()
+                .map_or(base.fresnel, |f| parse_fresnel(f).unwrap_or(base.fresnel)),
+            beer: s.beer.unwrap_or(base.beer),
             ..base
         }
+    }
+
+    /// The options of a claim's settings `variant` on top of step `step`'s.
+    pub fn variant_options(&self, step: &Step, variant: &Settings) -> TraceOptions {
+        self.options_with(&step.settings.overridden_by(variant))
     }
 
     /// The pixel of a step.
@@ -335,14 +479,92 @@ pub enum Claim {
     Lit(String),
     /// The node ended for this reason (`depth-limit`, `miss`, `nothing-to-trace`, `threshold`).
     Ends(String, EndReason),
-    /// A shadow ray crosses the very object its origin lies on, at `t < 1e-6`: self-intersection.
+    /// A ray finds the very object its origin lies on again, at `t < 1e-6`: self-intersection (a
+    /// shadow ray crosses it, a reflected or refracted ray hits it).
     SelfHit(String),
-    /// The shadow ray does not cross the object its origin lies on.
+    /// The ray does not find the object its origin lies on at `t < 1e-6`.
     NoSelfHit(String),
     /// The node's hit has a shading normal different from its geometric normal (interpolated).
     Interpolated(String),
     /// The node's light term for light `j` is distance-attenuated (`f < 1`).
     DistanceAttenuated(String, usize),
+    /// A quantity of a node (see [`quantity`]) compares to a number: `value 0.T theta_i > 41.8`.
+    Value(String, String, Cmp, f64),
+    /// The step's pixel differs between settings A and B by at least `by` levels (of 255) in
+    /// some channel: `pixel-differs depth=1 depth=4 by 20`.
+    PixelDiffers(Variant, Variant, u8),
+    /// The step's pixel is the same 8-bit colour under settings A and B.
+    PixelEquals(Variant, Variant),
+    /// The brightest channel of the step's pixel under settings A compares to a level (of 255):
+    /// `pixel-max step <= 40` (a dark pixel), `pixel-max shadows=off >= 100`.
+    PixelMax(Variant, Cmp, u8),
+    /// The share of the image's pixels whose 8-bit colour differs between settings A and B
+    /// compares to a percentage: `image-differs shadows=off step >= 10 %`.
+    ImageDiffers(Variant, Variant, Cmp, f64),
+}
+
+/// A comparison in a claim.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cmp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl Cmp {
+    fn parse(s: &str) -> Option<Cmp> {
+        Some(match s {
+            "<" => Cmp::Lt,
+            "<=" => Cmp::Le,
+            ">" => Cmp::Gt,
+            ">=" => Cmp::Ge,
+            _ => return None,
+        })
+    }
+
+    fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Gt => a > b,
+            Cmp::Ge => a >= b,
+        }
+    }
+
+    fn symbol(self) -> &'static str {
+        match self {
+            Cmp::Lt => "<",
+            Cmp::Le => "<=",
+            Cmp::Gt => ">",
+            Cmp::Ge => ">=",
+        }
+    }
+}
+
+/// Settings a visual claim compares: as written (`depth=1,shadows=off`, or `step`) and parsed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    pub text: String,
+    pub settings: Settings,
+}
+
+impl Variant {
+    fn parse(s: &str) -> Result<Variant, String> {
+        Ok(Variant {
+            text: s.to_string(),
+            settings: Settings::parse_variant(s)?,
+        })
+    }
+
+    /// How the variant reads in a sentence: `depth 1`, `shadows off`, `this step's settings`.
+    pub fn describe(&self) -> String {
+        if self.text == "step" {
+            "this step's settings".into()
+        } else {
+            self.text.replace('=', " ").replace(',', ", ")
+        }
+    }
 }
 
 impl Claim {
@@ -397,8 +619,191 @@ impl Claim {
                 };
                 Claim::Ends(id(1)?, reason)
             }
+            Some("value") => {
+                let q = w.get(2).ok_or_else(|| {
+                    format!("claim '{s}': expected 'value ID QUANTITY OP NUMBER'")
+                })?;
+                if !QUANTITIES.contains(&q.split('.').next().unwrap_or("")) {
+                    return Err(format!("claim '{s}': unknown quantity '{q}'"));
+                }
+                let cmp = w
+                    .get(3)
+                    .and_then(|c| Cmp::parse(c))
+                    .ok_or_else(|| format!("claim '{s}': expected <, <=, > or >="))?;
+                let x = w
+                    .get(4)
+                    .and_then(|x| x.parse::<f64>().ok())
+                    .ok_or_else(|| format!("claim '{s}': expected a number"))?;
+                if w.len() != 5 {
+                    return Err(format!(
+                        "claim '{s}': expected 'value ID QUANTITY OP NUMBER'"
+                    ));
+                }
+                Claim::Value(id(1)?, q.to_string(), cmp, x)
+            }
+            Some("pixel-max") => {
+                let usage = || format!("claim '{s}': expected 'pixel-max A OP LEVEL'");
+                if w.len() != 4 {
+                    return Err(usage());
+                }
+                Claim::PixelMax(
+                    Variant::parse(w[1]).map_err(|e| format!("claim '{s}': {e}"))?,
+                    Cmp::parse(w[2]).ok_or_else(usage)?,
+                    w[3].parse().map_err(|_| usage())?,
+                )
+            }
+            Some(kind @ ("pixel-differs" | "pixel-equals" | "image-differs")) => {
+                let usage = || {
+                    format!(
+                        "claim '{s}': expected 'pixel-differs A B [by N]', 'pixel-equals A B' or \
+                         'image-differs A B >= P %'"
+                    )
+                };
+                let a = Variant::parse(w.get(1).ok_or_else(usage)?)
+                    .map_err(|e| format!("claim '{s}': {e}"))?;
+                let b = Variant::parse(w.get(2).ok_or_else(usage)?)
+                    .map_err(|e| format!("claim '{s}': {e}"))?;
+                match kind {
+                    "pixel-differs" => match w.len() {
+                        3 => Claim::PixelDiffers(a, b, 1),
+                        5 if w[3] == "by" => Claim::PixelDiffers(
+                            a,
+                            b,
+                            w[4].parse().ok().filter(|&n| n >= 1).ok_or_else(usage)?,
+                        ),
+                        _ => return Err(usage()),
+                    },
+                    "pixel-equals" if w.len() == 3 => Claim::PixelEquals(a, b),
+                    "image-differs" if w.len() == 6 && w[5] == "%" => Claim::ImageDiffers(
+                        a,
+                        b,
+                        Cmp::parse(w[3]).ok_or_else(usage)?,
+                        w[4].parse()
+                            .ok()
+                            .filter(|p: &f64| (0.0..=100.0).contains(p))
+                            .ok_or_else(usage)?,
+                    ),
+                    _ => return Err(usage()),
+                }
+            }
             _ => return Err(format!("unknown claim '{s}'")),
         })
+    }
+
+    /// True for claims about the picture (checked on renders, not on the tree).
+    pub fn is_visual(&self) -> bool {
+        matches!(
+            self,
+            Claim::PixelDiffers(..)
+                | Claim::PixelEquals(..)
+                | Claim::PixelMax(..)
+                | Claim::ImageDiffers(..)
+        )
+    }
+
+    /// A visual claim as a sentence for the lesson pane and the plain text (`None` for the
+    /// others, which the tree itself shows).
+    pub fn describe(&self) -> Option<String> {
+        Some(match self {
+            Claim::PixelDiffers(a, b, 1) => format!(
+                "this pixel changes from {} to {}",
+                a.describe(),
+                b.describe()
+            ),
+            Claim::PixelDiffers(a, b, n) => format!(
+                "this pixel changes by at least {n}/255 from {} to {}",
+                a.describe(),
+                b.describe()
+            ),
+            Claim::PixelEquals(a, b) => format!(
+                "this pixel is the same with {} as with {}",
+                a.describe(),
+                b.describe()
+            ),
+            Claim::PixelMax(a, c, n) => format!(
+                "with {}, this pixel's brightest channel is {} {n}/255",
+                a.describe(),
+                c.symbol()
+            ),
+            Claim::ImageDiffers(a, b, c, p) => format!(
+                "{} {} % of the image's pixels change from {} to {}",
+                c.symbol(),
+                crate::text::significant(*p, crate::text::SIGNIFICANT_DIGITS),
+                a.describe(),
+                b.describe()
+            ),
+            _ => return None,
+        })
+    }
+
+    /// Checks a visual claim on step `step` of lesson `l`, rendering through `cache`.
+    fn check_visual(
+        &self,
+        l: &Lesson,
+        step: &Step,
+        world: &World,
+        cache: &mut RenderCache,
+    ) -> Result<(), String> {
+        let pixel = |v: &Variant| {
+            let opts = l.variant_options(step, &v.settings);
+            let s = RenderSettings::for_width(world, l.width, opts);
+            let (x, y) = l.pixel(step);
+            to_rgb8(trace_pixel(world, &s, x, y, NoRecord).0)
+        };
+        match self {
+            Claim::PixelDiffers(a, b, by) => {
+                let (pa, pb) = (pixel(a), pixel(b));
+                let d = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
+                if d >= *by {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{pa:?} with {} and {pb:?} with {} differ by {d}, not {by}",
+                        a.text, b.text
+                    ))
+                }
+            }
+            Claim::PixelEquals(a, b) => {
+                let (pa, pb) = (pixel(a), pixel(b));
+                if pa == pb {
+                    Ok(())
+                } else {
+                    Err(format!("{pa:?} with {} but {pb:?} with {}", a.text, b.text))
+                }
+            }
+            Claim::PixelMax(a, cmp, n) => {
+                let pa = pixel(a);
+                let m = pa.into_iter().max().unwrap_or(0);
+                if cmp.holds(f64::from(m), f64::from(*n)) {
+                    Ok(())
+                } else {
+                    Err(format!("{pa:?} with {}", a.text))
+                }
+            }
+            Claim::ImageDiffers(a, b, cmp, p) => {
+                let oa = l.variant_options(step, &a.settings);
+                let ob = l.variant_options(step, &b.settings);
+                let ia = cache.image(world, l.width, oa);
+                let ib = cache.image(world, l.width, ob);
+                let differ = ia
+                    .chunks_exact(3)
+                    .zip(ib.chunks_exact(3))
+                    .filter(|(x, y)| x != y)
+                    .count();
+                let share = 100.0 * differ as f64 / (ia.len() / 3).max(1) as f64;
+                if cmp.holds(share, *p) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{} % of the pixels differ between {} and {}",
+                        crate::text::significant(share, 4),
+                        a.text,
+                        b.text
+                    ))
+                }
+            }
+            _ => Err("not a visual claim".into()),
+        }
     }
 
     /// Checks the claim against a recorded tree.
@@ -455,7 +860,7 @@ impl Claim {
                 &format!("{id} ends with {:?}", node(id)?.end),
             ),
             Claim::SelfHit(id) | Claim::NoSelfHit(id) => {
-                let n = shadow(tree, id)?;
+                let n = node(id)?;
                 let parent = n
                     .parent
                     .map(|p| &tree.nodes[p])
@@ -465,7 +870,12 @@ impl Claim {
                     .ok_or(format!("{id}'s parent misses"))?
                     .hit
                     .object;
-                let self_hit = n.crossings.iter().any(|c| c.object == own && c.t < 1e-6);
+                // A shadow ray crosses its own surface; a reflected or refracted ray hits it.
+                let self_hit = if n.start.kind == RayKind::Shadow {
+                    n.crossings.iter().any(|c| c.object == own && c.t < 1e-6)
+                } else {
+                    n.hit.is_some_and(|h| h.hit.object == own && h.hit.t < 1e-6)
+                };
                 if matches!(self, Claim::SelfHit(_)) {
                     ok(self_hit, &format!("{id} does not hit its own surface"))
                 } else {
@@ -494,7 +904,182 @@ impl Claim {
                     &format!("{id} light {} is not attenuated", j + 1),
                 )
             }
+            Claim::Value(id, q, cmp, x) => {
+                let v = quantity(world, tree, id, q)?;
+                ok(
+                    cmp.holds(v, *x),
+                    &format!(
+                        "{id} {q} is {}",
+                        crate::text::significant(v, crate::text::SIGNIFICANT_DIGITS)
+                    ),
+                )
+            }
+            Claim::PixelDiffers(..)
+            | Claim::PixelEquals(..)
+            | Claim::PixelMax(..)
+            | Claim::ImageDiffers(..) => {
+                Err("a claim about the picture needs its lesson (check_claims)".into())
+            }
         }
+    }
+}
+
+/// The quantities a `value` claim may compare (a light's term takes a suffix: `ndotl.L1`).
+pub const QUANTITIES: &[&str] = &[
+    "t",
+    "crossing_t",
+    "cos_i",
+    "sin2_t",
+    "theta_i",
+    "theta_t",
+    "ndotl",
+    "fdist",
+    "ambient",
+    "color",
+    "kr",
+    "kt",
+    "fresnel",
+    "absorbed",
+    "depth",
+    "nodes",
+    "u",
+    "v",
+    "ng_x",
+    "ng_y",
+    "ng_z",
+    "a",
+    "b",
+    "c",
+    "disc",
+    "root0",
+    "root1",
+    "image_x",
+    "image_y",
+];
+
+/// A number the tree records for node `id`: hit `t`; the smallest `t` at which a shadow ray
+/// crosses a surface (`crossing_t`); the refraction's `cos_i`, `sin2_t` and Snell's angles
+/// `theta_i`, `theta_t` in degrees (`theta_t` is 90 on TIR); light j's `ndotl.Lj` and `fdist.Lj`;
+/// and the largest channel of the `ambient` term, the node's `color` (a shadow ray's
+/// attenuation), `kr`, `kt`, the Fresnel reflectance `fresnel` and Beer's `absorbed` factor.
+/// `depth` is the ray's depth, `nodes` the number of rays in the whole tree (any id), `u` and `v`
+/// the hit's texture coordinates and `ng_x`, `ng_y`, `ng_z` its geometric normal's components.
+/// The lecture's quantities ([`crate::quantities`]): a sphere hit's quadratic `a`, `b`, `c`,
+/// `disc` and roots `root0 <= root1`; a primary ray's image-plane `image_x`, `image_y`.
+pub fn quantity(world: &World, tree: &PixelTree, id: &str, q: &str) -> Result<f64, String> {
+    if q == "nodes" {
+        return Ok(tree.nodes.len() as f64);
+    }
+    let n = tree.node(id).ok_or_else(|| format!("no node {id}"))?;
+    let missing = || format!("{id} has no {q}");
+    let (name, light) = match q.split_once('.') {
+        Some((name, l)) => (
+            name,
+            Some(
+                l.trim_start_matches('L')
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&j| j >= 1)
+                    .ok_or_else(|| format!("'{q}': expected QUANTITY.Lj"))?
+                    - 1,
+            ),
+        ),
+        None => (q, None),
+    };
+    let term = || {
+        let j = light.unwrap_or(0);
+        n.lights
+            .iter()
+            .find(|(t, _)| t.light == j)
+            .map(|(t, _)| *t)
+            .ok_or_else(missing)
+    };
+    Ok(match name {
+        "t" => n.hit.ok_or_else(missing)?.hit.t,
+        "crossing_t" => n
+            .crossings
+            .iter()
+            .map(|c| c.t)
+            .reduce(f64::min)
+            .ok_or_else(missing)?,
+        "cos_i" => n.refract.ok_or_else(missing)?.cos_i,
+        "sin2_t" => n.refract.ok_or_else(missing)?.sin2_t,
+        "theta_i" => n
+            .refract
+            .ok_or_else(missing)?
+            .cos_i
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees(),
+        "theta_t" => n
+            .refract
+            .ok_or_else(missing)?
+            .sin2_t
+            .clamp(0.0, 1.0)
+            .sqrt()
+            .asin()
+            .to_degrees(),
+        "ndotl" => term()?.n_dot_l,
+        "fdist" => term()?.distance_attenuation,
+        "ambient" => n.local.ok_or_else(missing)?.1.max_element(),
+        "color" => n.color.max_element(),
+        "kr" => n.reflect.ok_or_else(missing)?.kr.max_element(),
+        "kt" => n.refract.ok_or_else(missing)?.kt.max_element(),
+        "fresnel" => n
+            .refract
+            .and_then(|r| r.fresnel)
+            .or_else(|| n.reflect.and_then(|r| r.fresnel))
+            .ok_or_else(missing)?,
+        "absorbed" => n.absorption.ok_or_else(missing)?.factor.max_element(),
+        "depth" => f64::from(n.start.depth),
+        "u" => n.hit.ok_or_else(missing)?.hit.uv.x,
+        "v" => n.hit.ok_or_else(missing)?.hit.uv.y,
+        "ng_x" => n.hit.ok_or_else(missing)?.hit.geometric_normal.x,
+        "ng_y" => n.hit.ok_or_else(missing)?.hit.geometric_normal.y,
+        "ng_z" => n.hit.ok_or_else(missing)?.hit.geometric_normal.z,
+        "a" | "b" | "c" | "disc" | "root0" | "root1" => {
+            let qd = crate::quantities::of_node(world, tree, n)
+                .quadratic
+                .ok_or_else(missing)?;
+            match name {
+                "a" => qd.a,
+                "b" => qd.b,
+                "c" => qd.c,
+                "disc" => qd.discriminant,
+                "root0" => qd.roots.ok_or_else(missing)?.0,
+                _ => qd.roots.ok_or_else(missing)?.1,
+            }
+        }
+        "image_x" | "image_y" => {
+            let ip = crate::quantities::of_node(world, tree, n)
+                .image_plane
+                .ok_or_else(missing)?;
+            if name == "image_x" { ip.x } else { ip.y }
+        }
+        _ => return Err(format!("unknown quantity '{q}'")),
+    })
+}
+
+/// Renders a lesson's claims compare, each once per set of options (claims of one lesson share
+/// them: the image with shadows on is the reference of several steps).
+#[derive(Default)]
+pub struct RenderCache {
+    images: Vec<(u32, TraceOptions, Vec<u8>)>,
+}
+
+impl RenderCache {
+    fn image(&mut self, world: &World, width: u32, opts: TraceOptions) -> Vec<u8> {
+        if let Some((_, _, img)) = self
+            .images
+            .iter()
+            .find(|(w, o, _)| *w == width && *o == opts)
+        {
+            return img.clone();
+        }
+        let s = RenderSettings::for_width(world, width, opts);
+        let img = crate::render::render(world, &s, None).image.data;
+        self.images.push((width, opts, img.clone()));
+        img
     }
 }
 
@@ -510,19 +1095,34 @@ fn shadow<'t>(tree: &'t PixelTree, id: &str) -> Result<&'t crate::tree::Node, St
 /// Checks every claim of every step; returns the failures as `step N: claim: why`.
 pub fn check_claims(l: &Lesson, world: &World) -> Vec<String> {
     let mut out = Vec::new();
+    let mut cache = RenderCache::default();
     for (i, step) in l.steps.iter().enumerate() {
         if step.claims.is_empty() {
             continue;
         }
         let tree = l.trace_step(world, step);
         for c in &step.claims {
-            match Claim::parse(c).and_then(|cl| cl.check(world, &tree)) {
-                Ok(()) => {}
-                Err(why) => out.push(format!("step {}: {c}: {why}", i + 1)),
+            let result = Claim::parse(c).and_then(|cl| {
+                if cl.is_visual() {
+                    cl.check_visual(l, step, world, &mut cache)
+                } else {
+                    cl.check(world, &tree)
+                }
+            });
+            if let Err(why) = result {
+                out.push(format!("step {}: {c}: {why}", i + 1));
             }
         }
     }
     out
+}
+
+/// The sentences of a step's claims about the picture (what the lesson pane lists as checked).
+pub fn visual_claims(step: &Step) -> Vec<String> {
+    step.claims
+        .iter()
+        .filter_map(|c| Claim::parse(c).ok()?.describe())
+        .collect()
 }
 
 /// The one-line list entry of a lesson.
@@ -550,14 +1150,23 @@ pub fn to_plain(l: &Lesson, world: &World) -> String {
         let (x, y) = l.pixel(step);
         let _ = writeln!(
             o,
-            "Settings: pixel {x},{y}, depth {}, shadows {}, reflections {}, refractions {}, transparent shadows {}, epsilon {}",
+            "Settings: pixel {x},{y}, depth {}, shadows {}, reflections {}, refractions {}, transparent shadows {}, epsilon {}{}{}",
             opts.max_depth,
             on(opts.shadows),
             on(opts.reflections),
             on(opts.refractions),
             on(opts.transparent_shadows),
-            opts.epsilon.name()
+            opts.epsilon.name(),
+            if opts.fresnel == Fresnel::Off {
+                String::new()
+            } else {
+                format!(", fresnel {}", opts.fresnel.name())
+            },
+            if opts.beer { ", beer's law on" } else { "" }
         );
+        for v in visual_claims(step) {
+            let _ = writeln!(o, "Checked: {v}");
+        }
         let tree = l.trace_step(world, step);
         if let Some(h) = &step.highlight {
             match tree.node(h) {

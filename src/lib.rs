@@ -23,6 +23,7 @@ pub mod lesson;
 pub mod material;
 pub mod mesh;
 pub mod parse;
+pub mod quantities;
 pub mod render;
 pub mod scene;
 pub mod summary;

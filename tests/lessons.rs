@@ -36,9 +36,9 @@ fn every_lesson_file_is_embedded_verbatim() {
 }
 
 #[test]
-fn at_least_ten_lessons_load_with_valid_scenes_and_pixels() {
+fn at_least_eighteen_lessons_load_with_valid_scenes_and_pixels() {
     let lessons = lesson::all().unwrap();
-    assert!(lessons.len() >= 10);
+    assert!(lessons.len() >= 18);
     for l in &lessons {
         let world = lesson::load_world(l).unwrap_or_else(|e| panic!("{e}"));
         let h = world.scene.camera.height_for_width(l.width);
@@ -65,7 +65,7 @@ fn every_claim_holds() {
             failures.push(format!("{}: {f}", l.file));
         }
     }
-    assert!(claims >= 30, "only {claims} claims");
+    assert!(claims >= 150, "only {claims} claims");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -105,13 +105,93 @@ fn a_wrong_claim_is_caught() {
 }
 
 #[test]
+fn a_wrong_visual_claim_is_caught() {
+    // The corridor: depth 1 shows one ball, depth 2 two. Claims that say otherwise must fail,
+    // each for its own reason; the true ones beside them must pass.
+    let l = lesson::find("terminating").unwrap();
+    let world = lesson::load_world(&l).unwrap();
+    let mut bad = l.clone();
+    bad.steps[0].claims = vec![
+        "pixel-equals depth=1 depth=2".into(),
+        "pixel-differs depth=2 depth=2".into(),
+        "pixel-differs depth=1 depth=2 by 250".into(),
+        "image-differs depth=1 depth=2 <= 1 %".into(),
+        "image-differs depth=2 depth=2 >= 0.01 %".into(),
+        "pixel-max step >= 200".into(),
+        "value 0.R t > 1000".into(),
+        // True: these must not be reported.
+        "pixel-differs depth=1 depth=2 by 20".into(),
+        "pixel-equals depth=2 depth=2".into(),
+        "image-differs depth=1 depth=2 >= 5 %".into(),
+        "pixel-max step <= 200".into(),
+    ];
+    let f = lesson::check_claims(&bad, &world);
+    assert_eq!(f.len(), 7, "{f:#?}");
+    for (i, why) in f.iter().enumerate() {
+        assert!(
+            why.contains(&bad.steps[0].claims[i]),
+            "failure {i} names its claim: {why}"
+        );
+    }
+}
+
+#[test]
+fn malformed_visual_claims_are_errors() {
+    for c in [
+        "pixel-differs depth=x step",
+        "pixel-differs depth=1",
+        "pixel-differs depth=1 step by 0",
+        "pixel-equals step",
+        "image-differs step depth=1 >= 5",
+        "image-differs step depth=1 => 5 %",
+        "image-differs step depth=1 >= 150 %",
+        "image-differs step colour=red >= 5 %",
+        "pixel-max step 40",
+        "value 0 bogus > 1",
+        "value 0 t > x",
+        "value 0 t ~ 1",
+    ] {
+        assert!(lesson::Claim::parse(c).is_err(), "{c}");
+    }
+    assert!(lesson::Claim::parse("image-differs depth=1,shadows=off step >= 5 %").is_ok());
+}
+
+#[test]
+fn the_recursion_lesson_grows_visibly_with_depth() {
+    // Its picture changes from depth 1 to 2 and from 2 to 4 (checked by every_claim_holds).
+    let l = lesson::find("terminating").unwrap();
+    let claims: Vec<&String> = l.steps.iter().flat_map(|s| &s.claims).collect();
+    assert!(
+        claims
+            .iter()
+            .any(|c| c.starts_with("image-differs depth=1 step >="))
+    );
+    assert!(
+        claims
+            .iter()
+            .any(|c| c.starts_with("image-differs depth=2 depth=4 >="))
+    );
+}
+
+#[test]
 fn find_by_number_name_and_word() {
     assert_eq!(lesson::find("1").unwrap().file, "01-eye-rays.toml");
     assert_eq!(
-        lesson::find("07-epsilons-acne").unwrap().file,
-        "07-epsilons-acne.toml"
+        lesson::find("17-epsilons-acne").unwrap().file,
+        "17-epsilons-acne.toml"
     );
-    assert_eq!(lesson::find("acne").unwrap().file, "07-epsilons-acne.toml");
+    // The stems from before the lessons were renumbered still find them by name.
+    assert_eq!(
+        lesson::find("07-epsilons-acne").unwrap().file,
+        "17-epsilons-acne.toml"
+    );
+    assert_eq!(
+        lesson::find("11-terminating-recursion").unwrap().file,
+        "08-terminating-recursion.toml"
+    );
+    assert_eq!(lesson::find("acne").unwrap().file, "17-epsilons-acne.toml");
+    assert_eq!(lesson::find("tir").unwrap().file, "09-refraction-tir.toml");
+    assert!(lesson::find("07-nonsense").is_err());
     assert!(lesson::find("99").is_err());
     assert!(lesson::find("nonsense").is_err());
     // An empty name says so (it printed `: no such lesson`).

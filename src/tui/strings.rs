@@ -81,6 +81,8 @@ pub const LESSON_LAST: &str = "this is the lesson's last step";
 pub const NO_QUESTION: &str = "this step asks no question";
 pub const QUESTION: &str = "Q: ";
 pub const ANSWER: &str = "A: ";
+/// Before each claim about the picture that a lesson step's text relies on (checked by tests).
+pub const CHECKED: &str = "Checked: ";
 
 pub fn lesson_title(step: usize, steps: usize) -> String {
     format!("{LESSON} · step {step}/{steps}")

@@ -914,19 +914,25 @@ fn lesson_steps_set_the_pixel_the_toggles_and_the_selected_node() {
 
 #[test]
 fn lesson_depth_settings_retrace_and_select_the_deep_node() {
-    let mut a = lesson_app("11", (120, 40));
+    let mut a = lesson_app("terminating", (120, 40));
     let l = a.lesson.as_ref().unwrap().lesson.clone();
-    assert_eq!(a.opts.max_depth, l.depth);
-    assert_eq!(current_id(&a), "0.R.R.R");
+    assert_eq!(a.opts.max_depth, 1);
+    assert_eq!(current_id(&a), "0.R");
     type_keys(&mut a, "N");
-    assert_eq!(a.opts.max_depth, 5);
-    assert_eq!(current_id(&a), "0.R.R.R.R.R");
+    assert_eq!(a.opts.max_depth, 2);
+    assert_eq!(current_id(&a), "0.R.R");
     let t = a.traced.as_ref().unwrap();
     assert_eq!(
         raystep::tree::to_text(&a.world, &t.tree),
         raystep::tree::to_text(&a.world, &l.trace_step(&a.world, &l.steps[1])),
         "the stepper's tree is the one the lesson's claims are checked on"
     );
+    type_keys(&mut a, "N");
+    assert_eq!(a.opts.max_depth, l.depth);
+    assert_eq!(current_id(&a), "0.R.R.R");
+    type_keys(&mut a, "N");
+    assert_eq!(a.opts.max_depth, 5);
+    assert_eq!(current_id(&a), "0.R.R.R.R");
     type_keys(&mut a, "N");
     assert_eq!((a.opts.max_depth, a.opts.threshold), (10, 0.8));
     assert_eq!(current_id(&a), "0.R.R");
@@ -982,11 +988,7 @@ fn lesson_stepping_stops_at_the_first_and_last_step() {
     }
     assert_eq!(lesson_step(&a), n - 1);
     assert_eq!(a.message.as_deref(), Some(super::strings::LESSON_LAST));
-    assert_eq!(
-        current_id(&a),
-        "0.T.R",
-        "the last step's node stays selected"
-    );
+    assert_eq!(current_id(&a), "0.T", "the last step's node stays selected");
     // The ordinary stepper keys still work inside a lesson.
     type_keys(&mut a, "g");
     assert_eq!(current_id(&a), "0");
@@ -1709,7 +1711,7 @@ fn snapshot_lesson_80x24() {
     settle(&mut a);
     let s = screen(&a);
     assert!(
-        s.contains("Lesson · step 2/3") && s.contains("N/P lesson"),
+        s.contains("Lesson · step 2/4") && s.contains("N/P lesson"),
         "{s}"
     );
     insta::assert_snapshot!(s);

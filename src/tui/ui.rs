@@ -755,6 +755,17 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
                 .map(|l| Line::styled(l, app.theme.label())),
         );
     }
+    let checked = raystep::lesson::visual_claims(step);
+    if !checked.is_empty() {
+        lines.push(Line::raw(""));
+        for c in checked {
+            lines.extend(
+                wrap(&format!("{}{c}", strings::CHECKED), width)
+                    .into_iter()
+                    .map(Line::raw),
+            );
+        }
+    }
     if let Some(q) = &step.question {
         lines.push(Line::raw(""));
         let q = format!("{}{}", strings::QUESTION, q.trim());
