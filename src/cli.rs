@@ -14,7 +14,7 @@ use raystep::imageio::{self, write_png_atomic};
 use raystep::render::{self, MAX_PIXELS, MAX_SIDE, RenderSettings};
 use raystep::scene::Scene;
 use raystep::summary::summarize;
-use raystep::trace::{EpsilonPolicy, Fresnel, TraceOptions};
+use raystep::trace::{EpsilonPolicy, Fresnel, Mistake, TraceOptions};
 use raystep::tree;
 use raystep::world::World;
 
@@ -118,6 +118,14 @@ pub struct TraceArgs {
     /// Beer's law: kt is absorption per unit length inside transmissive objects (beyond the course).
     #[arg(long)]
     beer: bool,
+    /// A mistake the lecture warns about, made on purpose (a teaching switch; repeat for more):
+    /// `normals-by-M`, `no-epsilon`, `no-normal-flip`, `no-glass-attenuation`.
+    #[arg(long = "mistake", value_name = "MISTAKE", value_parser = parse_mistake)]
+    mistakes: Vec<Mistake>,
+}
+
+fn parse_mistake(s: &str) -> Result<Mistake, String> {
+    Mistake::parse(s)
 }
 
 fn parse_fresnel(s: &str) -> Result<Fresnel, String> {
@@ -287,6 +295,7 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
         threshold: t.threshold,
         fresnel: t.fresnel,
         beer: t.beer,
+        mistakes: t.mistakes.iter().copied().collect(),
         ..TraceOptions::default()
     };
     Ok(RenderSettings::for_width(world, t.width, opts))
@@ -339,6 +348,7 @@ pub fn run() -> Result<ExitCode> {
                 threshold: 0.0,
                 fresnel: Fresnel::Off,
                 beer: false,
+                mistakes: Vec::new(),
             },
             color: crate::tui::ColorChoice::Auto,
         }),

@@ -15,7 +15,7 @@ use serde::Deserialize;
 
 use crate::render::{RenderSettings, to_rgb8, trace_pixel};
 use crate::scene::Shape;
-use crate::trace::{EndReason, EpsilonPolicy, Fresnel, NoRecord, RayKind, TraceOptions};
+use crate::trace::{EndReason, EpsilonPolicy, Fresnel, Mistake, NoRecord, RayKind, TraceOptions};
 use crate::tree::{PixelTree, record_pixel, to_text};
 use crate::world::World;
 
@@ -152,6 +152,9 @@ pub struct Settings {
     pub fresnel: Option<String>,
     /// Beer's law inside transmissive objects (beyond the course).
     pub beer: Option<bool>,
+    /// Teaching switches: mistakes made on purpose (`normals-by-M`, `no-epsilon`,
+    /// `no-normal-flip`, `no-glass-attenuation`); an empty list turns them all off.
+    pub mistakes: Option<Vec<String>>,
 }
 
 /// One step of a lesson.
@@ -232,6 +235,9 @@ pub fn parse_lesson(file: &str, text: &str) -> Result<Lesson, LessonError> {
         }
         if let Some(f) = &s.settings.fresnel {
             parse_fresnel(f).map_err(|m| err(file, m))?;
+        }
+        for m in s.settings.mistakes.iter().flatten() {
+            Mistake::parse(m).map_err(|e| err(file, e))?;
         }
         for c in &s.claims {
             Claim::parse(c).map_err(|m| err(file, m))?;
@@ -351,12 +357,14 @@ impl Settings {
             threshold: over.threshold.or(self.threshold),
             fresnel: over.fresnel.clone().or_else(|| self.fresnel.clone()),
             beer: over.beer.or(self.beer),
+            mistakes: over.mistakes.clone().or_else(|| self.mistakes.clone()),
         }
     }
 
     /// Parses a claim's settings: `step` (the step's own), or comma-separated `key=value` pairs
     /// changed on top of the step's: `depth=1`, `shadows=off`, `epsilon=zero`, `fresnel=exact`,
-    /// `beer=on`, `threshold=0.01`, `transparent_shadows=off`.
+    /// `beer=on`, `threshold=0.01`, `transparent_shadows=off`, `mistake=normals-by-M` (repeatable;
+    /// `mistake=none` turns the step's mistakes off).
     pub fn parse_variant(s: &str) -> Result<Settings, String> {
         let mut out = Settings::default();
         if s == "step" {
@@ -387,6 +395,13 @@ impl Settings {
                 "fresnel" => {
                     parse_fresnel(v)?;
                     out.fresnel = Some(v.to_string());
+                }
+                "mistake" => {
+                    let list = out.mistakes.get_or_insert_with(Vec::new);
+                    if v != "none" {
+                        Mistake::parse(v)?;
+                        list.push(v.to_string());
+                    }
                 }
                 "threshold" => {
                     out.threshold = Some(
@@ -431,6 +446,9 @@ impl Lesson {
                 .as_deref()
                 .map_or(base.fresnel, |f| parse_fresnel(f).unwrap_or(base.fresnel)),
             beer: s.beer.unwrap_or(base.beer),
+            mistakes: s.mistakes.as_ref().map_or(base.mistakes, |list| {
+                list.iter().filter_map(|m| Mistake::parse(m).ok()).collect()
+            }),
             ..base
         }
     }
@@ -1164,6 +1182,13 @@ pub fn to_plain(l: &Lesson, world: &World) -> String {
             },
             if opts.beer { ", beer's law on" } else { "" }
         );
+        if !opts.mistakes.is_empty() {
+            let _ = writeln!(
+                o,
+                "WRONG ON PURPOSE: {} (a teaching switch: the picture shows the mistake)",
+                opts.mistakes.names()
+            );
+        }
         for v in visual_claims(step) {
             let _ = writeln!(o, "Checked: {v}");
         }

@@ -148,13 +148,113 @@ pub fn beer_attenuation(kt: DVec3, distance: f64) -> DVec3 {
     DVec3::new(kt.x.powf(d), kt.y.powf(d), kt.z.powf(d))
 }
 
+/// A mistake the lecture warns about, made on purpose by a teaching switch so that a lesson can
+/// show its artefact beside the right picture. Each is off by default and costs nothing when off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mistake {
+    /// Normals carried to the world by `M` instead of `M^-T`: wrong wherever an object is scaled
+    /// non-uniformly or sheared (rotations and uniform scales hide it).
+    NormalsByM,
+    /// No epsilon on spawned rays: `t > 0` and the origin exactly at the hit point, whatever the
+    /// epsilon policy, so reflected, refracted and shadow rays find their own surface (acne).
+    NoEpsilon,
+    /// A ray leaving an object keeps the outward normal instead of negating it: shading,
+    /// reflection and refraction inside use a normal that points away from the ray.
+    NoNormalFlip,
+    /// Shadow rays pass transmissive surfaces without multiplying in their kt: glass casts no
+    /// shadow at all.
+    NoGlassAttenuation,
+}
+
+impl Mistake {
+    /// Every mistake, in the order the command line lists them.
+    pub const ALL: [Mistake; 4] = [
+        Mistake::NormalsByM,
+        Mistake::NoEpsilon,
+        Mistake::NoNormalFlip,
+        Mistake::NoGlassAttenuation,
+    ];
+
+    /// The name `--mistake` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mistake::NormalsByM => "normals-by-M",
+            Mistake::NoEpsilon => "no-epsilon",
+            Mistake::NoNormalFlip => "no-normal-flip",
+            Mistake::NoGlassAttenuation => "no-glass-attenuation",
+        }
+    }
+
+    /// Parses a name (case-insensitive: `normals-by-m` too).
+    pub fn parse(s: &str) -> Result<Mistake, String> {
+        Mistake::ALL
+            .into_iter()
+            .find(|m| m.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| {
+                let names: Vec<&str> = Mistake::ALL.iter().map(|m| m.name()).collect();
+                format!("'{s}' is not a mistake: {}", names.join(", "))
+            })
+    }
+
+    fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+}
+
+/// The set of teaching switches that are on (none by default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct Mistakes(u8);
+
+impl Mistakes {
+    /// None: the right algorithm.
+    pub const NONE: Mistakes = Mistakes(0);
+
+    #[must_use]
+    pub fn with(self, m: Mistake) -> Mistakes {
+        Mistakes(self.0 | m.bit())
+    }
+
+    #[must_use]
+    pub fn without(self, m: Mistake) -> Mistakes {
+        Mistakes(self.0 & !m.bit())
+    }
+
+    #[inline]
+    pub fn contains(self, m: Mistake) -> bool {
+        self.0 & m.bit() != 0
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The mistakes that are on, in [`Mistake::ALL`] order.
+    pub fn iter(self) -> impl Iterator<Item = Mistake> {
+        Mistake::ALL.into_iter().filter(move |m| self.contains(*m))
+    }
+
+    /// Their names joined by `+` (`normals-by-M+no-epsilon`), or `none`.
+    pub fn names(self) -> String {
+        if self.is_empty() {
+            return "none".into();
+        }
+        self.iter().map(Mistake::name).collect::<Vec<_>>().join("+")
+    }
+}
+
+impl FromIterator<Mistake> for Mistakes {
+    fn from_iter<I: IntoIterator<Item = Mistake>>(it: I) -> Mistakes {
+        it.into_iter().fold(Mistakes::NONE, Mistakes::with)
+    }
+}
+
 /// What the tracer simulates. The default reproduces the course's sample solution at depth 3.
 ///
-/// Teaching switches that get a step wrong on purpose belong here, one field each, read in one
-/// place: no epsilon on spawned rays in [`EpsilonPolicy::spawn`], no normal flip for a leaving ray
-/// where `Tracer::intersect` turns the normal, no attenuation through glass in
-/// `Tracer::shadow_attenuation` (today [`TraceOptions::transparent_shadows`]), normals transformed
-/// by `M` instead of `M^-T` in the world's object transforms.
+/// Teaching switches that get a step wrong on purpose are [`TraceOptions::mistakes`], each read in
+/// one place: no epsilon resolves to the zero policy when the tracer is made, normals by `M` and
+/// no normal flip where `Tracer::surface` turns the normal to face the ray, no attenuation through
+/// glass where `Tracer::shadow_through` multiplies in kt. (Treating glass as opaque, the other
+/// naive shadow, is [`TraceOptions::transparent_shadows`] off.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TraceOptions {
     /// Rays spawn children while `depth < max_depth` (0: local shading only).
@@ -177,6 +277,8 @@ pub struct TraceOptions {
     /// Beer's law absorption inside transmissive objects instead of kt at each crossing (default
     /// off); see [`beer_attenuation`].
     pub beer: bool,
+    /// Teaching switches: mistakes made on purpose (none by default); see [`Mistake`].
+    pub mistakes: Mistakes,
 }
 
 impl Default for TraceOptions {
@@ -191,6 +293,7 @@ impl Default for TraceOptions {
             threshold: 0.0,
             fresnel: Fresnel::Off,
             beer: false,
+            mistakes: Mistakes::NONE,
         }
     }
 }
@@ -500,7 +603,11 @@ impl<'w, R: Recorder> Tracer<'w, R> {
 
 impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// A tracer that counts the work of its intersection queries into `work`.
-    pub fn with_counter(world: &'w World, opts: TraceOptions, rec: R, work: C) -> Self {
+    pub fn with_counter(world: &'w World, mut opts: TraceOptions, rec: R, work: C) -> Self {
+        // Teaching switch: no epsilon is the zero policy, whatever policy was asked for.
+        if opts.mistakes.contains(Mistake::NoEpsilon) {
+            opts.epsilon = EpsilonPolicy::Zero;
+        }
         Tracer {
             world,
             opts,
@@ -576,18 +683,37 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// The surface at `hit` as ray `d` sees it: its material, and its normal turned to face the ray.
     #[inline]
     fn surface<'h>(&mut self, hit: &'h Hit, d: DVec3) -> Surface<'h> {
+        let mut normal = hit.normal;
+        if !self.opts.mistakes.is_empty() {
+            normal = self.mistaken_normal(hit);
+        }
         // Normals face the ray: a ray leaving the object sees the negated normal.
-        let leaving = d.dot(hit.normal) > 0.0;
+        let leaving = d.dot(normal) > 0.0;
+        let flip = leaving && !self.opts.mistakes.contains(Mistake::NoNormalFlip);
         let s = Surface {
             hit,
             leaving,
-            normal: if leaving { -hit.normal } else { hit.normal },
+            normal: if flip { -normal } else { normal },
             material: self.world.shading(hit),
         };
         if R::ENABLED {
             self.rec.hit(&s.record());
         }
         s
+    }
+
+    /// Teaching switch: the outward normal at `hit` as it would be if the object's normals were
+    /// carried to the world by `M` instead of `M^-T`. The world normal is `M^-T n` for the object
+    /// normal `n`, so `n` is along `M^T N` and the wrong normal is `M M^T N`, normalized.
+    #[cold]
+    fn mistaken_normal(&self, hit: &Hit) -> DVec3 {
+        if !self.opts.mistakes.contains(Mistake::NormalsByM) {
+            return hit.normal;
+        }
+        let m = glam::DMat3::from_mat4(self.world.scene.objects[hit.object as usize].transform.world_from_object);
+        (m * (m.transpose() * hit.normal))
+            .try_normalize()
+            .unwrap_or(hit.normal)
     }
 
     /// Records the end of a ray and hands its colour back.
@@ -865,6 +991,10 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
             };
             let at = travelled + hit.t;
             let mut kt = self.world.shading(&hit).kt;
+            // Teaching switch: glass lets shadow rays through unattenuated.
+            if self.opts.mistakes.contains(Mistake::NoGlassAttenuation) && kt != DVec3::ZERO {
+                kt = DVec3::ONE;
+            }
             if self.opts.beer {
                 let leaving = l.dot(hit.normal) > 0.0;
                 if !leaving {

@@ -320,6 +320,14 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
+    // Only a tree traced with a teaching switch on says so: every other dump stays as it was.
+    if !s.opts.mistakes.is_empty() {
+        let _ = writeln!(
+            out,
+            "WRONG ON PURPOSE: mistakes {} (teaching switches)",
+            s.opts.mistakes.names()
+        );
+    }
     for n in &tree.nodes {
         let _ = writeln!(out, "{}", node_line(world, n));
     }
@@ -560,7 +568,7 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
     }
     let s = &tree.settings;
     let (i, j) = course_coords(s.height, tree.x, tree.y);
-    json!({
+    let mut v = json!({
         "schema": "raystep-raytree/1",
         "scene": tree.scene,
         "pixel": [tree.x, tree.y],
@@ -571,7 +579,12 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
         "color": jv(tree.color),
         "rgb8": tree.rgb8(),
         "root": if tree.nodes.is_empty() { Value::Null } else { node(world, tree, 0) },
-    })
+    });
+    // Present only when a teaching switch is on (the mistakes' command-line names).
+    if !s.opts.mistakes.is_empty() {
+        v["mistakes"] = s.opts.mistakes.iter().map(|m| m.name()).collect();
+    }
+    v
 }
 
 /// A Graphviz DOT rendering of the tree.

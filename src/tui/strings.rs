@@ -81,6 +81,14 @@ pub const LESSON_LAST: &str = "this is the lesson's last step";
 pub const NO_QUESTION: &str = "this step asks no question";
 pub const QUESTION: &str = "Q: ";
 pub const ANSWER: &str = "A: ";
+/// Marks a tree, a detail pane and the status bar traced with a teaching switch on.
+pub const WRONG: &str = "WRONG ON PURPOSE";
+
+/// The status bar's marker of the teaching switches that are on (`normals-by-M+no-epsilon`).
+pub fn wrong_on_purpose(names: &str) -> String {
+    format!("{WRONG}: {names}")
+}
+
 /// Before each claim about the picture that a lesson step's text relies on (checked by tests).
 pub const CHECKED: &str = "Checked: ";
 

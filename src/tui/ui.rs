@@ -341,6 +341,9 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) {
         return;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
+    if !t.tree.settings.opts.mistakes.is_empty() {
+        title.push_str(&format!("· {} ", strings::WRONG));
+    }
     if app.trace.pending {
         title.push_str(&format!("· {} ", strings::TRACING));
     } else if (t.tree.x, t.tree.y) != app.cursor {
@@ -453,7 +456,11 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) {
         return;
     };
     let node = &t.tree.nodes[t.step];
-    let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
+    let mut title = format!(" {} {} ", strings::DETAIL, node.id);
+    if !t.tree.settings.opts.mistakes.is_empty() {
+        title.push_str(&format!("· {} ", strings::WRONG));
+    }
+    let b = block(app, title);
     let total = p.line_count(inner(r).width);
     let b = if total > inner(r).height as usize {
         b.title_bottom(
@@ -574,6 +581,10 @@ pub fn status_text(app: &App, width: usize) -> String {
         let mut segments: Vec<String> = Vec::new();
         if let Some(m) = &app.message {
             segments.push(m.clone());
+        }
+        // First after a message, so it is the last to go on a narrow terminal.
+        if !o.mistakes.is_empty() {
+            segments.push(strings::wrong_on_purpose(&o.mistakes.names()));
         }
         segments.push(format!("depth {}", o.max_depth));
         segments.push(toggles.to_string());
