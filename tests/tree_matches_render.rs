@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use raystep::parse::{load_scene, parse_scene};
 use raystep::render::{RenderSettings, render};
-use raystep::trace::{EpsilonPolicy, TraceOptions};
+use raystep::trace::{EpsilonPolicy, Mistake, Mistakes, TraceOptions};
 use raystep::tree::{PixelTree, record_pixel, to_dot, to_json, to_text};
 use raystep::world::World;
 use serde_json::Value;
@@ -241,6 +241,37 @@ fn builtin_whitted_every_pixel() {
     ] {
         let s = RenderSettings::for_width(&world, 32, o);
         check_scene(&world, "whitted (built-in)", &s, Dumps::Every(5));
+    }
+}
+
+#[test]
+fn every_teaching_switch_keeps_tree_equal_to_pixel() {
+    // Each mistake alone and all of them together, on scenes where each one shows: the built-in
+    // scene (glass, mirror, shadows) and the lessons' ellipsoid (a non-uniform scale) and glass.
+    let mut sets: Vec<Mistakes> = Mistake::ALL
+        .iter()
+        .map(|m| Mistakes::NONE.with(*m))
+        .collect();
+    sets.push(Mistake::ALL.into_iter().collect());
+    let scenes = [
+        ("whitted.ray", raystep::builtin::WHITTED),
+        (
+            "ellipsoid.ray",
+            include_str!("../scenes/lessons/ellipsoid.ray"),
+        ),
+        ("glass.ray", include_str!("../scenes/lessons/glass.ray")),
+    ];
+    for (name, text) in scenes {
+        let world = World::new(parse_scene(text, name, None).unwrap());
+        for m in &sets {
+            let o = TraceOptions {
+                mistakes: *m,
+                ..opts(3)
+            };
+            let s = RenderSettings::for_width(&world, 24, o);
+            let what = format!("{name} with {}", m.names());
+            check_scene(&world, &what, &s, Dumps::Every(5));
+        }
     }
 }
 
