@@ -52,6 +52,9 @@ pub struct NodeView<'t> {
     pub epsilon: f64,
     /// The ray's unit direction.
     pub direction: V3,
+    /// A primary ray: where it crosses the image plane (lecture: `A = pixelToWorld(i, j)`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub image_plane: Option<ImagePlaneView>,
     /// The surfaces a shadow ray crossed.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub crossings: Vec<CrossingView>,
@@ -120,6 +123,46 @@ pub struct HitView<'t> {
     pub triangle: Option<TriangleView>,
     /// The material at the hit, evaluated.
     pub material: MaterialView,
+    /// The ray and the hit in the object's own space (`M^-1`).
+    pub object_space: Option<ObjectSpaceView>,
+    /// A sphere's hit: the quadratic `a t^2 + b t + c = 0` in the sphere's own space.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quadratic: Option<QuadraticView>,
+}
+
+/// Where a primary ray crosses the image plane.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ImagePlaneView {
+    /// The course's `x = i / W`, `y = j / H` of the pixel's sample.
+    pub x: f64,
+    pub y: f64,
+    /// The point `A = P + look + (x - 0.5) u + (y - 0.5) v`.
+    pub point: V3,
+}
+
+/// A ray and its hit in the hit object's own space.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ObjectSpaceView {
+    /// `M^-1 P`.
+    pub origin: V3,
+    /// `M^-1 d`, not normalized.
+    pub direction: V3,
+    /// `M^-1 Q`.
+    pub point: V3,
+    /// The outward normal there, `M^T N` normalized.
+    pub normal: V3,
+}
+
+/// The ray-sphere quadratic.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct QuadraticView {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+    /// `b^2 - 4 a c`.
+    pub discriminant: f64,
+    /// Both roots, smaller first (world distances), unless the discriminant is negative.
+    pub roots: Option<[f64; 2]>,
 }
 
 /// The triangle of a mesh hit.
@@ -227,6 +270,10 @@ pub struct RefractView {
     pub tir: bool,
     /// The refracted direction, unless TIR.
     pub T: Option<V3>,
+    /// Snell's incidence angle, in degrees.
+    pub theta_i: f64,
+    /// Snell's transmission angle, in degrees (`None` on TIR).
+    pub theta_t: Option<f64>,
     /// With Fresnel on: the interface's reflectance.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub F: Option<f64>,
@@ -248,6 +295,7 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
     let objects = &world.scene.objects;
     let object_kind = |o: u32| objects.get(o as usize).map(|o| o.shape.kind_name());
     let light_kind = |j: usize| world.scene.lights.get(j).map_or("?", |l| l.kind_name());
+    let q = crate::quantities::of_node(world, tree, n);
     NodeView {
         id: &n.id,
         kind: st.kind,
@@ -258,6 +306,11 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
         offset_origin: st.offset_origin.map(V3),
         epsilon: st.t_min,
         direction: V3(st.dir),
+        image_plane: q.image_plane.map(|p| ImagePlaneView {
+            x: p.x,
+            y: p.y,
+            point: V3(p.point),
+        }),
         crossings: n
             .crossings
             .iter()
@@ -297,6 +350,19 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
                     shininess: m.shininess,
                     index: m.index,
                 },
+                object_space: q.object.map(|o| ObjectSpaceView {
+                    origin: V3(o.origin),
+                    direction: V3(o.dir),
+                    point: V3(o.point),
+                    normal: V3(o.normal),
+                }),
+                quadratic: q.quadratic.map(|k| QuadraticView {
+                    a: k.a,
+                    b: k.b,
+                    c: k.c,
+                    discriminant: k.discriminant,
+                    roots: k.roots.map(|(r0, r1)| [r0, r1]),
+                }),
             }
         }),
         local: n.local.map(|(ke, amb)| LocalView {
@@ -336,6 +402,8 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
             sin2_t: r.sin2_t,
             tir: r.t.is_none(),
             T: r.t.map(V3),
+            theta_i: q.snell.map_or(f64::NAN, |s| s.theta_i),
+            theta_t: q.snell.and_then(|s| s.theta_t),
             F: r.fresnel,
         }),
         absorption: n.absorption.map(|a| AbsorptionView {

@@ -302,6 +302,16 @@ pub fn object_label(world: &World, i: u32) -> String {
     format!("{kind}#{i}")
 }
 
+/// A number of the lecture's quantities, with significant digits ([`crate::text::significant`]).
+fn sig(x: f64) -> String {
+    crate::text::significant(x, crate::text::SIGNIFICANT_DIGITS)
+}
+
+/// A vector as `(x y z)` with [`sig`] components.
+fn sig3(v: DVec3) -> String {
+    format!("({} {} {})", sig(v.x), sig(v.y), sig(v.z))
+}
+
 /// The `raytree v1` text dump.
 pub fn to_text(world: &World, tree: &PixelTree) -> String {
     let s = &tree.settings;
@@ -357,6 +367,10 @@ fn node_line(n: &NodeView) -> String {
         let _ = write!(l, " offset_o={}", v3(o.0));
     }
     let _ = write!(l, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
+    if let Some(p) = &n.image_plane {
+        let (x, y, a) = (sig(p.x), sig(p.y), sig3(p.point.0));
+        let _ = write!(l, " | image x={x} y={y} A={a}");
+    }
     for c in &n.crossings {
         let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
         let _ = write!(l, " | crosses {} t={t} p={p} kt={kt}", c.label());
@@ -393,6 +407,29 @@ fn node_line(n: &NodeView) -> String {
             num(m.shininess),
             num(m.index)
         );
+        if let Some(o) = &h.object_space {
+            let _ = write!(
+                l,
+                " | object o={} d={} p={} n={}",
+                sig3(o.origin.0),
+                sig3(o.direction.0),
+                sig3(o.point.0),
+                sig3(o.normal.0)
+            );
+        }
+        if let Some(q) = &h.quadratic {
+            let _ = write!(
+                l,
+                " | quadratic a={} b={} c={} disc={}",
+                sig(q.a),
+                sig(q.b),
+                sig(q.c),
+                sig(q.discriminant)
+            );
+            if let Some([r0, r1]) = q.roots {
+                let _ = write!(l, " roots=({} {})", sig(r0), sig(r1));
+            }
+        }
     }
     if let Some(local) = &n.local {
         let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
@@ -450,6 +487,10 @@ fn node_line(n: &NodeView) -> String {
         }
         if let Some(f) = r.F {
             let _ = write!(l, " F={}", num(f));
+        }
+        let _ = write!(l, " theta_i={}", sig(r.theta_i));
+        if let Some(t) = r.theta_t {
+            let _ = write!(l, " theta_t={}", sig(t));
         }
     }
     if let Some(a) = &n.absorption {

@@ -69,6 +69,15 @@ impl Out<'_> {
 }
 
 /// The detail lines of node `i`.
+/// A lecture quantity with significant digits ([`raystep::text::significant`]).
+fn sig(x: f64) -> String {
+    raystep::text::significant(x, raystep::text::SIGNIFICANT_DIGITS)
+}
+
+fn sig3(v: DVec3) -> String {
+    format!("({} {} {})", sig(v.x), sig(v.y), sig(v.z))
+}
+
 pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Line<'static>> {
     let n = describe(world, tree, i);
     let mut o = Out {
@@ -92,6 +101,11 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
     }
     o.kv("epsilon", format!("t > {}", num(n.epsilon)));
     o.kv("dir", v3(n.direction.0));
+    if let Some(p) = &n.image_plane {
+        o.heading("image plane");
+        o.kv("x, y", format!("{}  {}  (i/W, j/H)", sig(p.x), sig(p.y)));
+        o.kv("A", sig3(p.point.0));
+    }
     for c in &n.crossings {
         o.kv("crosses", format!("{} t={}", c.label(), num(c.t)));
         o.kv("  kt", v3(c.kt.0));
@@ -110,6 +124,22 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         if let Some(t) = h.triangle {
             let [a, b, c] = t.bary.map(num);
             o.kv("tri", format!("{} bary ({a} {b} {c})", t.index));
+        }
+        if let Some(os) = &h.object_space {
+            o.heading("object space (M^-1)");
+            o.kv("origin", sig3(os.origin.0));
+            o.kv("dir", sig3(os.direction.0));
+            o.kv("point", sig3(os.point.0));
+            o.kv("normal", sig3(os.normal.0));
+        }
+        if let Some(q) = &h.quadratic {
+            o.heading("quadratic a t² + b t + c");
+            o.kv("a b c", format!("{}  {}  {}", sig(q.a), sig(q.b), sig(q.c)));
+            o.kv("disc", sig(q.discriminant));
+            match q.roots {
+                Some([r0, r1]) => o.kv("roots", format!("{}  {}", sig(r0), sig(r1))),
+                None => o.warn("no real root"),
+            }
         }
         let m = &h.material;
         o.heading("material");
@@ -163,6 +193,8 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         o.kv("n_i n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
         o.kv("cos_i", num(r.cos_i));
         o.kv("sin²t", num(r.sin2_t));
+        let theta_t = r.theta_t.map_or_else(|| "-".to_string(), |t| format!("{}°", sig(t)));
+        o.kv("θi θt", format!("{}°  {theta_t}", sig(r.theta_i)));
         match r.T {
             Some(t) => o.kv("T", v3(t.0)),
             None => o.warn("TIR: sin²t > 1, no refracted ray"),
