@@ -159,8 +159,8 @@ pub struct QuadraticView {
     pub a: f64,
     pub b: f64,
     pub c: f64,
-    /// `b^2 - 4 a c`.
-    pub discriminant: f64,
+    /// The discriminant `b^2 - 4 a c`.
+    pub disc: f64,
     /// Both roots, smaller first (world distances), unless the discriminant is negative.
     pub roots: Option<[f64; 2]>,
 }
@@ -360,7 +360,7 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
                     a: k.a,
                     b: k.b,
                     c: k.c,
-                    discriminant: k.discriminant,
+                    disc: k.discriminant,
                     roots: k.roots.map(|(r0, r1)| [r0, r1]),
                 }),
             }

@@ -424,7 +424,7 @@ fn node_line(n: &NodeView) -> String {
                 sig(q.a),
                 sig(q.b),
                 sig(q.c),
-                sig(q.discriminant)
+                sig(q.disc)
             );
             if let Some([r0, r1]) = q.roots {
                 let _ = write!(l, " roots=({} {})", sig(r0), sig(r1));

@@ -84,9 +84,13 @@ fn check_text(world: &World, t: &PixelTree, what: &str) {
         "{what}: NaN printed:\n{text}"
     );
     let lines: Vec<&str> = text.lines().collect();
-    // Header, one line per node, the colour line.
-    assert_eq!(lines.len(), t.nodes.len() + 3, "{what}:\n{text}");
-    for (line, n) in lines[2..lines.len() - 1].iter().zip(&t.nodes) {
+    // Header (and the teaching switches' line when one is on), one line per node, the colour line.
+    let head = if t.settings.opts.mistakes.is_empty() { 2 } else { 3 };
+    assert_eq!(lines.len(), t.nodes.len() + head + 1, "{what}:\n{text}");
+    if head == 3 {
+        assert!(lines[2].starts_with("WRONG ON PURPOSE: mistakes "), "{what}");
+    }
+    for (line, n) in lines[head..lines.len() - 1].iter().zip(&t.nodes) {
         assert!(
             line.starts_with(&format!("{} {} ", n.id, n.start.kind.name())),
             "{what}: {line}"

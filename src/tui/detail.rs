@@ -135,7 +135,7 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         if let Some(q) = &h.quadratic {
             o.heading("quadratic a t² + b t + c");
             o.kv("a b c", format!("{}  {}  {}", sig(q.a), sig(q.b), sig(q.c)));
-            o.kv("disc", sig(q.discriminant));
+            o.kv("disc", sig(q.disc));
             match q.roots {
                 Some([r0, r1]) => o.kv("roots", format!("{}  {}", sig(r0), sig(r1))),
                 None => o.warn("no real root"),

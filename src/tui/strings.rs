@@ -89,6 +89,9 @@ pub fn wrong_on_purpose(names: &str) -> String {
     format!("{WRONG}: {names}")
 }
 
+/// Before the settings of a lesson step that the status bar does not show (Fresnel, Beer's law).
+pub const ALSO_ON: &str = "Also on: ";
+
 /// Before each claim about the picture that a lesson step's text relies on (checked by tests).
 pub const CHECKED: &str = "Checked: ";
 

@@ -766,6 +766,29 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
                 .map(|l| Line::styled(l, app.theme.label())),
         );
     }
+    // Settings the status bar does not show: beyond the course, or wrong on purpose.
+    let o = ls.lesson.options(step);
+    let mut extra = Vec::new();
+    if o.fresnel != raystep::trace::Fresnel::Off {
+        extra.push(format!("Fresnel {}", o.fresnel.name()));
+    }
+    if o.beer {
+        extra.push("Beer's law".to_string());
+    }
+    if !extra.is_empty() {
+        lines.push(Line::raw(""));
+        let text = format!("{}{}", strings::ALSO_ON, extra.join(", "));
+        lines.extend(wrap(&text, width).into_iter().map(Line::raw));
+    }
+    if !o.mistakes.is_empty() {
+        lines.push(Line::raw(""));
+        let text = strings::wrong_on_purpose(&o.mistakes.names());
+        lines.extend(
+            wrap(&text, width)
+                .into_iter()
+                .map(|l| Line::styled(l, app.theme.warn())),
+        );
+    }
     let checked = raystep::lesson::visual_claims(step);
     if !checked.is_empty() {
         lines.push(Line::raw(""));
