@@ -710,7 +710,11 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         if !self.opts.mistakes.contains(Mistake::NormalsByM) {
             return hit.normal;
         }
-        let m = glam::DMat3::from_mat4(self.world.scene.objects[hit.object as usize].transform.world_from_object);
+        let m = glam::DMat3::from_mat4(
+            self.world.scene.objects[hit.object as usize]
+                .transform
+                .world_from_object,
+        );
         (m * (m.transpose() * hit.normal))
             .try_normalize()
             .unwrap_or(hit.normal)

@@ -85,14 +85,30 @@ fn normals_by_m_changes_nothing_under_rotations_and_uniform_scales() {
         point_light { position = (3, 4, 5); color = (1, 1, 1); }\n\
         rotate(0, 0, 1, 0.5, scale(1.5, sphere { material = { diffuse = (0.8, 0.2, 0.3); specular = (0.8, 0.8, 0.8); shininess = 60; } }))\n";
     let w = world("round.ray", scene);
-    let a = render(&w, &RenderSettings::for_width(&w, 40, TraceOptions::default()), None);
-    let b = render(&w, &RenderSettings::for_width(&w, 40, with(Mistake::NormalsByM)), None);
+    let a = render(
+        &w,
+        &RenderSettings::for_width(&w, 40, TraceOptions::default()),
+        None,
+    );
+    let b = render(
+        &w,
+        &RenderSettings::for_width(&w, 40, with(Mistake::NormalsByM)),
+        None,
+    );
     // Normalizing M p and M^-T p may round differently in the last bit; the 8-bit image agrees.
     assert_eq!(a.image.data, b.image.data);
     // And the ellipsoid's does not.
     let w = world("ellipsoid.ray", ELLIPSOID);
-    let a = render(&w, &RenderSettings::for_width(&w, 40, TraceOptions::default()), None);
-    let b = render(&w, &RenderSettings::for_width(&w, 40, with(Mistake::NormalsByM)), None);
+    let a = render(
+        &w,
+        &RenderSettings::for_width(&w, 40, TraceOptions::default()),
+        None,
+    );
+    let b = render(
+        &w,
+        &RenderSettings::for_width(&w, 40, with(Mistake::NormalsByM)),
+        None,
+    );
     assert_ne!(a.image.data, b.image.data);
 }
 
@@ -103,7 +119,11 @@ fn no_epsilon_is_the_zero_policy_whatever_the_policy() {
         epsilon: EpsilonPolicy::Zero,
         ..TraceOptions::default()
     };
-    let img = |o: TraceOptions| render(&w, &RenderSettings::for_width(&w, 48, o), None).image.data;
+    let img = |o: TraceOptions| {
+        render(&w, &RenderSettings::for_width(&w, 48, o), None)
+            .image
+            .data
+    };
     let course = img(TraceOptions::default());
     let mistake = img(with(Mistake::NoEpsilon));
     assert_eq!(mistake, img(zero));
@@ -155,7 +175,10 @@ fn no_normal_flip_leaves_the_outward_normal_on_a_leaving_ray() {
         assert_eq!(n.start.dir.dot(h.normal) < 0.0, flipped);
     }
     // Entering hits are untouched.
-    assert_eq!(right.nodes[0].hit.unwrap().normal, wrong.nodes[0].hit.unwrap().normal);
+    assert_eq!(
+        right.nodes[0].hit.unwrap().normal,
+        wrong.nodes[0].hit.unwrap().normal
+    );
     assert_ne!(right.rgb8(), wrong.rgb8());
 }
 
@@ -172,7 +195,10 @@ fn no_glass_attenuation_lets_shadow_rays_through_glass_at_full_strength() {
         (n.color, n.crossings.len())
     };
     let (a, crossings) = shadow(&right);
-    assert!((a - DVec3::splat(0.85 * 0.85)).abs().max_element() < 1e-12, "{a}");
+    assert!(
+        (a - DVec3::splat(0.85 * 0.85)).abs().max_element() < 1e-12,
+        "{a}"
+    );
     assert_eq!(crossings, 2);
     let (b, crossings) = shadow(&wrong);
     assert_eq!(b, DVec3::ONE);
@@ -193,7 +219,13 @@ fn dumps_say_wrong_on_purpose_only_when_a_switch_is_on() {
         raystep::tree::to_text(&w, &wrong),
     );
     assert!(!tr.contains("WRONG"));
-    assert!(tw.lines().nth(2).unwrap().starts_with("WRONG ON PURPOSE: mistakes no-normal-flip"), "{tw}");
+    assert!(
+        tw.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("WRONG ON PURPOSE: mistakes no-normal-flip"),
+        "{tw}"
+    );
     let (jr, jw) = (
         raystep::tree::to_json(&w, &right),
         raystep::tree::to_json(&w, &wrong),

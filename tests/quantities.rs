@@ -14,7 +14,10 @@ use raystep::world::World;
 fn quantities_agree_with_the_geometry() {
     let scenes = [
         ("whitted.ray", raystep::builtin::WHITTED),
-        ("ellipsoid.ray", include_str!("../scenes/lessons/ellipsoid.ray")),
+        (
+            "ellipsoid.ray",
+            include_str!("../scenes/lessons/ellipsoid.ray"),
+        ),
         ("glass.ray", include_str!("../scenes/lessons/glass.ray")),
     ];
     let (mut spheres, mut snells) = (0, 0);
@@ -31,7 +34,10 @@ fn quantities_agree_with_the_geometry() {
                         // d = (A - P) / |A - P|.
                         let ap = p.point.0 - n.origin.0;
                         assert!((ap.normalize() - n.direction.0).length() < 1e-12, "{what}");
-                        assert!((0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y), "{what}");
+                        assert!(
+                            (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y),
+                            "{what}"
+                        );
                     } else {
                         assert!(n.kind != raystep::trace::RayKind::Primary, "{what}");
                     }
@@ -41,11 +47,18 @@ fn quantities_agree_with_the_geometry() {
                         let [r0, r1] = q.roots.expect("a hit has real roots");
                         // The hit is the smaller root unless that one is behind the epsilon.
                         let rel = |r: f64| (r - h.t).abs() / h.t.max(1.0);
-                        assert!(rel(r0) < 1e-9 || rel(r1) < 1e-9, "{what}: {r0} {r1} vs {}", h.t);
+                        assert!(
+                            rel(r0) < 1e-9 || rel(r1) < 1e-9,
+                            "{what}: {r0} {r1} vs {}",
+                            h.t
+                        );
                         assert!(r0 <= r1);
                         let os = h.object_space.unwrap();
                         assert!((os.point.0.length() - 1.0).abs() < 1e-9, "{what}");
-                        assert!((os.normal.0 - os.point.0.normalize()).length() < 1e-9, "{what}");
+                        assert!(
+                            (os.normal.0 - os.point.0.normalize()).length() < 1e-9,
+                            "{what}"
+                        );
                         // c = |P|^2 - 1 and a = |d|^2 from the object-space ray itself.
                         assert!((q.a - os.direction.0.length_squared()).abs() < 1e-12);
                         assert!((q.c - (os.origin.0.length_squared() - 1.0)).abs() < 1e-9);

@@ -85,10 +85,17 @@ fn check_text(world: &World, t: &PixelTree, what: &str) {
     );
     let lines: Vec<&str> = text.lines().collect();
     // Header (and the teaching switches' line when one is on), one line per node, the colour line.
-    let head = if t.settings.opts.mistakes.is_empty() { 2 } else { 3 };
+    let head = if t.settings.opts.mistakes.is_empty() {
+        2
+    } else {
+        3
+    };
     assert_eq!(lines.len(), t.nodes.len() + head + 1, "{what}:\n{text}");
     if head == 3 {
-        assert!(lines[2].starts_with("WRONG ON PURPOSE: mistakes "), "{what}");
+        assert!(
+            lines[2].starts_with("WRONG ON PURPOSE: mistakes "),
+            "{what}"
+        );
     }
     for (line, n) in lines[head..lines.len() - 1].iter().zip(&t.nodes) {
         assert!(

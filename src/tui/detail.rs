@@ -193,7 +193,9 @@ pub fn lines(world: &World, tree: &PixelTree, i: usize, theme: &Theme) -> Vec<Li
         o.kv("n_i n_t", format!("{}  {}", num(r.n_i), num(r.n_t)));
         o.kv("cos_i", num(r.cos_i));
         o.kv("sin²t", num(r.sin2_t));
-        let theta_t = r.theta_t.map_or_else(|| "-".to_string(), |t| format!("{}°", sig(t)));
+        let theta_t = r
+            .theta_t
+            .map_or_else(|| "-".to_string(), |t| format!("{}°", sig(t)));
         o.kv("θi θt", format!("{}°  {theta_t}", sig(r.theta_i)));
         match r.T {
             Some(t) => o.kv("T", v3(t.0)),
