@@ -449,7 +449,6 @@ impl Lesson {
             mistakes: s.mistakes.as_ref().map_or(base.mistakes, |list| {
                 list.iter().filter_map(|m| Mistake::parse(m).ok()).collect()
             }),
-            ..base
         }
     }
 

@@ -683,17 +683,17 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// The surface at `hit` as ray `d` sees it: its material, and its normal turned to face the ray.
     #[inline]
     fn surface<'h>(&mut self, hit: &'h Hit, d: DVec3) -> Surface<'h> {
-        let mut normal = hit.normal;
-        if !self.opts.mistakes.is_empty() {
-            normal = self.mistaken_normal(hit);
-        }
         // Normals face the ray: a ray leaving the object sees the negated normal.
-        let leaving = d.dot(normal) > 0.0;
-        let flip = leaving && !self.opts.mistakes.contains(Mistake::NoNormalFlip);
+        let (leaving, normal) = if self.opts.mistakes.is_empty() {
+            let leaving = d.dot(hit.normal) > 0.0;
+            (leaving, if leaving { -hit.normal } else { hit.normal })
+        } else {
+            self.mistaken_facing(hit, d)
+        };
         let s = Surface {
             hit,
             leaving,
-            normal: if flip { -normal } else { normal },
+            normal,
             material: self.world.shading(hit),
         };
         if R::ENABLED {
@@ -702,10 +702,21 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         s
     }
 
+    /// Teaching switches: `(leaving, normal)` of [`Tracer::surface`] with normals by `M` and
+    /// without the flip of a leaving ray's normal, as they are on. Out of line, so that the
+    /// right algorithm's path stays what it was without the switches.
+    #[cold]
+    #[inline(never)]
+    fn mistaken_facing(&self, hit: &Hit, d: DVec3) -> (bool, DVec3) {
+        let normal = self.mistaken_normal(hit);
+        let leaving = d.dot(normal) > 0.0;
+        let flip = leaving && !self.opts.mistakes.contains(Mistake::NoNormalFlip);
+        (leaving, if flip { -normal } else { normal })
+    }
+
     /// Teaching switch: the outward normal at `hit` as it would be if the object's normals were
     /// carried to the world by `M` instead of `M^-T`. The world normal is `M^-T n` for the object
     /// normal `n`, so `n` is along `M^T N` and the wrong normal is `M M^T N`, normalized.
-    #[cold]
     fn mistaken_normal(&self, hit: &Hit) -> DVec3 {
         if !self.opts.mistakes.contains(Mistake::NormalsByM) {
             return hit.normal;

@@ -18,7 +18,10 @@ fn quantities_agree_with_the_geometry() {
             "ellipsoid.ray",
             include_str!("../../../scenes/lessons/ellipsoid.ray"),
         ),
-        ("glass.ray", include_str!("../../../scenes/lessons/glass.ray")),
+        (
+            "glass.ray",
+            include_str!("../../../scenes/lessons/glass.ray"),
+        ),
     ];
     let (mut spheres, mut snells) = (0, 0);
     for (name, text) in scenes {

@@ -271,7 +271,10 @@ fn every_teaching_switch_keeps_tree_equal_to_pixel() {
             "ellipsoid.ray",
             include_str!("../../../scenes/lessons/ellipsoid.ray"),
         ),
-        ("glass.ray", include_str!("../../../scenes/lessons/glass.ray")),
+        (
+            "glass.ray",
+            include_str!("../../../scenes/lessons/glass.ray"),
+        ),
     ];
     for (name, text) in scenes {
         let world = World::new(parse_scene(text, name, None).unwrap());
