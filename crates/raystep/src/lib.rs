@@ -26,6 +26,7 @@ pub mod mesh;
 pub mod node;
 pub mod palette;
 pub mod parse;
+pub mod quantities;
 pub mod render;
 pub mod scene;
 pub mod sketch;

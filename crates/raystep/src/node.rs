@@ -51,6 +51,9 @@ pub struct NodeView<'t> {
     pub epsilon: f64,
     /// The ray's unit direction.
     pub direction: V3,
+    /// A primary ray: where it crosses the image plane (lecture: `A = pixelToWorld(i, j)`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub image_plane: Option<ImagePlaneView>,
     /// The surfaces a shadow ray crossed.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub crossings: Vec<CrossingView>,
@@ -119,6 +122,46 @@ pub struct HitView<'t> {
     pub triangle: Option<TriangleView>,
     /// The material at the hit, evaluated.
     pub material: MaterialView,
+    /// The ray and the hit in the object's own space (`M^-1`).
+    pub object_space: Option<ObjectSpaceView>,
+    /// A sphere's hit: the quadratic `a t^2 + b t + c = 0` in the sphere's own space.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quadratic: Option<QuadraticView>,
+}
+
+/// Where a primary ray crosses the image plane.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ImagePlaneView {
+    /// The course's `x = i / W`, `y = j / H` of the pixel's sample.
+    pub x: f64,
+    pub y: f64,
+    /// The point `A = P + look + (x - 0.5) u + (y - 0.5) v`.
+    pub point: V3,
+}
+
+/// A ray and its hit in the hit object's own space.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ObjectSpaceView {
+    /// `M^-1 P`.
+    pub origin: V3,
+    /// `M^-1 d`, not normalized.
+    pub direction: V3,
+    /// `M^-1 Q`.
+    pub point: V3,
+    /// The outward normal there, `M^T N` normalized.
+    pub normal: V3,
+}
+
+/// The ray-sphere quadratic.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct QuadraticView {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+    /// The discriminant `b^2 - 4 a c`.
+    pub disc: f64,
+    /// Both roots, smaller first (world distances), unless the discriminant is negative.
+    pub roots: Option<[f64; 2]>,
 }
 
 /// The triangle of a mesh hit.
@@ -226,6 +269,10 @@ pub struct RefractView {
     pub tir: bool,
     /// The refracted direction, unless TIR.
     pub T: Option<V3>,
+    /// Snell's incidence angle, in degrees.
+    pub theta_i: f64,
+    /// Snell's transmission angle, in degrees (`None` on TIR).
+    pub theta_t: Option<f64>,
     /// With Fresnel on: the interface's reflectance.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub F: Option<f64>,

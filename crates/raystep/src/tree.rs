@@ -18,8 +18,8 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::node::{
-    AbsorptionView, CrossingView, HitView, LightView, LocalView, MaterialView, NodeView,
-    ReflectView, RefractView, TriangleView, V3,
+    AbsorptionView, CrossingView, HitView, ImagePlaneView, LightView, LocalView, MaterialView,
+    NodeView, ObjectSpaceView, QuadraticView, ReflectView, RefractView, TriangleView, V3,
 };
 use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
 use crate::trace::{
@@ -305,6 +305,16 @@ pub fn object_label(world: &World, i: u32) -> String {
     format!("{kind}#{i}")
 }
 
+/// A number of the lecture's quantities, with significant digits ([`crate::text::significant`]).
+fn sig(x: f64) -> String {
+    crate::text::significant(x, crate::text::SIGNIFICANT_DIGITS)
+}
+
+/// A vector as `(x y z)` with [`sig`] components.
+fn sig3(v: DVec3) -> String {
+    format!("({} {} {})", sig(v.x), sig(v.y), sig(v.z))
+}
+
 /// The `raytree v1` text dump.
 pub fn to_text(world: &World, tree: &PixelTree) -> String {
     let s = &tree.settings;
@@ -325,6 +335,14 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
+    // Only a tree traced with a teaching switch on says so: every other dump stays as it was.
+    if !s.opts.mistakes.is_empty() {
+        let _ = writeln!(
+            out,
+            "WRONG ON PURPOSE: mistakes {} (teaching switches)",
+            s.opts.mistakes.names()
+        );
+    }
     for i in 0..tree.nodes.len() {
         let _ = writeln!(out, "{}", node_line(&describe(world, tree, i)));
     }
@@ -348,6 +366,7 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
     let objects = &world.scene.objects;
     let object_kind = |o: u32| objects.get(o as usize).map(|o| o.shape.kind_name());
     let light_kind = |j: usize| world.scene.lights.get(j).map_or("?", |l| l.kind_name());
+    let q = crate::quantities::of_node(world, tree, n);
     NodeView {
         id: &n.id,
         kind: st.kind,
@@ -358,6 +377,11 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
         offset_origin: st.offset_origin.map(V3),
         epsilon: st.t_min,
         direction: V3(st.dir),
+        image_plane: q.image_plane.map(|p| ImagePlaneView {
+            x: p.x,
+            y: p.y,
+            point: V3(p.point),
+        }),
         crossings: n
             .crossings
             .iter()
@@ -397,6 +421,19 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
                     shininess: m.shininess,
                     index: m.index,
                 },
+                object_space: q.object.map(|o| ObjectSpaceView {
+                    origin: V3(o.origin),
+                    direction: V3(o.dir),
+                    point: V3(o.point),
+                    normal: V3(o.normal),
+                }),
+                quadratic: q.quadratic.map(|k| QuadraticView {
+                    a: k.a,
+                    b: k.b,
+                    c: k.c,
+                    disc: k.discriminant,
+                    roots: k.roots.map(|(r0, r1)| [r0, r1]),
+                }),
             }
         }),
         local: n.local.map(|(ke, amb)| LocalView {
@@ -436,6 +473,8 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
             sin2_t: r.sin2_t,
             tir: r.t.is_none(),
             T: r.t.map(V3),
+            theta_i: q.snell.map_or(f64::NAN, |s| s.theta_i),
+            theta_t: q.snell.and_then(|s| s.theta_t),
             F: r.fresnel,
         }),
         absorption: n.absorption.map(|a| AbsorptionView {
@@ -458,6 +497,10 @@ fn node_line(n: &NodeView) -> String {
         let _ = write!(l, " offset_o={}", v3(o.0));
     }
     let _ = write!(l, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
+    if let Some(p) = &n.image_plane {
+        let (x, y, a) = (sig(p.x), sig(p.y), sig3(p.point.0));
+        let _ = write!(l, " | image x={x} y={y} A={a}");
+    }
     for c in &n.crossings {
         let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
         let _ = write!(l, " | crosses {} t={t} p={p} kt={kt}", c.label());
@@ -494,6 +537,29 @@ fn node_line(n: &NodeView) -> String {
             num(m.shininess),
             num(m.index)
         );
+        if let Some(o) = &h.object_space {
+            let _ = write!(
+                l,
+                " | object o={} d={} p={} n={}",
+                sig3(o.origin.0),
+                sig3(o.direction.0),
+                sig3(o.point.0),
+                sig3(o.normal.0)
+            );
+        }
+        if let Some(q) = &h.quadratic {
+            let _ = write!(
+                l,
+                " | quadratic a={} b={} c={} disc={}",
+                sig(q.a),
+                sig(q.b),
+                sig(q.c),
+                sig(q.disc)
+            );
+            if let Some([r0, r1]) = q.roots {
+                let _ = write!(l, " roots=({} {})", sig(r0), sig(r1));
+            }
+        }
     }
     if let Some(local) = &n.local {
         let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
@@ -552,6 +618,10 @@ fn node_line(n: &NodeView) -> String {
         if let Some(f) = r.F {
             let _ = write!(l, " F={}", num(f));
         }
+        let _ = write!(l, " theta_i={}", sig(r.theta_i));
+        if let Some(t) = r.theta_t {
+            let _ = write!(l, " theta_t={}", sig(t));
+        }
     }
     if let Some(a) = &n.absorption {
         let (d, f) = (num(a.distance), v3(a.factor.0));
@@ -595,7 +665,7 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
     } else {
         serde_json::to_value(nested(world, tree, 0)).unwrap_or(Value::Null)
     };
-    json!({
+    let mut v = json!({
         "schema": "raystep-raytree/1",
         "scene": tree.scene,
         "pixel": [tree.x, tree.y],
@@ -606,7 +676,12 @@ pub fn to_json(world: &World, tree: &PixelTree) -> Value {
         "color": tree.color.to_array(),
         "rgb8": tree.rgb8(),
         "root": root,
-    })
+    });
+    // Present only when a teaching switch is on (the mistakes' command-line names).
+    if !s.opts.mistakes.is_empty() {
+        v["mistakes"] = s.opts.mistakes.iter().map(|m| m.name()).collect();
+    }
+    v
 }
 
 /// A Graphviz DOT rendering of the tree.

@@ -1,5 +1,6 @@
 //! The multi-line text dump of a pixel's ray tree (`raytree-text v2`, `raystep tree --format
-//! text`), made for snapshot tests: one line per part of a node (its ray, hit, material,
+//! text`), made for snapshot tests: one line per part of a node (its ray, image-plane point, hit,
+//! material, object-space ray, sphere quadratic,
 //! local terms, each light's term, reflection, refraction, absorption, result), indented by the
 //! node's level, numbers with six significant digits. A change in one quantity changes one line,
 //! so a snapshot diff points at it; rounding to six digits keeps the last-bit noise of another
@@ -45,6 +46,14 @@ pub fn to_text_lines(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
+    // Only a tree traced with a teaching switch on says so.
+    if !s.opts.mistakes.is_empty() {
+        let _ = writeln!(
+            out,
+            "WRONG ON PURPOSE: mistakes {} (teaching switches)",
+            s.opts.mistakes.names()
+        );
+    }
     for i in 0..tree.nodes.len() {
         write_node(&mut out, &describe(world, tree, i));
     }
@@ -72,7 +81,7 @@ fn write_node(out: &mut String, n: &NodeView) {
     let _ = write!(head, " depth={}", n.depth);
     let _ = writeln!(out, "{indent}{head}");
     let mut line = |label: &str, body: String| {
-        let _ = writeln!(out, "{indent}    {label:<9}{body}");
+        let _ = writeln!(out, "{indent}    {label:<10}{body}");
     };
 
     let mut ray = format!("o={}", v3(n.origin.0));
@@ -81,6 +90,10 @@ fn write_node(out: &mut String, n: &NodeView) {
     }
     let _ = write!(ray, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
     line("ray", ray);
+    if let Some(p) = &n.image_plane {
+        let (x, y, a) = (num(p.x), num(p.y), v3(p.point.0));
+        line("image", format!("x={x} y={y} A={a}"));
+    }
     for c in &n.crossings {
         let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
         line("crosses", format!("{} t={t} p={p} kt={kt}", c.label()));
@@ -119,6 +132,26 @@ fn write_node(out: &mut String, n: &NodeView) {
                 num(m.index)
             ),
         );
+        if let Some(o) = &h.object_space {
+            line(
+                "object",
+                format!(
+                    "o={} d={} p={} n={}",
+                    v3(o.origin.0),
+                    v3(o.direction.0),
+                    v3(o.point.0),
+                    v3(o.normal.0)
+                ),
+            );
+        }
+        if let Some(q) = &h.quadratic {
+            let (a, b, c, d) = (num(q.a), num(q.b), num(q.c), num(q.disc));
+            let mut body = format!("a={a} b={b} c={c} disc={d}");
+            if let Some([r0, r1]) = q.roots {
+                let _ = write!(body, " roots=({} {})", num(r0), num(r1));
+            }
+            line("quadratic", body);
+        }
     }
     if let Some(local) = &n.local {
         let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
@@ -174,6 +207,10 @@ fn write_node(out: &mut String, n: &NodeView) {
         }
         if let Some(f) = r.F {
             let _ = write!(body, " F={}", num(f));
+        }
+        let _ = write!(body, " theta_i={}", num(r.theta_i));
+        if let Some(t) = r.theta_t {
+            let _ = write!(body, " theta_t={}", num(t));
         }
         line("refract", body);
     }
@@ -282,7 +319,7 @@ mod tests {
                 // v1 rounds to 5e-7 absolute, v2 to 5e-6 relative.
                 assert!((x - y).abs() <= 5e-7 + 5e-6 * y.abs(), "{x} vs {y}\n{v2}");
             }
-            for (i, word) in [" offset_o=", " crosses  ", " F=", " absorbed ", " TIR"]
+            for (i, word) in [" offset_o=", " crosses   ", " F=", " absorbed  ", " TIR"]
                 .iter()
                 .enumerate()
             {
@@ -317,18 +354,19 @@ mod tests {
             .map(|l| l.split_whitespace().next().unwrap())
             .collect();
         let labels = [
-            "ray", "hit", "material", "local", "light", "light", "reflect", "refract", "result",
+            "ray", "hit", "material", "object", "quadratic", "local", "light", "light", "reflect",
+            "refract", "result",
         ];
         assert_eq!(block, labels, "{text}");
         // Parts sit four columns right of their header; the origin prints as the scene wrote it.
-        assert!(text.contains("\nnode 0 primary depth=0\n    ray      o=(0 1.7 6.5) eps=1e-5 d=("));
+        assert!(text.contains("\nnode 0 primary depth=0\n    ray       o=(0 1.7 6.5) eps=1e-5 d=("));
         assert!(text.contains("\n      node 0.T.R.L1 shadow light=1 depth=2\n          ray"));
         assert!(text.ends_with("color linear (0.481272 0.471098 0.24255) rgb8 (122 120 61)\n"));
     }
 
     /// The example of docs/raytree.md, written out by hand from the scene (a floor square at
-    /// z = 0 seen from (0 0 5), light 1 at (3 0 4) behind an opaque sphere): round numbers
-    /// print as the scene wrote them.
+    /// z = 0, scaled by 10, seen from (0 0 5) through the image-plane centre (0 0 4); light 1 at
+    /// (3 0 4) behind an opaque sphere): round numbers print as the scene wrote them.
     #[test]
     fn a_shadowed_floor_reads_as_written_by_hand() {
         let path = concat!(
@@ -344,17 +382,19 @@ raytree-text v2
 scene opaque_shadow.ray
 pixel 10,9 (course i,j 10,10) image 20x20 depth=3 epsilon=course
 node 0 primary depth=0
-    ray      o=(0 0 5) eps=1e-5 d=(0 0 -1)
-    hit      square#0 t=5 p=(0 0 0) ng=(0 0 1) ns=(0 0 1) entering
-    material ke=(0 0 0) ka=(0.2 0.4 0.6) kd=(0.8 0.8 0.8) ks=(0 0 0) kr=(0 0 0) kt=(0 0 0) n=0 index=1
-    local    emissive=(0 0 0) ambient=(0.1 0.2 0.3)
-    light    L1 L=(0.6 0 0.8) N.L=0.8 H=(0.316228 0 0.948683) N.H=0.948683 dist=5 fdist=0.04 \
+    ray       o=(0 0 5) eps=1e-5 d=(0 0 -1)
+    image     x=0.5 y=0.5 A=(0 0 4)
+    hit       square#0 t=5 p=(0 0 0) ng=(0 0 1) ns=(0 0 1) entering
+    material  ke=(0 0 0) ka=(0.2 0.4 0.6) kd=(0.8 0.8 0.8) ks=(0 0 0) kr=(0 0 0) kt=(0 0 0) n=0 index=1
+    object    o=(0 0 0.5) d=(0 0 -0.1) p=(0 0 0) n=(0 0 1)
+    local     emissive=(0 0 0) ambient=(0.1 0.2 0.3)
+    light     L1 L=(0.6 0 0.8) N.L=0.8 H=(0.316228 0 0.948683) N.H=0.948683 dist=5 fdist=0.04 \
 shadow=(0 0 0) diffuse=(0.64 0.64 0.64) specular=(0 0 0) adds=(0 0 0)
-    result   color=(0.1 0.2 0.3) end=nothing to trace (no kr, no kt)
+    result    color=(0.1 0.2 0.3) end=nothing to trace (no kr, no kt)
   node 0.L1 shadow light=1 depth=0
-      ray      o=(0 0 0) eps=1e-5 d=(0.6 0 0.8)
-      crosses  sphere#1 t=2 p=(1.2 0 1.6) kt=(0 0 0)
-      result   atten=(0 0 0) end=blocked
+      ray       o=(0 0 0) eps=1e-5 d=(0.6 0 0.8)
+      crosses   sphere#1 t=2 p=(1.2 0 1.6) kt=(0 0 0)
+      result    atten=(0 0 0) end=blocked
 color linear (0.1 0.2 0.3) rgb8 (25 51 76)
 ";
         assert_eq!(to_text_lines(&world, &tree), expected);

@@ -459,6 +459,9 @@ fn draw_tree(app: &App, r: Rect, buf: &mut Buffer) -> Option<(Rect, usize)> {
         return None;
     };
     let mut title = format!(" {} of {},{} ", strings::TREE, t.tree.x, t.tree.y);
+    if !t.tree.settings.opts.mistakes.is_empty() {
+        title.push_str(&format!("· {} ", strings::WRONG));
+    }
     if app.trace.pending {
         title.push_str(&format!("· {} ", strings::TRACING));
     } else if (t.tree.x, t.tree.y) != app.cursor {
@@ -581,7 +584,11 @@ fn draw_detail(app: &App, r: Rect, buf: &mut Buffer) -> (u16, Option<u16>) {
         });
     let p = Paragraph::new(lines).wrap(Wrap { trim: false });
     let node = &t.tree.nodes[t.step];
-    let b = block(app, format!(" {} {} ", strings::DETAIL, node.id));
+    let mut title = format!(" {} {} ", strings::DETAIL, node.id);
+    if !t.tree.settings.opts.mistakes.is_empty() {
+        title.push_str(&format!("· {} ", strings::WRONG));
+    }
+    let b = block(app, title);
     let total = p.line_count(width);
     let max = total
         .saturating_sub(inner(r).height as usize)
@@ -726,6 +733,10 @@ pub fn status_text(app: &App, width: usize) -> String {
         let mut segments: Vec<String> = Vec::new();
         if let Some(m) = &app.message {
             segments.push(m.clone());
+        }
+        // First after a message, so it is the last to go on a narrow terminal.
+        if !o.mistakes.is_empty() {
+            segments.push(strings::wrong_on_purpose(&o.mistakes.names()));
         }
         segments.push(format!("depth {}", o.max_depth));
         segments.push(toggles.to_string());
@@ -891,6 +902,40 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
                 .into_iter()
                 .map(|l| Line::styled(l, app.theme.label())),
         );
+    }
+    // Settings the status bar does not show: beyond the course, or wrong on purpose.
+    let o = ls.lesson.options(step);
+    let mut extra = Vec::new();
+    if o.fresnel != raystep::trace::Fresnel::Off {
+        extra.push(format!("Fresnel {}", o.fresnel.name()));
+    }
+    if o.beer {
+        extra.push("Beer's law".to_string());
+    }
+    if !extra.is_empty() {
+        lines.push(Line::raw(""));
+        let text = format!("{}{}", strings::ALSO_ON, extra.join(", "));
+        lines.extend(wrap(&text, width).into_iter().map(Line::raw));
+    }
+    if !o.mistakes.is_empty() {
+        lines.push(Line::raw(""));
+        let text = strings::wrong_on_purpose(&o.mistakes.names());
+        lines.extend(
+            wrap(&text, width)
+                .into_iter()
+                .map(|l| Line::styled(l, app.theme.warn())),
+        );
+    }
+    let checked = raystep::lesson::visual_claims(step);
+    if !checked.is_empty() {
+        lines.push(Line::raw(""));
+        for c in checked {
+            lines.extend(
+                wrap(&format!("{}{c}", strings::CHECKED), width)
+                    .into_iter()
+                    .map(Line::raw),
+            );
+        }
     }
     if let Some(q) = &step.question {
         lines.push(Line::raw(""));

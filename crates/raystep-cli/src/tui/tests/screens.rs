@@ -78,7 +78,7 @@ fn snapshot_lesson_80x24() {
     settle(&mut a);
     let s = screen(&a);
     assert!(
-        s.contains("Lesson · step 2/3") && s.contains("N/P lesson"),
+        s.contains("Lesson · step 2/4") && s.contains("N/P lesson"),
         "{s}"
     );
     insta::assert_snapshot!(s);
