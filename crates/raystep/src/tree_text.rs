@@ -354,12 +354,23 @@ mod tests {
             .map(|l| l.split_whitespace().next().unwrap())
             .collect();
         let labels = [
-            "ray", "hit", "material", "object", "quadratic", "local", "light", "light", "reflect",
-            "refract", "result",
+            "ray",
+            "hit",
+            "material",
+            "object",
+            "quadratic",
+            "local",
+            "light",
+            "light",
+            "reflect",
+            "refract",
+            "result",
         ];
         assert_eq!(block, labels, "{text}");
         // Parts sit four columns right of their header; the origin prints as the scene wrote it.
-        assert!(text.contains("\nnode 0 primary depth=0\n    ray       o=(0 1.7 6.5) eps=1e-5 d=("));
+        assert!(
+            text.contains("\nnode 0 primary depth=0\n    ray       o=(0 1.7 6.5) eps=1e-5 d=(")
+        );
         assert!(text.contains("\n      node 0.T.R.L1 shadow light=1 depth=2\n          ray"));
         assert!(text.ends_with("color linear (0.481272 0.471098 0.24255) rgb8 (122 120 61)\n"));
     }

@@ -3,10 +3,10 @@
 //! lies on the primary ray, a unit sphere's object-space normal is its object-space point, and
 //! Snell's law holds between the two angles.
 
-use raystep::node::describe;
 use raystep::parse::parse_scene;
 use raystep::render::RenderSettings;
 use raystep::trace::{AIR_INDEX, TraceOptions};
+use raystep::tree::describe;
 use raystep::tree::record_pixel;
 use raystep::world::World;
 

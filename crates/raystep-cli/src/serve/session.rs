@@ -183,6 +183,7 @@ pub async fn run(common: Common, setup: Setup) -> End {
         Theme::new(mode),
         served.pixel,
     );
+    app.export_refused = Some(EXPORT_OFF);
     if let Some(l) = &served.lesson {
         app.start_lesson(l.clone());
     }
@@ -234,8 +235,14 @@ pub async fn run(common: Common, setup: Setup) -> End {
     let end = loop {
         if dirty && s.hold.is_none() {
             dirty = false;
-            if let Err(end) = s.draw().await {
-                break end;
+            match s.draw().await {
+                Err(end) => break end,
+                // What the frame laid out asks for (a preview of the pane's new size) is
+                // asked for at once, and drawn when it changed anything, as the local loop does.
+                Ok(again) => {
+                    s.perform();
+                    dirty = again;
+                }
             }
         }
         let esc_pending = decoder.waiting();
@@ -415,19 +422,21 @@ impl Session {
         }
     }
 
-    /// Draws the frame and sends what changed.
-    async fn draw(&mut self) -> Result<(), End> {
+    /// Draws the frame, hands its geometry to the app ([`App::drawn`]) and sends what changed.
+    /// Returns whether the app wants another frame.
+    async fn draw(&mut self) -> Result<bool, End> {
         let tag = match (self.role, self.following) {
             (Role::Instructor, _) => " instructor ",
             (Role::Student, true) => " following · f: free ",
             (Role::Student, false) => " free · f: follow ",
         };
         // `app` must not live across the await below: the App holds a RefCell (not Sync).
+        let mut view = None;
         let drawn = {
             let app = &self.app;
             self.terminal.draw(|f| {
                 let area = f.area();
-                f.render_widget(app, area);
+                view = Some(crate::tui::ui::draw(app, area, f.buffer_mut()));
                 // The role on the hint bar's right end.
                 let w = tag.chars().count() as u16;
                 if area.width > w + 20 && area.height > 2 {
@@ -440,7 +449,9 @@ impl Session {
         if drawn.is_err() {
             return Err(End::Disconnected);
         }
-        self.send().await
+        let again = view.is_some_and(|v| self.app.drawn(v));
+        self.send().await?;
+        Ok(again)
     }
 
     async fn send(&mut self) -> Result<(), End> {

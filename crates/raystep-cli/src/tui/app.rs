@@ -249,6 +249,8 @@ pub struct App {
     pub prompt: Option<Prompt>,
     /// Where an export writes by default (the prompt shows it, editable).
     pub export_dir: PathBuf,
+    /// Why export is refused here, if it is (a served session writes nothing on the server).
+    pub export_refused: Option<&'static str>,
     /// A one-off message for the status bar (cleared by the next key).
     pub message: Option<String>,
     pub quit: bool,
@@ -297,6 +299,7 @@ impl App {
             present: false,
             prompt: None,
             export_dir: PathBuf::from("."),
+            export_refused: None,
             message: None,
             quit: false,
             effects: Vec::new(),
@@ -616,6 +619,10 @@ impl App {
 
     /// `e`: asks where to export, the last place (or `--export-dir`) filled in.
     fn ask_export(&mut self) {
+        if let Some(why) = self.export_refused {
+            self.message = Some(why.into());
+            return;
+        }
         self.prompt = Some(Prompt {
             kind: PromptKind::ExportDir,
             text: self.export_dir.display().to_string(),
