@@ -267,7 +267,10 @@ fn tree_formats_and_pixel_bounds() {
         text.starts_with("raytree-text v2\nscene whitted.ray (built-in)\n"),
         "{text}"
     );
-    assert!(text.contains("\nnode 0.T.R reflected depth=2\n"), "{text}");
+    assert!(
+        text.contains("\n    node 0.T.R reflected depth=2\n"),
+        "{text}"
+    );
     let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "line"]);
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("raytree v1\n"));
     let o = run(&["tree", "@whitted", "--pixel", "150,100", "--format", "json"]);

@@ -234,7 +234,6 @@ pub async fn run(common: Common, setup: Setup) -> End {
     let mut events = Vec::new();
     let end = loop {
         if dirty && s.hold.is_none() {
-            dirty = false;
             match s.draw().await {
                 Err(end) => break end,
                 // What the frame laid out asks for (a preview of the pane's new size) is
