@@ -315,6 +315,19 @@ fn sig3(v: DVec3) -> String {
     format!("({} {} {})", sig(v.x), sig(v.y), sig(v.z))
 }
 
+/// The text dumps' warning line for a tree traced with teaching switches on, or nothing: only
+/// such a tree says so, every other dump stays as it was.
+pub fn wrong_on_purpose_line(tree: &PixelTree) -> String {
+    let m = tree.settings.opts.mistakes;
+    if m.is_empty() {
+        return String::new();
+    }
+    format!(
+        "WRONG ON PURPOSE: mistakes {} (teaching switches)\n",
+        m.names()
+    )
+}
+
 /// The `raytree v1` text dump.
 pub fn to_text(world: &World, tree: &PixelTree) -> String {
     let s = &tree.settings;
@@ -335,14 +348,7 @@ pub fn to_text(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
-    // Only a tree traced with a teaching switch on says so: every other dump stays as it was.
-    if !s.opts.mistakes.is_empty() {
-        let _ = writeln!(
-            out,
-            "WRONG ON PURPOSE: mistakes {} (teaching switches)",
-            s.opts.mistakes.names()
-        );
-    }
+    out.push_str(&wrong_on_purpose_line(tree));
     for i in 0..tree.nodes.len() {
         let _ = writeln!(out, "{}", node_line(&describe(world, tree, i)));
     }

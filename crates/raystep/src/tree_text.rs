@@ -46,14 +46,7 @@ pub fn to_text_lines(world: &World, tree: &PixelTree) -> String {
         s.opts.max_depth,
         s.opts.epsilon.name()
     );
-    // Only a tree traced with a teaching switch on says so.
-    if !s.opts.mistakes.is_empty() {
-        let _ = writeln!(
-            out,
-            "WRONG ON PURPOSE: mistakes {} (teaching switches)",
-            s.opts.mistakes.names()
-        );
-    }
+    out.push_str(&crate::tree::wrong_on_purpose_line(tree));
     for i in 0..tree.nodes.len() {
         write_node(&mut out, &describe(world, tree, i));
     }
@@ -409,5 +402,25 @@ shadow=(0 0 0) diffuse=(0.64 0.64 0.64) specular=(0 0 0) adds=(0 0 0)
 color linear (0.1 0.2 0.3) rgb8 (25 51 76)
 ";
         assert_eq!(to_text_lines(&world, &tree), expected);
+    }
+
+    /// A tree traced with a teaching switch says so under its header, in both text forms.
+    #[test]
+    fn a_tree_with_a_mistake_on_says_so() {
+        let world = World::new(crate::builtin::whitted().unwrap());
+        let mut o = TraceOptions::default();
+        o.mistakes = o.mistakes.with(crate::trace::Mistake::NoEpsilon);
+        let s = RenderSettings::for_width(&world, 40, o);
+        let tree = record_pixel(&world, &s, 20, 20);
+        let line = "WRONG ON PURPOSE: mistakes no-epsilon (teaching switches)";
+        assert_eq!(to_text_lines(&world, &tree).lines().nth(3), Some(line));
+        assert_eq!(to_text(&world, &tree).lines().nth(2), Some(line));
+        let right = record_pixel(
+            &world,
+            &RenderSettings::for_width(&world, 40, TraceOptions::default()),
+            20,
+            20,
+        );
+        assert!(!to_text_lines(&world, &right).contains("WRONG"));
     }
 }
