@@ -492,48 +492,78 @@ pub fn describe<'t>(world: &'t World, tree: &'t PixelTree, i: usize) -> NodeView
     }
 }
 
-fn node_line(n: &NodeView) -> String {
-    let mut l = String::new();
-    let _ = write!(l, "{} {}", n.id, n.kind.name());
+/// One part of a node as the text dumps print it: the one-line dump writes `prefix body` after
+/// a ` | ` (the ray part joins the node's head), the multi-line dump writes `label` then `body`.
+pub(crate) struct Part {
+    pub label: &'static str,
+    pub prefix: &'static str,
+    pub body: String,
+}
+
+/// A node's id, kind, light and depth: the head both text dumps start a node with.
+pub(crate) fn node_head(n: &NodeView) -> String {
+    let mut l = format!("{} {}", n.id, n.kind.name());
     if let Some(j) = n.light {
         let _ = write!(l, " light={j}");
     }
-    let _ = write!(l, " depth={} o={}", n.depth, v3(n.origin.0));
+    let _ = write!(l, " depth={}", n.depth);
+    l
+}
+
+/// A node's parts in dump order, the recorded numbers printed with `num` (the one-line dump's
+/// fixed decimals or significant digits); the lecture's derived quantities always with
+/// significant digits.
+pub(crate) fn node_parts(n: &NodeView, num: fn(f64) -> String) -> Vec<Part> {
+    let v3 = |v: DVec3| format!("({} {} {})", num(v.x), num(v.y), num(v.z));
+    let mut parts = Vec::new();
+    let mut part = |label, prefix, body| {
+        parts.push(Part {
+            label,
+            prefix,
+            body,
+        })
+    };
+
+    let mut ray = format!("o={}", v3(n.origin.0));
     if let Some(o) = n.offset_origin {
-        let _ = write!(l, " offset_o={}", v3(o.0));
+        let _ = write!(ray, " offset_o={}", v3(o.0));
     }
-    let _ = write!(l, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
+    let _ = write!(ray, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
+    part("ray", "", ray);
     if let Some(p) = &n.image_plane {
         let (x, y, a) = (sig(p.x), sig(p.y), sig3(p.point.0));
-        let _ = write!(l, " | image x={x} y={y} A={a}");
+        part("image", "image", format!("x={x} y={y} A={a}"));
     }
     for c in &n.crossings {
         let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
-        let _ = write!(l, " | crosses {} t={t} p={p} kt={kt}", c.label());
+        part(
+            "crosses",
+            "crosses",
+            format!("{} t={t} p={p} kt={kt}", c.label()),
+        );
     }
     if let Some(h) = &n.hit {
-        let _ = write!(
-            l,
-            " | hit {} t={} p={} ng={} ns={} {}",
+        let side = if h.leaving {
+            "leaving (normal flipped)"
+        } else {
+            "entering"
+        };
+        let mut hit = format!(
+            "{} t={} p={} ng={} ns={} {side}",
             h.label(),
             num(h.t),
             v3(h.point.0),
             v3(h.geometric_normal.0),
-            v3(h.shading_normal.0),
-            if h.leaving {
-                "leaving (normal flipped)"
-            } else {
-                "entering"
-            }
+            v3(h.shading_normal.0)
         );
         if let Some(t) = h.triangle {
             let [a, b, c] = t.bary.map(num);
-            let _ = write!(l, " tri={} bary=({a} {b} {c})", t.index);
+            let _ = write!(hit, " tri={} bary=({a} {b} {c})", t.index);
         }
+        part("hit", "hit", hit);
         let m = &h.material;
-        let _ = write!(
-            l,
-            " | mat ke={} ka={} kd={} ks={} kr={} kt={} n={} index={}",
+        let mat = format!(
+            "ke={} ka={} kd={} ks={} kr={} kt={} n={} index={}",
             v3(m.ke.0),
             v3(m.ka.0),
             v3(m.kd.0),
@@ -543,38 +573,33 @@ fn node_line(n: &NodeView) -> String {
             num(m.shininess),
             num(m.index)
         );
+        part("material", "mat", mat);
         if let Some(o) = &h.object_space {
-            let _ = write!(
-                l,
-                " | object o={} d={} p={} n={}",
+            let body = format!(
+                "o={} d={} p={} n={}",
                 sig3(o.origin.0),
                 sig3(o.direction.0),
                 sig3(o.point.0),
                 sig3(o.normal.0)
             );
+            part("object", "object", body);
         }
         if let Some(q) = &h.quadratic {
-            let _ = write!(
-                l,
-                " | quadratic a={} b={} c={} disc={}",
-                sig(q.a),
-                sig(q.b),
-                sig(q.c),
-                sig(q.disc)
-            );
+            let (a, b, c, d) = (sig(q.a), sig(q.b), sig(q.c), sig(q.disc));
+            let mut body = format!("a={a} b={b} c={c} disc={d}");
             if let Some([r0, r1]) = q.roots {
-                let _ = write!(l, " roots=({} {})", sig(r0), sig(r1));
+                let _ = write!(body, " roots=({} {})", sig(r0), sig(r1));
             }
+            part("quadratic", "quadratic", body);
         }
     }
     if let Some(local) = &n.local {
         let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
-        let _ = write!(l, " | emissive={ke} ambient={amb}");
+        part("local", "", format!("emissive={ke} ambient={amb}"));
     }
     for t in &n.lights {
-        let _ = write!(
-            l,
-            " | L{} L={} N.L={} H={} N.H={}",
+        let mut term = format!(
+            "L{} L={} N.L={} H={} N.H={}",
             t.light,
             v3(t.L.0),
             num(t.N_dot_L),
@@ -582,10 +607,10 @@ fn node_line(n: &NodeView) -> String {
             num(t.N_dot_H)
         );
         if let Some(d) = t.distance {
-            let _ = write!(l, " dist={}", num(d));
+            let _ = write!(term, " dist={}", num(d));
         }
         let _ = write!(
-            l,
+            term,
             " fdist={} shadow={} diffuse={} specular={} adds={}",
             num(t.distance_attenuation),
             v3(t.shadow_attenuation.0),
@@ -594,19 +619,20 @@ fn node_line(n: &NodeView) -> String {
             v3(t.contribution.0)
         );
         if t.behind {
-            let _ = write!(l, " (term is zero: no shadow ray)");
+            term.push_str(" (term is zero: no shadow ray)");
         }
+        part("light", "", term);
     }
     if let Some(r) = &n.reflect {
-        let _ = write!(l, " | reflect kr={} R={}", v3(r.kr.0), v3(r.R.0));
+        let mut body = format!("kr={} R={}", v3(r.kr.0), v3(r.R.0));
         if let Some(f) = r.F {
-            let _ = write!(l, " F={}", num(f));
+            let _ = write!(body, " F={}", num(f));
         }
+        part("reflect", "reflect", body);
     }
     if let Some(r) = &n.refract {
-        let _ = write!(
-            l,
-            " | refract kt={} n_i={} n_t={} cos_i={} sin2_t={}",
+        let mut body = format!(
+            "kt={} n_i={} n_t={} cos_i={} sin2_t={}",
             v3(r.kt.0),
             num(r.n_i),
             num(r.n_t),
@@ -615,23 +641,22 @@ fn node_line(n: &NodeView) -> String {
         );
         match r.T {
             Some(t) => {
-                let _ = write!(l, " T={}", v3(t.0));
+                let _ = write!(body, " T={}", v3(t.0));
             }
-            None => {
-                let _ = write!(l, " TIR");
-            }
+            None => body.push_str(" TIR"),
         }
         if let Some(f) = r.F {
-            let _ = write!(l, " F={}", num(f));
+            let _ = write!(body, " F={}", num(f));
         }
-        let _ = write!(l, " theta_i={}", sig(r.theta_i));
+        let _ = write!(body, " theta_i={}", sig(r.theta_i));
         if let Some(t) = r.theta_t {
-            let _ = write!(l, " theta_t={}", sig(t));
+            let _ = write!(body, " theta_t={}", sig(t));
         }
+        part("refract", "refract", body);
     }
     if let Some(a) = &n.absorption {
         let (d, f) = (num(a.distance), v3(a.factor.0));
-        let _ = write!(l, " | absorbed d={d} factor={f}");
+        part("absorbed", "absorbed", format!("d={d} factor={f}"));
     }
     let end = n.end.map_or("unfinished", |e| e.name());
     let what = if n.kind == RayKind::Shadow {
@@ -639,7 +664,20 @@ fn node_line(n: &NodeView) -> String {
     } else {
         "color"
     };
-    let _ = write!(l, " | {what}={} end={end}", v3(n.color.0));
+    part("result", "", format!("{what}={} end={end}", v3(n.color.0)));
+    parts
+}
+
+fn node_line(n: &NodeView) -> String {
+    let mut l = node_head(n);
+    for (i, p) in node_parts(n, num).iter().enumerate() {
+        l.push_str(if i == 0 { " " } else { " | " });
+        if !p.prefix.is_empty() {
+            l.push_str(p.prefix);
+            l.push(' ');
+        }
+        l.push_str(&p.body);
+    }
     l
 }
 

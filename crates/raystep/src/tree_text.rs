@@ -13,8 +13,7 @@ use glam::DVec3;
 use crate::node::NodeView;
 use crate::render::course_coords;
 use crate::text::{SIGNIFICANT_DIGITS, printable, significant};
-use crate::trace::RayKind;
-use crate::tree::{PixelTree, describe};
+use crate::tree::{PixelTree, describe, node_head, node_parts};
 use crate::world::World;
 
 /// The first line of the dump; bumped when a line's meaning changes.
@@ -65,159 +64,11 @@ pub fn to_text_lines(world: &World, tree: &PixelTree) -> String {
 /// A node's header line and one indented line per part. The level is the number of steps in the
 /// id (`0` is level 0, `0.T.R` level 2), so the indentation draws the tree.
 fn write_node(out: &mut String, n: &NodeView) {
-    let level = n.id.matches('.').count();
-    let indent = "  ".repeat(level);
-    let mut head = format!("node {} {}", n.id, n.kind.name());
-    if let Some(j) = n.light {
-        let _ = write!(head, " light={j}");
+    let indent = "  ".repeat(n.id.matches('.').count());
+    let _ = writeln!(out, "{indent}node {}", node_head(n));
+    for p in node_parts(n, num) {
+        let _ = writeln!(out, "{indent}    {:<10}{}", p.label, p.body);
     }
-    let _ = write!(head, " depth={}", n.depth);
-    let _ = writeln!(out, "{indent}{head}");
-    let mut line = |label: &str, body: String| {
-        let _ = writeln!(out, "{indent}    {label:<10}{body}");
-    };
-
-    let mut ray = format!("o={}", v3(n.origin.0));
-    if let Some(o) = n.offset_origin {
-        let _ = write!(ray, " offset_o={}", v3(o.0));
-    }
-    let _ = write!(ray, " eps={} d={}", num(n.epsilon), v3(n.direction.0));
-    line("ray", ray);
-    if let Some(p) = &n.image_plane {
-        let (x, y, a) = (num(p.x), num(p.y), v3(p.point.0));
-        line("image", format!("x={x} y={y} A={a}"));
-    }
-    for c in &n.crossings {
-        let (t, p, kt) = (num(c.t), v3(c.point.0), v3(c.kt.0));
-        line("crosses", format!("{} t={t} p={p} kt={kt}", c.label()));
-    }
-    if let Some(h) = &n.hit {
-        let side = if h.leaving {
-            "leaving (normal flipped)"
-        } else {
-            "entering"
-        };
-        let mut hit = format!(
-            "{} t={} p={} ng={} ns={} {side}",
-            h.label(),
-            num(h.t),
-            v3(h.point.0),
-            v3(h.geometric_normal.0),
-            v3(h.shading_normal.0)
-        );
-        if let Some(t) = h.triangle {
-            let [a, b, c] = t.bary.map(num);
-            let _ = write!(hit, " tri={} bary=({a} {b} {c})", t.index);
-        }
-        line("hit", hit);
-        let m = &h.material;
-        line(
-            "material",
-            format!(
-                "ke={} ka={} kd={} ks={} kr={} kt={} n={} index={}",
-                v3(m.ke.0),
-                v3(m.ka.0),
-                v3(m.kd.0),
-                v3(m.ks.0),
-                v3(m.kr.0),
-                v3(m.kt.0),
-                num(m.shininess),
-                num(m.index)
-            ),
-        );
-        if let Some(o) = &h.object_space {
-            line(
-                "object",
-                format!(
-                    "o={} d={} p={} n={}",
-                    v3(o.origin.0),
-                    v3(o.direction.0),
-                    v3(o.point.0),
-                    v3(o.normal.0)
-                ),
-            );
-        }
-        if let Some(q) = &h.quadratic {
-            let (a, b, c, d) = (num(q.a), num(q.b), num(q.c), num(q.disc));
-            let mut body = format!("a={a} b={b} c={c} disc={d}");
-            if let Some([r0, r1]) = q.roots {
-                let _ = write!(body, " roots=({} {})", num(r0), num(r1));
-            }
-            line("quadratic", body);
-        }
-    }
-    if let Some(local) = &n.local {
-        let (ke, amb) = (v3(local.emissive.0), v3(local.ambient.0));
-        line("local", format!("emissive={ke} ambient={amb}"));
-    }
-    for t in &n.lights {
-        let mut term = format!(
-            "L{} L={} N.L={} H={} N.H={}",
-            t.light,
-            v3(t.L.0),
-            num(t.N_dot_L),
-            v3(t.H.0),
-            num(t.N_dot_H)
-        );
-        if let Some(d) = t.distance {
-            let _ = write!(term, " dist={}", num(d));
-        }
-        let _ = write!(
-            term,
-            " fdist={} shadow={} diffuse={} specular={} adds={}",
-            num(t.distance_attenuation),
-            v3(t.shadow_attenuation.0),
-            v3(t.diffuse.0),
-            v3(t.specular.0),
-            v3(t.contribution.0)
-        );
-        if t.behind {
-            term.push_str(" (term is zero: no shadow ray)");
-        }
-        line("light", term);
-    }
-    if let Some(r) = &n.reflect {
-        let mut body = format!("kr={} R={}", v3(r.kr.0), v3(r.R.0));
-        if let Some(f) = r.F {
-            let _ = write!(body, " F={}", num(f));
-        }
-        line("reflect", body);
-    }
-    if let Some(r) = &n.refract {
-        let mut body = format!(
-            "kt={} n_i={} n_t={} cos_i={} sin2_t={}",
-            v3(r.kt.0),
-            num(r.n_i),
-            num(r.n_t),
-            num(r.cos_i),
-            num(r.sin2_t)
-        );
-        match r.T {
-            Some(t) => {
-                let _ = write!(body, " T={}", v3(t.0));
-            }
-            None => body.push_str(" TIR"),
-        }
-        if let Some(f) = r.F {
-            let _ = write!(body, " F={}", num(f));
-        }
-        let _ = write!(body, " theta_i={}", num(r.theta_i));
-        if let Some(t) = r.theta_t {
-            let _ = write!(body, " theta_t={}", num(t));
-        }
-        line("refract", body);
-    }
-    if let Some(a) = &n.absorption {
-        let (d, f) = (num(a.distance), v3(a.factor.0));
-        line("absorbed", format!("d={d} factor={f}"));
-    }
-    let end = n.end.map_or("unfinished", |e| e.name());
-    let what = if n.kind == RayKind::Shadow {
-        "atten"
-    } else {
-        "color"
-    };
-    line("result", format!("{what}={} end={end}", v3(n.color.0)));
 }
 
 #[cfg(test)]
