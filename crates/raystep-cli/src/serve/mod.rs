@@ -19,7 +19,7 @@ mod tests;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
@@ -184,13 +184,14 @@ pub async fn start(p: Prepared) -> Result<Running> {
         keys,
         seats: seats.clone(),
     });
-    let max_connections = args.max_sessions + SPARE_CONNECTIONS;
+    let admission =
+        limits::Admission::for_sessions(args.max_sessions, args.max_per_ip, SPARE_CONNECTIONS);
     let done = tokio::spawn(accept_loop(
         listener,
         shared,
         config,
         shutdown_rx,
-        max_connections,
+        admission,
         pool.clone(),
     ));
     Ok(Running {
@@ -208,10 +209,9 @@ async fn accept_loop(
     shared: Arc<Shared>,
     config: Arc<Config>,
     mut shutdown: watch::Receiver<bool>,
-    max_connections: usize,
+    admission: limits::Admission,
     pool: pool::Pool,
 ) {
-    let live = Arc::new(AtomicUsize::new(0));
     let mut conns = tokio::task::JoinSet::new();
     loop {
         let accepted = tokio::select! {
@@ -229,16 +229,21 @@ async fn accept_loop(
                 continue;
             }
         };
-        if live.load(Ordering::Relaxed) >= max_connections {
-            log(&format!(
-                "refused {peer}: too many connections, {} sessions",
-                shared.seats.count()
-            ));
-            continue;
-        }
+        let guard = match admission.admit(peer.ip(), std::time::Instant::now()) {
+            Ok(admitted) => admitted,
+            Err((why, first)) => {
+                if first {
+                    log(&format!(
+                        "dropping connections from {}: {} ({} sessions)",
+                        peer.ip(),
+                        why.describe(),
+                        shared.seats.count()
+                    ));
+                }
+                continue;
+            }
+        };
         let _ = stream.set_nodelay(true);
-        live.fetch_add(1, Ordering::Relaxed);
-        let guard = Live(live.clone());
         let conn = Conn::new(shared.clone(), peer);
         let started = conn.started.clone();
         let config = config.clone();
@@ -268,15 +273,6 @@ async fn accept_loop(
     .await;
     conns.abort_all();
     pool.close();
-}
-
-/// Counts a live connection until dropped.
-struct Live(Arc<AtomicUsize>);
-
-impl Drop for Live {
-    fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::Relaxed);
-    }
 }
 
 /// `raystep serve`: serves until SIGTERM or Ctrl-C.

@@ -474,3 +474,43 @@ async fn an_idle_session_is_closed_with_a_message() {
     let seats = s.running.seats.clone();
     assert!(eventually(|| seats.count() == 0).await);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_address_cannot_hold_every_handshake_slot() {
+    use tokio::io::AsyncReadExt;
+    use tokio::net::TcpStream;
+    // The server speaks first (its version line): an admitted connection reads it, a dropped one
+    // reads the end of the stream.
+    async fn first_bytes(c: &mut TcpStream) -> Vec<u8> {
+        let mut buf = [0u8; 8];
+        let n = timeout(WAIT, c.read(&mut buf)).await.unwrap().unwrap_or(0);
+        buf[..n].to_vec()
+    }
+    // 2 sessions per address: 6 connections may be open from it at once.
+    let s = server("flood", 60, 2).await;
+    let mut held = Vec::new();
+    for _ in 0..6 {
+        let mut c = TcpStream::connect(s.running.addr).await.unwrap();
+        assert!(first_bytes(&mut c).await.starts_with(b"SSH-"));
+        held.push(c);
+    }
+    let mut refused = TcpStream::connect(s.running.addr).await.unwrap();
+    assert_eq!(first_bytes(&mut refused).await, b"");
+    // Closing one makes room again (the burst of 8 new connections is not spent yet).
+    held.pop();
+    let mut again = None;
+    for _ in 0..50 {
+        let mut c = TcpStream::connect(s.running.addr).await.unwrap();
+        if first_bytes(&mut c).await.starts_with(b"SSH-") {
+            again = Some(c);
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert!(again.is_some(), "a closed connection gives its place back");
+    // Once they are closed, a session from the same address is drawn as usual.
+    drop(held);
+    drop(again);
+    let mut t = Term::open(&s, student(), 80, 24).await;
+    assert!(t.until(|sc| drawn_at(sc, 80, 24)).await);
+}
