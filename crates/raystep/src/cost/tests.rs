@@ -493,8 +493,7 @@ fn explain_names_self_hits_and_repeated_queries() {
 fn table_fits_80_columns_and_is_sorted_by_tests() {
     let mut rep = quick_report(&Family::ALL);
     rep.scene =
-        "/a/long/path/to/the/course/material/reference/scenes/simple/box_cyl_reflect.ray"
-            .into();
+        "/a/long/path/to/the/course/material/reference/scenes/simple/box_cyl_reflect.ray".into();
     let t = format_table(&rep);
     for line in t.lines() {
         assert!(
