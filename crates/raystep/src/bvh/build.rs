@@ -36,7 +36,12 @@ impl<F: Fn(usize) -> Option<Bounds>, const C: u8> Builder<F, C> {
     }
 
     /// The exact build over all of `prims` (centroid bounds `cb`).
-    pub(super) fn run(round: F, prims: Vec<Bounds>, idx: Vec<u32>, cb: Bounds) -> (Vec<Node>, Vec<u32>) {
+    pub(super) fn run(
+        round: F,
+        prims: Vec<Bounds>,
+        idx: Vec<u32>,
+        cb: Bounds,
+    ) -> (Vec<Node>, Vec<u32>) {
         let n = idx.len();
         let mut b = Self::new(round, prims, idx);
         if n > 0 {
@@ -195,7 +200,12 @@ impl<F: Fn(usize) -> Option<Bounds>, const C: u8> Builder<F, C> {
     }
 
     /// Object median on the widest centroid axis.
-    pub(super) fn median(&mut self, start: usize, end: usize, cb: &Bounds) -> (usize, Bounds, Bounds) {
+    pub(super) fn median(
+        &mut self,
+        start: usize,
+        end: usize,
+        cb: &Bounds,
+    ) -> (usize, Bounds, Bounds) {
         let n = end - start;
         let e = cb.max - cb.min;
         let axis = if e.x >= e.y && e.x >= e.z {
@@ -284,4 +294,3 @@ pub(super) fn bins3<const NB: usize>(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [usiz
         (t[2].to_bits() & 15) as usize,
     ]
 }
-

@@ -215,7 +215,13 @@ pub(super) fn sort_network<const N: usize>(key: &mut [u8; SMALL], pairs: &[(u8, 
 /// no bit), and only a strictly smaller cost replaces the best, so the first plane of such a run is
 /// the one a full sweep keeps. Planes with nothing on one side are skipped, as there.
 #[inline(always)]
-pub(super) fn sweep(bins: &[Bounds; 16], counts: &[u32; 16], mask: u32, axis: usize, best: &mut Best) {
+pub(super) fn sweep(
+    bins: &[Bounds; 16],
+    counts: &[u32; 16],
+    mask: u32,
+    axis: usize,
+    best: &mut Best,
+) {
     if mask.count_ones() < 2 {
         return;
     }

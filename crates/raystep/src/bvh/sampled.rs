@@ -292,4 +292,3 @@ pub(super) fn threshold(lo: f32, scale: f32, limit: f32) -> f32 {
     }
     value(ok)
 }
-
