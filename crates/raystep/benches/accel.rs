@@ -59,7 +59,7 @@ fn primary_rays(world: &World, w: u32, h: u32) -> Vec<Ray> {
     let eye = world.scene.camera.eye;
     (0..h)
         .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| Ray::new(eye, render::primary_direction(world, w, h, x, y)))
+        .map(|(x, y)| Ray::new(eye, world.scene.camera.primary_direction(w, h, x, y)))
         .collect()
 }
 

@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use raystep::render::{RenderSettings, primary_direction, render};
+use raystep::render::{RenderSettings, render};
 use raystep::trace::{NoRecord, TraceOptions, Tracer};
 use raystep::tree::{TreeRecorder, record_pixel};
 use raystep::world::World;
@@ -85,7 +85,9 @@ fn recorder_off_is_free(c: &mut Criterion) {
             let mut t = Tracer::new(&w, s.opts, NoRecord);
             for y in 0..s.height {
                 for x in 0..s.width {
-                    black_box(t.trace_primary(primary_direction(&w, s.width, s.height, x, y)));
+                    black_box(
+                        t.trace_primary(w.scene.camera.primary_direction(s.width, s.height, x, y)),
+                    );
                 }
             }
         })
@@ -95,7 +97,9 @@ fn recorder_off_is_free(c: &mut Criterion) {
             for y in 0..s.height {
                 for x in 0..s.width {
                     let mut t = Tracer::new(&w, s.opts, TreeRecorder::default());
-                    black_box(t.trace_primary(primary_direction(&w, s.width, s.height, x, y)));
+                    black_box(
+                        t.trace_primary(w.scene.camera.primary_direction(s.width, s.height, x, y)),
+                    );
                 }
             }
         })

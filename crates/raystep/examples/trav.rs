@@ -6,7 +6,6 @@
 //! `cargo run --release --example trav -- terrain.ray [width] [repeats]`
 use glam::DVec3;
 use raystep::geometry::Ray;
-use raystep::render::primary_direction;
 use raystep::scene::Light;
 use raystep::world::World;
 
@@ -31,7 +30,7 @@ fn main() {
         for x in 0..width {
             rays.push(Ray::new(
                 world.scene.camera.eye,
-                primary_direction(&world, width, height, x, y),
+                world.scene.camera.primary_direction(width, height, x, y),
             ));
         }
     }

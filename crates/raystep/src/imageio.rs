@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use image::ImageEncoder;
 
 use crate::files::FileError;
-use crate::render::MAX_PIXELS;
+use crate::settings::MAX_PIXELS;
 use crate::text::{printable_path, tidy};
 
 /// An 8-bit RGB image: `data` holds `width * height * 3` bytes, row 0 is the top row.
@@ -108,6 +108,11 @@ pub fn to_byte(c: f64) -> u8 {
         return 0;
     }
     (255.0 * c.clamp(0.0, 1.0)) as u8
+}
+
+/// The 8-bit colour of a linear colour, as written to the PNG.
+pub fn to_rgb8(c: glam::DVec3) -> [u8; 3] {
+    [to_byte(c.x), to_byte(c.y), to_byte(c.z)]
 }
 
 /// Failure to read, write or compare images. Messages are one lowercase line.

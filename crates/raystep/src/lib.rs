@@ -13,6 +13,7 @@
 pub mod builtin;
 pub mod bvh;
 pub mod bvh4;
+pub mod camera;
 pub mod compare;
 pub mod cost;
 pub mod epsilon;
@@ -29,6 +30,7 @@ pub mod parse;
 pub mod quantities;
 pub mod render;
 pub mod scene;
+pub mod settings;
 pub mod sketch;
 pub mod summary;
 pub mod text;

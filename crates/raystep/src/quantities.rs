@@ -7,7 +7,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::render::course_coords;
+use crate::camera::course_coords;
 use crate::scene::Shape;
 use crate::trace::RayKind;
 use crate::tree::{Node, PixelTree};

@@ -20,104 +20,16 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::imageio::{Rgb8Image, to_byte};
-use crate::trace::{MAX_RECURSION, NoRecord, RayCounts, Recorder, TraceOptions, Tracer};
+use crate::imageio::Rgb8Image;
+use crate::trace::{NoRecord, RayCounts, Recorder, Tracer};
 use crate::world::{WorkCells, WorkCounter, WorkCounts, World};
 
-/// Image size and what to simulate.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RenderSettings {
-    pub width: u32,
-    pub height: u32,
-    pub opts: TraceOptions,
-}
-
-/// Settings a render or a tree refuses, each with the message the command prints.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SettingsError {
-    /// The width is 0 or above [`MAX_SIDE`].
-    #[error("width {0} is out of range (1 to {MAX_SIDE})")]
-    Width(u32),
-    /// The height that follows from the width and the camera is 0 or above [`MAX_SIDE`].
-    #[error("image height {height} (from width {width} and aspect ratio {}) is out of range (1 to {MAX_SIDE})", crate::text::number(*.aspect))]
-    Height {
-        /// The height that followed.
-        height: u32,
-        /// The width asked for.
-        width: u32,
-        /// The camera's aspect ratio.
-        aspect: f64,
-    },
-    /// The recursion depth is above [`MAX_RECURSION`].
-    #[error("depth {0} is out of range (0 to {MAX_RECURSION})")]
-    Depth(u32),
-    /// The adaptive threshold is negative or not a number.
-    #[error("--threshold {0} is not a non-negative number")]
-    Threshold(f64),
-    /// A whole image of more than [`MAX_PIXELS`].
-    #[error("a {width}x{height} image is too large to render: {} pixels, at most {MAX_PIXELS} (e.g. 8192x8192)", u64::from(*.width) * u64::from(*.height))]
-    TooManyPixels {
-        /// The image width.
-        width: u32,
-        /// The image height.
-        height: u32,
-    },
-}
-
-impl RenderSettings {
-    /// Settings for a `width`-wide image of `world` (the height follows from the camera), once
-    /// both sides, the depth and the threshold are in range. A tree may be asked of any such
-    /// image; a whole render checks [`RenderSettings::check_whole_image`] too.
-    pub fn new(world: &World, width: u32, opts: TraceOptions) -> Result<Self, SettingsError> {
-        if width == 0 || width > MAX_SIDE {
-            return Err(SettingsError::Width(width));
-        }
-        let camera = &world.scene.camera;
-        let height = camera.height_for_width(width);
-        if height == 0 || height > MAX_SIDE {
-            let aspect = camera.aspect;
-            return Err(SettingsError::Height {
-                height,
-                width,
-                aspect,
-            });
-        }
-        if opts.max_depth > MAX_RECURSION {
-            return Err(SettingsError::Depth(opts.max_depth));
-        }
-        if !(opts.threshold.is_finite() && opts.threshold >= 0.0) {
-            return Err(SettingsError::Threshold(opts.threshold));
-        }
-        Ok(RenderSettings {
-            width,
-            height,
-            opts,
-        })
-    }
-
-    /// Refuses, before any memory is taken for it, a whole image of more than [`MAX_PIXELS`].
-    pub fn check_whole_image(&self) -> Result<(), SettingsError> {
-        check_pixels(self.width, self.height)
-    }
-
-    /// The course's sizing: the height follows from the width and the camera's aspect ratio.
-    pub fn for_width(world: &World, width: u32, opts: TraceOptions) -> RenderSettings {
-        RenderSettings {
-            width,
-            height: world.scene.camera.height_for_width(width),
-            opts,
-        }
-    }
-}
-
-/// Refuses, before any memory is taken for it, a whole `width x height` image of more than
-/// [`MAX_PIXELS`].
-pub fn check_pixels(width: u32, height: u32) -> Result<(), SettingsError> {
-    if u64::from(width) * u64::from(height) > MAX_PIXELS {
-        return Err(SettingsError::TooManyPixels { width, height });
-    }
-    Ok(())
-}
+// The settings and limits are `settings`' own and the byte conversion `imageio`'s; they are named
+// here too, beside the renders that take them.
+pub use crate::imageio::to_rgb8;
+pub use crate::settings::{
+    MAX_PIXELS, MAX_SIDE, RenderSettings, SettingsError, check_pixels, trace_pixel,
+};
 
 /// The largest grid of samples a pixel takes a side (64 x 64 = 4096 rays).
 const MAX_GRID_SIDE: u32 = 64;
@@ -223,7 +135,7 @@ pub fn sample_pixel<R: Recorder, C: WorkCounter>(
     y: u32,
 ) -> DVec3 {
     let world = tracer.world;
-    let (i, j) = course_coords(s.height, x, y);
+    let (i, j) = crate::camera::course_coords(s.height, x, y);
     let (fw, fh) = (s.width as f64, s.height as f64);
     // Offsets (a, b) in [-0.5, 0.5]^2 around the course's sample point (i / W, j / H).
     let mut at = |a: f64, b: f64| -> DVec3 {
@@ -236,7 +148,12 @@ pub fn sample_pixel<R: Recorder, C: WorkCounter>(
         c.clamp(DVec3::ZERO, DVec3::ONE)
     };
     match *sampling {
-        Sampling::Corner => tracer.trace_primary(primary_direction(world, s.width, s.height, x, y)),
+        Sampling::Corner => tracer.trace_primary(
+            world
+                .scene
+                .camera
+                .primary_direction(s.width, s.height, x, y),
+        ),
         Sampling::Grid(n) | Sampling::Jittered(n) => {
             let n = n.max(1);
             let pixel = y as u64 * s.width as u64 + x as u64;
@@ -296,14 +213,6 @@ fn adaptive_square(
         * 0.25
 }
 
-/// The largest image side raystep renders (a guard against absurd sizes).
-pub const MAX_SIDE: u32 = 16384;
-
-/// The most pixels a whole-image render may have: a render keeps 27 bytes per pixel (the linear
-/// colour and the bytes), so this is about 1.8 GB. 8192x8192 or 16384x4096; a single pixel's ray
-/// tree may be asked of any image up to [`MAX_SIDE`] a side.
-pub const MAX_PIXELS: u64 = 1 << 26;
-
 /// The result of a render.
 #[derive(Debug, Clone)]
 pub struct Render {
@@ -312,38 +221,6 @@ pub struct Render {
     pub linear: Vec<DVec3>,
     pub counts: RayCounts,
     pub elapsed: Duration,
-}
-
-/// Direction of the primary ray of PNG pixel `(x, y)` (x right, y down from the top-left).
-pub fn primary_direction(world: &World, width: u32, height: u32, x: u32, y: u32) -> DVec3 {
-    let j = height - 1 - y;
-    world
-        .scene
-        .camera
-        .direction(x as f64 / width as f64, j as f64 / height as f64)
-}
-
-/// The course's `(i, j)` of a PNG pixel: `j` counted from the bottom row.
-pub fn course_coords(height: u32, x: u32, y: u32) -> (u32, u32) {
-    (x, height - 1 - y)
-}
-
-/// Traces the primary ray of one PNG pixel with any recorder.
-pub fn trace_pixel<'w, R: Recorder>(
-    world: &'w World,
-    s: &RenderSettings,
-    x: u32,
-    y: u32,
-    rec: R,
-) -> (DVec3, Tracer<'w, R>) {
-    let mut tracer = Tracer::new(world, s.opts, rec);
-    let c = tracer.trace_primary(primary_direction(world, s.width, s.height, x, y));
-    (c, tracer)
-}
-
-/// The 8-bit colour of a linear colour, as written to the PNG.
-pub fn to_rgb8(c: DVec3) -> [u8; 3] {
-    [to_byte(c.x), to_byte(c.y), to_byte(c.z)]
 }
 
 /// Renders the whole image. `progress` counts finished rows (a band of 8 rows at a time).
@@ -466,7 +343,12 @@ impl Pixel for CornerPixel<'_> {
         y: u32,
     ) -> DVec3 {
         let s = self.s;
-        tracer.trace_primary(primary_direction(self.world, s.width, s.height, x, y))
+        tracer.trace_primary(
+            self.world
+                .scene
+                .camera
+                .primary_direction(s.width, s.height, x, y),
+        )
     }
 }
 
@@ -612,39 +494,8 @@ pub fn render_sampled(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::trace::TraceOptions;
     use std::str::FromStr;
-
-    #[test]
-    fn settings_are_checked_by_the_library() {
-        let world = World::new(crate::builtin::whitted().unwrap());
-        let opts = |max_depth, threshold| TraceOptions {
-            max_depth,
-            threshold,
-            ..TraceOptions::default()
-        };
-        let s = RenderSettings::new(&world, 300, opts(MAX_RECURSION, 0.0)).unwrap();
-        assert_eq!(
-            (s.width, s.height),
-            (300, world.scene.camera.height_for_width(300))
-        );
-        let err = |w, d, t| RenderSettings::new(&world, w, opts(d, t)).unwrap_err();
-        assert_eq!(err(0, 3, 0.0), SettingsError::Width(0));
-        assert_eq!(
-            err(MAX_SIDE + 1, 3, 0.0),
-            SettingsError::Width(MAX_SIDE + 1)
-        );
-        assert_eq!(err(300, MAX_RECURSION + 1, 0.0), SettingsError::Depth(65));
-        assert_eq!(
-            err(300, 3, -1.0).to_string(),
-            "--threshold -1 is not a non-negative number"
-        );
-        assert!(matches!(err(300, 3, f64::NAN), SettingsError::Threshold(_)));
-        // 8192 x 8192 is the most a whole image may have; the tree of one pixel has no such limit.
-        let big = RenderSettings::new(&world, 16384, opts(3, 0.0)).unwrap();
-        assert!(big.check_whole_image().is_err());
-        assert_eq!(check_pixels(8192, 8192), Ok(()));
-        assert!(check_pixels(8192, 8193).is_err());
-    }
 
     #[test]
     fn sampling_specs() {
@@ -702,7 +553,10 @@ mod tests {
         // to its end (2^depth rays) before the next band looked at the flag.
         let world = World::new(crate::builtin::whitted().unwrap());
         let s = RenderSettings::for_width(&world, 40, TraceOptions::default());
-        let dir = primary_direction(&world, s.width, s.height, 20, 15);
+        let dir = world
+            .scene
+            .camera
+            .primary_direction(s.width, s.height, 20, 15);
         let flag = AtomicBool::new(false);
         let mut tracer = Tracer::new(&world, s.opts, Abandon(&flag));
         let c = tracer.trace_primary(dir);

@@ -13,8 +13,9 @@
 
 use glam::{DVec2, DVec3};
 
+use crate::camera::Camera;
 use crate::geometry::Ray;
-use crate::scene::{Camera, Light, Object, Shape};
+use crate::scene::{Light, Object, Shape};
 use crate::trace::RayKind;
 use crate::tree::PixelTree;
 use crate::world::World;

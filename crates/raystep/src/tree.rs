@@ -17,11 +17,13 @@ use glam::DVec3;
 use serde::Serialize;
 use serde_json::{Value, json};
 
+use crate::camera::course_coords;
+use crate::imageio::to_rgb8;
 use crate::node::{
     AbsorptionView, CrossingView, HitView, ImagePlaneView, LightView, LocalView, MaterialView,
     NodeView, ObjectSpaceView, QuadraticView, ReflectView, RefractView, TriangleView, V3,
 };
-use crate::render::{RenderSettings, course_coords, to_rgb8, trace_pixel};
+use crate::settings::{RenderSettings, trace_pixel};
 use crate::trace::{
     Absorption, Crossing, EndReason, HitRecord, LightTerm, RayKind, RayStart, Recorder,
     ReflectStep, RefractStep,

@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 
 use glam::DVec3;
 
+use crate::camera::course_coords;
 use crate::node::NodeView;
-use crate::render::course_coords;
 use crate::text::{SIGNIFICANT_DIGITS, printable, significant};
 use crate::tree::{PixelTree, describe, node_head, node_parts};
 use crate::world::World;
@@ -75,7 +75,7 @@ fn write_node(out: &mut String, n: &NodeView) {
 mod tests {
     use super::*;
     use crate::epsilon::EpsilonPolicy;
-    use crate::render::RenderSettings;
+    use crate::settings::RenderSettings;
     use crate::trace::{Fresnel, TraceOptions};
     use crate::tree::{record_pixel, to_text};
 

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 use raystep::parse::parse_scene;
-use raystep::render::{RenderSettings, primary_direction, render};
+use raystep::render::{RenderSettings, render};
 use raystep::trace::{NoRecord, RayKind, TraceOptions, Tracer};
 use raystep::world::World;
 
@@ -18,7 +18,7 @@ fn centre_pixel_is_the_view_direction() {
     // Corner sampling: course pixel (50, 50) of 100 x 100 samples x = y = 0.5 exactly; it is PNG
     // row 100 - 1 - 50 = 49.
     let w = world(&format!("{CAMERA}sphere {{ }}"));
-    let d = primary_direction(&w, 100, 100, 50, 49);
+    let d = w.scene.camera.primary_direction(100, 100, 50, 49);
     assert_eq!(d, DVec3::NEG_Z);
 }
 

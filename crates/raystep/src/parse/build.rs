@@ -17,50 +17,18 @@ use std::sync::Arc;
 
 use glam::{DMat4, DQuat, DVec2, DVec3};
 
-use super::Located;
 use super::desc::*;
+use super::error::Located;
+use super::limits::{Limits, MAX_MESH_ELEMENTS, MAX_TEXELS};
 use super::obj_guard::ObjGuard;
+use crate::camera::Camera;
+use crate::material::Texture;
 use crate::material::{ColorParam, Material, ScalarParam};
 use crate::mesh::Mesh;
-use crate::scene::{Camera, Light, Object, Scene, Shape, Span, Texture, Transform};
+use crate::scene::{Light, Object, Scene, Shape, Span, Transform};
 use crate::text::number;
 
 type BResult<T> = Result<T, Located>;
-
-/// Largest mesh accepted (points, and triangles after fan triangulation).
-pub const MAX_MESH_ELEMENTS: usize = 1 << 26;
-
-/// The most texels a texture may have (8192x8192, 192 MiB as the 3 bytes per texel it is kept in).
-pub const MAX_TEXELS: u64 = 1 << 26;
-
-/// What a scene may make the reader allocate, beyond the fixed per-item limits. [`Limits::default`]
-/// is what `raystep` uses; tests pass small ones.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Limits {
-    /// Objects (primitives) in the scene, counted by the parser.
-    pub max_objects: usize,
-    /// Texels of all textures together (each file counted once).
-    pub max_texels: u64,
-    /// Size of an `objfile`.
-    pub max_obj_bytes: u64,
-    /// Length of one line of an `objfile`.
-    pub max_obj_line: usize,
-    /// Vertices (`v`, `vt`, `vn` each), faces (`f`, `l`) and triangles of an `objfile`: counted as
-    /// its lines are read, before the OBJ reader stores more.
-    pub max_obj_elements: usize,
-}
-
-impl Default for Limits {
-    fn default() -> Limits {
-        Limits {
-            max_objects: 1 << 21,
-            max_texels: 4 * MAX_TEXELS,
-            max_obj_bytes: 1 << 31,
-            max_obj_line: 1 << 20,
-            max_obj_elements: MAX_MESH_ELEMENTS,
-        }
-    }
-}
 
 fn err<T>(span: Span, message: impl Into<String>) -> BResult<T> {
     Err(Located {

@@ -22,7 +22,7 @@
 
 use crate::scene::Span;
 
-use super::Located;
+use super::error::Located;
 
 /// What a token is. The text of words and the lexeme of scalars are in the source range
 /// [`Token::start`]..[`Token::end`].

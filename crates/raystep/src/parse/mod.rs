@@ -39,9 +39,9 @@
 //! * **Validation the course left undefined is an error with a location:** negative face indices,
 //!   singular or non-finite transforms, zero rotation axes, zero light directions and
 //!   quaternions, `fov` outside (0, 180), `aspectratio <= 0`, cone `height <= 0`, nesting deeper
-//!   than [`parser::MAX_NESTING`], meshes larger than [`build::MAX_MESH_ELEMENTS`], more objects than
+//!   than [`parser::MAX_NESTING`], meshes larger than [`limits::MAX_MESH_ELEMENTS`], more objects than
 //!   [`Limits::max_objects`] (refused by the parser, before their descriptions are stored),
-//!   textures larger than [`build::MAX_TEXELS`] or past the scene's texture budget, `objfile`s past
+//!   textures larger than [`limits::MAX_TEXELS`] or past the scene's texture budget, `objfile`s past
 //!   the limits of [`Limits`] (see `obj_guard.rs`).
 //! * The version message says "only able to parse v1.1 and below" (2014: "parser").
 //!
@@ -63,60 +63,20 @@
 
 pub mod build;
 pub mod desc;
+mod error;
 pub mod keywords;
 pub mod lexer;
+pub mod limits;
 mod obj_guard;
 pub mod parser;
 
 use std::path::Path;
 
-pub use build::Limits;
+pub use error::{Located, SceneError};
+pub use limits::Limits;
 
 use crate::files::{MAX_INPUT_BYTES, read_input};
-use crate::scene::{Scene, Span};
-use crate::text::printable;
-
-/// A scene-file error with its location (1-based line and column; 0:0 when there is no position,
-/// e.g. the file cannot be read).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub struct SceneError {
-    pub file: String,
-    pub line: u32,
-    pub col: u32,
-    pub message: String,
-}
-
-impl std::fmt::Display for SceneError {
-    /// One line, whatever the parts contain: control characters (a newline in a file name, an
-    /// escape sequence in a scene's string) are escaped.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let file = printable(&self.file);
-        let message = printable(&self.message);
-        if self.line == 0 {
-            write!(f, "{file}: {message}")
-        } else {
-            write!(f, "{file}:{}:{}: {message}", self.line, self.col)
-        }
-    }
-}
-
-/// An error inside the reader, before the file name is attached.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Located {
-    pub span: Span,
-    pub message: String,
-}
-
-impl Located {
-    fn in_file(self, file: &str) -> SceneError {
-        SceneError {
-            file: file.to_string(),
-            line: self.span.line,
-            col: self.span.col,
-            message: self.message,
-        }
-    }
-}
+use crate::scene::Scene;
 
 /// Reads and builds the scene file at `path`. Textures are read relative to the file's directory.
 /// The scene's name and error locations use `path` as given.

@@ -9,7 +9,7 @@
 
 use std::io::{self, BufRead, Read};
 
-use super::build::Limits;
+use super::limits::Limits;
 
 /// A line-by-line reader that enforces the `objfile` limits of [`Limits`].
 pub struct ObjGuard<R> {

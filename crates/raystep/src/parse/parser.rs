@@ -14,8 +14,8 @@
 
 use glam::{DVec2, DVec3, DVec4};
 
-use super::Located;
 use super::desc::*;
+use super::error::Located;
 use super::keywords::{extension_message, is_extension, is_keyword, suggest};
 use super::lexer::{Kind, Lexer, Token, clip};
 use crate::scene::Span;

@@ -947,7 +947,7 @@ fn a_texture_is_loaded_once_however_its_path_is_spelled() {
         ..Limits::default()
     };
     let s = parse_scene_with(&format!("{H}{body}"), "s.ray", Some(&dir), &limits).unwrap();
-    let maps: Vec<&Arc<crate::scene::Texture>> = s
+    let maps: Vec<&Arc<crate::material::Texture>> = s
         .objects
         .iter()
         .map(|o| match &o.material.diffuse {
@@ -995,7 +995,7 @@ fn textures_share_a_budget_and_the_one_over_it_is_named() {
         "{e}"
     );
     // The default budget is four of the largest textures.
-    assert_eq!(Limits::default().max_texels, 4 * build::MAX_TEXELS);
+    assert_eq!(Limits::default().max_texels, 4 * limits::MAX_TEXELS);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
