@@ -111,6 +111,19 @@ struct StepArgs {
     display: DisplayArgs,
 }
 
+impl StepArgs {
+    /// What `raystep` without a command opens: `raystep step` with every option at clap's default
+    /// (parsed from an empty command line, so the defaults are written once, in the attributes).
+    fn defaults() -> StepArgs {
+        #[derive(Parser)]
+        struct Bare {
+            #[command(flatten)]
+            step: StepArgs,
+        }
+        Bare::parse_from(["raystep"]).step
+    }
+}
+
 /// How the stepper shows things (`step` and `lesson`).
 #[derive(Args, Debug, Clone)]
 struct DisplayArgs {
@@ -124,16 +137,6 @@ struct DisplayArgs {
     /// The directory `e` (export) offers by default.
     #[arg(long, default_value = ".")]
     export_dir: std::path::PathBuf,
-}
-
-impl Default for DisplayArgs {
-    fn default() -> Self {
-        DisplayArgs {
-            color: crate::tui::ColorChoice::Auto,
-            dither: OnOff::On,
-            export_dir: ".".into(),
-        }
-    }
 }
 
 impl DisplayArgs {
@@ -265,14 +268,7 @@ fn check_output_path(
             );
         }
     }
-    remove_temp_files_on_signals()
-}
-
-/// See [`raystep::files::remove_temp_files_on_signals`].
-pub fn remove_temp_files_on_signals() -> Result<()> {
-    #[cfg(unix)]
-    raystep::files::remove_temp_files_on_signals().context("cannot install the signal handlers")?;
-    Ok(())
+    crate::remove_temp_files_on_signals()
 }
 
 /// Writes a PNG to a file (atomically) or to standard output.
@@ -334,20 +330,7 @@ pub fn run() -> Result<ExitCode> {
         Err(e) => e.exit(),
     };
     match cli.command {
-        None => cmd_step(StepArgs {
-            scene: None,
-            pixel: None,
-            trace: TraceArgs {
-                width: 300,
-                depth: 3,
-                epsilon: EpsilonPolicy::Course,
-                threshold: 0.0,
-                fresnel: Fresnel::Off,
-                beer: false,
-                mistakes: Vec::new(),
-            },
-            display: DisplayArgs::default(),
-        }),
+        None => cmd_step(StepArgs::defaults()),
         Some(Command::Step(a)) => cmd_step(a),
         Some(Command::Lesson {
             name,
@@ -368,7 +351,7 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::GradeSandbox(a)) => crate::cmd_grade::run_sandbox(a),
         Some(Command::Tree(a)) => cmd_tree(a),
         Some(Command::Cost(a)) => {
-            remove_temp_files_on_signals()?;
+            crate::remove_temp_files_on_signals()?;
             crate::cmd_cost::run(a)
         }
         Some(Command::Serve(a)) => cmd_serve(a),
@@ -680,4 +663,26 @@ fn cmd_serve(a: ServeCmd) -> Result<ExitCode> {
     };
     crate::serve::run(served, a.serve)?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `raystep` alone opens what `raystep step` opens with no option: the course's setting
+    /// (300 pixels wide, depth 3, the course epsilon, no teaching switch), in colour if it can.
+    #[test]
+    fn raystep_alone_is_step_with_clap_defaults() {
+        let a = StepArgs::defaults();
+        assert!(a.scene.is_none() && a.pixel.is_none());
+        let t = &a.trace;
+        assert_eq!((t.width, t.depth, t.threshold), (300, 3, 0.0));
+        assert_eq!(t.epsilon, EpsilonPolicy::Course);
+        assert_eq!(t.fresnel, Fresnel::Off);
+        assert!(!t.beer && t.mistakes.is_empty());
+        let d = &a.display;
+        assert_eq!(d.color, crate::tui::ColorChoice::Auto);
+        assert_eq!(d.dither, OnOff::On);
+        assert_eq!(d.export_dir, Path::new("."));
+    }
 }

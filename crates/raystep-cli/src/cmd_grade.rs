@@ -87,7 +87,7 @@ pub fn run_grade(a: GradeArgs) -> Result<ExitCode> {
             bail!("--reference '{}' is not a folder", printable_path(r));
         }
     }
-    crate::cli::remove_temp_files_on_signals()?;
+    crate::remove_temp_files_on_signals()?;
     raystep::files::run_on_signals(grade::clean_up_on_signal);
     let temp_root = std::env::temp_dir();
     let exe = std::env::current_exe()?;

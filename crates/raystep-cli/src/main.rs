@@ -42,6 +42,17 @@ fn emit_bytes(bytes: &[u8]) {
     }
 }
 
+/// See [`raystep::files::remove_temp_files_on_signals`].
+/// (Shared by the commands that write files: `cli` and `cmd_grade`.)
+fn remove_temp_files_on_signals() -> anyhow::Result<()> {
+    #[cfg(unix)]
+    anyhow::Context::context(
+        raystep::files::remove_temp_files_on_signals(),
+        "cannot install the signal handlers",
+    )?;
+    Ok(())
+}
+
 fn main() -> ExitCode {
     match cli::run() {
         Ok(code) => code,

@@ -43,12 +43,13 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use ratatui::Terminal;
 use ratatui::backend::{Backend, CrosstermBackend};
-use ratatui::crossterm::event::{DisableMouseCapture, EnableMouseCapture, Event};
+use ratatui::crossterm::event::{DisableMouseCapture, EnableMouseCapture};
 use ratatui::crossterm::execute;
 use ratatui::crossterm::terminal::{EnterAlternateScreen, enable_raw_mode};
 use raystep::world::World;
 
 use app::{App, Effect, Msg, update};
+pub use term::Input;
 pub use theme::ColorChoice;
 use theme::{ColorMode, Theme};
 use worker::Worker;
@@ -108,14 +109,6 @@ pub fn app_for(config: StepConfig, env: impl Fn(&str) -> Option<String>) -> App 
         app.start_lesson(lesson);
     }
     app
-}
-
-/// What the wait for input brought.
-#[derive(Debug)]
-pub enum Input {
-    Event(Event),
-    /// The stepper must end now: the terminal went away, or a stop signal arrived.
-    Stop,
 }
 
 /// Opens the stepper on the terminal and runs it until the user quits. The terminal is restored

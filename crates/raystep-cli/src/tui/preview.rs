@@ -11,9 +11,9 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::widgets::Widget;
+use raystep::camera::Camera;
 use raystep::imageio::Rgb8Image;
 use raystep::render::RenderSettings;
-use raystep::scene::Camera;
 use raystep::trace::RayCounts;
 
 use raystep::palette;

@@ -17,7 +17,7 @@ use std::io::{Write, stdout};
 use std::time::Duration;
 
 use ratatui::crossterm::cursor::Show;
-use ratatui::crossterm::event::DisableMouseCapture;
+use ratatui::crossterm::event::{DisableMouseCapture, Event};
 use ratatui::crossterm::execute;
 use ratatui::crossterm::terminal::{LeaveAlternateScreen, disable_raw_mode};
 
@@ -49,6 +49,14 @@ pub fn install_panic_hook() {
 }
 
 /// How long the watchdog gives the stepper to end by itself after a stop signal.
+/// What the wait for input brought.
+#[derive(Debug)]
+pub enum Input {
+    Event(Event),
+    /// The stepper must end now: the terminal went away, or a stop signal arrived.
+    Stop,
+}
+
 #[cfg(unix)]
 const GRACE: Duration = Duration::from_millis(500);
 
@@ -69,7 +77,7 @@ mod unix {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGWINCH};
     use signal_hook_mio::v1_0::Signals;
 
-    use super::super::Input;
+    use super::Input;
     use super::{GRACE, restore};
 
     /// Signals that end the stepper as the user's quit would, so that the terminal is restored

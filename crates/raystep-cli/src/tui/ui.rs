@@ -15,7 +15,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
-use raystep::render::course_coords;
+use raystep::camera::course_coords;
 use raystep::trace::{EpsilonPolicy, RayKind};
 use raystep::tree::MAX_TREE_NODES;
 
