@@ -1,4 +1,4 @@
-//! `cargo run --release -p raystep-bench`: the performance figures of issue 6, measured side by side with POV-Ray 3.7 in
+//! `cargo run --release -p raystep-bench`: raystep's performance figures, measured side by side with POV-Ray 3.7 in
 //! one run (docs/PERFORMANCE.md explains every row).
 //!
 //! 1. **Whitted spheres** (`scenes/bench/spheres5.ray` and its twin `spheres5.pov`, embedded here):
@@ -242,7 +242,10 @@ fn terrain_rays(world: &World, width: u32) -> RaySet {
     let mut shadow = Vec::new();
     for y in 0..height {
         for x in 0..width {
-            let ray = Ray::new(eye, render::primary_direction(world, width, height, x, y));
+            let ray = Ray::new(
+                eye,
+                world.scene.camera.primary_direction(width, height, x, y),
+            );
             if let Some(h) = world.intersect_detail(&ray, t_min, f64::INFINITY, false) {
                 let n = if ray.dir.dot(h.normal) > 0.0 {
                     -h.normal

@@ -541,17 +541,8 @@ pub fn spec_pow(x: f64, n: f64) -> f64 {
 }
 
 /// The refractive index of the air around every object: the course's sample solution refracts
-/// with `n_air = 1.0003` (the physical value, 1.000293, rounded), not 1.
-///
-/// Measured against its renders (`ref-compare`, 300 px, depth 3). With air of index 1,
-/// `trimeshes/mess.ray` (three transmissive boxes of the default index 1) had 161 pixels off (99.82 %
-/// identical, 99.88 % within one level): shadow and silhouette edges seen through the boxes sat a
-/// fraction of a pixel away, as if the rays had bent at an index ratio of 0.9997 (giving the boxes
-/// index 0.9996, 0.99965, 0.9997, 0.99975, 0.9998 left 55, 30, 1, 24, 48 pixels off). With 1.0003
-/// all of mess.ray's pixels match, and so do the 16 that were off in `box_cyl_transp_shadow`
-/// (index 1), `cylinder_refract` and `sphere_refract` (index 1.5); `cube_transparent` goes from 4
-/// pixels off to 1 (a ray through a corner of the cube). 1.000293 leaves mess.ray 99.99 %
-/// identical, with a largest difference of 10.
+/// with `n_air = 1.0003` (the physical value, 1.000293, rounded), not 1; with air of index 1 its
+/// refracting scenes are not matched pixel for pixel (measurements: docs/history.md).
 pub const AIR_INDEX: f64 = 1.0003;
 
 /// Mirror reflection of `d` about the unit normal `n`: `R = d - 2 (d . N) N`.

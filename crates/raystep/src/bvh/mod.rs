@@ -5,44 +5,10 @@
 //! matrix). The BVH knows only boxes: the caller's closure intersects the primitives of a leaf, so
 //! closest-hit (`closest`) and any-hit (`any`) traversals share the tree but not their logic.
 //!
-//! Why the choices:
-//! - **32-byte nodes with `f32` bounds**, rounded *outward* from the `f64` input, so that a node's
-//!   box always contains the exact box of its primitives. The slab test itself runs in `f64` on the
-//!   widened box (the same arithmetic as [`Aabb::hit`]): a box can only admit more rays than the
-//!   exact one, never fewer, so culling never changes which primitive is hit.
-//! - **Leaves are ranges.** Primitives are kept in leaf order ([`Bvh::indices`] maps a leaf slot to
-//!   the caller's primitive index). The mesh level stores its triangles in slot order, so a leaf
-//!   reads consecutive memory and nothing is duplicated.
-//! - **Binned SAH** (12 bins, all three axes in one pass over the primitives).
-//!
-//! How the build runs:
-//! - The primitives' rounded boxes are moved together with their indices, so every pass over a
-//!   node reads consecutive memory (no indirection into a box array).
-//! - Two passes per node: the binning pass, which also folds the node's own bounds, and a Lomuto
-//!   partition, which also bounds the children's centroids. Nothing is allocated per node.
-//! - Nodes of two primitives, and of three or four, are evaluated without bins (`pair_sah`,
-//!   `sparse_sah`); larger ones sweep only their occupied bins (`sweep`). Both give exactly the
-//!   candidates, costs and choice of the full 12-bin sweep.
-//! - Bins are found for three axes at once (`bins3`) without float-to-integer conversions.
-//! - Centroids are `min * 0.5 + max * 0.5`, clamped only if some box is infinite (read off the
-//!   union of all boxes: `all_finite`); meshes whose coordinates are all zero or between 2^-100
-//!   and 2^100 in magnitude take `(min + max) * 0.5`, the same bits in fewer instructions (`SUM`).
-//!
-//! Up to `SAMPLED_TOP_MIN` (65,536) primitives this is the straightforward binned SAH, bit for bit
-//! (the test module keeps that build as the reference and compares the trees). Larger inputs choose
-//! the splits of their upper levels on a sample (`sampled_build`): every fourth primitive, 16
-//! bins (a node of more than 4,096 sampled primitives bins an evenly strided 4,096 of them), down to
-//! nodes of about 512 primitives, which are then built exactly. The input is read in one pass that
-//! rounds and validates each box; the sample is taken from those, each box is routed to its leaf
-//! (trying its predecessor's leaf first) and the boxes are gathered in leaf order. Their trees
-//! differ from the exact build's in the upper levels; the SAH cost stays within a few 1e-4 of it
-//! (better on some inputs, worse on others).
-//!
-//! Meshes build from their vertices and triangles ([`Bvh::build_triangles`]), so that no array of
-//! `f64` boxes (48 bytes per triangle) is made for the build to read once. Each vertex is rounded
-//! once, and a triangle's rounded box is the union of its three rounded vertices: the same bits as
-//! rounding its `f64` box, unless a coordinate is infinite, NaN or a nonzero below 2^-149 in
-//! magnitude, when the triangles' boxes are rounded instead (`rounded_vertices`).
+//! Why it stays exact: node bounds are `f32` rounded *outward* from the `f64` input and the slab
+//! test runs in `f64` on that widened box ([`Aabb::hit`]'s arithmetic), so a box admits only more
+//! rays than the exact one, never fewer, and culling never changes which primitive is hit. How the
+//! build runs (binning, the sampled build of large inputs, the centroid modes) is in docs/bvh.md.
 
 use glam::{DVec3, Vec3A};
 
@@ -216,7 +182,6 @@ fn next_toward_neg_inf(f: f32) -> f32 {
         f32::from_bits(f.to_bits() + 1)
     }
 }
-
 
 /// [`round_down`] without branches (the build rounds six numbers per primitive, about half of them
 /// down by one step). The step is taken on the `f32`s as integers in their order (`flip`: -0 just
@@ -414,7 +379,7 @@ impl Bvh {
         &self.indices
     }
 
-    /// Node `i` as `(min, max, offset, count)`, for [`crate::bvh4`], which collapses this tree:
+    /// Node `i` as `(min, max, offset, count)`, for the wide BVH (`bvh4`), which collapses this tree:
     /// a leaf when `count > 0` (slots `offset..offset + count`), otherwise an interior node whose
     /// children are `i + 1` and `offset`.
     pub(crate) fn node_parts(&self, i: usize) -> ([f32; 3], [f32; 3], u32, u32) {
