@@ -286,14 +286,17 @@ impl Bvh4 {
     }
 
     #[cfg(test)]
+    /// The wide tree of a binary build over `bounds` (tests only).
     pub fn build(bounds: &[crate::geometry::Aabb]) -> Bvh4 {
         Bvh4::from_binary(Bvh::build(bounds))
     }
 
+    /// Whether the tree holds no primitive.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
 
+    /// The number of nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }

@@ -42,7 +42,9 @@ impl Default for Options {
 /// One pixel that differs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PixelDiff {
+    /// PNG column.
     pub x: u32,
+    /// PNG row (0 at the top).
     pub y: u32,
     /// The largest channel difference.
     pub diff: u8,
@@ -57,17 +59,24 @@ pub struct PixelDiff {
 /// The smallest rectangle holding every differing pixel, corners included.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BoundingBox {
+    /// Leftmost column.
     pub x0: u32,
+    /// Top row.
     pub y0: u32,
+    /// Rightmost column.
     pub x1: u32,
+    /// Bottom row.
     pub y1: u32,
 }
 
 /// The comparison of two equally sized images.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Comparison {
+    /// Width of both images.
     pub width: u32,
+    /// Height of both images.
     pub height: u32,
+    /// `width * height`.
     pub pixels: u64,
     /// Pixels whose three channels are equal.
     pub identical: u64,

@@ -39,10 +39,22 @@ pub const MAX_INPUT_BYTES: u64 = 1 << 30;
 /// A file that cannot be read or written. Messages are one line naming the file.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum FileError {
+    /// A file could not be read.
     #[error("cannot read '{}': {reason}", printable_path(path))]
-    Read { path: PathBuf, reason: String },
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A file could not be written.
     #[error("cannot write '{}': {reason}", printable_path(path))]
-    Write { path: PathBuf, reason: String },
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
 }
 
 fn write_error(path: &Path, reason: String) -> FileError {

@@ -18,15 +18,19 @@ use glam::{DVec2, DVec3};
 /// A ray `P + t d`. `dir` is unit length for every ray the tracer spawns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ray {
+    /// Where the ray starts.
     pub origin: DVec3,
+    /// Its direction (not necessarily unit).
     pub dir: DVec3,
 }
 
 impl Ray {
+    /// A ray from `origin` along `dir`.
     pub fn new(origin: DVec3, dir: DVec3) -> Ray {
         Ray { origin, dir }
     }
 
+    /// The point at parameter `t`: `origin + t dir`.
     #[inline]
     pub fn at(&self, t: f64) -> DVec3 {
         self.origin + t * self.dir
@@ -40,34 +44,42 @@ pub const SLAB_SLACK: f64 = 1.0 + 4.0 * f64::EPSILON;
 /// An axis-aligned bounding box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {
+    /// The low corner.
     pub min: DVec3,
+    /// The high corner.
     pub max: DVec3,
 }
 
 impl Aabb {
+    /// The empty box: `union` with it changes nothing.
     pub const EMPTY: Aabb = Aabb {
         min: DVec3::splat(f64::INFINITY),
         max: DVec3::splat(f64::NEG_INFINITY),
     };
 
+    /// The box with these corners.
     pub fn new(min: DVec3, max: DVec3) -> Aabb {
         Aabb { min, max }
     }
 
+    /// The smallest box containing both.
     #[inline]
     pub fn union(self, o: Aabb) -> Aabb {
         Aabb::new(self.min.min(o.min), self.max.max(o.max))
     }
 
+    /// The smallest box containing this one and `p`.
     #[inline]
     pub fn grow(self, p: DVec3) -> Aabb {
         Aabb::new(self.min.min(p), self.max.max(p))
     }
 
+    /// The box's centre.
     pub fn centroid(&self) -> DVec3 {
         (self.min + self.max) * 0.5
     }
 
+    /// Whether it contains no point (`min > max` on some axis).
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x || self.min.y > self.max.y || self.min.z > self.max.z
     }
@@ -159,6 +171,7 @@ pub struct LocalHit {
 /// The part of a hit a mesh adds: which triangle and the barycentric weights of its vertices.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleHit {
+    /// The triangle's index in its mesh.
     pub triangle: u32,
     /// Weights of vertices a, b, c (alpha, beta, gamma), summing to 1.
     pub bary: [f64; 3],
@@ -479,6 +492,7 @@ pub struct TriangleRay {
 }
 
 impl TriangleRay {
+    /// A ray prepared for many triangle tests (its shear and permutation computed once).
     #[inline]
     pub fn new(origin: DVec3, dir: DVec3) -> TriangleRay {
         let kz = dir.abs().max_position();

@@ -28,8 +28,11 @@ use crate::text::{printable_path, tidy};
 /// An 8-bit RGB image: `data` holds `width * height * 3` bytes, row 0 is the top row.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Rgb8Image {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// RGB bytes, top row first, 3 per pixel.
     pub data: Vec<u8>,
 }
 
@@ -120,19 +123,37 @@ pub fn to_rgb8(c: glam::DVec3) -> [u8; 3] {
 pub enum ImageError {
     /// A file could not be opened or decoded.
     #[error("cannot read '{}': {reason}", printable_path(path))]
-    Read { path: PathBuf, reason: String },
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why it could not be read.
+        reason: String,
+    },
     /// A file could not be encoded or put in place.
     #[error("cannot write '{}': {reason}", printable_path(path))]
-    Write { path: PathBuf, reason: String },
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why it could not be written.
+        reason: String,
+    },
     /// [`diff`] was given images of different sizes.
     #[error(
         "cannot compare images of different sizes: {}x{} and {}x{}",
         left.0, left.1, right.0, right.1
     )]
-    SizeMismatch { left: (u32, u32), right: (u32, u32) },
+    SizeMismatch {
+        /// Width and height of the first image.
+        left: (u32, u32),
+        /// Width and height of the second.
+        right: (u32, u32),
+    },
     /// An [`Rgb8Image`] whose `data` length does not match its size.
     #[error("invalid image: {reason}")]
-    InvalidImage { reason: String },
+    InvalidImage {
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 impl From<FileError> for ImageError {
@@ -251,7 +272,9 @@ pub const DIFF_AMPLIFICATION: u32 = 16;
 /// Comparison of two equally sized images, as reported by the course's compare tool.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DiffStats {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// `width * height`.
     pub pixels: u64,

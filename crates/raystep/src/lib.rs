@@ -9,6 +9,7 @@
 //! student's tracer run over a folder of scenes ([`grade`]). The binary adds the command line and
 //! the terminal stepper.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod builtin;
 pub mod bvh;
@@ -21,6 +22,9 @@ pub mod files;
 pub mod geometry;
 pub mod grade;
 pub mod imageio;
+// Still to be documented item by item: others are editing these two modules now, and their
+// docs are best written with that work.
+#[allow(missing_docs)]
 pub mod lesson;
 pub mod material;
 pub mod mesh;
@@ -34,6 +38,7 @@ pub mod settings;
 pub mod sketch;
 pub mod summary;
 pub mod text;
+#[allow(missing_docs)]
 pub mod trace;
 pub mod tree;
 pub mod tree_text;

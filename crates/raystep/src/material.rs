@@ -11,14 +11,18 @@ use glam::{DVec2, DVec3};
 /// A colour parameter: a constant or a texture looked up at the hit's uv.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ColorParam {
+    /// The same colour everywhere.
     Const(DVec3),
+    /// The texture's colour at the hit's uv.
     Map(Arc<Texture>),
 }
 
 /// A scalar parameter (`shininess`, `index`): a constant or the luminance of a texture.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ScalarParam {
+    /// The same value everywhere.
     Const(f64),
+    /// The luminance of the texture at the hit's uv.
     Map(Arc<Texture>),
 }
 
@@ -29,6 +33,7 @@ impl Default for ColorParam {
 }
 
 impl ColorParam {
+    /// The colour at `uv`.
     #[inline]
     pub fn eval(&self, uv: DVec2) -> DVec3 {
         match self {
@@ -42,6 +47,7 @@ impl ColorParam {
         matches!(self, ColorParam::Const(c) if *c == DVec3::ZERO)
     }
 
+    /// Whether the colour comes from a texture.
     pub fn is_map(&self) -> bool {
         matches!(self, ColorParam::Map(_))
     }
@@ -57,13 +63,21 @@ pub fn luminance(c: DVec3) -> f64 {
 /// index 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
+    /// `emissive`: light the surface gives off (`ke`).
     pub emissive: ColorParam,
+    /// `ambient`: reflectance of the ambient light (`ka`).
     pub ambient: ColorParam,
+    /// `specular`: Blinn-Phong highlight colour (`ks`).
     pub specular: ColorParam,
+    /// `diffuse`: Lambertian reflectance (`kd`).
     pub diffuse: ColorParam,
+    /// `reflective`: mirror reflectance (`kr`).
     pub reflective: ColorParam,
+    /// `transmissive`: transmittance (`kt`).
     pub transmissive: ColorParam,
+    /// `shininess`: the Blinn-Phong exponent (a texture gives `128 * luminance`).
     pub shininess: ScalarParam,
+    /// `index`: index of refraction.
     pub index: ScalarParam,
 }
 
@@ -124,13 +138,21 @@ impl Material {
 /// A material evaluated at one point: the numbers the shading equation uses.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Shading {
+    /// Emissive colour.
     pub ke: DVec3,
+    /// Ambient reflectance.
     pub ka: DVec3,
+    /// Specular reflectance.
     pub ks: DVec3,
+    /// Diffuse reflectance.
     pub kd: DVec3,
+    /// Mirror reflectance.
     pub kr: DVec3,
+    /// Transmittance.
     pub kt: DVec3,
+    /// The Blinn-Phong exponent.
     pub shininess: f64,
+    /// Index of refraction.
     pub index: f64,
 }
 
@@ -151,10 +173,12 @@ impl Shading {
         }
     }
 
+    /// Whether reflected rays are spawned (`kr` not zero).
     pub fn is_reflective(&self) -> bool {
         self.kr != DVec3::ZERO
     }
 
+    /// Whether refracted rays are spawned (`kt` not zero).
     pub fn is_transmissive(&self) -> bool {
         self.kt != DVec3::ZERO
     }
@@ -168,6 +192,7 @@ impl Shading {
 /// and the bilinear blend of them, are bit for bit those of a texture converted up front.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Texture {
+    /// The file name as the scene wrote it (for messages and dumps).
     pub name: String,
     width: u32,
     height: u32,
@@ -207,10 +232,12 @@ impl Texture {
         })
     }
 
+    /// Width in texels.
     pub fn width(&self) -> u32 {
         self.width
     }
 
+    /// Height in texels.
     pub fn height(&self) -> u32 {
         self.height
     }

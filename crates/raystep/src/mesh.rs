@@ -7,6 +7,7 @@ use crate::material::Material;
 /// A triangle mesh in its object's local frame. Polygons of the file are already split into fans.
 #[derive(Debug, Clone, Default)]
 pub struct Mesh {
+    /// Vertex positions, object-local.
     pub positions: Vec<DVec3>,
     /// Per-vertex normals (given or generated), object-local; `None` means flat (face) normals.
     pub normals: Option<Vec<DVec3>>,

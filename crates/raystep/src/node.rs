@@ -134,6 +134,7 @@ pub struct HitView<'t> {
 pub struct ImagePlaneView {
     /// The course's `x = i / W`, `y = j / H` of the pixel's sample.
     pub x: f64,
+    /// `j / H` (see `x`).
     pub y: f64,
     /// The point `A = P + look + (x - 0.5) u + (y - 0.5) v`.
     pub point: V3,
@@ -155,8 +156,11 @@ pub struct ObjectSpaceView {
 /// The ray-sphere quadratic.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct QuadraticView {
+    /// `d.d`.
     pub a: f64,
+    /// `2 P.d`.
     pub b: f64,
+    /// `P.P - 1`.
     pub c: f64,
     /// The discriminant `b^2 - 4 a c`.
     pub disc: f64,

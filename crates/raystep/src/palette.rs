@@ -14,8 +14,11 @@ use std::sync::OnceLock;
 /// A colour in OKLab: lightness `l` in [0, 1], `a` green-red, `b` blue-yellow.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lab {
+    /// Lightness, 0 (black) to 1 (white).
     pub l: f64,
+    /// Green (negative) to red (positive).
     pub a: f64,
+    /// Blue (negative) to yellow (positive).
     pub b: f64,
 }
 
@@ -122,6 +125,7 @@ pub const ANSI16: [[u8; 3]; 16] = [
 
 /// A palette to quantize to: its entries' terminal indices, and their colours in OKLab.
 pub struct Palette {
+    /// The terminal colour index of each entry.
     pub indices: Vec<u8>,
     labs: Vec<Lab>,
 }

@@ -19,6 +19,7 @@ pub struct ImagePlane {
     /// The course's normalized image coordinates of the pixel's sample: `x = i / W`, `y = j / H`
     /// (lower-left corner of the pixel, `j = 0` the bottom row).
     pub x: f64,
+    /// `j / H` (see `x`).
     pub y: f64,
     /// `A = P + look + (x - 0.5) u + (y - 0.5) v`; the ray's direction is `(A - P) / |A - P|`.
     pub point: DVec3,
@@ -44,8 +45,11 @@ pub struct ObjectSpace {
 /// space (the unit sphere at the origin): `a = d.d`, `b = 2 P.d`, `c = P.P - 1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SphereQuadratic {
+    /// `d.d`.
     pub a: f64,
+    /// `2 P.d`.
     pub b: f64,
+    /// `P.P - 1`.
     pub c: f64,
     /// `b^2 - 4 a c`: negative for a miss.
     pub discriminant: f64,
@@ -58,16 +62,22 @@ pub struct SphereQuadratic {
 /// reflection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Snell {
+    /// The angle of incidence, from the normal.
     pub theta_i: f64,
+    /// The angle of the transmitted ray, `None` on total internal reflection.
     pub theta_t: Option<f64>,
 }
 
 /// All of a node's lecture quantities that apply to it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Quantities {
+    /// Primary rays: where the ray crosses the image plane.
     pub image_plane: Option<ImagePlane>,
+    /// Rays that hit: the ray and the hit in the object's own space.
     pub object: Option<ObjectSpace>,
+    /// Rays that hit a sphere: its quadratic.
     pub quadratic: Option<SphereQuadratic>,
+    /// Refraction steps: Snell's angles.
     pub snell: Option<Snell>,
 }
 

@@ -47,7 +47,12 @@ pub enum Sampling {
     /// Adaptive supersampling: sample the footprint's four corners; where they differ by more
     /// than `threshold` (largest channel difference, clamped colours), split the square into four
     /// and recurse, up to `levels` times (`levels = 2`: at most a 5 x 5 lattice, 25 rays).
-    Adaptive { threshold: f64, levels: u32 },
+    Adaptive {
+        /// The largest corner difference left unsplit.
+        threshold: f64,
+        /// How many times a square may split.
+        levels: u32,
+    },
 }
 
 impl std::str::FromStr for Sampling {
@@ -216,10 +221,13 @@ fn adaptive_square(
 /// The result of a render.
 #[derive(Debug, Clone)]
 pub struct Render {
+    /// The image as written to the PNG.
     pub image: Rgb8Image,
     /// Linear (unclamped) colour of every pixel, top row first.
     pub linear: Vec<DVec3>,
+    /// Rays cast, by kind.
     pub counts: RayCounts,
+    /// Wall-clock time of the render.
     pub elapsed: Duration,
 }
 
@@ -276,6 +284,7 @@ pub type ThreadClock = fn() -> Duration;
 /// A render with what [`render_measured`] measured besides the image.
 #[derive(Debug, Clone)]
 pub struct Measured {
+    /// The render.
     pub render: Render,
     /// The intersection work, summed over the bands (zero unless counted).
     pub work: WorkCounts,

@@ -17,7 +17,9 @@ use crate::mesh::Mesh;
 /// Where something came from in a scene file: 1-based line and column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Span {
+    /// 1-based line.
     pub line: u32,
+    /// 1-based column (in bytes).
     pub col: u32,
 }
 
@@ -41,6 +43,7 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// The identity: object space is world space.
     pub const IDENTITY: Transform = Transform {
         world_from_object: DMat4::IDENTITY,
         object_from_world: DMat4::IDENTITY,
@@ -110,12 +113,19 @@ pub enum Shape {
     /// The square `z = 0`, `x, y in [-0.5, 0.5]`.
     Square,
     /// Radius 1 about the z axis, `z in [0, 1]`.
-    Cylinder { capped: bool },
+    Cylinder {
+        /// Whether the ends are closed.
+        capped: bool,
+    },
     /// Along z, `z in [0, height]`, radius `bottom_radius` at z = 0 and `top_radius` at `z = height`.
     Cone {
+        /// Height along z.
         height: f64,
+        /// Radius at z = 0.
         bottom_radius: f64,
+        /// Radius at z = height.
         top_radius: f64,
+        /// Whether the ends are closed.
         capped: bool,
     },
     /// A triangle mesh (shared so that the acceleration structure can reference it).
@@ -141,8 +151,11 @@ impl Shape {
 /// has the default, every untransformed object the identity).
 #[derive(Debug, Clone)]
 pub struct Object {
+    /// The shape, in object space.
     pub shape: Shape,
+    /// Its object-to-world transform (shared by a group's objects).
     pub transform: Arc<Transform>,
+    /// Its material.
     pub material: Arc<Material>,
     /// Where the primitive's keyword is in the scene file.
     pub span: Span,
@@ -157,23 +170,35 @@ pub struct Object {
 pub enum Light {
     /// `f(d) = min(1, 1 / (a + b d + c d^2))`; defaults a = 0, b = 0, c = 1.
     Point {
+        /// Where the light is, in world space.
         position: DVec3,
+        /// Its colour.
         color: DVec3,
+        /// `a` of the attenuation.
         constant: f64,
+        /// `b` of the attenuation.
         linear: f64,
+        /// `c` of the attenuation.
         quadratic: f64,
     },
     /// Light arriving along `direction` (unit, pointing away from the light); no attenuation.
-    Directional { direction: DVec3, color: DVec3 },
+    Directional {
+        /// Unit, pointing away from the light.
+        direction: DVec3,
+        /// Its colour.
+        color: DVec3,
+    },
 }
 
 impl Light {
+    /// The light's colour.
     pub fn color(&self) -> DVec3 {
         match self {
             Light::Point { color, .. } | Light::Directional { color, .. } => *color,
         }
     }
 
+    /// The light's keyword (`point_light`, `directional_light`).
     pub fn kind_name(&self) -> &'static str {
         match self {
             Light::Point { .. } => "point",
@@ -185,8 +210,11 @@ impl Light {
 /// A whole validated scene.
 #[derive(Debug, Clone, Default)]
 pub struct Scene {
+    /// The camera.
     pub camera: Camera,
+    /// The objects, in file order.
     pub objects: Vec<Object>,
+    /// The point and directional lights, in file order.
     pub lights: Vec<Light>,
     /// The sum of all `ambient_light` colours (`I_a`).
     pub ambient: DVec3,

@@ -9,8 +9,11 @@ use crate::world::World;
 /// Image size and what to simulate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderSettings {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// What to simulate.
     pub opts: TraceOptions,
 }
 

@@ -51,11 +51,13 @@ const NEAR: f64 = 1e-3;
 /// Projects world points for one view.
 #[derive(Clone, Copy, Debug)]
 pub struct Projector {
+    /// How world points are projected.
     pub projection: Projection,
     camera: Camera,
 }
 
 impl Projector {
+    /// A projector of `camera`'s view by `projection`.
     pub fn new(projection: Projection, camera: Camera) -> Projector {
         Projector { projection, camera }
     }
@@ -268,11 +270,15 @@ pub enum RayEnd {
 pub struct RaySegment {
     /// Index into the tree's nodes.
     pub node: usize,
+    /// The ray's kind.
     pub kind: RayKind,
+    /// Where it starts.
     pub from: DVec3,
+    /// Its direction.
     pub dir: DVec3,
     /// Where it ends, unless it escapes.
     pub to: Option<DVec3>,
+    /// How it ends.
     pub end: RayEnd,
 }
 
@@ -381,8 +387,11 @@ pub fn fit(segments: &[RaySegment], view: &Projector) -> (DVec2, DVec2) {
 /// coordinates, `(0, 0)` the top-left corner, in `[0, width) x [0, height)`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeenHit {
+    /// Index into the tree's nodes.
     pub node: usize,
+    /// PNG x.
     pub x: f64,
+    /// PNG y (down from the top).
     pub y: f64,
 }
 

@@ -15,25 +15,38 @@ use crate::scene::{Light, Scene, Shape};
 pub struct Summary {
     /// Objects by kind name, sorted.
     pub objects: BTreeMap<&'static str, usize>,
+    /// Objects in all.
     pub object_count: usize,
+    /// Triangles of all meshes.
     pub triangles: usize,
+    /// Point lights.
     pub point_lights: usize,
+    /// Directional lights.
     pub directional_lights: usize,
+    /// Whether any ambient light is set.
     pub has_ambient: bool,
     /// Distinct materials (by value; a texture map by its file).
     pub materials: usize,
+    /// Which effects the scene calls for.
     pub effects: Effects,
 }
 
 /// The effects a scene calls for.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Effects {
+    /// Some light can be shadowed (there is a light and an object).
     pub shadows: bool,
+    /// Some transmissive object lets shadow rays through, tinted.
     pub transparent_shadows: bool,
+    /// Some material is reflective.
     pub reflection: bool,
+    /// Some material is transmissive.
     pub refraction: bool,
+    /// Some material is texture-mapped.
     pub textures: bool,
+    /// Some mesh has per-vertex materials.
     pub per_vertex_materials: bool,
+    /// Some material is emissive.
     pub emissive: bool,
 }
 
@@ -100,6 +113,7 @@ fn material_key(m: &Material) -> [u64; 32] {
     key
 }
 
+/// The summary of `scene`.
 pub fn summarize(scene: &Scene) -> Summary {
     let mut s = Summary {
         object_count: scene.objects.len(),

@@ -33,8 +33,11 @@ use crate::world::World;
 /// One ray of the tree with everything the recursion computed for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
+    /// The node's path from the primary ray (`0`, `0.R`, `0.R.L1`, ...), as the dumps write it.
     pub id: String,
+    /// How the ray started: kind, depth, origin, direction, epsilon.
     pub start: RayStart,
+    /// What it hit and the shading there, if it hit something.
     pub hit: Option<HitRecord>,
     /// `(ke, ka I_a [times kt inside])`.
     pub local: Option<(DVec3, DVec3)>,
@@ -42,19 +45,26 @@ pub struct Node {
     pub lights: Vec<(LightTerm, Option<usize>)>,
     /// Surfaces a shadow ray crossed.
     pub crossings: Vec<Crossing>,
+    /// The reflection step, if a reflected ray was spawned.
     pub reflect: Option<ReflectStep>,
+    /// The refraction step (or total internal reflection), if one was taken.
     pub refract: Option<RefractStep>,
     /// Beer's law only: what the medium absorbed on the way to this ray's hit.
     pub absorption: Option<Absorption>,
+    /// The colour the ray returned.
     pub color: DVec3,
+    /// Why the recursion stopped here, if it did.
     pub end: Option<EndReason>,
+    /// The parent node's index, `None` for the primary ray.
     pub parent: Option<usize>,
+    /// The child nodes' indices, in the order they were traced.
     pub children: Vec<usize>,
 }
 
 /// Records a whole tree.
 #[derive(Debug, Clone, Default)]
 pub struct TreeRecorder {
+    /// The nodes, in the order their rays started (the primary ray first).
     pub nodes: Vec<Node>,
     stack: Vec<usize>,
     /// The shadow node most recently ended, waiting for its light term.
@@ -167,20 +177,27 @@ impl Recorder for TreeRecorder {
 /// A recorded pixel: the tree plus what it is the tree of.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PixelTree {
+    /// The scene's name.
     pub scene: String,
+    /// PNG column of the pixel.
     pub x: u32,
+    /// PNG row of the pixel (0 at the top).
     pub y: u32,
+    /// The image and trace settings it was traced with.
     pub settings: RenderSettings,
+    /// The nodes, primary ray first.
     pub nodes: Vec<Node>,
     /// The primary ray's colour (after the non-finite guard).
     pub color: DVec3,
 }
 
 impl PixelTree {
+    /// The primary colour as the PNG's bytes.
     pub fn rgb8(&self) -> [u8; 3] {
         to_rgb8(self.color)
     }
 
+    /// The node with this id, if there is one.
     pub fn node(&self, id: &str) -> Option<&Node> {
         self.nodes.iter().find(|n| n.id == id)
     }

@@ -54,17 +54,28 @@ struct Flat<'a> {
 pub enum Difference {
     /// A field differs: its path (`direction`, `hit.t`, `lights[0].N_dot_L`) and both values.
     Field {
+        /// The node's id.
         id: String,
+        /// The node's ray kind in A.
         kind: String,
+        /// The field's path.
         field: String,
+        /// Its value in A.
         a: Value,
+        /// Its value in B.
         b: Value,
     },
     /// B has no node with this id.
-    Missing { id: String, kind: String },
+    Missing {
+        /// The node's id in A.
+        id: String,
+        /// Its ray kind.
+        kind: String,
+    },
 }
 
 impl Difference {
+    /// The id of the node the difference is at.
     pub fn id(&self) -> &str {
         match self {
             Difference::Field { id, .. } | Difference::Missing { id, .. } => id,
@@ -75,6 +86,7 @@ impl Difference {
 /// The result of [`diff_trees`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TreeDiff {
+    /// The largest difference of two numbers taken as equal.
     pub tolerance: f64,
     /// Nodes in both trees.
     pub compared: usize,

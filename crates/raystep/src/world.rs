@@ -117,6 +117,7 @@ pub struct Hit {
     pub t: f64,
     /// Index into `Scene::objects`.
     pub object: u32,
+    /// World-space hit point.
     pub point: DVec3,
     /// Unit geometric normal in world space (outward, or facing the ray for two-sided surfaces).
     pub geometric_normal: DVec3,
@@ -124,12 +125,16 @@ pub struct Hit {
     /// mesh with vertex normals. The course shades, reflects, refracts and decides inside/outside
     /// with this one.
     pub normal: DVec3,
+    /// Texture coordinates at the hit.
     pub uv: DVec2,
+    /// Which triangle, for a mesh.
     pub triangle: Option<TriangleHit>,
 }
 
+/// A scene ready to trace: the scene and its acceleration structures (a top-level BVH over the objects, one per mesh).
 #[derive(Debug, Clone)]
 pub struct World {
+    /// The scene it was built from.
     pub scene: Scene,
     top: Bvh,
     /// Per object, its mesh's bottom level (boxed: most objects have none).
@@ -189,13 +194,18 @@ impl WorkCounter for NoCount {
 /// What intersection queries did, summed over a render (see [`WorkCounter`]'s methods).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct WorkCounts {
+    /// World queries (closest hit or any hit), one per ray asked.
     pub queries: u64,
+    /// Bounding tests of objects (their boxes or bounding shapes).
     pub bounds: u64,
+    /// Exact intersection tests (objects past their bounding test, and triangles).
     pub tests: u64,
+    /// Hits closer than `SELF_HIT_T` times the origin's magnitude.
     pub self_hits: u64,
 }
 
 impl WorkCounts {
+    /// Adds another count to this one.
     pub fn add(&mut self, o: &WorkCounts) {
         self.queries += o.queries;
         self.bounds += o.bounds;
@@ -215,6 +225,7 @@ pub struct WorkCells {
 }
 
 impl WorkCells {
+    /// The counts so far.
     pub fn counts(&self) -> WorkCounts {
         WorkCounts {
             queries: self.queries.get(),
@@ -367,6 +378,7 @@ fn triangle_refs(pos: &[DVec3], t: [u32; 3]) -> [&[f64; 3]; 3] {
 }
 
 impl World {
+    /// Builds the acceleration structures for `scene`.
     pub fn new(scene: Scene) -> World {
         let meshes: Vec<Option<Box<MeshAccel>>> = scene
             .objects

@@ -66,6 +66,7 @@ impl Node {
     }
 }
 
+/// A bounding volume hierarchy over boxes (see the module docs).
 #[derive(Debug, Clone, Default)]
 pub struct Bvh {
     nodes: Vec<Node>,
@@ -366,10 +367,12 @@ impl Bvh {
         Bvh { nodes, indices }
     }
 
+    /// Whether the tree holds no primitive.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
 
+    /// The number of nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }

@@ -51,6 +51,7 @@ pub fn image_error(a: &Rgb8Image, b: &Rgb8Image) -> ImageError {
 /// The CPU times of a row's timed runs, in run order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Timing {
+    /// The duration of each run, in the order they ran.
     pub runs: Vec<Duration>,
 }
 
@@ -71,10 +72,12 @@ impl Timing {
         }
     }
 
+    /// The fastest run.
     pub fn min(&self) -> Duration {
         self.runs.iter().copied().min().unwrap_or_default()
     }
 
+    /// The slowest run.
     pub fn max(&self) -> Duration {
         self.runs.iter().copied().max().unwrap_or_default()
     }
@@ -103,6 +106,7 @@ impl Timing {
         50.0 * (self.quantile(0.75) - self.quantile(0.25)).as_secs_f64() / m
     }
 
+    /// The median run, in milliseconds.
     pub fn median_ms(&self) -> f64 {
         self.median().as_secs_f64() * 1e3
     }
@@ -162,8 +166,11 @@ pub fn time_interleaved(
 /// The deterministic cost of one render: what it traced and what its queries did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Work {
+    /// Pixels rendered.
     pub pixels: u64,
+    /// Rays cast, by kind.
     pub rays: RayCounts,
+    /// World queries, bounding tests, exact tests and self-hits.
     pub work: WorkCounts,
 }
 
@@ -171,18 +178,23 @@ impl Work {
     pub(super) fn per(&self, n: u64, d: u64) -> f64 {
         if d == 0 { 0.0 } else { n as f64 / d as f64 }
     }
+    /// Rays per pixel.
     pub fn rays_per_pixel(&self) -> f64 {
         self.per(self.rays.total(), self.pixels)
     }
+    /// Exact intersection tests per pixel.
     pub fn tests_per_pixel(&self) -> f64 {
         self.per(self.work.tests, self.pixels)
     }
+    /// Self-hits per pixel.
     pub fn self_hits_per_pixel(&self) -> f64 {
         self.per(self.work.self_hits, self.pixels)
     }
+    /// World queries per ray.
     pub fn queries_per_ray(&self) -> f64 {
         self.per(self.work.queries, self.rays.total())
     }
+    /// Exact intersection tests per ray.
     pub fn tests_per_ray(&self) -> f64 {
         self.per(self.work.tests, self.rays.total())
     }

@@ -60,10 +60,13 @@ pub use report::*;
 /// One measured setting.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CostRow {
+    /// The setting measured.
     pub setting: Setting,
     /// True for the family's reference (its error is zero by definition).
     pub is_reference: bool,
+    /// What its render counted.
     pub work: Work,
+    /// Its timed runs.
     pub timing: Timing,
     /// Against the family's reference.
     pub error: ImageError,
@@ -74,25 +77,34 @@ pub struct CostRow {
 /// One family's rows: its settings in knob order, then its reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FamilyReport {
+    /// Which family.
     pub family: Family,
     /// [`FamilyPlan::against`] and [`FamilyPlan::why`].
     pub against: String,
+    /// Why the reference is a fair one.
     pub why: String,
+    /// The rows, in knob order.
     pub rows: Vec<CostRow>,
 }
 
 /// The whole sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CostReport {
+    /// The scene's name.
     pub scene: String,
+    /// Image width.
     pub width: u32,
+    /// Image height.
     pub height: u32,
+    /// The effort asked for.
     pub effort: Effort,
+    /// The timing budget it sets.
     pub budget: Budget,
     /// Which clock timed the runs (`CPU`, or `wall-clock` where there is none).
     pub clock: String,
     /// The threads the timed runs rendered on (1; the counted renders use them all).
     pub threads: usize,
+    /// The families measured, in sweep order.
     pub families: Vec<FamilyReport>,
 }
 
@@ -119,11 +131,15 @@ pub fn pareto(points: &[(f64, f64)]) -> Vec<bool> {
 /// one per setting and timing round), and what it does next.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress<'a> {
+    /// Settings measured so far.
     pub done: usize,
+    /// Settings in the whole sweep.
     pub total: usize,
     /// `counting`, `timing k/R`, or `done`.
     pub phase: &'a str,
+    /// The family being measured.
     pub family: &'a str,
+    /// The setting being measured.
     pub label: &'a str,
 }
 

@@ -5,14 +5,20 @@ use super::*;
 /// A group of settings that vary one knob, with one reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Family {
+    /// Maximum recursion depth.
     Depth,
+    /// Adaptive termination by weight.
     Threshold,
+    /// Primary rays per pixel.
     Sampling,
+    /// How spawned rays avoid their own surface.
     Epsilon,
+    /// The shading model: Fresnel and Beer's law.
     Model,
 }
 
 impl Family {
+    /// Every family, in the order a full sweep runs them.
     pub const ALL: [Family; 5] = [
         Family::Depth,
         Family::Threshold,
@@ -21,6 +27,7 @@ impl Family {
         Family::Model,
     ];
 
+    /// The family's name on the command line and in the report.
     pub fn name(self) -> &'static str {
         match self {
             Family::Depth => "depth",
@@ -55,6 +62,7 @@ pub enum Effort {
 }
 
 impl Effort {
+    /// The effort's name on the command line and in the report.
     pub fn name(self) -> &'static str {
         match self {
             Effort::Quick => "quick",
@@ -102,8 +110,11 @@ impl Effort {
 /// and a sweep's slowest rows would otherwise take most of its time), or after `max_runs`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Budget {
+    /// CPU time a row's runs must add up to.
     pub min_cpu: Duration,
+    /// Runs a row takes at least (unless its runs add up to twice `min_cpu`).
     pub min_runs: u32,
+    /// Runs a row takes at most.
     pub max_runs: u32,
     /// The rows' runs are taken in this many interleaved rounds (see [`time_interleaved`]).
     pub rounds: u32,
@@ -121,6 +132,7 @@ impl Budget {
 /// One render configuration of a family.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Setting {
+    /// The family it belongs to.
     pub family: Family,
     /// The table's name of the setting (`3`, `16 jitter`, `1e-5 (course)`).
     pub label: String,
@@ -130,15 +142,20 @@ pub struct Setting {
     pub series: &'static [&'static str],
     /// The course's own choice of this knob.
     pub course: bool,
+    /// The trace options it renders with.
     pub opts: TraceOptions,
+    /// The primary rays per pixel it renders with.
     pub sampling: Sampling,
 }
 
 /// A family's settings in knob order, and its reference with the reason for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FamilyPlan {
+    /// Which family.
     pub family: Family,
+    /// The settings, in knob order.
     pub settings: Vec<Setting>,
+    /// What the settings are compared with.
     pub reference: Setting,
     /// What the reference is, in a few words (`depth 16`, `auto epsilon`).
     pub against: String,

@@ -51,18 +51,34 @@ pub enum Verdict {
     Fail,
     /// The program exited with an error status or was killed by a signal.
     Crash {
+        /// How it ended (the exit status or the signal).
         status: String,
+        /// The last line it wrote to standard error, if any.
         last_line: Option<String>,
     },
     /// Still running at the timeout; killed with its process group.
-    Timeout { seconds: f64 },
+    Timeout {
+        /// The timeout it ran into.
+        seconds: f64,
+    },
     /// The program exited successfully but left no readable image.
-    NoOutput { reason: String },
+    NoOutput {
+        /// Why no image could be read.
+        reason: String,
+    },
     /// The image is not the size asked for.
-    WrongSize { got: (u32, u32), want: (u32, u32) },
+    WrongSize {
+        /// The image's width and height.
+        got: (u32, u32),
+        /// The size asked for.
+        want: (u32, u32),
+    },
     /// The scene could not be graded (no reference, a reference changed, ...): not the
     /// student's image's fault, or not only.
-    Error { reason: String },
+    Error {
+        /// What went wrong.
+        reason: String,
+    },
 }
 
 impl Verdict {
@@ -80,6 +96,7 @@ impl Verdict {
         }
     }
 
+    /// Whether the scene passed.
     pub fn passed(&self) -> bool {
         *self == Verdict::Pass
     }
@@ -91,7 +108,10 @@ pub enum ReferenceSource {
     /// The course's render, this file.
     Course(PathBuf),
     /// raystep's own render; `note` says why not the course's, if there was one.
-    Raystep { note: Option<String> },
+    Raystep {
+        /// Why not the course's render, if there was one.
+        note: Option<String>,
+    },
 }
 
 /// How to start the student's program.
@@ -101,24 +121,38 @@ pub enum Launch {
     Direct,
     /// Through raystep's launcher (`EXE __grade-sandbox`), confining it when `confine` is set
     /// (the launcher then refuses to run the program unconfined).
-    Launcher { exe: PathBuf, confine: bool },
+    Launcher {
+        /// raystep's own executable.
+        exe: PathBuf,
+        /// Whether the launcher confines the program.
+        confine: bool,
+    },
 }
 
 /// What to grade and how.
 #[derive(Clone, Debug)]
 pub struct Settings {
+    /// The command line that runs the student's program, with its placeholders.
     pub student: Template,
     /// The program of `student`, resolved ([`runner::resolve_program`]).
     pub program: PathBuf,
     /// A folder (searched recursively for `.ray` files) or one `.ray` file.
     pub scenes: PathBuf,
+    /// A folder of reference images to grade against, instead of the course's renders.
     pub reference: Option<PathBuf>,
+    /// Image width in pixels.
     pub width: u32,
+    /// Recursion depth asked of the program.
     pub depth: u32,
+    /// The largest RMS difference on 8-bit values that passes.
     pub max_rms: f64,
+    /// How long one scene may run.
     pub timeout: Duration,
+    /// Scenes run at once.
     pub jobs: usize,
+    /// Compare each pixel with the best match in the reference's 3x3 neighbourhood.
     pub neighbourhood: bool,
+    /// How the student's program is started.
     pub launch: Launch,
     /// Where the runs' temporary directories are made.
     pub temp_root: PathBuf,
@@ -131,10 +165,15 @@ pub struct SceneResult {
     pub name: String,
     /// The scene's path as the grader reached it (for the `raystep step` command).
     pub path: PathBuf,
+    /// Pass, fail or why neither.
     pub verdict: Verdict,
+    /// Where the reference image came from, if there was one.
     pub source: Option<ReferenceSource>,
+    /// The reference image, if one was read or rendered.
     pub reference: Option<Rgb8Image>,
+    /// The student's image, if one was read.
     pub student: Option<Rgb8Image>,
+    /// The comparison of the two, when both were there and of one size.
     pub comparison: Option<Comparison>,
     /// The run's time, when it ran.
     pub elapsed: Option<Duration>,
@@ -147,6 +186,7 @@ pub struct SceneResult {
 pub struct Grading {
     /// In scene order (sorted by name).
     pub results: Vec<SceneResult>,
+    /// Wall-clock time of the whole grading.
     pub elapsed: Duration,
     /// Files that changed while the student's program ran.
     pub changed: Vec<PathBuf>,
@@ -156,6 +196,7 @@ pub struct Grading {
 }
 
 impl Grading {
+    /// Whether every scene passed.
     pub fn all_passed(&self) -> bool {
         self.results.iter().all(|r| r.verdict.passed())
     }

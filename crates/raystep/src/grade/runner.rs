@@ -35,9 +35,13 @@ pub struct Template {
 /// The values of a template's placeholders.
 #[derive(Clone, Copy, Debug)]
 pub struct Values<'a> {
+    /// `{scene}`: the scene file.
     pub scene: &'a Path,
+    /// `{out}`: the image the program must write.
     pub out: &'a Path,
+    /// `{width}`.
     pub width: u32,
+    /// `{depth}`.
     pub depth: u32,
 }
 
@@ -309,18 +313,22 @@ fn signal_name(s: i32) -> Option<&'static str> {
 pub struct Run {
     /// The program (absolute) and its arguments.
     pub program: PathBuf,
+    /// The arguments.
     pub args: Vec<OsString>,
     /// The working directory (the run's own temporary directory).
     pub cwd: PathBuf,
     /// Extra environment variables.
     pub env: Vec<(OsString, OsString)>,
+    /// How long it may run before it is killed with its process group.
     pub timeout: Duration,
 }
 
 /// How a run went.
 #[derive(Clone, Debug)]
 pub struct Finished {
+    /// How it ended.
     pub outcome: Outcome,
+    /// How long it ran (wall clock).
     pub elapsed: Duration,
     /// The last line with text the program wrote to standard error (control characters escaped,
     /// at most [`MAX_LINE_CHARS`] characters).

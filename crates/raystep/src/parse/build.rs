@@ -51,6 +51,7 @@ struct Builder<'a> {
     scene: Scene,
 }
 
+/// Phase 2 with the default [`Limits`]: validates the description and builds the scene.
 pub fn build(desc: &SceneDesc, file_name: &str, base_dir: Option<&Path>) -> BResult<Scene> {
     build_with(desc, file_name, base_dir, &Limits::default())
 }

@@ -7,9 +7,13 @@ use crate::text::printable;
 /// e.g. the file cannot be read).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub struct SceneError {
+    /// The file, as named to the reader.
     pub file: String,
+    /// 1-based line (0 when there is no position).
     pub line: u32,
+    /// 1-based column (0 when there is no position).
     pub col: u32,
+    /// What is wrong, in one line.
     pub message: String,
 }
 
@@ -30,7 +34,9 @@ impl std::fmt::Display for SceneError {
 /// An error inside the reader, before the file name is attached.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Located {
+    /// Where in the file.
     pub span: Span,
+    /// What is wrong, in one line.
     pub message: String,
 }
 

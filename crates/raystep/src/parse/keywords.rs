@@ -106,6 +106,7 @@ pub fn extension_message(word: &str) -> String {
     )
 }
 
+/// Whether `word` is one of the keywords raystep reads.
 pub fn is_keyword(word: &str) -> bool {
     KEYWORDS.contains(&word)
 }

@@ -30,25 +30,39 @@ use super::error::Located;
 pub enum Kind {
     /// An identifier or keyword; `quoted` for `"..."` (the range excludes the quotes).
     Word {
+        /// Whether it was written in quotes.
         quoted: bool,
     },
+    /// A number, already converted.
     Scalar(f64),
+    /// `(`.
     LParen,
+    /// `)`.
     RParen,
+    /// `{`.
     LBrace,
+    /// `}`.
     RBrace,
+    /// `,`.
     Comma,
+    /// `=`.
     Equals,
+    /// `;`.
     Semicolon,
+    /// The end of the input.
     Eof,
 }
 
+/// One token of a scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Token {
+    /// What it is.
     pub kind: Kind,
+    /// Where it starts (line and column).
     pub span: Span,
     /// Byte range of the word text or scalar lexeme in the source.
     pub start: usize,
+    /// End of that byte range (exclusive).
     pub end: usize,
 }
 

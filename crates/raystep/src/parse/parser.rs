@@ -113,6 +113,7 @@ const TRIMESH_WORDS: &[&str] = &[
     "objfile",
 ];
 
+/// Phase 1: a recursive-descent parser over the tokens of one source.
 pub struct Parser<'s> {
     src: &'s [u8],
     /// Where the token after `cur` starts.
