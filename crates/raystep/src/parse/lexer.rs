@@ -22,7 +22,7 @@
 
 use crate::scene::Span;
 
-use super::Located;
+use super::error::Located;
 
 /// What a token is. The text of words and the lexeme of scalars are in the source range
 /// [`Token::start`]..[`Token::end`].
@@ -30,25 +30,39 @@ use super::Located;
 pub enum Kind {
     /// An identifier or keyword; `quoted` for `"..."` (the range excludes the quotes).
     Word {
+        /// Whether it was written in quotes.
         quoted: bool,
     },
+    /// A number, already converted.
     Scalar(f64),
+    /// `(`.
     LParen,
+    /// `)`.
     RParen,
+    /// `{`.
     LBrace,
+    /// `}`.
     RBrace,
+    /// `,`.
     Comma,
+    /// `=`.
     Equals,
+    /// `;`.
     Semicolon,
+    /// The end of the input.
     Eof,
 }
 
+/// One token of a scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Token {
+    /// What it is.
     pub kind: Kind,
+    /// Where it starts (line and column).
     pub span: Span,
     /// Byte range of the word text or scalar lexeme in the source.
     pub start: usize,
+    /// End of that byte range (exclusive).
     pub end: usize,
 }
 
