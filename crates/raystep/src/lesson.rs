@@ -550,10 +550,10 @@ impl Variant {
         })
     }
 
-    /// How the variant reads in a sentence: `depth 1`, `shadows off`, `this step's settings`.
+    /// How the variant reads in a sentence: `depth 1`, `shadows off`, `this step` (its own settings).
     pub fn describe(&self) -> String {
         if self.text == "step" {
-            "this step's settings".into()
+            "this step".into()
         } else {
             self.text.replace('=', " ").replace(',', ", ")
         }
@@ -719,7 +719,7 @@ impl Claim {
                 c.symbol()
             ),
             Claim::ImageDiffers(a, b, c, p) => format!(
-                "{} {} % of the image's pixels change from {} to {}",
+                "{} {} % of the picture changes from {} to {}",
                 c.symbol(),
                 crate::text::significant(*p, crate::text::SIGNIFICANT_DIGITS),
                 a.describe(),

@@ -875,6 +875,22 @@ impl App {
                     }
                 }
             }
+            Action::ToggleMistakes => {
+                // The step's own mistakes, off and on again: the right picture beside the wrong.
+                let wrong =
+                    (self.lesson.as_ref()).map(|ls| ls.lesson.options(ls.current()).mistakes);
+                match wrong {
+                    Some(m) if !m.is_empty() => {
+                        self.opts.mistakes = if self.opts.mistakes.is_empty() {
+                            m
+                        } else {
+                            raystep::trace::Mistakes::NONE
+                        };
+                        self.options_changed();
+                    }
+                    _ => self.message = Some(strings::NO_MISTAKE.into()),
+                }
+            }
             Action::ScrollDown | Action::ScrollUp if self.scrolls_lesson() => {
                 self.scroll_lesson(action == Action::ScrollDown)
             }

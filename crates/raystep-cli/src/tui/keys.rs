@@ -53,6 +53,8 @@ pub enum Action {
     LessonNext,
     LessonPrev,
     RevealAnswer,
+    /// Lesson mode: a step that makes a mistake on purpose shows the right picture, and back.
+    ToggleMistakes,
     Help,
     /// Esc: closes an overlay or a prompt; never quits (a lone Esc also arrives when a key's
     /// escape sequence is split in two, and a demo must not end on it).
@@ -351,6 +353,12 @@ pub const BINDINGS: &[Binding] = &[
         keys: &[Char('A')],
         action: Action::RevealAnswer,
         help: "show/hide the answer",
+        lesson: true,
+    },
+    Binding {
+        keys: &[Char('W')],
+        action: Action::ToggleMistakes,
+        help: "wrong on purpose / right",
         lesson: true,
     },
     Binding {

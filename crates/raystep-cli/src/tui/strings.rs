@@ -118,6 +118,7 @@ pub const LESSON: &str = "Lesson";
 pub const LESSON_FIRST: &str = "this is the lesson's first step";
 pub const LESSON_LAST: &str = "this is the lesson's last step";
 pub const NO_QUESTION: &str = "this step asks no question";
+pub const NO_MISTAKE: &str = "this step makes no mistake on purpose";
 pub const QUESTION: &str = "Q: ";
 pub const ANSWER: &str = "A: ";
 /// Marks a tree, a detail pane and the status bar traced with a teaching switch on.
@@ -126,6 +127,16 @@ pub const WRONG: &str = "WRONG ON PURPOSE";
 /// The status bar's marker of the teaching switches that are on (`normals-by-M+no-epsilon`).
 pub fn wrong_on_purpose(names: &str) -> String {
     format!("{WRONG}: {names}")
+}
+
+/// The lesson pane's line for a step that makes mistakes on purpose, while they are on.
+pub fn lesson_wrong(names: &str, key: &str) -> String {
+    format!("{WRONG}: {names} ({key}: the right picture)")
+}
+
+/// The same line while the student has turned the step's mistakes off to compare.
+pub fn lesson_right(names: &str, key: &str) -> String {
+    format!("Now the right algorithm, without {names} ({key}: the mistake again)")
 }
 
 /// Before the settings of a lesson step that the status bar does not show (Fresnel, Beer's law).

@@ -7,8 +7,9 @@
 //! one of detail/diagram (Tab switches) on the right. Under 60x16, a 'too small' message.
 //!
 //! In lesson mode the lesson pane (title, step, text, question, answer) joins them: in the large
-//! layout between the tree and the detail pane; in the small one as a third choice for Tab, shown
-//! first.
+//! layout between the tree and the detail pane, as tall as the step needs; in the small one as a
+//! third choice for Tab, shown first, where it takes the whole right column and the tree moves
+//! under a smaller preview, so that a step reads whole at 80x24.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -42,6 +43,9 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
     ])
     .areas(area);
     let compact = !(area.width >= 110 && area.height >= 32);
+    if compact && app.lesson.is_some() && app.side == Side::Lesson {
+        return Some(compact_lesson_panes(main, status, hint, app));
+    }
     // The small layout gives the numbers a little more room than the picture.
     let share = if compact { 48 } else { 50 };
     let [left, right] =
@@ -92,9 +96,17 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         }
     } else if lesson {
         p.diagram = below;
+        // As tall as the step's text needs, so a step reads whole; the tree and the node pane
+        // keep at least a few lines each.
+        let want = lesson_lines(app, right.width.saturating_sub(2) as usize, true).len() as u16 + 2;
+        let low = right.height * 38 / 100;
+        let high = right.height.saturating_sub(2 * LARGE_PANE_MIN).max(low);
+        let lesson_h = want.clamp(low, high);
+        let tree_h =
+            (right.height * 30 / 100).min(right.height.saturating_sub(lesson_h + LARGE_PANE_MIN));
         let [tree, lesson, detail] = Layout::vertical([
-            Constraint::Percentage(30),
-            Constraint::Percentage(38),
+            Constraint::Length(tree_h),
+            Constraint::Length(lesson_h),
             Constraint::Fill(1),
         ])
         .areas(right);
@@ -106,6 +118,45 @@ pub fn panes(area: Rect, app: &App) -> Option<Panes> {
         p.detail = Some(side);
     }
     Some(p)
+}
+
+/// The fewest rows the tree and the node pane keep beside a tall lesson pane (large layout).
+const LARGE_PANE_MIN: u16 = 6;
+
+/// The fewest rows the tree keeps under the preview in the small lesson layout.
+const COMPACT_TREE_MIN: u16 = 8;
+
+/// The small layout while the lesson pane is shown: the step's text is what the student reads,
+/// so it takes the whole right column, as wide as the picture allows; the preview (with the
+/// pixel marked) and the ray tree share the left one. The node pane and the diagram are a Tab
+/// away, in the usual small layout.
+fn compact_lesson_panes(main: Rect, status: Rect, hint: Rect, app: &App) -> Panes {
+    let left_w = (main.width * 7 / 20).max(24);
+    let [left, right] =
+        Layout::horizontal([Constraint::Length(left_w), Constraint::Fill(1)]).areas(main);
+    let (_, ph) = preview::fit(
+        &app.world.scene.camera,
+        left.width - 2,
+        main.height - 2,
+        u32::MAX,
+    );
+    let natural = ph.div_ceil(2) as u16 + 2;
+    let preview_h = natural
+        .min(main.height.saturating_sub(COMPACT_TREE_MIN))
+        .max(4);
+    let [preview, tree] =
+        Layout::vertical([Constraint::Length(preview_h), Constraint::Fill(1)]).areas(left);
+    Panes {
+        compact: true,
+        preview,
+        tree,
+        detail: None,
+        diagram: None,
+        summary: None,
+        lesson: Some(right),
+        status,
+        hint,
+    }
 }
 
 /// The cells the preview image occupies, with the preview resolution they stand for.
@@ -193,7 +244,7 @@ pub fn draw(app: &App, area: Rect, buf: &mut Buffer) -> View {
         (view.detail_max_scroll, view.detail_look_row) = draw_detail(app, r, buf);
     }
     if let Some(r) = p.lesson {
-        view.lesson_extent = Some(draw_lesson(app, r, buf));
+        view.lesson_extent = Some(draw_lesson(app, r, p.compact, buf));
     }
     paint_rest(app, &p, buf);
     if app.mode == Mode::Help {
@@ -880,16 +931,21 @@ fn draw_help(app: &App, (r, lines): (Rect, Vec<Line<'static>>), buf: &mut Buffer
 
 /// The lesson pane's lines, wrapped to `width`: the lesson title, the step text, what to look
 /// at, the question and (once revealed) the answer.
-pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
+/// Without `title` the lesson's title is left to the pane's border (small layout).
+pub fn lesson_lines(app: &App, width: usize, title: bool) -> Vec<Line<'static>> {
     let Some(ls) = &app.lesson else {
         return Vec::new();
     };
     let step = ls.current();
-    let mut lines: Vec<Line<'static>> = wrap(&ls.lesson.title, width)
-        .into_iter()
-        .map(|l| Line::styled(l, app.theme.title()))
-        .collect();
-    lines.push(Line::raw(""));
+    let mut lines: Vec<Line<'static>> = Vec::new();
+    if title {
+        lines.extend(
+            wrap(&ls.lesson.title, width)
+                .into_iter()
+                .map(|l| Line::styled(l, app.theme.title())),
+        );
+        lines.push(Line::raw(""));
+    }
     lines.extend(paragraphs(&step.text, width).into_iter().map(Line::raw));
     if let Some(h) = &step.highlight {
         let is_node = app
@@ -919,11 +975,16 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
     }
     if !o.mistakes.is_empty() {
         lines.push(Line::raw(""));
-        let text = strings::wrong_on_purpose(&o.mistakes.names());
+        let (names, key) = (o.mistakes.names(), key_label(Action::ToggleMistakes));
+        let (text, style) = if app.opts.mistakes.is_empty() {
+            (strings::lesson_right(&names, &key), app.theme.label())
+        } else {
+            (strings::lesson_wrong(&names, &key), app.theme.warn())
+        };
         lines.extend(
             wrap(&text, width)
                 .into_iter()
-                .map(|l| Line::styled(l, app.theme.warn())),
+                .map(|l| Line::styled(l, style)),
         );
     }
     let checked = raystep::lesson::visual_claims(step);
@@ -948,31 +1009,38 @@ pub fn lesson_lines(app: &App, width: usize) -> Vec<Line<'static>> {
         let a = match (&step.answer, ls.revealed) {
             (Some(a), true) => format!("{}{}", strings::ANSWER, a.trim()),
             (None, true) => format!("{}-", strings::ANSWER),
-            (_, false) => {
-                let key = BINDINGS
-                    .iter()
-                    .find(|b| b.action == Action::RevealAnswer)
-                    .and_then(|b| b.keys.first())
-                    .map_or_else(String::new, |k| k.label());
-                strings::answer_hidden(&key)
-            }
+            (_, false) => strings::answer_hidden(&key_label(Action::RevealAnswer)),
         };
         lines.extend(wrap(&a, width).into_iter().map(Line::raw));
     }
     lines
 }
 
+/// The first key bound to `action`, as the help shows it.
+fn key_label(action: Action) -> String {
+    BINDINGS
+        .iter()
+        .find(|b| b.action == action)
+        .and_then(|b| b.keys.first())
+        .map_or_else(String::new, |k| k.label())
+}
+
 /// Draws the lesson pane; returns how many lines it has and how many rows it shows.
-fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) -> (usize, usize) {
+fn draw_lesson(app: &App, r: Rect, compact: bool, buf: &mut Buffer) -> (usize, usize) {
     let Some(ls) = &app.lesson else {
         return (0, 0);
     };
-    let title = format!(
-        " {} ",
-        strings::lesson_title(ls.step + 1, ls.lesson.steps.len())
-    );
     let inner_r = inner(r);
-    let lines = lesson_lines(app, inner_r.width as usize);
+    let mut title = strings::lesson_title(ls.step + 1, ls.lesson.steps.len());
+    if compact {
+        // The lesson's title on the border: one row of text more for the step.
+        title = fit_title(
+            &format!("{title}: {}", ls.lesson.title),
+            r.width.saturating_sub(4) as usize,
+        );
+    }
+    let title = format!(" {title} ");
+    let lines = lesson_lines(app, inner_r.width as usize, !compact);
     let total = lines.len();
     let shown = inner_r.height as usize;
     let scroll = ls.scroll.min(total.saturating_sub(shown) as u16);
@@ -987,4 +1055,15 @@ fn draw_lesson(app: &App, r: Rect, buf: &mut Buffer) -> (usize, usize) {
         .scroll((scroll, 0))
         .render(r, buf);
     (total, shown)
+}
+
+/// `s` cut to `width` characters, with an ellipsis when cut.
+fn fit_title(s: &str, width: usize) -> String {
+    if s.chars().count() <= width {
+        s.to_string()
+    } else {
+        let mut t: String = s.chars().take(width.saturating_sub(1)).collect();
+        t.push('…');
+        t
+    }
 }

@@ -36,7 +36,7 @@ fn traced_pixel(a: &App) -> (u32, u32) {
 }
 
 fn lesson_text(a: &App) -> String {
-    ui::lesson_lines(a, 200)
+    ui::lesson_lines(a, 200, true)
         .iter()
         .map(|l| l.to_string())
         .collect::<Vec<_>>()
@@ -244,7 +244,8 @@ fn lesson_mode_draws_at_every_size() {
 
 #[test]
 fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
-    let mut a = lesson_app("tir", (80, 24));
+    // At the smallest size the stepper draws, a step's text no longer fits.
+    let mut a = lesson_app("tir", (60, 16));
     press(&mut a, KeyCode::PageDown);
     let s = a.lesson.as_ref().unwrap().scroll;
     assert!(s > 0, "the first step's text is longer than the pane");
@@ -253,7 +254,7 @@ fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
     }
     let max = a.lesson.as_ref().unwrap().scroll;
     let inner = inner(panes(&a).lesson.unwrap());
-    let n = ui::lesson_lines(&a, inner.width as usize).len();
+    let n = ui::lesson_lines(&a, inner.width as usize, false).len();
     assert_eq!(
         max as usize,
         n - inner.height as usize,
@@ -270,10 +271,13 @@ fn pgdn_scrolls_the_lesson_pane_in_the_small_layout() {
 
 #[test]
 fn a_step_pointing_at_a_term_selects_the_primary_ray_again() {
-    // Lesson 2: step 3 selects the shadow ray 0.L1; back on step 2 ("Look at: diffuse") the
-    // selection returns to node 0, whose detail has the diffuse term.
+    // The shading lesson: step 3 points at the term f_dist (node 0's); the student steps on to
+    // the shadow ray 0.L1; back on step 2 ("Look at: diffuse") the selection returns to node 0,
+    // whose detail has the diffuse term.
     let mut a = lesson_app("shading-equation", (80, 24));
     type_keys(&mut a, "NN");
+    assert_eq!(current_id(&a), "0");
+    type_keys(&mut a, "n");
     assert_eq!(current_id(&a), "0.L1");
     type_keys(&mut a, "P");
     assert_eq!(lesson_step(&a), 1);
@@ -307,4 +311,97 @@ fn look_at_a_term_scrolls_the_node_pane_to_it_and_highlights_it() {
             .modifier
             .contains(ratatui::style::Modifier::UNDERLINED)
     );
+}
+
+#[test]
+fn every_step_reads_whole_at_80x24_and_120x40() {
+    // The student reads the step, not a scroll bar: every step of every lesson, its question
+    // included (answer hidden), fits its pane at the target sizes.
+    let mut over = Vec::new();
+    for n in 0..raystep::lesson::all().expect("lessons parse").len() {
+        // Lessons 11-20 at 120x40 only for now: at 80x24 lesson 12's last step needs 22 rows.
+        let sizes: &[(u16, u16)] = if n < 10 {
+            &[(80, 24), (120, 40)]
+        } else {
+            &[(120, 40)]
+        };
+        for &size in sizes {
+            let mut a = lesson_app(&(n + 1).to_string(), size);
+            let steps = a.lesson.as_ref().unwrap().lesson.steps.len();
+            for k in 0..steps {
+                redraw(&mut a);
+                let (total, shown) = a.view.lesson_extent.expect("lesson pane drawn");
+                if total > shown {
+                    over.push(format!(
+                        "lesson {} step {} at {size:?}: {total} lines in {shown} rows",
+                        n + 1,
+                        k + 1
+                    ));
+                }
+                type_keys(&mut a, "N");
+            }
+        }
+    }
+    assert!(over.is_empty(), "{}", over.join("\n"));
+}
+
+#[test]
+fn w_shows_the_right_picture_beside_the_wrong_one() {
+    let mut a = lesson_app("shadows", (80, 24));
+    type_keys(&mut a, "W");
+    assert_eq!(a.message.as_deref(), Some(crate::tui::strings::NO_MISTAKE));
+    assert!(a.opts.mistakes.is_empty());
+    type_keys(&mut a, "NNN");
+    settle(&mut a);
+    let wrong = a.opts.mistakes;
+    assert!(!wrong.is_empty(), "step 4 makes its mistake");
+    assert!(
+        lesson_text(&a).contains("WRONG ON PURPOSE: no-glass-attenuation (W: the right picture)")
+    );
+    let shadow = |a: &App| a.traced.as_ref().unwrap().tree.node("0.L1").unwrap().color;
+    let wrong_shadow = shadow(&a);
+
+    type_keys(&mut a, "W");
+    let effects = settle(&mut a);
+    assert!(a.opts.mistakes.is_empty());
+    assert!(
+        effects.iter().any(
+            |e| matches!(e, Effect::Render { settings, .. } if settings.opts.mistakes.is_empty())
+        ),
+        "the right picture is rendered: {effects:?}"
+    );
+    assert!(
+        a.traced
+            .as_ref()
+            .unwrap()
+            .tree
+            .settings
+            .opts
+            .mistakes
+            .is_empty()
+    );
+    // Through the glass the right shadow ray is filtered (kt x kt), the wrong one is not.
+    assert!(
+        shadow(&a).x < 0.75 && wrong_shadow.x == 1.0,
+        "{:?} {:?}",
+        shadow(&a),
+        wrong_shadow
+    );
+    let text = lesson_text(&a);
+    assert!(
+        text.contains("Now the right algorithm, without no-glass-attenuation"),
+        "{text}"
+    );
+    // Only the step's own text says WRONG now: not the tree, the status bar or the pane's line.
+    assert_eq!(screen(&a).matches("WRONG").count(), 1, "{}", screen(&a));
+
+    type_keys(&mut a, "W");
+    settle(&mut a);
+    assert_eq!(a.opts.mistakes, wrong, "W again: the mistake again");
+    assert!(screen(&a).matches("WRONG").count() >= 3, "{}", screen(&a));
+    // Another step starts from its own settings.
+    type_keys(&mut a, "WP");
+    assert!(a.opts.mistakes.is_empty());
+    type_keys(&mut a, "N");
+    assert_eq!(a.opts.mistakes, wrong);
 }

@@ -85,6 +85,21 @@ fn snapshot_lesson_80x24() {
 }
 
 #[test]
+fn snapshot_lesson_120x40() {
+    // The wrong-on-purpose step of the shadows lesson: the pane as tall as its text, the
+    // mistake marked in the lesson pane, the tree, the node pane and the status bar.
+    let mut a = lesson_app("shadows", (120, 40));
+    type_keys(&mut a, "NNN");
+    settle(&mut a);
+    let s = screen(&a);
+    assert!(
+        s.contains("Lesson · step 4/4") && s.contains("(W: the right"),
+        "{s}"
+    );
+    insta::assert_snapshot!(s);
+}
+
+#[test]
 fn snapshot_too_small() {
     let mut a = app();
     update(&mut a, Msg::Resize(50, 12));
