@@ -664,11 +664,18 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
             weight,
             medium: None,
         };
-        self.trace(kind, &ray, path)
+        // The teaching switches are read once per ray tree: the right algorithm's recursion is
+        // compiled without them, so they cost a default render nothing.
+        if self.opts.mistakes.is_empty() {
+            self.trace::<false>(kind, &ray, path)
+        } else {
+            self.trace::<true>(kind, &ray, path)
+        }
     }
 
-    /// `traceRay`: the intensity seen along `ray` (unclamped).
-    fn trace(&mut self, kind: RayKind, ray: &SpawnedRay, path: Path) -> DVec3 {
+    /// `traceRay`: the intensity seen along `ray` (unclamped). `WRONG`: some teaching switch is on
+    /// (see [`Mistake`]).
+    fn trace<const WRONG: bool>(&mut self, kind: RayKind, ray: &SpawnedRay, path: Path) -> DVec3 {
         if self.rec.full() {
             return DVec3::ZERO;
         }
@@ -680,11 +687,11 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         let Some(hit) = self.intersect(ray) else {
             return self.end(DVec3::ZERO, EndReason::Miss);
         };
-        let s = self.surface(&hit, ray.ray.dir);
+        let s = self.surface::<WRONG>(&hit, ray.ray.dir);
         // I <- shade(scene, mtrl, Q, N, -d)
-        let mut color = self.shade(&s, -ray.ray.dir, path.depth);
+        let mut color = self.shade::<WRONG>(&s, -ray.ray.dir, path.depth);
         // I <- I + kr * traceRay(Q, R) + kt * traceRay(Q, T), while depth < max depth.
-        let reason = self.secondary(&s, ray.ray.dir, path, &mut color);
+        let reason = self.secondary::<WRONG>(&s, ray.ray.dir, path, &mut color);
         // Beer's law (off by default): what the medium absorbed between the ray's origin and Q.
         if let Some(kt) = path.medium {
             color *= self.absorption(kt, s.hit.t);
@@ -701,9 +708,9 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
 
     /// The surface at `hit` as ray `d` sees it: its material, and its normal turned to face the ray.
     #[inline]
-    fn surface<'h>(&mut self, hit: &'h Hit, d: DVec3) -> Surface<'h> {
+    fn surface<'h, const WRONG: bool>(&mut self, hit: &'h Hit, d: DVec3) -> Surface<'h> {
         // Normals face the ray: a ray leaving the object sees the negated normal.
-        let (leaving, normal) = if self.opts.mistakes.is_empty() {
+        let (leaving, normal) = if !WRONG {
             let leaving = d.dot(hit.normal) > 0.0;
             (leaving, if leaving { -hit.normal } else { hit.normal })
         } else {
@@ -760,7 +767,13 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     }
 
     /// The reflected and refracted rays at `s`, added to `color`; returns why the node ends.
-    fn secondary(&mut self, s: &Surface, d: DVec3, path: Path, color: &mut DVec3) -> EndReason {
+    fn secondary<const WRONG: bool>(
+        &mut self,
+        s: &Surface,
+        d: DVec3,
+        path: Path,
+        color: &mut DVec3,
+    ) -> EndReason {
         let m = &s.material;
         let transmits = self.opts.refractions && m.is_transmissive();
         let fresnel = self.opts.fresnel != Fresnel::Off && transmits;
@@ -774,12 +787,12 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         let iface = self.interface(s, d, fresnel);
         let mut reflected = Branch::NotCast;
         if reflects {
-            reflected = self.reflection(s, d, &iface, path);
+            reflected = self.reflection::<WRONG>(s, d, &iface, path);
             reflected.add_to(color);
         }
         let mut refracted = Branch::NotCast;
         if transmits {
-            refracted = self.refraction(s, d, &iface, path);
+            refracted = self.refraction::<WRONG>(s, d, &iface, path);
             refracted.add_to(color);
         }
         // At least one branch was cast: if neither was traced, TIR or the threshold stopped it.
@@ -830,7 +843,13 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     }
 
     /// Reflection: `R = d - 2 (d . N) N`, traced with weight kr.
-    fn reflection(&mut self, s: &Surface, d: DVec3, iface: &Interface, path: Path) -> Branch {
+    fn reflection<const WRONG: bool>(
+        &mut self,
+        s: &Surface,
+        d: DVec3,
+        iface: &Interface,
+        path: Path,
+    ) -> Branch {
         let r = reflect(d, s.normal);
         if R::ENABLED {
             self.rec.reflect(&ReflectStep {
@@ -840,11 +859,17 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
             });
         }
         // A reflected ray stays on the side it came from, in the same medium.
-        self.follow(RayKind::Reflected, s, r, iface.kr, path, path.medium)
+        self.follow::<WRONG>(RayKind::Reflected, s, r, iface.kr, path, path.medium)
     }
 
     /// Refraction by Snell's law, traced with weight kt, unless total internal reflection.
-    fn refraction(&mut self, s: &Surface, d: DVec3, iface: &Interface, path: Path) -> Branch {
+    fn refraction<const WRONG: bool>(
+        &mut self,
+        s: &Surface,
+        d: DVec3,
+        iface: &Interface,
+        path: Path,
+    ) -> Branch {
         let (cos_i, sin2_t, t) = refract(d, s.normal, iface.n_i / iface.n_t);
         if R::ENABLED {
             self.rec.refract(&RefractStep {
@@ -862,13 +887,13 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         };
         // Beer's law only: entering puts the ray inside this object's medium, leaving in air.
         let medium = (self.opts.beer && !s.leaving).then_some(s.material.kt);
-        self.follow(RayKind::Refracted, s, t, iface.kt, path, medium)
+        self.follow::<WRONG>(RayKind::Refracted, s, t, iface.kt, path, medium)
     }
 
     /// Traces the child ray `dir` from `s` with weight `k`, unless the path's weight falls below
     /// the adaptive threshold.
     #[inline]
-    fn follow(
+    fn follow<const WRONG: bool>(
         &mut self,
         kind: RayKind,
         s: &Surface,
@@ -885,7 +910,7 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
                 weight,
                 medium,
             };
-            Branch::Traced(k * self.trace(kind, &ray, child))
+            Branch::Traced(k * self.trace::<WRONG>(kind, &ray, child))
         } else {
             Branch::BelowThreshold
         }
@@ -904,7 +929,7 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// The Trace shading equation at `s`, seen along `v`:
     /// `ke + ka I_a + sum_j S_j f_j I_j [kd (N.L_j)+ + ks (N.H_j)+^n]`, with `ka I_a` multiplied
     /// by kt when the point is seen from inside the object (that light crossed the object).
-    fn shade(&mut self, s: &Surface, v: DVec3, depth: u32) -> DVec3 {
+    fn shade<const WRONG: bool>(&mut self, s: &Surface, v: DVec3, depth: u32) -> DVec3 {
         let m = &s.material;
         let mut ambient = m.ka * self.world.scene.ambient;
         if s.leaving {
@@ -916,13 +941,20 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         }
         let world = self.world;
         for (j, light) in world.scene.lights.iter().enumerate() {
-            color += self.light_term(j, light, s, v, depth);
+            color += self.light_term::<WRONG>(j, light, s, v, depth);
         }
         color
     }
 
     /// Light `j`'s term of the shading equation at `s`.
-    fn light_term(&mut self, j: usize, light: &Light, s: &Surface, v: DVec3, depth: u32) -> DVec3 {
+    fn light_term<const WRONG: bool>(
+        &mut self,
+        j: usize,
+        light: &Light,
+        s: &Surface,
+        v: DVec3,
+        depth: u32,
+    ) -> DVec3 {
         let to = ToLight::new(light, s.hit.point, s.normal);
         let (n_dot_l, h, n_dot_h, diffuse, specular) = shade_light(&s.material, s.normal, to.l, v);
         // No shadow ray to a light behind the surface, nor where the material reflects none of
@@ -931,7 +963,7 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         let shadow = if behind || !self.opts.shadows {
             DVec3::ONE
         } else {
-            self.shadow_attenuation(j, s, &to, depth)
+            self.shadow_attenuation::<WRONG>(j, s, &to, depth)
         };
         let contribution = light.color() * to.attenuation * shadow * (diffuse + specular);
         if R::ENABLED {
@@ -956,7 +988,13 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// Colour-filtered shadow attenuation toward light `j`: the product of kt over every surface
     /// the shadow ray crosses before the light (entering and leaving both count); 0 at the first
     /// opaque one.
-    fn shadow_attenuation(&mut self, j: usize, s: &Surface, to: &ToLight, depth: u32) -> DVec3 {
+    fn shadow_attenuation<const WRONG: bool>(
+        &mut self,
+        j: usize,
+        s: &Surface,
+        to: &ToLight,
+        depth: u32,
+    ) -> DVec3 {
         self.counts.count(RayKind::Shadow);
         let ray = self.opts.epsilon.spawn(s.hit.point, s.normal, to.l);
         if R::ENABLED {
@@ -967,7 +1005,7 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
         let atten = if !self.world.has_transmissive || !self.opts.transparent_shadows {
             self.shadow_any_hit(&ray, dist)
         } else {
-            self.shadow_through(ray.ray, ray.t_min, dist)
+            self.shadow_through::<WRONG>(ray.ray, ray.t_min, dist)
         };
         let reason = if atten == DVec3::ZERO {
             EndReason::Blocked
@@ -1007,7 +1045,12 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
     /// A shadow ray followed through every surface that transmits, multiplying their kt (or,
     /// under Beer's law, the absorption of each stretch inside), until the light or an opaque one.
     #[inline]
-    fn shadow_through(&mut self, mut ray: Ray, mut t_min: f64, dist: f64) -> DVec3 {
+    fn shadow_through<const WRONG: bool>(
+        &mut self,
+        mut ray: Ray,
+        mut t_min: f64,
+        dist: f64,
+    ) -> DVec3 {
         let l = ray.dir;
         let mut atten = DVec3::ONE;
         let (mut remaining, mut travelled) = (dist, 0.0);
@@ -1026,7 +1069,10 @@ impl<'w, R: Recorder, C: WorkCounter> Tracer<'w, R, C> {
             let at = travelled + hit.t;
             let mut kt = self.world.shading(&hit).kt;
             // Teaching switch: glass lets shadow rays through unattenuated.
-            if self.opts.mistakes.contains(Mistake::NoGlassAttenuation) && kt != DVec3::ZERO {
+            if WRONG
+                && self.opts.mistakes.contains(Mistake::NoGlassAttenuation)
+                && kt != DVec3::ZERO
+            {
                 kt = DVec3::ONE;
             }
             if self.opts.beer {
