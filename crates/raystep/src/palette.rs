@@ -6,8 +6,8 @@
 //! the eye sees it (an orange turns pink): [`nearest`] searches the whole palette for the
 //! perceptually nearest entry instead, by Euclidean distance in OKLab (Björn Ottosson's
 //! perceptual space, in which that distance tracks perceived difference much better than RGB
-//! does). Ordered dithering ([`bayer`]) then spreads the error over neighbouring pixels, so that
-//! a small block of them averages to the true colour.
+//! does). Pattern dithering ([`Palette::plan`]) then mixes two nearby entries over each 2x2
+//! block of pixels where that brings the block's colour closer by more than the texture costs.
 
 use std::sync::OnceLock;
 
@@ -124,13 +124,24 @@ pub const ANSI16: [[u8; 3]; 16] = [
 pub struct Palette {
     pub indices: Vec<u8>,
     labs: Vec<Lab>,
+    /// The entries in linear light.
+    linear: Vec<[f64; 3]>,
 }
 
 impl Palette {
     fn of(indices: impl Iterator<Item = u8>) -> Palette {
         let indices: Vec<u8> = indices.collect();
         let labs = indices.iter().map(|&i| oklab(xterm256(i))).collect();
-        Palette { indices, labs }
+        let t = linear_table();
+        let linear = indices
+            .iter()
+            .map(|&i| xterm256(i).map(|v| t[v as usize]))
+            .collect();
+        Palette {
+            indices,
+            labs,
+            linear,
+        }
     }
 
     /// The 240 entries 16..=255: the cube and the greys.
@@ -194,43 +205,127 @@ pub fn bayer(x: u32, y: u32) -> f64 {
     (BAYER4[(y % 4) as usize][(x % 4) as usize] as f64 + 0.5) / 16.0 - 0.5
 }
 
-/// ΔE (OKLab x 100) under which the nearest entry is shown without dithering: a pattern of two
-/// entries further apart than the error it removes reads as texture (a checkered sky).
-pub const NO_DITHER_BELOW: f64 = 4.0;
+/// ΔE (OKLab x 100) under which the nearest entry is shown without dithering: a pattern cannot
+/// gain enough there to be worth any texture.
+pub const NO_DITHER_BELOW: f64 = 2.0;
 
-/// The 2x2 ordered-dither matrix: each 2x2 block of pixels shows the four entries of a plan once.
-const ORDER2: [[usize; 2]; 2] = [[0, 2], [3, 1]];
+/// How many of the entries nearest a colour a pattern's two entries are chosen from.
+const CANDIDATES: usize = 6;
+
+/// The price of a pattern's texture in ΔE of colour error: a pattern is used only where it
+/// brings the block's colour closer by more than this times its visibility ([`visibility`]).
+pub const PATTERN_PRICE: f64 = 0.6;
+
+/// How much a chroma difference between a pattern's two entries counts against a lightness
+/// difference. The eye resolves lightness at far finer detail than hue or saturation (its
+/// chromatic contrast sensitivity falls off several times sooner with spatial frequency), so a
+/// checker of two equally light colours one pixel apart blends where a light/dark one reads as
+/// texture.
+pub const CHROMA_VISIBILITY: f64 = 0.05;
+
+/// How visible a checker of entries `a` and `b` is, in ΔE units: their lightness difference,
+/// plus a little of their chroma difference.
+pub fn visibility(a: Lab, b: Lab) -> f64 {
+    100.0 * ((a.l - b.l).abs() + CHROMA_VISIBILITY * (a.a - b.a).hypot(a.b - b.b))
+}
+
+/// The 2x2 ordered-dither matrix: the order in which the four pixels of a block take the second
+/// entry of a [`Plan`] (one, then the diagonal, then three).
+const ORDER2: [[u8; 2]; 2] = [[0, 2], [3, 1]];
+
+/// How a colour is shown in every 2x2 block: entry `b` on `k` of its four pixels, entry `a` on
+/// the rest (`k` 0: `a` alone, flat).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    pub a: u8,
+    pub b: u8,
+    pub k: u8,
+}
+
+impl Plan {
+    /// The entry at pixel `(x, y)`.
+    pub fn at(self, x: u32, y: u32) -> u8 {
+        if ORDER2[(y % 2) as usize][(x % 2) as usize] < self.k {
+            self.b
+        } else {
+            self.a
+        }
+    }
+}
+
+impl Palette {
+    /// The plan for `rgb`: the nearest entry alone, or a mix of two of the entries nearest to it
+    /// (one, two or three of four pixels the second) whose mean, in linear light as the eye
+    /// averages neighbouring dots, is closer to the colour by more than the pattern's price
+    /// ([`PATTERN_PRICE`] times its [`visibility`]). Two entries, not four: a flat sky between
+    /// two cube levels then shows the two nearest colours of about its lightness, not a
+    /// light/dark checker of four.
+    pub fn plan(&self, rgb: [u8; 3]) -> Plan {
+        let lab = oklab(rgb);
+        // The nearest entries, nearest first.
+        let mut near: Vec<(f64, usize)> = self
+            .labs
+            .iter()
+            .enumerate()
+            .map(|(k, e)| (lab.dist2(*e), k))
+            .collect();
+        near.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+        near.truncate(CANDIDATES);
+        let first = near[0].1;
+        let flat = Plan {
+            a: self.indices[first],
+            b: self.indices[first],
+            k: 0,
+        };
+        let mut best = (100.0 * near[0].0.sqrt(), flat);
+        if best.0 <= NO_DITHER_BELOW {
+            return flat;
+        }
+        for (i, &(_, a)) in near.iter().enumerate() {
+            for &(_, b) in &near[i + 1..] {
+                let price = PATTERN_PRICE * visibility(self.labs[a], self.labs[b]);
+                if price >= best.0 {
+                    continue;
+                }
+                for k in 1..=3u8 {
+                    let w = k as f64 / 4.0;
+                    let mean: [f64; 3] = std::array::from_fn(|c| {
+                        (1.0 - w) * self.linear[a][c] + w * self.linear[b][c]
+                    });
+                    let cost = lab.delta_e(oklab_linear(mean[0], mean[1], mean[2])) + price;
+                    if cost < best.0 {
+                        best = (
+                            cost,
+                            Plan {
+                                a: self.indices[a],
+                                b: self.indices[b],
+                                k,
+                            },
+                        );
+                    }
+                }
+            }
+        }
+        best.1
+    }
+}
+
+impl Palette {
+    /// [`Palette::plan`] with `dither`, else the nearest entry alone.
+    pub fn plan_for(&self, rgb: [u8; 3], dither: bool) -> Plan {
+        if dither {
+            self.plan(rgb)
+        } else {
+            let n = self.nearest(rgb);
+            Plan { a: n, b: n, k: 0 }
+        }
+    }
+}
 
 /// The palette index for pixel `(x, y)` of a preview: the nearest entry, or with `dither` the
-/// entry of a four-colour mixing plan whose mean (in linear light) is the pixel's colour, chosen
-/// by the pixel's place in a 2x2 ordered pattern (Yliluoma's pattern dithering). A flat area then
-/// shows, in every 2x2 block, colours that average to its own, where the nearest entry alone
-/// can be far (the cube's first step is 0 to 95).
+/// entry [`Palette::plan`] puts there.
 pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool) -> u8 {
-    let lab = oklab(rgb);
-    let near = palette.nearest_lab(lab);
-    // An entry too close to tell apart needs no pattern (a flat sky stays flat).
-    if !dither || lab.delta_e(oklab(xterm256(near))) <= NO_DITHER_BELOW {
-        return near;
-    }
-    let t = linear_table();
-    let target = [0, 1, 2].map(|c| t[rgb[c] as usize]);
-    let mut err = [0.0f64; 3];
-    let mut plan = [(0.0f64, 0u8); 4];
-    for slot in plan.iter_mut() {
-        let attempt = [0, 1, 2].map(|c| (target[c] + err[c]).clamp(0.0, 1.0));
-        let lab = oklab_linear(attempt[0], attempt[1], attempt[2]);
-        let i = palette.nearest_lab(lab);
-        let c = xterm256(i);
-        let lin = [0, 1, 2].map(|k| t[c[k] as usize]);
-        for k in 0..3 {
-            err[k] += target[k] - lin[k];
-        }
-        *slot = (oklab(c).l, i);
-    }
-    // Darkest first, so that the pattern places light and dark dots evenly.
-    plan.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    plan[ORDER2[(y % 2) as usize][(x % 2) as usize]].1
+    palette.plan_for(rgb, dither).at(x, y)
 }
 
 /// Whether pixel `(x, y)` of brightness `luma` (0..=255) is lit in a one-bit picture: ordered

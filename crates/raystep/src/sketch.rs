@@ -345,9 +345,62 @@ pub fn ray_2d(seg: &RaySegment, view: &Projector, reach: f64) -> Option<(DVec2, 
     view.segment(seg.from, to)
 }
 
-/// The bounds `(min, max)` that hold the tree's points (where rays start and end; escaping rays
-/// count by their start), with a margin; in the camera view the image frame too.
-pub fn fit(segments: &[RaySegment], view: &Projector) -> (DVec2, DVec2) {
+/// How much farther from the eye than what is already framed a point of the tree may lie and
+/// still be framed. A ray that leaves the scene for a far backdrop (a sky sphere of radius 60
+/// around a scene of a few units) would otherwise shrink everything else to a dot; past this it
+/// runs to the edge of the view, as a ray that escapes does.
+pub const FAR_FACTOR: f64 = 3.0;
+
+/// What every scene view frames: the camera's eye, the corners of its image plane (at distance
+/// 1 along the view direction) and the point lights.
+pub fn anchors(world: &World) -> Vec<DVec3> {
+    let cam = &world.scene.camera;
+    let mut pts = vec![cam.eye];
+    for (x, y) in [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)] {
+        pts.push(cam.eye + cam.look + x * cam.u + y * cam.v);
+    }
+    for l in &world.scene.lights {
+        if let Light::Point { position, .. } = l {
+            pts.push(*position);
+        }
+    }
+    pts
+}
+
+/// The points of the tree the view frames, with `anchors` (see [`anchors`]): where rays start and
+/// end (escaping rays count by their start), nearest to `eye` first, each as long as it is no
+/// more than [`FAR_FACTOR`] times as far from the eye as the farthest point framed before it (the
+/// tree's nearest point away from the eye is always framed).
+pub fn framed_points(anchors: &[DVec3], segments: &[RaySegment], eye: DVec3) -> Vec<DVec3> {
+    let mut tree: Vec<(f64, DVec3)> = segments
+        .iter()
+        .flat_map(|s| std::iter::once(s.from).chain(s.to))
+        .filter(|p| p.is_finite())
+        .map(|p| ((p - eye).length(), p))
+        .collect();
+    tree.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut reach = anchors
+        .iter()
+        .map(|p| (*p - eye).length())
+        .fold(0.0f64, f64::max);
+    let mut framed_any = false;
+    let mut out = anchors.to_vec();
+    for (d, p) in tree {
+        // The tree's nearest point away from the eye is framed however far it is (the tree
+        // must show); later ones while they are not much farther than what is framed.
+        if framed_any && d > FAR_FACTOR * reach {
+            break;
+        }
+        framed_any |= d > 1e-9;
+        reach = reach.max(d);
+        out.push(p);
+    }
+    out
+}
+
+/// The bounds `(min, max)` of `points` in a view, with a margin; in the camera view the image
+/// frame too.
+pub fn fit(points: &[DVec3], view: &Projector) -> (DVec2, DVec2) {
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     let mut add = |p: DVec2| {
@@ -356,12 +409,9 @@ pub fn fit(segments: &[RaySegment], view: &Projector) -> (DVec2, DVec2) {
             hi = hi.max(p);
         }
     };
-    for s in segments {
-        if let Some(p) = view.point(s.from) {
-            add(p);
-        }
-        if let Some(p) = s.to.and_then(|t| view.point(t)) {
-            add(p);
+    for p in points {
+        if let Some(q) = view.point(*p) {
+            add(q);
         }
     }
     if let Some((a, b)) = view.frame() {
@@ -517,6 +567,32 @@ mod tests {
             .segment(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 1.0, -1.0))
             .unwrap();
         assert!(b == DVec2::new(0.0, 1.0) && a.y > 1.0, "{a} {b}");
+    }
+
+    #[test]
+    fn a_far_backdrop_is_not_framed_but_the_camera_and_lights_are() {
+        let eye = DVec3::new(0.0, 0.0, 6.0);
+        let anchors = vec![eye, DVec3::new(4.0, 8.0, 6.0)];
+        let seg = |from: DVec3, to: DVec3| RaySegment {
+            node: 0,
+            kind: RayKind::Reflected,
+            from,
+            dir: (to - from).normalize(),
+            to: Some(to),
+            end: RayEnd::Hit,
+        };
+        // The eye to a sphere at the origin, and on to a sky 60 away.
+        let near = DVec3::new(0.0, 0.0, 1.0);
+        let sky = DVec3::new(0.0, 0.0, -60.0);
+        let pts = framed_points(&anchors, &[seg(eye, near), seg(near, sky)], eye);
+        assert!(pts.contains(&near) && pts.contains(&anchors[1]), "{pts:?}");
+        assert!(!pts.contains(&sky), "{pts:?}");
+        let (lo, hi) = fit(&pts, &Projector::new(Projection::Front, Camera::default()));
+        assert!(lo.y < 0.0 && hi.y > 8.0 && hi.x > 4.0, "{lo} {hi}");
+        assert!(hi.x < 6.0, "the sky does not widen the fit: {lo} {hi}");
+        // A tree whose nearest point is far is still framed from its nearest point on.
+        let pts = framed_points(&[eye], &[seg(eye, sky), seg(sky, sky * 1.1)], eye);
+        assert_eq!(pts.len(), 4, "{pts:?}");
     }
 
     #[test]

@@ -424,11 +424,12 @@ impl Session {
     /// Draws the frame, hands its geometry to the app ([`App::drawn`]) and sends what changed.
     /// Returns whether the app wants another frame.
     async fn draw(&mut self) -> Result<bool, End> {
-        let tag = match (self.role, self.following) {
+        self.app.tag = Some(match (self.role, self.following) {
             (Role::Instructor, _) => " instructor ",
             (Role::Student, true) => " following · f: free ",
             (Role::Student, false) => " free · f: follow ",
-        };
+        });
+        self.app.follow_key = self.role == Role::Student;
         // `app` must not live across the await below: the App holds a RefCell (not Sync).
         let mut view = None;
         let drawn = {
@@ -436,13 +437,6 @@ impl Session {
             self.terminal.draw(|f| {
                 let area = f.area();
                 view = Some(crate::tui::ui::draw(app, area, f.buffer_mut()));
-                // The role on the hint bar's right end.
-                let w = tag.chars().count() as u16;
-                if area.width > w + 20 && area.height > 2 {
-                    let r = Rect::new(area.width - w, area.height - 1, w, 1);
-                    f.buffer_mut()
-                        .set_stringn(r.x, r.y, tag, w as usize, app.theme.status());
-                }
             })
         };
         if drawn.is_err() {

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use ratatui::crossterm::event::{
-    Event, KeyEvent, KeyEventKind, MouseButton, MouseEvent, MouseEventKind,
+    Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
 };
 use ratatui::layout::Position;
 use raystep::lesson::{Lesson, Step};
@@ -212,6 +212,9 @@ pub struct PreviewState {
     pub image_id: u64,
     /// The palette colours of the image at the size last drawn (filled by the draw).
     pub quantized: std::cell::RefCell<Option<preview::Quantized>>,
+    /// Which object each preview pixel shows, at the size last drawn in mono (filled by the
+    /// draw): the mono preview outlines objects with it.
+    pub objects: std::cell::RefCell<Option<preview::ObjectIds>>,
 }
 
 /// The stepper's whole state.
@@ -251,6 +254,12 @@ pub struct App {
     pub export_dir: PathBuf,
     /// Why export is refused here, if it is (a served session writes nothing on the server).
     pub export_refused: Option<&'static str>,
+    /// A tag at the right end of the hint bar (a served session's role); the hint bar shortens
+    /// to leave it room.
+    pub tag: Option<&'static str>,
+    /// `f` is "follow" here (a served student): the help overlay says so, and lists refraction
+    /// under Shift+F, where the session puts it.
+    pub follow_key: bool,
     /// A one-off message for the status bar (cleared by the next key).
     pub message: Option<String>,
     pub quit: bool,
@@ -300,6 +309,8 @@ impl App {
             prompt: None,
             export_dir: PathBuf::from("."),
             export_refused: None,
+            tag: None,
+            follow_key: false,
             message: None,
             quit: false,
             effects: Vec::new(),
@@ -915,25 +926,28 @@ impl App {
             self.scroll_help(delta);
             return self.help_scroll != before;
         }
+        let at = Position::new(m.column, m.row);
+        // The preview picks in every layout, the presentation's included (it has no panes).
+        if m.kind == MouseEventKind::Down(MouseButton::Left) {
+            if let Some((img, pw, ph)) = self.view.preview_image {
+                if img.contains(at) {
+                    self.cursor = preview::cell_to_image(
+                        m.column - img.x,
+                        m.row - img.y,
+                        self.width,
+                        self.height,
+                        pw,
+                        ph,
+                    );
+                    return true;
+                }
+            }
+        }
         let Some(p) = self.view.panes else {
             return false;
         };
-        let at = Position::new(m.column, m.row);
         match m.kind {
             MouseEventKind::Down(MouseButton::Left) => {
-                if let Some((img, pw, ph)) = self.view.preview_image {
-                    if img.contains(at) {
-                        self.cursor = preview::cell_to_image(
-                            m.column - img.x,
-                            m.row - img.y,
-                            self.width,
-                            self.height,
-                            pw,
-                            ph,
-                        );
-                        return true;
-                    }
-                }
                 let Some((tree_inner, offset)) = self.view.tree_rows else {
                     return false;
                 };
@@ -1074,6 +1088,19 @@ fn next_threshold(t: f64) -> f64 {
 /// only then).
 pub fn update(app: &mut App, msg: Msg) -> bool {
     match msg {
+        Msg::Key(k) if keys::is_esc_then_key(&k) => {
+            // Esc and a key in one burst: crossterm reads them as Alt+key. Nothing is bound to
+            // Alt, so they are the two keys the user pressed, in order.
+            let esc = update(
+                app,
+                Msg::Key(KeyEvent::new(KeyCode::Esc, KeyModifiers::NONE)),
+            );
+            let key = KeyEvent {
+                modifiers: k.modifiers - KeyModifiers::ALT,
+                ..k
+            };
+            update(app, Msg::Key(key)) | esc
+        }
         Msg::Key(k) if app.prompt.is_some() => {
             app.message = None;
             app.prompt_key(&k)

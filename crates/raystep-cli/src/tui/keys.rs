@@ -373,6 +373,16 @@ pub const BINDINGS: &[Binding] = &[
     },
 ];
 
+/// Whether a key event is Esc and a key that arrived together. crossterm's parser reads an Esc
+/// byte followed by another byte in the same read as Alt plus that key (it is what a terminal
+/// sends for Alt+key: the two cannot be told apart), and a lone Esc byte as Esc only when
+/// nothing follows it in the read. Pressing Esc and then `v` quickly, a paste, or a slow link
+/// batching keystrokes (SSH) gives Alt+v. The stepper binds nothing to Alt, so such an event is
+/// taken as the two keys, Esc first (`App`'s update does that).
+pub fn is_esc_then_key(ev: &KeyEvent) -> bool {
+    ev.modifiers.contains(KeyModifiers::ALT) && !ev.modifiers.contains(KeyModifiers::CONTROL)
+}
+
 /// The bindings in effect: the lesson keys only in lesson mode.
 pub fn bindings(lesson: bool) -> impl Iterator<Item = &'static Binding> {
     BINDINGS.iter().filter(move |b| lesson || !b.lesson)

@@ -16,7 +16,7 @@ use raystep::render::RenderSettings;
 use raystep::scene::Camera;
 use raystep::trace::RayCounts;
 
-use raystep::palette;
+use raystep::palette::{self, Plan};
 
 use super::theme::{ColorMode, Theme, luma};
 
@@ -89,6 +89,79 @@ pub struct PreviewView<'a> {
     /// The terminal colours of the preview pixels, computed before ([`Quantized`]); without
     /// them each frame quantizes again.
     pub colors: Option<&'a Quantized>,
+    /// Which object each preview pixel shows (mono outlines them; see [`ObjectIds`]).
+    pub objects: Option<&'a ObjectIds>,
+}
+
+/// Which object the eye's ray of each preview pixel hits first, at one preview size. In mono a
+/// mirror or glass sphere shows what it reflects or refracts at about its brightness, so by
+/// brightness alone it vanishes into its surroundings: its outline, where the object under
+/// neighbouring pixels changes, is what shows it is there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectIds {
+    pub pw: u32,
+    pub ph: u32,
+    /// Per preview pixel, row by row: the object's index, or `u32::MAX` for none.
+    pub ids: Vec<u32>,
+    /// Per object: whether its outline is drawn (every shape but the flat square: a floor of
+    /// squares would draw its whole grid).
+    pub outlined: Vec<bool>,
+}
+
+impl ObjectIds {
+    /// Casts the eye's ray of every preview pixel (the pixel's corner, as the course's image
+    /// pixels are cast) into `world`.
+    pub fn new(world: &raystep::world::World, pw: u32, ph: u32) -> ObjectIds {
+        let cam = &world.scene.camera;
+        let mut ids = Vec::with_capacity((pw * ph) as usize);
+        for py in 0..ph {
+            for px in 0..pw {
+                let d = cam.direction(px as f64 / pw as f64, (ph - 1 - py) as f64 / ph as f64);
+                let ray = raystep::geometry::Ray::new(cam.eye, d);
+                ids.push(
+                    world
+                        .intersect(&ray, 0.0, f64::INFINITY)
+                        .map_or(u32::MAX, |h| h.object),
+                );
+            }
+        }
+        let outlined = world
+            .scene
+            .objects
+            .iter()
+            .map(|o| !matches!(o.shape, raystep::scene::Shape::Square))
+            .collect();
+        ObjectIds {
+            pw,
+            ph,
+            ids,
+            outlined,
+        }
+    }
+
+    fn at(&self, px: u32, py: u32) -> Option<u32> {
+        (px < self.pw && py < self.ph).then(|| self.ids[(py * self.pw + px) as usize])
+    }
+
+    /// Whether preview cell `(col, row)` (pixels `2 row` and `2 row + 1`) lies on an outline: an
+    /// outlined object meets another object (or nothing) within the cell or at its right or
+    /// lower neighbour.
+    pub fn edge(&self, col: u32, row: u32) -> bool {
+        let drawn = |id: u32| self.outlined.get(id as usize).copied().unwrap_or(false);
+        let (y0, y1) = (2 * row, 2 * row + 1);
+        let Some(a) = self.at(col, y0) else {
+            return false;
+        };
+        [
+            self.at(col, y1),
+            self.at(col + 1, y0),
+            self.at(col + 1, y1),
+            self.at(col, y1 + 1),
+        ]
+        .into_iter()
+        .flatten()
+        .any(|b| b != a && (drawn(a) || drawn(b)))
+    }
 }
 
 /// The palette colours of a whole preview at one display size: quantizing (four palette
@@ -97,8 +170,8 @@ pub struct PreviewView<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantized {
     pub key: QuantKey,
-    /// Per preview pixel, row by row: as a foreground, as a background.
-    pub colors: Vec<(Color, Color)>,
+    /// Per preview pixel, row by row: its plan as a foreground, as a background.
+    pub plans: Vec<(Plan, Plan)>,
 }
 
 /// What a [`Quantized`] was computed for.
@@ -121,38 +194,37 @@ impl Quantized {
             theme,
             marks: &[],
             colors: None,
+            objects: None,
         };
-        let mut colors = Vec::with_capacity((key.pw * key.ph) as usize);
-        // The result depends only on the colour and the place in the 2x2 pattern: a preview
-        // shown larger than rendered repeats each pixel, and flat areas repeat colours.
-        let mut seen: std::collections::HashMap<([u8; 3], u32), (Color, Color)> =
+        let mut plans = Vec::with_capacity((key.pw * key.ph) as usize);
+        let (Some(fg_pal), Some(bg_pal)) = (theme.palette(false), theme.palette(true)) else {
+            return Quantized { key, plans };
+        };
+        // A colour's plan is the same wherever it is (only the pattern's phase depends on the
+        // place): found once per distinct colour, as a preview shown larger than rendered
+        // repeats each pixel and flat areas repeat colours.
+        let mut seen: std::collections::HashMap<[u8; 3], (Plan, Plan)> =
             std::collections::HashMap::new();
         for py in 0..key.ph {
             for px in 0..key.pw {
                 let rgb = view.pixel(px, py).unwrap_or([0; 3]);
-                let c = *seen
-                    .entry((rgb, (px % 2) + 2 * (py % 2)))
-                    .or_insert_with(|| {
-                        let fg = theme
-                            .preview_color(rgb, px, py, false)
-                            .unwrap_or(Color::Reset);
-                        let bg = if theme.linux {
-                            theme
-                                .preview_color(rgb, px, py, true)
-                                .unwrap_or(Color::Reset)
-                        } else {
-                            fg
-                        };
-                        (fg, bg)
-                    });
-                colors.push(c);
+                let pair = *seen.entry(rgb).or_insert_with(|| {
+                    let fg = fg_pal.plan_for(rgb, theme.dither);
+                    let bg = if std::ptr::eq(fg_pal, bg_pal) {
+                        fg
+                    } else {
+                        bg_pal.plan_for(rgb, theme.dither)
+                    };
+                    (fg, bg)
+                });
+                plans.push(pair);
             }
         }
-        Quantized { key, colors }
+        Quantized { key, plans }
     }
 
-    fn get(&self, px: u32, py: u32, bg: bool) -> Option<Color> {
-        let c = self.colors.get((py * self.key.pw + px) as usize)?;
+    fn get(&self, px: u32, py: u32, bg: bool) -> Option<Plan> {
+        let c = self.plans.get((py * self.key.pw + px) as usize)?;
         Some(if bg { c.1 } else { c.0 })
     }
 }
@@ -169,6 +241,41 @@ impl PreviewView<'_> {
     }
 }
 
+/// The mono shade (an index into [`palette::SHADES`]) of each brightness 0..=255, given how many
+/// cells of the picture have each (`hist`): histogram equalisation, each shade taking an equal
+/// share of the picture by rank. A linear ramp from the darkest to the brightest cell put the
+/// sky, the mirror sphere's reflection of it and the glass sphere in the same one or two shades
+/// (a dark blob); by rank, brightnesses that cover much of the picture get shades of their own
+/// and the spheres' darker reflections separate from what they reflect.
+pub fn mono_levels(hist: &[u32; 256]) -> [u8; 256] {
+    let total: u64 = hist.iter().map(|&n| n as u64).sum();
+    let top = (palette::SHADES.len() - 1) as f64;
+    let mut out = [0u8; 256];
+    if total == 0 {
+        return out;
+    }
+    let (lo, hi) = (
+        hist.iter().position(|&n| n > 0).unwrap_or(0),
+        hist.iter().rposition(|&n| n > 0).unwrap_or(255),
+    );
+    let mut below = 0u64;
+    for (l, &n) in hist.iter().enumerate() {
+        // The middle rank of this brightness among the picture's cells, in [0, 1]; the darkest
+        // brightness is black and the brightest white, whatever their share.
+        let rank = (below as f64 + n as f64 / 2.0) / total as f64;
+        let level = if l <= lo {
+            0.0
+        } else if l >= hi {
+            top
+        } else {
+            (rank * top).round()
+        };
+        out[l] = level as u8;
+        below += n as u64;
+    }
+    out
+}
+
 fn average(a: [u8; 3], b: Option<[u8; 3]>) -> [u8; 3] {
     match b {
         None => a,
@@ -178,27 +285,20 @@ fn average(a: [u8; 3], b: Option<[u8; 3]>) -> [u8; 3] {
 
 impl Widget for PreviewView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        // Mono: the darkest and brightest cell of the picture span the whole ramp.
-        let (lo, hi) = if self.theme.mode == ColorMode::Mono {
-            let mut r = (255u8, 0u8);
+        // Mono: the shade of each brightness, from the picture's own histogram.
+        let levels = if self.theme.mode == ColorMode::Mono {
+            let mut hist = [0u32; 256];
             for row in 0..area.height {
                 for col in 0..area.width {
                     if let Some(u) = self.pixel(col as u32, 2 * row as u32) {
                         let l = luma(average(u, self.pixel(col as u32, 2 * row as u32 + 1)));
-                        r = (r.0.min(l), r.1.max(l));
+                        hist[l as usize] += 1;
                     }
                 }
             }
-            r
+            mono_levels(&hist)
         } else {
-            (0, 255)
-        };
-        let stretch = |l: u8| -> u8 {
-            if hi <= lo {
-                l
-            } else {
-                ((l.saturating_sub(lo) as u32 * 255) / (hi - lo) as u32).min(255) as u8
-            }
+            [0; 256]
         };
         for row in 0..area.height {
             for col in 0..area.width {
@@ -213,24 +313,63 @@ impl Widget for PreviewView<'_> {
                 let th = self.theme;
                 match th.mode {
                     ColorMode::Mono => {
-                        // Five shades a cell (the block elements' densities), the image's
-                        // brightness stretched to the full ramp, not dithered: flat regions with
-                        // clear edges (a checkered floor reads as one). Dithering, one bit a
-                        // pixel or between shades, turned every mid-tone into the same texture
-                        // at 80x24.
-                        let l = stretch(luma(average(upper, lower)));
-                        cell.set_char(palette::shade(l, col as u32, row as u32, false));
+                        // Five shades a cell (the block elements' densities), not dithered:
+                        // flat regions with clear edges (a checkered floor reads as one).
+                        // Dithering, one bit a pixel or between shades, turned every mid-tone
+                        // into the same texture at 80x24.
+                        let l = luma(average(upper, lower));
+                        let level = levels[l as usize] as usize;
+                        let edge = self
+                            .objects
+                            .filter(|o| o.pw == self.pw && o.ph == self.ph)
+                            .is_some_and(|o| o.edge(px, row as u32));
+                        // An outline full (light), or black on what is lighter than the middle
+                        // shade: a sphere's darker reflections and the middle-grey sky then
+                        // both show a white ring.
+                        let full = palette::SHADES.len() - 1;
+                        let level = match edge {
+                            false => level,
+                            true if level > full / 2 => 0,
+                            true => full,
+                        };
+                        cell.set_char(palette::SHADES[level]);
+                    }
+                    ColorMode::Truecolor => {
+                        cell.set_char('▀');
+                        cell.set_fg(Color::Rgb(upper[0], upper[1], upper[2]));
+                        cell.set_bg(lower.map_or(Color::Reset, |l| Color::Rgb(l[0], l[1], l[2])));
                     }
                     _ => {
-                        let colour = |rgb: [u8; 3], y: u32, bg: bool| {
+                        let plan = |rgb: [u8; 3], y: u32, bg: bool| {
                             self.colors
                                 .and_then(|q| q.get(px, y, bg))
-                                .or_else(|| th.preview_color(rgb, px, y, bg))
-                                .unwrap_or(Color::Reset)
+                                .or_else(|| th.palette(bg).map(|p| p.plan_for(rgb, th.dither)))
                         };
-                        cell.set_char('▀');
-                        cell.set_fg(colour(upper, py, false));
-                        cell.set_bg(lower.map_or(Color::Reset, |l| colour(l, py + 1, true)));
+                        let index = |p: Option<Plan>, y: u32| {
+                            p.map_or(Color::Reset, |p| Color::Indexed(p.at(px, y)))
+                        };
+                        let up = plan(upper, py, false);
+                        let down = lower.map(|l| plan(l, py + 1, true));
+                        match (lower == Some(upper), down.flatten()) {
+                            // Both pixels one colour, shown as a mix: the mix at the font's
+                            // own grain, a shade glyph of the two entries (░ ▒ ▓: a quarter,
+                            // half, three quarters foreground), rather than a checker of cells
+                            // the eye reads as a pattern. The block means stay the plan's.
+                            (true, Some(p)) if p.k > 0 => {
+                                cell.set_char(['░', '▒', '▓'][p.k as usize - 1]);
+                                cell.set_fg(Color::Indexed(p.b));
+                                cell.set_bg(Color::Indexed(p.a));
+                            }
+                            (_, d) => {
+                                cell.set_char('▀');
+                                cell.set_fg(index(up, py));
+                                cell.set_bg(if lower.is_some() {
+                                    index(d, py + 1)
+                                } else {
+                                    Color::Reset
+                                });
+                            }
+                        }
                     }
                 }
             }

@@ -8,12 +8,13 @@
 //! must not see boxes: half blocks are in every font that has box drawing. Meaning is never carried by colour alone: lights, the camera,
 //! the occluder of a shadow ray and the selected ray carry letters.
 
+use std::cell::RefCell;
+
 use glam::{DVec2, DVec3};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
-use ratatui::text::Line as TextLine;
 use ratatui::widgets::Widget;
 use ratatui::widgets::canvas::{Canvas, Context, Line};
 use raystep::scene::Light;
@@ -110,9 +111,10 @@ impl Widget for SceneView<'_> {
             .tree
             .map(|t| sketch::ray_segments(world, t))
             .unwrap_or_default();
+        let anchors = sketch::anchors(world);
         let fitted = if segments.is_empty() {
-            // No tree: the camera and the objects' centres.
-            let mut pts: Vec<DVec3> = vec![cam.eye];
+            // No tree: the anchors and the objects' centres.
+            let mut pts = anchors;
             pts.extend(
                 world
                     .scene
@@ -120,20 +122,9 @@ impl Widget for SceneView<'_> {
                     .iter()
                     .map(|o| o.transform.world_from_object.transform_point3(DVec3::ZERO)),
             );
-            let fake: Vec<sketch::RaySegment> = pts
-                .iter()
-                .map(|&p| sketch::RaySegment {
-                    node: 0,
-                    kind: RayKind::Primary,
-                    from: p,
-                    dir: DVec3::Z,
-                    to: None,
-                    end: RayEnd::Escapes,
-                })
-                .collect();
-            sketch::fit(&fake, &view)
+            sketch::fit(&pts, &view)
         } else {
-            sketch::fit(&segments, &view)
+            sketch::fit(&sketch::framed_points(&anchors, &segments, cam.eye), &view)
         };
         let (lo, hi) = bounds(fitted, self.framing, area.width, area.height);
         let reach = 1e4 * (hi - lo).length().max(1.0);
@@ -143,9 +134,9 @@ impl Widget for SceneView<'_> {
             Marker::HalfBlock
         };
         let outline_color = self.color(Color::DarkGray);
-        let label = |s: String, c: Color| {
-            TextLine::styled(s, Style::new().fg(c).add_modifier(Modifier::BOLD))
-        };
+        // Labels are placed after the lines, each on cells no other label took (see `place`).
+        let labels: RefCell<Vec<(DVec2, String, Color)>> = RefCell::new(Vec::new());
+        let label = |p: DVec2, s: String, c: Color| labels.borrow_mut().push((p, s, c));
         let canvas = Canvas::default()
             .marker(marker)
             .x_bounds([lo.x, hi.x])
@@ -172,7 +163,7 @@ impl Widget for SceneView<'_> {
                         .collect();
                     polygon(ctx, &sketch::convex_hull(corners), frame_color);
                     if let Some(e) = view.point(cam.eye) {
-                        ctx.print(e.x, e.y, label("C".into(), frame_color));
+                        label(e, "C".into(), frame_color);
                     }
                 }
                 ctx.layer();
@@ -181,7 +172,7 @@ impl Widget for SceneView<'_> {
                     match l {
                         Light::Point { position, .. } => {
                             if let Some(p) = view.point(*position) {
-                                ctx.print(p.x, p.y, label(format!("L{}", j + 1), c));
+                                label(p, format!("L{}", j + 1), c);
                             }
                         }
                         Light::Directional { direction, .. } => {
@@ -201,7 +192,7 @@ impl Widget for SceneView<'_> {
                             let end = start + d * size;
                             let _ = centre;
                             ctx.draw(&Line::new(start.x, start.y, end.x, end.y, c));
-                            ctx.print(start.x, start.y, label(format!("L{}", j + 1), c));
+                            label(start, format!("L{}", j + 1), c);
                         }
                     }
                 }
@@ -217,7 +208,7 @@ impl Widget for SceneView<'_> {
                     }
                     ctx.draw(&Line::new(a.x, a.y, b.x, b.y, self.color(dim(s.kind))));
                     if s.end == RayEnd::Blocked {
-                        ctx.print(b.x, b.y, label("x".into(), self.color(dim(s.kind))));
+                        label(b, "x".into(), self.color(dim(s.kind)));
                     }
                 }
                 ctx.layer();
@@ -225,7 +216,7 @@ impl Widget for SceneView<'_> {
                     let c = self.color(kind_color(s.kind));
                     ctx.draw(&Line::new(a.x, a.y, b.x, b.y, c));
                     if s.end == RayEnd::Blocked {
-                        ctx.print(b.x, b.y, label("x".into(), c));
+                        label(b, "x".into(), c);
                     }
                     // The selected ray's id at its middle (within the view).
                     if let Some((ca, cb)) = sketch::clip(a, b, lo, hi) {
@@ -233,12 +224,99 @@ impl Widget for SceneView<'_> {
                         let id = self
                             .tree
                             .map_or(String::new(), |t| t.nodes[s.node].id.clone());
-                        ctx.print(m.x, m.y, label(format!("▶{id}"), c));
+                        label(m, format!("▶{id}"), c);
                     }
                 }
             });
         canvas.render(area, buf);
+        // The selected ray's id first (it matters most), then the lights, the camera, the
+        // occluders.
+        let mut labels = labels.into_inner();
+        labels.sort_by_key(|(_, t, _)| match t.chars().next() {
+            Some('▶') => 0,
+            Some('L') => 1,
+            Some('C') => 2,
+            _ => 3,
+        });
+        let mut taken: Vec<Rect> = Vec::new();
+        for (p, text, c) in labels {
+            let Some(r) = place(p, &text, (lo, hi), area, &taken) else {
+                continue;
+            };
+            buf.set_stringn(
+                r.x,
+                r.y,
+                &text,
+                r.width as usize,
+                // On the terminal's background: a label over a drawn line of its own colour
+                // would vanish into the line's half block.
+                Style::new()
+                    .fg(c)
+                    .bg(Color::Reset)
+                    .add_modifier(Modifier::BOLD),
+            );
+            taken.push(r);
+        }
     }
+}
+
+/// The cells for label `text` at canvas point `p` (bounds `lo`-`hi` drawn on `area`): the cell
+/// of `p` onward, or the nearest place beside it that overlaps no label in `taken` and stays in
+/// the area; `None` when there is none within a few cells (a label is left out rather than
+/// drawn over another: "▶0" and "L2" on the same cells read as "▶02").
+pub fn place(
+    p: DVec2,
+    text: &str,
+    (lo, hi): (DVec2, DVec2),
+    area: Rect,
+    taken: &[Rect],
+) -> Option<Rect> {
+    let w = text.chars().count() as u16;
+    if w == 0 || w > area.width || area.height == 0 {
+        return None;
+    }
+    let span = hi - lo;
+    // As ratatui's canvas maps a point to a cell.
+    let fx = (p.x - lo.x) / span.x * (area.width - 1) as f64;
+    let fy = (hi.y - p.y) / span.y * (area.height - 1) as f64;
+    if !(fx.is_finite() && fy.is_finite()) || fx < 0.0 || fy < 0.0 {
+        return None;
+    }
+    let (col, row) = (fx as i32, fy as i32);
+    if col >= area.width as i32 || row >= area.height as i32 {
+        return None;
+    }
+    // Beside the point first, then above and below, then farther.
+    const TRIES: [(i32, i32); 13] = [
+        (0, 0),
+        (1, 0),
+        (-1, 0),
+        (0, -1),
+        (0, 1),
+        (-2, 0),
+        (2, 0),
+        (1, -1),
+        (1, 1),
+        (-1, -1),
+        (-1, 1),
+        (0, -2),
+        (0, 2),
+    ];
+    for (dx, dy) in TRIES {
+        // A label that does not fit at its point's right ends there instead.
+        let x0 = (col + dx).min(area.width as i32 - w as i32);
+        let y = row + dy;
+        if x0 < 0 || y < 0 || y >= area.height as i32 {
+            continue;
+        }
+        let r = Rect::new(area.x + x0 as u16, area.y + y as u16, w, 1);
+        // Touching labels read as one word too: keep a column between them.
+        let wide = Rect::new(r.x.saturating_sub(1), r.y, r.width + 2, 1);
+        if taken.iter().all(|t| !t.intersects(wide)) {
+            return Some(r);
+        }
+    }
+    None
 }
 
 #[cfg(test)]

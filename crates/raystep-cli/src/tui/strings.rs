@@ -19,6 +19,8 @@ pub const SCENE: &str = "Scene";
 /// The scene view's legend (its bottom border).
 pub const SCENE_LEGEND: &str = " L light C camera x blocked ▶ selected ";
 pub const HELP: &str = "Keys";
+/// The help overlay's line for a served student's `f`.
+pub const FOLLOW_HELP: &str = "follow the instructor / free";
 pub const HELP_FOOTER: &str = "Esc or ? closes this help";
 
 pub const RENDERING: &str = "rendering";

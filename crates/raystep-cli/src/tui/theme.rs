@@ -127,20 +127,24 @@ impl Theme {
     /// of the pixel, dithered unless dithering is off; `bg` for a background (on the Linux
     /// console, one of eight). `None` in mono.
     pub fn preview_color(&self, rgb: [u8; 3], x: u32, y: u32, bg: bool) -> Option<Color> {
-        let pal = match self.mode {
-            ColorMode::Truecolor => return Some(Color::Rgb(rgb[0], rgb[1], rgb[2])),
-            ColorMode::Mono => return None,
-            ColorMode::Ansi256 => Palette::xterm256(),
-            ColorMode::Ansi16 if bg && self.linux => Palette::ansi8(),
-            ColorMode::Ansi16 => Palette::ansi16(),
-        };
-        Some(Color::Indexed(palette::quantize(
-            pal,
-            rgb,
-            x,
-            y,
-            self.dither,
-        )))
+        match self.mode {
+            ColorMode::Truecolor => Some(Color::Rgb(rgb[0], rgb[1], rgb[2])),
+            ColorMode::Mono => None,
+            _ => self
+                .palette(bg)
+                .map(|p| Color::Indexed(palette::quantize(p, rgb, x, y, self.dither))),
+        }
+    }
+
+    /// The palette the preview's foregrounds (or, with `bg`, backgrounds) are quantized to:
+    /// `None` in truecolor and mono.
+    pub fn palette(&self, bg: bool) -> Option<&'static Palette> {
+        match self.mode {
+            ColorMode::Truecolor | ColorMode::Mono => None,
+            ColorMode::Ansi256 => Some(Palette::xterm256()),
+            ColorMode::Ansi16 if bg && self.linux => Some(Palette::ansi8()),
+            ColorMode::Ansi16 => Some(Palette::ansi16()),
+        }
     }
 
     /// A background for a mark on the preview (no dithering).

@@ -210,8 +210,25 @@ fn paint_rest(app: &App, p: &Panes, buf: &mut Buffer) {
         draw_summary(app, r, buf);
     }
     draw_status(app, p.status, buf);
-    let hint = keys::hint_line(p.hint.width as usize, app.lesson.is_some());
-    Line::styled(hint, app.theme.hint()).render(p.hint, buf);
+    let room = draw_tag(app, p.hint, buf);
+    let hint = keys::hint_line(room as usize, app.lesson.is_some());
+    Line::styled(hint, app.theme.hint()).render(Rect::new(p.hint.x, p.hint.y, room, 1), buf);
+}
+
+/// Draws the app's tag, if any, at the right end of `line`; returns the columns left of it.
+fn draw_tag(app: &App, line: Rect, buf: &mut Buffer) -> u16 {
+    let Some(tag) = app.tag else {
+        return line.width;
+    };
+    let w = tag.chars().count() as u16;
+    // Not on a line too narrow for it and something else.
+    if line.width < w + 20 {
+        return line.width;
+    }
+    let x = line.right() - w;
+    buf.set_stringn(x, line.y, tag, w as usize, app.theme.status());
+    // One blank column between the hints and the tag.
+    line.width - w - 1
 }
 
 fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
@@ -243,6 +260,9 @@ fn draw_present(app: &App, area: Rect, buf: &mut Buffer, view: &mut View) {
     if app.prompt.is_some() {
         draw_status(app, line, buf);
     } else {
+        buf.set_style(line, app.theme.status());
+        let room = draw_tag(app, line, buf);
+        let line = Rect::new(line.x, line.y, room, 1);
         let text = app
             .message
             .clone()
@@ -344,6 +364,10 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
             *cache = Some(Quantized::new(key, &img.image, th));
         }
     }
+    let mut objects = app.preview.objects.borrow_mut();
+    if th.mode == ColorMode::Mono && objects.as_ref().is_none_or(|o| (o.pw, o.ph) != (pw, ph)) {
+        *objects = Some(preview::ObjectIds::new(&app.world, pw, ph));
+    }
     PreviewView {
         image: &img.image,
         pw,
@@ -351,6 +375,7 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
         theme: th,
         marks: &marks,
         colors: cache.as_ref().filter(|q| q.key.pw == pw && q.key.ph == ph),
+        objects: objects.as_ref().filter(|_| th.mode == ColorMode::Mono),
     }
     .render(rect, buf);
 }
@@ -817,9 +842,16 @@ fn draw_status(app: &App, r: Rect, buf: &mut Buffer) {
 /// The help overlay's box on a screen and its lines (more than the box shows when the screen is
 /// small: they scroll), generated from the key map.
 pub fn help_layout(app: &App, area: Rect) -> (Rect, Vec<Line<'static>>) {
-    let entries: Vec<(String, &str)> = keys::bindings(app.lesson.is_some())
-        .map(|b| (keys::keys_label(b), b.help))
-        .collect();
+    let mut entries: Vec<(String, &str)> = Vec::new();
+    for b in keys::bindings(app.lesson.is_some()) {
+        if app.follow_key && b.action == Action::ToggleRefractions {
+            // A served student's `f` follows; refraction moved to Shift+F.
+            entries.push(("F".into(), b.help));
+            entries.push(("f".into(), strings::FOLLOW_HELP));
+        } else {
+            entries.push((keys::keys_label(b), b.help));
+        }
+    }
     let key_w = entries
         .iter()
         .map(|(k, _)| k.chars().count())

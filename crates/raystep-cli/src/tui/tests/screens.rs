@@ -376,3 +376,241 @@ fn snapshot_prompts_80x24() {
     type_keys(&mut a, "e");
     insta::assert_snapshot!("prompt_export_80x24", screen(&a));
 }
+
+#[test]
+fn esc_and_a_key_in_one_burst_close_the_overlay_then_act_on_the_key() {
+    // crossterm reads Esc then `v` in one read as Alt+v.
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (120, 40));
+    type_keys(&mut a, "?");
+    assert_eq!(a.mode, Mode::Help);
+    let before = a.scene.projection;
+    update(&mut a, key_event(KeyCode::Char('v'), KeyModifiers::ALT));
+    redraw(&mut a);
+    assert_eq!(a.mode, Mode::Normal, "Esc closed the help");
+    assert_ne!(a.scene.projection, before, "then v cycled the view");
+    // In a prompt: Esc cancels it, the key then acts (z: the presentation).
+    type_keys(&mut a, "g12");
+    assert!(a.prompt.is_some());
+    update(&mut a, key_event(KeyCode::Char('z'), KeyModifiers::ALT));
+    assert!(a.prompt.is_none() && a.present);
+    // Esc then q is the two keys too: it quits, as q does; Esc then anything else never does.
+    let mut b = app();
+    update(&mut b, key_event(KeyCode::Char('n'), KeyModifiers::ALT));
+    assert!(!b.quit);
+    update(&mut b, key_event(KeyCode::Char('q'), KeyModifiers::ALT));
+    assert!(b.quit);
+}
+
+#[test]
+fn a_click_on_the_presentations_preview_picks_that_pixel() {
+    let mut a = app_with(ColorMode::Truecolor, None, (80, 24));
+    type_keys(&mut a, "z");
+    settle(&mut a);
+    let (img, pw, ph) = a.view.preview_image.unwrap();
+    let (col, row) = (img.width - 1, img.height - 1);
+    let changed = update(
+        &mut a,
+        Msg::Mouse(MouseEvent {
+            kind: MouseEventKind::Down(MouseButton::Left),
+            column: img.x + col,
+            row: img.y + row,
+            modifiers: KeyModifiers::NONE,
+        }),
+    );
+    assert!(changed && a.present);
+    let want = preview::cell_to_image(col, row, W, a.height, pw, ph);
+    assert_eq!(a.cursor, want);
+    assert!(
+        want.0 > W * 9 / 10 && want.1 > a.height * 9 / 10,
+        "{want:?}"
+    );
+}
+
+/// A served student's stepper: the role tag at the hint bar's end, `f` for follow.
+fn served_student(size: (u16, u16)) -> App {
+    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), size);
+    a.tag = Some(" free · f: follow ");
+    a.follow_key = true;
+    redraw(&mut a);
+    a
+}
+
+#[test]
+fn the_role_tag_gets_room_at_the_end_of_the_hint_bar() {
+    for size in [(80, 24), (120, 40)] {
+        let a = served_student(size);
+        let s = screen(&a);
+        let last = s.lines().last().unwrap().to_string();
+        assert!(last.ends_with(" free · f: follow "), "{last:?}");
+        // The hints before it are whole entries, as the hint bar writes them for that room.
+        let room = size.0 as usize - " free · f: follow ".chars().count() - 1;
+        let hints = keys::hint_line(room, false);
+        assert!(last.starts_with(&hints), "{last:?} / {hints:?}");
+        assert_eq!(
+            last.chars().count(),
+            size.0 as usize,
+            "one line, nothing overwritten"
+        );
+        insta::assert_snapshot!(format!("served_student_{}x{}", size.0, size.1), s);
+    }
+    // In the presentation the tag ends the summary line, after "z/Esc back".
+    let mut a = served_student((80, 24));
+    type_keys(&mut a, "z");
+    let s = screen(&a);
+    let last = s.lines().last().unwrap();
+    assert!(
+        last.ends_with(" free · f: follow ") && last.contains("z/Esc back"),
+        "{last:?}"
+    );
+}
+
+#[test]
+fn a_served_students_help_shows_f_as_follow_and_refraction_on_shift_f() {
+    for size in [(80, 24), (120, 40)] {
+        let mut a = served_student(size);
+        type_keys(&mut a, "?");
+        let s = screen(&a);
+        assert!(s.contains(crate::tui::strings::FOLLOW_HELP), "{s}");
+        assert_eq!(help_key(&s, "refraction on/off"), "F", "{s}");
+        assert_eq!(help_key(&s, crate::tui::strings::FOLLOW_HELP), "f", "{s}");
+        insta::assert_snapshot!(format!("served_student_help_{}x{}", size.0, size.1), s);
+    }
+    // A local stepper keeps `f` for refraction and has no follow line.
+    let mut a = app_with(ColorMode::Truecolor, None, (80, 24));
+    type_keys(&mut a, "?");
+    let s = screen(&a);
+    assert!(!s.contains(crate::tui::strings::FOLLOW_HELP));
+    assert_eq!(help_key(&s, "refraction on/off"), "f", "{s}");
+}
+
+/// The key the help overlay on screen `s` lists before `help`.
+fn help_key(s: &str, help: &str) -> String {
+    let line = s.lines().find(|l| l.contains(help)).expect("listed");
+    let before = line.split(help).next().unwrap().trim_end();
+    before
+        .rsplit(|c: char| c.is_whitespace() || c == '│')
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+#[test]
+fn scene_view_labels_never_overlap() {
+    use crate::tui::scene_view::place;
+    use glam::DVec2;
+    let area = Rect::new(10, 5, 40, 12);
+    let bounds = (DVec2::ZERO, DVec2::new(10.0, 10.0));
+    let mut taken: Vec<Rect> = Vec::new();
+    // Five labels at one point, then one at the right edge.
+    for t in ["▶0", "L2", "L1", "C", "x"] {
+        let r = place(DVec2::new(5.0, 5.0), t, bounds, area, &taken).expect("a place");
+        assert!(
+            taken.iter().all(|o| !o.intersects(Rect::new(
+                r.x.saturating_sub(1),
+                r.y,
+                r.width + 2,
+                1
+            ))),
+            "{t} at {r:?} touches {taken:?}"
+        );
+        assert!(area.contains(r.as_position()) && r.right() <= area.right());
+        taken.push(r);
+    }
+    let r = place(DVec2::new(10.0, 0.0), "L3", bounds, area, &taken).unwrap();
+    assert_eq!((r.right(), r.y), (area.right(), area.bottom() - 1));
+}
+
+#[test]
+fn the_top_view_of_whitted_frames_the_camera_and_the_spheres_not_the_sky() {
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    let mut a = App::new(
+        world.clone(),
+        "whitted".into(),
+        300,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Truecolor),
+        Some((170, 100)),
+    );
+    update(&mut a, Msg::Resize(80, 24));
+    settle(&mut a);
+    type_keys(&mut a, "\n");
+    settle(&mut a);
+    type_keys(&mut a, "v");
+    settle(&mut a);
+    let s = screen(&a);
+    // The camera's label is in the pane (it was out of the frame), so are both lights.
+    let right: String = s
+        .lines()
+        .map(|l| l.chars().skip(38).collect::<String>() + "\n")
+        .collect();
+    assert!(right.contains("Scene: top"), "{s}");
+    let pane: String = right
+        .lines()
+        .skip_while(|l| !l.contains("Scene: top"))
+        .skip(1)
+        // Not the legend on the bottom border ("L light C camera ...").
+        .filter(|l| !l.contains("camera"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(pane.contains('C'), "{pane}");
+    assert!(pane.contains("L1") && pane.contains("L2"), "{pane}");
+    assert!(pane.contains("▶0"), "{pane}");
+    insta::assert_snapshot!("whitted_top_80x24", s);
+}
+
+#[test]
+fn mono_outlines_the_mirror_and_glass_spheres_against_the_sky_at_80x24() {
+    // In mono the mirror sphere shows the sky and the floor it reflects at about their own
+    // brightness, and vanishes into them; its outline must show it.
+    let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
+    let mut a = App::new(
+        world.clone(),
+        "whitted".into(),
+        300,
+        TraceOptions::default(),
+        Theme::new(ColorMode::Mono),
+        None,
+    );
+    update(&mut a, Msg::Resize(80, 24));
+    settle(&mut a);
+    let s = screen(&a);
+    let grid: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
+    let (rect, pw, ph) = a.view.preview_image.unwrap();
+    let ids = preview::ObjectIds::new(&world, pw, ph);
+    let glyph =
+        |col: u32, row: u32| grid[(rect.y as u32 + row) as usize][(rect.x as u32 + col) as usize];
+    // The sky's own shade: the most common glyph of the top row.
+    let mut counts = std::collections::HashMap::new();
+    for col in 0..rect.width as u32 {
+        *counts.entry(glyph(col, 0)).or_insert(0) += 1;
+    }
+    let sky = *counts.iter().max_by_key(|e| *e.1).unwrap().0;
+    for (object, name) in [(1u32, "mirror"), (2, "glass")] {
+        // Sky cells (both pixels sky) whose right or lower neighbour shows the sphere.
+        let (mut boundary, mut shown) = (0, 0);
+        for row in 0..rect.height as u32 {
+            for col in 0..rect.width as u32 {
+                let id = |x: u32, y: u32| ids.ids.get((y * pw + x) as usize).copied();
+                if id(col, 2 * row) != Some(0) || id(col, 2 * row + 1) != Some(0) {
+                    continue;
+                }
+                let next = [
+                    id(col + 1, 2 * row),
+                    id(col + 1, 2 * row + 1),
+                    id(col, 2 * row + 2),
+                ];
+                if col + 1 < pw && next.contains(&Some(object)) {
+                    boundary += 1;
+                    shown += usize::from(glyph(col, row) != sky);
+                }
+            }
+        }
+        println!("{name}: {shown} of {boundary} boundary cells outlined (sky {sky:?})");
+        assert!(boundary >= 4, "{name}: {boundary}");
+        assert!(
+            shown * 10 >= boundary * 8,
+            "{name}: {shown} of {boundary}\n{s}"
+        );
+    }
+    insta::assert_snapshot!("whitted_mono_80x24", s);
+}

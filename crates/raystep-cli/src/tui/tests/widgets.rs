@@ -95,6 +95,7 @@ fn mono_preview_is_a_dithered_shade_ramp() {
         theme: Theme::new(ColorMode::Mono),
         marks: &[],
         colors: None,
+        objects: None,
     }
     .render(area, &mut buf);
     let level = |x: u16, y: u16| {
@@ -151,6 +152,7 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         theme: Theme::new(ColorMode::Truecolor),
         marks: &[],
         colors: None,
+        objects: None,
     }
     .render(area, &mut buf);
     use ratatui::style::Color::Rgb;
@@ -177,6 +179,7 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
         theme: Theme::new(ColorMode::Mono),
         marks: &marks,
         colors: None,
+        objects: None,
     }
     .render(area, &mut mono);
     assert_eq!(
@@ -447,4 +450,126 @@ fn linux_console_backgrounds_are_the_eight_normal_colours() {
         th.preview_color([255, 255, 255], 0, 0, false),
         Some(ratatui::style::Color::Indexed(15))
     );
+}
+
+/// Per 2x2 block of `img` whose four pixels look alike (within ΔE 1 of each other), the range of
+/// OKLab lightness (x 100) of the entries shown through `index`: how much of a light/dark pattern
+/// dithering draws where the picture has none.
+fn flat_block_lightness_ranges(
+    img: &raystep::imageio::Rgb8Image,
+    index: impl Fn([u8; 3], u32, u32) -> u8,
+) -> Vec<f64> {
+    use raystep::palette::{oklab, xterm256};
+    let mut out = Vec::new();
+    for by in 0..img.height / 2 {
+        for bx in 0..img.width / 2 {
+            let px: Vec<(u32, u32)> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .iter()
+                .map(|&(dx, dy)| (2 * bx + dx, 2 * by + dy))
+                .collect();
+            let truth: Vec<_> = px.iter().map(|&(x, y)| oklab(img.get(x, y))).collect();
+            if truth
+                .iter()
+                .any(|a| truth.iter().any(|b| a.delta_e(*b) > 1.0))
+            {
+                continue;
+            }
+            let l: Vec<f64> = px
+                .iter()
+                .map(|&(x, y)| oklab(xterm256(index(img.get(x, y), x, y))).l)
+                .collect();
+            let (lo, hi) = l
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            out.push(100.0 * (hi - lo));
+        }
+    }
+    out
+}
+
+#[test]
+fn dithering_draws_no_light_dark_pattern_on_a_flat_sky() {
+    // The Whitted scene's sky is one flat colour between cube levels: a pattern of four entries
+    // from dark to light read as a checker (lightness range 11 there). The eye blends a checker
+    // of two equally light entries; one of light and dark it sees.
+    let theme = Theme::new(ColorMode::Ansi256);
+    let ours = |rgb, x, y| match theme.preview_color(rgb, x, y, false) {
+        Some(ratatui::style::Color::Indexed(i)) => i,
+        other => panic!("{other:?}"),
+    };
+    let whitted = World::new(raystep::builtin::whitted().unwrap());
+    let settings = RenderSettings::for_width(&whitted, 160, TraceOptions::default());
+    let img = render(&whitted, &settings, None).image;
+    let ranges = flat_block_lightness_ranges(&img, ours);
+    let mean = ranges.iter().sum::<f64>() / ranges.len() as f64;
+    let worst = ranges.iter().copied().fold(0.0, f64::max);
+    println!(
+        "whitted 160: {} flat 2x2 blocks, lightness range shown: mean {mean:.2}, worst {worst:.2}",
+        ranges.len()
+    );
+    assert!(ranges.len() > 2000, "the sky is flat: {}", ranges.len());
+    assert!(mean <= 3.5, "mean lightness range {mean}");
+    // The sky's own colour: two entries, at most 5.5 apart in lightness (the four-entry pattern
+    // spanned 11.4: 51.6 to 63.0).
+    let sky = raystep::palette::Palette::xterm256().plan([63, 114, 216]);
+    let (a, b) = (
+        raystep::palette::oklab(raystep::palette::xterm256(sky.a)),
+        raystep::palette::oklab(raystep::palette::xterm256(sky.b)),
+    );
+    assert!(sky.k > 0, "the sky is mixed, not flat: {sky:?}");
+    assert!(100.0 * (a.l - b.l).abs() <= 5.5, "{sky:?} {a:?} {b:?}");
+}
+
+#[test]
+fn a_plan_is_the_nearest_entry_where_that_is_close_and_a_mix_that_is_closer_otherwise() {
+    use raystep::palette::{NO_DITHER_BELOW, Palette, mean_oklab, oklab, xterm256};
+    let pal = Palette::xterm256();
+    // A palette colour: itself, flat.
+    let p = pal.plan([95, 135, 215]);
+    assert_eq!((p.a, p.k), (68, 0), "{p:?}");
+    // Over a lattice of colours, each plan's 2x2 block mean is never farther from the colour
+    // than the nearest entry alone, and a pattern is used only where the nearest is farther
+    // than NO_DITHER_BELOW.
+    for r in (0..=255).step_by(17) {
+        for g in (0..=255).step_by(17) {
+            for b in (0..=255).step_by(17) {
+                let c = [r as u8, g as u8, b as u8];
+                let p = pal.plan(c);
+                let near = oklab(c).delta_e(oklab(xterm256(pal.nearest(c))));
+                let block: Vec<[u8; 3]> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                    .iter()
+                    .map(|&(x, y)| xterm256(p.at(x, y)))
+                    .collect();
+                let shown = oklab(c).delta_e(mean_oklab(&block));
+                assert!(shown <= near + 1e-9, "{c:?}: {p:?} {shown} > {near}");
+                if p.k > 0 {
+                    assert!(near > NO_DITHER_BELOW, "{c:?}");
+                    // k of the four pixels show b.
+                    let n = block.iter().filter(|&&e| e == xterm256(p.b)).count();
+                    assert_eq!(n, p.k as usize, "{c:?} {p:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn mono_shades_separate_what_covers_much_of_the_picture() {
+    // Half the picture one brightness (a sky), a tenth a little darker (its reflection in a
+    // mirror sphere), the rest from dark to light: the two get different shades, and the
+    // darkest and lightest cells black and full.
+    let mut hist = [0u32; 256];
+    hist[110] = 500;
+    hist[96] = 100;
+    for l in (0..=250).step_by(10) {
+        hist[l] += 15;
+    }
+    let levels = preview::mono_levels(&hist);
+    assert_ne!(levels[110], levels[96], "{:?}", &levels[90..120]);
+    assert_eq!(levels[0], 0);
+    assert_eq!(levels[250] as usize, raystep::palette::SHADES.len() - 1);
+    // Monotonic.
+    assert!(levels.windows(2).all(|w| w[0] <= w[1]));
 }
