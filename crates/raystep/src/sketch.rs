@@ -592,7 +592,10 @@ mod tests {
         assert!(hi.x < 6.0, "the sky does not widen the fit: {lo} {hi}");
         // A tree whose nearest point is far is still framed from its nearest point on.
         let pts = framed_points(&[eye], &[seg(eye, sky), seg(sky, sky * 1.1)], eye);
-        assert_eq!(pts.len(), 4, "{pts:?}");
+        // The anchor, then the tree's eye, sky (as one ray's end and the next one's start) and
+        // the point past it.
+        assert_eq!(pts.len(), 5, "{pts:?}");
+        assert!(pts.contains(&(sky * 1.1)), "{pts:?}");
     }
 
     #[test]
