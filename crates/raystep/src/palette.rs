@@ -10,6 +10,7 @@
 //! block of pixels where that brings the block's colour closer by more than the texture costs.
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A colour in OKLab: lightness `l` in [0, 1], `a` green-red, `b` blue-yellow.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -130,6 +131,53 @@ pub struct Palette {
     labs: Vec<Lab>,
     /// The entries in linear light.
     linear: Vec<[f64; 3]>,
+    /// Plans already made (see [`PlanCache`]).
+    plans: PlanCache,
+}
+
+/// A direct-mapped cache of [`Palette::plan`]'s results, shared by every thread without a lock:
+/// each slot holds a colour and its plan in one atomic word, so a reader sees a whole entry or a
+/// miss. A preview's colours repeat from frame to frame (and a class's sessions share them), so
+/// most lookups skip the search over the palette.
+struct PlanCache {
+    slots: Box<[AtomicU64]>,
+}
+
+/// 2^15 slots of 8 bytes: 256 KiB per palette.
+const PLAN_CACHE_BITS: u32 = 15;
+
+impl PlanCache {
+    fn new() -> PlanCache {
+        PlanCache {
+            slots: (0..1usize << PLAN_CACHE_BITS)
+                .map(|_| AtomicU64::new(0))
+                .collect(),
+        }
+    }
+
+    fn slot(&self, rgb: [u8; 3]) -> &AtomicU64 {
+        let key = u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]);
+        // Fibonacci hashing: neighbouring colours land far apart.
+        let h = key.wrapping_mul(0x9E37_79B9) >> (32 - PLAN_CACHE_BITS);
+        &self.slots[h as usize]
+    }
+
+    /// Bit 63 marks a filled slot; then the colour (bits 32..56) and the plan (a, b, k).
+    fn get(&self, rgb: [u8; 3]) -> Option<Plan> {
+        let w = self.slot(rgb).load(Ordering::Relaxed);
+        let key = u64::from(u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]));
+        (w >> 63 == 1 && (w >> 32) & 0xFF_FFFF == key).then_some(Plan {
+            a: w as u8,
+            b: (w >> 8) as u8,
+            k: (w >> 16) as u8,
+        })
+    }
+
+    fn put(&self, rgb: [u8; 3], p: Plan) {
+        let key = u64::from(u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]));
+        let w = 1 << 63 | key << 32 | u64::from(p.k) << 16 | u64::from(p.b) << 8 | u64::from(p.a);
+        self.slot(rgb).store(w, Ordering::Relaxed);
+    }
 }
 
 impl Palette {
@@ -145,6 +193,7 @@ impl Palette {
             indices,
             labs,
             linear,
+            plans: PlanCache::new(),
         }
     }
 
@@ -241,8 +290,11 @@ const ORDER2: [[u8; 2]; 2] = [[0, 2], [3, 1]];
 /// the rest (`k` 0: `a` alone, flat).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Plan {
+    /// The entry on the pixels the pattern leaves (all four when `k` is 0).
     pub a: u8,
+    /// The entry on `k` of the four pixels.
     pub b: u8,
+    /// How many of a block's four pixels show `b` (0 to 3).
     pub k: u8,
 }
 
@@ -265,6 +317,16 @@ impl Palette {
     /// two cube levels then shows the two nearest colours of about its lightness, not a
     /// light/dark checker of four.
     pub fn plan(&self, rgb: [u8; 3]) -> Plan {
+        if let Some(p) = self.plans.get(rgb) {
+            return p;
+        }
+        let p = self.search_plan(rgb);
+        self.plans.put(rgb, p);
+        p
+    }
+
+    /// [`Palette::plan`] without the cache.
+    fn search_plan(&self, rgb: [u8; 3]) -> Plan {
         let lab = oklab(rgb);
         // The nearest entries, nearest first.
         let mut near: Vec<(f64, usize)> = self
@@ -273,8 +335,12 @@ impl Palette {
             .enumerate()
             .map(|(k, e)| (lab.dist2(*e), k))
             .collect();
-        near.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
-        near.truncate(CANDIDATES);
+        let order = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
+        if near.len() > CANDIDATES {
+            near.select_nth_unstable_by(CANDIDATES - 1, order);
+            near.truncate(CANDIDATES);
+        }
+        near.sort_by(order);
         let first = near[0].1;
         let flat = Plan {
             a: self.indices[first],
@@ -426,6 +492,36 @@ mod tests {
         }
         for v in 0..=255u8 {
             assert_eq!(nearest([v; 3]), brute_force([v; 3]));
+        }
+    }
+
+    #[test]
+    fn cached_plans_are_the_searched_ones_even_when_colours_share_a_slot() {
+        // 2^15 slots for 2^24 colours: a lattice of 35,937 colours overfills the cache, so slots
+        // are overwritten between the passes; every answer must still be its own colour's plan.
+        let pal = Palette::of(16..=255);
+        let lattice = || {
+            (0..=255u8).step_by(8).flat_map(|r| {
+                (0..=255u8)
+                    .step_by(8)
+                    .flat_map(move |g| (0..=255u8).step_by(8).map(move |b| [r, g, b]))
+            })
+        };
+        for pass in 0..2 {
+            for c in lattice() {
+                assert_eq!(pal.plan(c), pal.search_plan(c), "{c:?}, pass {pass}");
+            }
+        }
+        // Two colours in one slot answer each their own.
+        let c = [10, 20, 30];
+        let other = (0..=255u8)
+            .flat_map(|g| (0..=255u8).map(move |b| [200, g, b]))
+            .find(|&o| std::ptr::eq(pal.plans.slot(o), pal.plans.slot(c)))
+            .unwrap();
+        assert_ne!(pal.search_plan(c), pal.search_plan(other));
+        for _ in 0..2 {
+            assert_eq!(pal.plan(c), pal.search_plan(c));
+            assert_eq!(pal.plan(other), pal.search_plan(other));
         }
     }
 
