@@ -483,6 +483,10 @@ pub enum Claim {
     DistanceAttenuated(String, usize),
     /// A quantity of a node (see [`quantity`]) compares to a number: `value 0.T theta_i > 41.8`.
     Value(String, String, Cmp, f64),
+    /// A quantity of the quadratic of a node's ray against a named sphere (`sphere#0`, as the
+    /// dumps name objects), hit or not, compares to a number: `quadratic 0 sphere#0 disc < 0`.
+    /// Quantities: `a`, `b`, `c`, `disc`, `root0`, `root1`.
+    Quadratic(String, usize, String, Cmp, f64),
     /// The step's pixel differs between settings A and B by at least `by` levels (of 255) in
     /// some channel: `pixel-differs depth=1 depth=4 by 20`.
     PixelDiffers(Variant, Variant, u8),
@@ -491,9 +495,10 @@ pub enum Claim {
     /// The brightest channel of the step's pixel under settings A compares to a level (of 255):
     /// `pixel-max step <= 40` (a dark pixel), `pixel-max shadows=off >= 100`.
     PixelMax(Variant, Cmp, u8),
-    /// The share of the image's pixels whose 8-bit colour differs between settings A and B
-    /// compares to a percentage: `image-differs shadows=off step >= 10 %`.
-    ImageDiffers(Variant, Variant, Cmp, f64),
+    /// The share of the image's pixels whose 8-bit colour differs between settings A and B (by at
+    /// least `by` levels in some channel, default 1) compares to a percentage:
+    /// `image-differs shadows=off step >= 10 %`, `image-differs depth=3 depth=4 by 4 <= 3 %`.
+    ImageDiffers(Variant, Variant, u8, Cmp, f64),
 }
 
 /// A comparison in a claim.
@@ -634,6 +639,32 @@ impl Claim {
                 }
                 Claim::Value(id(1)?, q.to_string(), cmp, x)
             }
+            Some("quadratic") => {
+                let usage = || {
+                    format!("claim '{s}': expected 'quadratic ID sphere#N QUANTITY OP NUMBER'")
+                };
+                if w.len() != 6 {
+                    return Err(usage());
+                }
+                let object = w[2]
+                    .strip_prefix("sphere#")
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .ok_or_else(usage)?;
+                if !QUADRATIC.contains(&w[3]) {
+                    return Err(format!(
+                        "claim '{s}': unknown quantity '{}' (expected {})",
+                        w[3],
+                        QUADRATIC.join(", ")
+                    ));
+                }
+                Claim::Quadratic(
+                    id(1)?,
+                    object,
+                    w[3].to_string(),
+                    Cmp::parse(w[4]).ok_or_else(usage)?,
+                    w[5].parse::<f64>().map_err(|_| usage())?,
+                )
+            }
             Some("pixel-max") => {
                 let usage = || format!("claim '{s}': expected 'pixel-max A OP LEVEL'");
                 if w.len() != 4 {
@@ -649,7 +680,7 @@ impl Claim {
                 let usage = || {
                     format!(
                         "claim '{s}': expected 'pixel-differs A B [by N]', 'pixel-equals A B' or \
-                         'image-differs A B >= P %'"
+                         'image-differs A B [by N] >= P %'"
                     )
                 };
                 let a = Variant::parse(w.get(1).ok_or_else(usage)?)
@@ -667,15 +698,33 @@ impl Claim {
                         _ => return Err(usage()),
                     },
                     "pixel-equals" if w.len() == 3 => Claim::PixelEquals(a, b),
-                    "image-differs" if w.len() == 6 && w[5] == "%" => Claim::ImageDiffers(
-                        a,
-                        b,
-                        Cmp::parse(w[3]).ok_or_else(usage)?,
-                        w[4].parse()
-                            .ok()
-                            .filter(|p: &f64| (0.0..=100.0).contains(p))
-                            .ok_or_else(usage)?,
-                    ),
+                    "image-differs" => {
+                        // `image-differs A B [by N] OP P %`
+                        let (by, rest) = match w.get(3) {
+                            Some(&"by") => (
+                                w.get(4)
+                                    .and_then(|n| n.parse::<u8>().ok())
+                                    .filter(|&n| n >= 1)
+                                    .ok_or_else(usage)?,
+                                &w[5.min(w.len())..],
+                            ),
+                            _ => (1, &w[3..]),
+                        };
+                        if rest.len() != 3 || rest[2] != "%" {
+                            return Err(usage());
+                        }
+                        Claim::ImageDiffers(
+                            a,
+                            b,
+                            by,
+                            Cmp::parse(rest[0]).ok_or_else(usage)?,
+                            rest[1]
+                                .parse()
+                                .ok()
+                                .filter(|p: &f64| (0.0..=100.0).contains(p))
+                                .ok_or_else(usage)?,
+                        )
+                    }
                     _ => return Err(usage()),
                 }
             }
@@ -694,10 +743,21 @@ impl Claim {
         )
     }
 
-    /// A visual claim as a sentence for the lesson pane and the plain text (`None` for the
-    /// others, which the tree itself shows).
+    /// A claim the tree does not show as a sentence, for the lesson pane and the plain text: the
+    /// claims about the picture and the sign of the discriminant of a sphere a ray may miss
+    /// (`None` for the others: the tree shows them, and `--plain` prints a quadratic's numbers).
     pub fn describe(&self) -> Option<String> {
         Some(match self {
+            Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 && *c == Cmp::Lt => {
+                format!(
+                    "ray {id} against sphere#{o}: b^2 - 4ac < 0, no real root (the sphere code \
+                     finds no hit)"
+                )
+            }
+            Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 => format!(
+                "ray {id} against sphere#{o}: b^2 - 4ac {} 0",
+                c.symbol()
+            ),
             Claim::PixelDiffers(a, b, 1) => format!(
                 "this pixel changes from {} to {}",
                 a.describe(),
@@ -718,10 +778,15 @@ impl Claim {
                 a.describe(),
                 c.symbol()
             ),
-            Claim::ImageDiffers(a, b, c, p) => format!(
-                "{} {} % of the image's pixels change from {} to {}",
+            Claim::ImageDiffers(a, b, by, c, p) => format!(
+                "{} {} % of the image's pixels change{} from {} to {}",
                 c.symbol(),
                 crate::text::significant(*p, crate::text::SIGNIFICANT_DIGITS),
+                if *by > 1 {
+                    format!(" by at least {by}/255")
+                } else {
+                    String::new()
+                },
                 a.describe(),
                 b.describe()
             ),
@@ -773,7 +838,7 @@ impl Claim {
                     Err(format!("{pa:?} with {}", a.text))
                 }
             }
-            Claim::ImageDiffers(a, b, cmp, p) => {
+            Claim::ImageDiffers(a, b, by, cmp, p) => {
                 let oa = l.variant_options(step, &a.settings);
                 let ob = l.variant_options(step, &b.settings);
                 let ia = cache.image(world, l.width, oa);
@@ -781,14 +846,14 @@ impl Claim {
                 let differ = ia
                     .chunks_exact(3)
                     .zip(ib.chunks_exact(3))
-                    .filter(|(x, y)| x != y)
+                    .filter(|(x, y)| (0..3).any(|c| x[c].abs_diff(y[c]) >= *by))
                     .count();
                 let share = 100.0 * differ as f64 / (ia.len() / 3).max(1) as f64;
                 if cmp.holds(share, *p) {
                     Ok(())
                 } else {
                     Err(format!(
-                        "{} % of the pixels differ between {} and {}",
+                        "{} % of the pixels differ by {by} or more between {} and {}",
                         crate::text::significant(share, 4),
                         a.text,
                         b.text
@@ -907,6 +972,33 @@ impl Claim {
                     ),
                 )
             }
+            Claim::Quadratic(id, o, q, cmp, x) => {
+                let n = node(id)?;
+                let (qd, hit) = crate::quantities::quadratic_against(world, n, *o)
+                    .ok_or(format!("object {o} is not a sphere"))?;
+                // The lecture's sign test and the renderer's intersection must agree.
+                if qd.discriminant < 0.0 && hit {
+                    return Err(format!(
+                        "disc is {} yet the sphere code finds a hit",
+                        qd.discriminant
+                    ));
+                }
+                let v = match q.as_str() {
+                    "a" => qd.a,
+                    "b" => qd.b,
+                    "c" => qd.c,
+                    "disc" => qd.discriminant,
+                    "root0" => qd.roots.ok_or(format!("{id} has no real root"))?.0,
+                    _ => qd.roots.ok_or(format!("{id} has no real root"))?.1,
+                };
+                ok(
+                    cmp.holds(v, *x),
+                    &format!(
+                        "{id} against sphere#{o}: {q} is {}",
+                        crate::text::significant(v, crate::text::SIGNIFICANT_DIGITS)
+                    ),
+                )
+            }
             Claim::PixelDiffers(..)
             | Claim::PixelEquals(..)
             | Claim::PixelMax(..)
@@ -916,6 +1008,9 @@ impl Claim {
         }
     }
 }
+
+/// The quantities a `quadratic` claim may compare.
+pub const QUADRATIC: &[&str] = &["a", "b", "c", "disc", "root0", "root1"];
 
 /// The quantities a `value` claim may compare (a light's term takes a suffix: `ndotl.L1`).
 pub const QUANTITIES: &[&str] = &[
@@ -940,6 +1035,10 @@ pub const QUANTITIES: &[&str] = &[
     "ng_x",
     "ng_y",
     "ng_z",
+    "ngdotl",
+    "alpha",
+    "beta",
+    "gamma",
     "a",
     "b",
     "c",
@@ -956,7 +1055,9 @@ pub const QUANTITIES: &[&str] = &[
 /// and the largest channel of the `ambient` term, the node's `color` (a shadow ray's
 /// attenuation), `kr`, `kt`, the Fresnel reflectance `fresnel` and Beer's `absorbed` factor.
 /// `depth` is the ray's depth, `nodes` the number of rays in the whole tree (any id), `u` and `v`
-/// the hit's texture coordinates and `ng_x`, `ng_y`, `ng_z` its geometric normal's components.
+/// the hit's texture coordinates and `ng_x`, `ng_y`, `ng_z` its geometric normal's components,
+/// `ngdotl.Lj` that normal's N.L (the flat face's, where `ndotl` is the shading normal's) and
+/// `alpha`, `beta`, `gamma` a triangle hit's barycentric coordinates.
 /// The lecture's quantities ([`crate::quantities`]): a sphere hit's quadratic `a`, `b`, `c`,
 /// `disc` and roots `root0 <= root1`; a primary ray's image-plane `image_x`, `image_y`.
 pub fn quantity(world: &World, tree: &PixelTree, id: &str, q: &str) -> Result<f64, String> {
@@ -1030,6 +1131,21 @@ pub fn quantity(world: &World, tree: &PixelTree, id: &str, q: &str) -> Result<f6
         "ng_x" => n.hit.ok_or_else(missing)?.hit.geometric_normal.x,
         "ng_y" => n.hit.ok_or_else(missing)?.hit.geometric_normal.y,
         "ng_z" => n.hit.ok_or_else(missing)?.hit.geometric_normal.z,
+        // The flat face's own N.L, beside the shading normal's `ndotl`.
+        "ngdotl" => n
+            .hit
+            .ok_or_else(missing)?
+            .hit
+            .geometric_normal
+            .dot(term()?.l),
+        "alpha" | "beta" | "gamma" => {
+            let b = n.hit.ok_or_else(missing)?.hit.triangle.ok_or_else(missing)?.bary;
+            b[match name {
+                "alpha" => 0,
+                "beta" => 1,
+                _ => 2,
+            }]
+        }
         "a" | "b" | "c" | "disc" | "root0" | "root1" => {
             let qd = crate::quantities::of_node(world, tree, n)
                 .quadratic
@@ -1110,7 +1226,8 @@ pub fn check_claims(l: &Lesson, world: &World) -> Vec<String> {
     out
 }
 
-/// The sentences of a step's claims about the picture (what the lesson pane lists as checked).
+/// The sentences of a step's claims that the tree does not show: about the picture, and about
+/// the quadratic of a sphere a ray misses (what the lesson pane lists as checked).
 pub fn visual_claims(step: &Step) -> Vec<String> {
     step.claims
         .iter()
@@ -1168,6 +1285,9 @@ pub fn to_plain(l: &Lesson, world: &World) -> String {
             let _ = writeln!(o, "Checked: {v}");
         }
         let tree = l.trace_step(world, step);
+        for line in missed_quadratics(world, &tree, step) {
+            let _ = writeln!(o, "{line}");
+        }
         if let Some(h) = &step.highlight {
             match tree.node(h) {
                 Some(_) => {
@@ -1193,6 +1313,39 @@ pub fn to_plain(l: &Lesson, world: &World) -> String {
         }
     }
     o
+}
+
+/// The numbers of a step's `quadratic` claims, which the dump does not carry for a sphere the
+/// ray misses: `Quadratic: ray 0 against sphere#0: a = 1, b = -9.7, c = 24.4, b^2 - 4ac = -3.4`.
+fn missed_quadratics(world: &World, tree: &PixelTree, step: &Step) -> Vec<String> {
+    let mut seen = Vec::new();
+    let mut out = Vec::new();
+    for c in &step.claims {
+        let Ok(Claim::Quadratic(id, o, ..)) = Claim::parse(c) else {
+            continue;
+        };
+        if seen.contains(&(id.clone(), o)) {
+            continue;
+        }
+        let Some(n) = tree.node(&id) else { continue };
+        let Some((q, _)) = crate::quantities::quadratic_against(world, n, o) else {
+            continue;
+        };
+        let sig = |x: f64| crate::text::significant(x, crate::text::SIGNIFICANT_DIGITS);
+        out.push(format!(
+            "Quadratic: ray {id} against sphere#{o}: a = {}, b = {}, c = {}, b^2 - 4ac = {}{}",
+            sig(q.a),
+            sig(q.b),
+            sig(q.c),
+            sig(q.discriminant),
+            q.roots.map_or_else(
+                || ", no real root".to_string(),
+                |(r0, r1)| format!(", roots {} and {}", sig(r0), sig(r1))
+            )
+        ));
+        seen.push((id, o));
+    }
+    out
 }
 
 fn on(b: bool) -> &'static str {

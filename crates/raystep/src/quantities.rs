@@ -7,6 +7,7 @@
 
 use glam::{DMat3, DVec3};
 
+use crate::geometry;
 use crate::render::course_coords;
 use crate::scene::Shape;
 use crate::trace::RayKind;
@@ -109,6 +110,33 @@ pub fn of_node(world: &World, tree: &PixelTree, n: &Node) -> Quantities {
         });
     }
     q
+}
+
+/// The quadratic of node `n`'s ray against the sphere `object` of the scene, whether the ray hit
+/// it or not: a ray that passes beside a sphere records no quadratic of its own (it has no hit
+/// there), yet its negative discriminant is the lecture's answer to "what does a miss look like".
+/// The second value says whether the renderer's own sphere intersection ([`geometry::sphere_t`],
+/// on the ray mapped into the sphere's space the way the world maps it) finds the sphere beyond
+/// the ray's epsilon. `None` when `object` is not a sphere.
+pub fn quadratic_against(
+    world: &World,
+    n: &Node,
+    object: usize,
+) -> Option<(SphereQuadratic, bool)> {
+    let obj = world.scene.objects.get(object)?;
+    if !matches!(obj.shape, Shape::Sphere) {
+        return None;
+    }
+    let t = &obj.transform;
+    let from = n.start.offset_origin.unwrap_or(n.start.origin);
+    let (o, d) = (t.point_to_object(from), t.vector_to_object(n.start.dir));
+    let q = sphere_quadratic(o, d);
+    // The world intersects with the object-space direction normalized, `t_min` in its units.
+    let len = d.length();
+    let hit = len > 0.0
+        && len.is_finite()
+        && geometry::sphere_t(o, d / len, n.start.t_min).is_some();
+    Some((q, hit))
 }
 
 /// The quadratic of the ray `p + t d` against the unit sphere at the origin.

@@ -238,3 +238,111 @@ fn plain_text_has_every_step_and_a_tree_dump() {
         assert!(text.contains("raytree v1"));
     }
 }
+
+#[test]
+fn a_miss_shows_the_spheres_negative_discriminant() {
+    // Lesson 14's last pixel passes just above the glass ball (sphere#0, a unit sphere moved to
+    // (0, 1, 0)) and hits the wall: its node has no quadratic of its own. By hand, from the eye
+    // (0, 1.6, 5) and the recorded direction (0, 0.103406, -0.994639): in the ball's space
+    // P = (0, 0.6, 5), a = 1, b = 2 P.d = -9.8223028, c = 24.36, b^2 - 4ac = -0.96232.
+    let l = lesson::find("ray-sphere").unwrap();
+    let world = lesson::load_world(&l).unwrap();
+    let step = l.steps.last().unwrap();
+    let tree = l.trace_step(&world, step);
+    let n = tree.node("0").unwrap();
+    let (q, hit) = raystep::quantities::quadratic_against(&world, n, 0).unwrap();
+    assert!(!hit, "the renderer's sphere code finds no hit");
+    assert!((q.a - 1.0).abs() < 1e-6, "{q:?}");
+    assert!((q.b + 9.8223028).abs() < 1e-5, "{q:?}");
+    assert!((q.c - 24.36).abs() < 1e-9, "{q:?}");
+    assert!((q.discriminant + 0.96232).abs() < 1e-4, "{q:?}");
+    assert!(q.roots.is_none());
+    // The wall is not a sphere; the plain text lists the numbers the dump cannot.
+    assert!(raystep::quantities::quadratic_against(&world, n, 3).is_none());
+    let plain = lesson::to_plain(&l, &world);
+    assert!(
+        plain.contains("Quadratic: ray 0 against sphere#0: a = 1, b = -9.82"),
+        "{plain}"
+    );
+    // Six pixels lower the same ball is hit: positive discriminant, and the claims say so.
+    let mut hit_step = step.clone();
+    hit_step.pixel = Some([80, 26]);
+    let tree = l.trace_step(&world, &hit_step);
+    let (q, hit) = raystep::quantities::quadratic_against(&world, tree.node("0").unwrap(), 0)
+        .unwrap();
+    assert!(hit && q.discriminant > 0.0, "{q:?}");
+    // Wrong quadratic claims are caught: each names its claim.
+    let mut bad = l.clone();
+    let last = bad.steps.len() - 1;
+    bad.steps[last].claims = vec![
+        "quadratic 0 sphere#0 disc > 0".into(),
+        "quadratic 0 sphere#0 root0 > 0".into(),
+        "quadratic 0 sphere#3 disc < 0".into(),
+        "quadratic 0 sphere#0 c < 24".into(),
+        // True: must not be reported.
+        "quadratic 0 sphere#0 disc < 0".into(),
+        "quadratic 0 sphere#0 a > 0.999".into(),
+    ];
+    let f = lesson::check_claims(&bad, &world);
+    assert_eq!(f.len(), 4, "{f:#?}");
+    for c in ["sphere#0 disc > 0", "root0", "sphere#3", "c < 24"] {
+        assert!(f.iter().any(|w| w.contains(c)), "{c}: {f:#?}");
+    }
+    for c in [
+        "quadratic 0 sphere0 disc < 0",
+        "quadratic 0 sphere#0 bogus < 0",
+        "quadratic 0 sphere#0 disc < x",
+        "quadratic 0 sphere#0 disc <",
+    ] {
+        assert!(lesson::Claim::parse(c).is_err(), "{c}");
+    }
+}
+
+#[test]
+fn image_differs_by_levels_counts_only_larger_changes() {
+    // glass.ray at width 160: from depth 4 to depth 8, 2584 of 25600 pixels change (10.09 %), only
+    // 15 of them (0.06 %) by more than 3 levels of 255 (counted with PIL on the two renders).
+    let l = lesson::find("branching").unwrap();
+    let world = lesson::load_world(&l).unwrap();
+    let mut bad = l.clone();
+    bad.steps[0].claims = vec![
+        "image-differs depth=4 depth=8 by 4 >= 1 %".into(),
+        "image-differs depth=4 depth=8 < 10 %".into(),
+        // True.
+        "image-differs depth=4 depth=8 >= 10 %".into(),
+        "image-differs depth=4 depth=8 <= 10.1 %".into(),
+        "image-differs depth=4 depth=8 by 4 > 0.05 %".into(),
+        "image-differs depth=4 depth=8 by 4 < 0.07 %".into(),
+    ];
+    let f = lesson::check_claims(&bad, &world);
+    assert_eq!(f.len(), 2, "{f:#?}");
+    assert!(f[0].contains("by 4 >= 1 %") && f[1].contains("< 10 %"), "{f:#?}");
+    for c in [
+        "image-differs step depth=1 by 0 >= 5 %",
+        "image-differs step depth=1 by >= 5 %",
+        "image-differs step depth=1 by 4 >= 5",
+    ] {
+        assert!(lesson::Claim::parse(c).is_err(), "{c}");
+    }
+}
+
+#[test]
+fn triangle_lessons_read_barycentrics_and_the_flat_faces_n_dot_l() {
+    // mesh.ray, pixel 50,81 (recorded): ng = (0.740319 -0.57735 0.344375),
+    // L = (-0.341119 0.648654 0.680357), so ng.L = -0.25254 - 0.37450 + 0.23430 = -0.39274 by
+    // hand, while the interpolated normal's N.L is 0.451712; bary = (0.00255295 0.105401 0.892046).
+    let l = lesson::find("interpolating").unwrap();
+    let world = lesson::load_world(&l).unwrap();
+    let tree = l.trace_step(&world, &l.steps[1]);
+    let q = |name: &str| lesson::quantity(&world, &tree, "0", name).unwrap();
+    assert!((q("ngdotl.L1") + 0.39274).abs() < 1e-4, "{}", q("ngdotl.L1"));
+    assert!((q("ndotl.L1") - 0.451712).abs() < 1e-6);
+    assert!((q("alpha") - 0.00255295).abs() < 1e-7);
+    assert!((q("beta") - 0.105401).abs() < 1e-6);
+    assert!((q("gamma") - 0.892046).abs() < 1e-6);
+    // A sphere hit has no barycentric coordinates.
+    let glass = lesson::find("ray-sphere").unwrap();
+    let gw = lesson::load_world(&glass).unwrap();
+    let gt = glass.trace_step(&gw, &glass.steps[0]);
+    assert!(lesson::quantity(&gw, &gt, "0", "alpha").is_err());
+}
