@@ -640,9 +640,8 @@ impl Claim {
                 Claim::Value(id(1)?, q.to_string(), cmp, x)
             }
             Some("quadratic") => {
-                let usage = || {
-                    format!("claim '{s}': expected 'quadratic ID sphere#N QUANTITY OP NUMBER'")
-                };
+                let usage =
+                    || format!("claim '{s}': expected 'quadratic ID sphere#N QUANTITY OP NUMBER'");
                 if w.len() != 6 {
                     return Err(usage());
                 }
@@ -754,10 +753,9 @@ impl Claim {
                      finds no hit)"
                 )
             }
-            Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 => format!(
-                "ray {id} against sphere#{o}: b^2 - 4ac {} 0",
-                c.symbol()
-            ),
+            Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 => {
+                format!("ray {id} against sphere#{o}: b^2 - 4ac {} 0", c.symbol())
+            }
             Claim::PixelDiffers(a, b, 1) => format!(
                 "this pixel changes from {} to {}",
                 a.describe(),
@@ -1139,7 +1137,13 @@ pub fn quantity(world: &World, tree: &PixelTree, id: &str, q: &str) -> Result<f6
             .geometric_normal
             .dot(term()?.l),
         "alpha" | "beta" | "gamma" => {
-            let b = n.hit.ok_or_else(missing)?.hit.triangle.ok_or_else(missing)?.bary;
+            let b = n
+                .hit
+                .ok_or_else(missing)?
+                .hit
+                .triangle
+                .ok_or_else(missing)?
+                .bary;
             b[match name {
                 "alpha" => 0,
                 "beta" => 1,

@@ -133,9 +133,8 @@ pub fn quadratic_against(
     let q = sphere_quadratic(o, d);
     // The world intersects with the object-space direction normalized, `t_min` in its units.
     let len = d.length();
-    let hit = len > 0.0
-        && len.is_finite()
-        && geometry::sphere_t(o, d / len, n.start.t_min).is_some();
+    let hit =
+        len > 0.0 && len.is_finite() && geometry::sphere_t(o, d / len, n.start.t_min).is_some();
     Some((q, hit))
 }
 

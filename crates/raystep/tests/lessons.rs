@@ -268,8 +268,8 @@ fn a_miss_shows_the_spheres_negative_discriminant() {
     let mut hit_step = step.clone();
     hit_step.pixel = Some([80, 26]);
     let tree = l.trace_step(&world, &hit_step);
-    let (q, hit) = raystep::quantities::quadratic_against(&world, tree.node("0").unwrap(), 0)
-        .unwrap();
+    let (q, hit) =
+        raystep::quantities::quadratic_against(&world, tree.node("0").unwrap(), 0).unwrap();
     assert!(hit && q.discriminant > 0.0, "{q:?}");
     // Wrong quadratic claims are caught: each names its claim.
     let mut bad = l.clone();
@@ -316,7 +316,10 @@ fn image_differs_by_levels_counts_only_larger_changes() {
     ];
     let f = lesson::check_claims(&bad, &world);
     assert_eq!(f.len(), 2, "{f:#?}");
-    assert!(f[0].contains("by 4 >= 1 %") && f[1].contains("< 10 %"), "{f:#?}");
+    assert!(
+        f[0].contains("by 4 >= 1 %") && f[1].contains("< 10 %"),
+        "{f:#?}"
+    );
     for c in [
         "image-differs step depth=1 by 0 >= 5 %",
         "image-differs step depth=1 by >= 5 %",
@@ -335,7 +338,11 @@ fn triangle_lessons_read_barycentrics_and_the_flat_faces_n_dot_l() {
     let world = lesson::load_world(&l).unwrap();
     let tree = l.trace_step(&world, &l.steps[1]);
     let q = |name: &str| lesson::quantity(&world, &tree, "0", name).unwrap();
-    assert!((q("ngdotl.L1") + 0.39274).abs() < 1e-4, "{}", q("ngdotl.L1"));
+    assert!(
+        (q("ngdotl.L1") + 0.39274).abs() < 1e-4,
+        "{}",
+        q("ngdotl.L1")
+    );
     assert!((q("ndotl.L1") - 0.451712).abs() < 1e-6);
     assert!((q("alpha") - 0.00255295).abs() < 1e-7);
     assert!((q("beta") - 0.105401).abs() < 1e-6);
