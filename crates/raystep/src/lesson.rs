@@ -555,10 +555,10 @@ impl Variant {
         })
     }
 
-    /// How the variant reads in a sentence: `depth 1`, `shadows off`, `this step's settings`.
+    /// How the variant reads in a sentence: `depth 1`, `shadows off`, `this step` (its own settings).
     pub fn describe(&self) -> String {
         if self.text == "step" {
-            "this step's settings".into()
+            "this step".into()
         } else {
             self.text.replace('=', " ").replace(',', ", ")
         }
@@ -748,10 +748,7 @@ impl Claim {
     pub fn describe(&self) -> Option<String> {
         Some(match self {
             Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 && *c == Cmp::Lt => {
-                format!(
-                    "ray {id} against sphere#{o}: b^2 - 4ac < 0, no real root (the sphere code \
-                     finds no hit)"
-                )
+                format!("ray {id} misses sphere#{o}: b^2 - 4ac < 0, no real root")
             }
             Claim::Quadratic(id, o, q, c, x) if q == "disc" && *x == 0.0 => {
                 format!("ray {id} against sphere#{o}: b^2 - 4ac {} 0", c.symbol())
@@ -777,7 +774,7 @@ impl Claim {
                 c.symbol()
             ),
             Claim::ImageDiffers(a, b, by, c, p) => format!(
-                "{} {} % of the image's pixels change{} from {} to {}",
+                "{} {} % of the picture changes{} from {} to {}",
                 c.symbol(),
                 crate::text::significant(*p, crate::text::SIGNIFICANT_DIGITS),
                 if *by > 1 {
