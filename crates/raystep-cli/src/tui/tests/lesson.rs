@@ -319,13 +319,7 @@ fn every_step_reads_whole_at_80x24_and_120x40() {
     // included (answer hidden), fits its pane at the target sizes.
     let mut over = Vec::new();
     for n in 0..raystep::lesson::all().expect("lessons parse").len() {
-        // Lessons 11-20 at 120x40 only for now: at 80x24 lesson 12's last step needs 22 rows.
-        let sizes: &[(u16, u16)] = if n < 10 {
-            &[(80, 24), (120, 40)]
-        } else {
-            &[(120, 40)]
-        };
-        for &size in sizes {
+        for size in [(80, 24), (120, 40)] {
             let mut a = lesson_app(&(n + 1).to_string(), size);
             let steps = a.lesson.as_ref().unwrap().lesson.steps.len();
             for k in 0..steps {
