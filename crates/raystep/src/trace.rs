@@ -47,8 +47,8 @@ mod mistake;
 mod optics;
 pub use mistake::{Mistake, Mistakes};
 pub use optics::{
-    AIR_INDEX, Fresnel, beer_attenuation, distance_attenuation, fresnel_dielectric,
-    fresnel_rs_rp, reflect, refract, schlick, shade_light, spec_pow,
+    AIR_INDEX, Fresnel, beer_attenuation, distance_attenuation, fresnel_dielectric, fresnel_rs_rp,
+    reflect, refract, schlick, shade_light, spec_pow,
 };
 
 /// The deepest recursion any command traces (`TraceOptions::max_depth`): a tree of depth `d` may

@@ -346,7 +346,7 @@ impl Claim {
     }
 
     /// Checks a visual claim on step `step` of lesson `l`, rendering through `cache`.
-    fn check_visual(
+    pub(super) fn check_visual(
         &self,
         l: &Lesson,
         step: &Step,
@@ -568,7 +568,7 @@ pub struct RenderCache {
 }
 
 impl RenderCache {
-    fn image(&mut self, world: &World, width: u32, opts: TraceOptions) -> Vec<u8> {
+    pub(super) fn image(&mut self, world: &World, width: u32, opts: TraceOptions) -> Vec<u8> {
         if let Some((_, _, img)) = self
             .images
             .iter()

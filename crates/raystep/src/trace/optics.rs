@@ -125,7 +125,6 @@ pub fn beer_attenuation(kt: DVec3, distance: f64) -> DVec3 {
     DVec3::new(kt.x.powf(d), kt.y.powf(d), kt.z.powf(d))
 }
 
-
 /// `x^n` for the specular exponent: `powi` when `n` is a small integer (exact repeated products,
 /// the same on every platform), `powf` otherwise.
 #[inline]
