@@ -145,13 +145,19 @@ pub const SCENE_FILES: &[(&str, &str)] = &[
 #[derive(Debug, Clone, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Settings {
+    /// The recursion depth (`-r`).
     pub depth: Option<u32>,
+    /// Shadow rays on or off.
     pub shadows: Option<bool>,
+    /// Reflected rays on or off.
     pub reflections: Option<bool>,
+    /// Refracted rays on or off.
     pub refractions: Option<bool>,
+    /// Shadow rays through glass filtered by kt (on) or blocked (off).
     pub transparent_shadows: Option<bool>,
     /// `course`, `zero`, `auto` or a number.
     pub epsilon: Option<String>,
+    /// The adaptive termination threshold (0: off).
     pub threshold: Option<f64>,
     /// `off`, `schlick` or `exact` (beyond the course).
     pub fresnel: Option<String>,
@@ -166,14 +172,18 @@ pub struct Settings {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Step {
+    /// The narrative, as the lesson pane shows it.
     pub text: String,
     /// A node id (`0`, `0.L1`, `0.T.R`) or a term (`ambient`, `diffuse`, `specular`, ...).
     pub highlight: Option<String>,
     /// Another pixel for this step (PNG coordinates at the lesson's width).
     pub pixel: Option<[u32; 2]>,
+    /// What this step traces differently from the lesson's defaults.
     #[serde(default)]
     pub settings: Settings,
+    /// A question for the class.
     pub question: Option<String>,
+    /// Its answer (shown on `A`).
     pub answer: Option<String>,
     /// Facts about this step's tree that its text relies on; checked by tests.
     #[serde(default)]
@@ -184,16 +194,21 @@ pub struct Step {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Lesson {
+    /// The lesson's title.
     pub title: String,
     /// One line: which part of the lecture.
     pub summary: String,
     /// A scene under `scenes/` (see [`SCENE_FILES`]).
     pub scene: String,
+    /// The image width the lesson's pixels refer to (160 by default).
     #[serde(default = "default_width")]
     pub width: u32,
+    /// The recursion depth (3 by default).
     #[serde(default = "default_depth")]
     pub depth: u32,
+    /// The pixel the lesson starts at (PNG coordinates).
     pub pixel: [u32; 2],
+    /// The steps, in order (`[[step]]` tables).
     #[serde(rename = "step")]
     pub steps: Vec<Step>,
     /// File name (set when loaded).
@@ -213,7 +228,9 @@ fn default_depth() -> u32 {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}: {message}")]
 pub struct LessonError {
+    /// The lesson or scene file.
     pub file: String,
+    /// What is wrong, in one line.
     pub message: String,
 }
 

@@ -22,9 +22,6 @@ pub mod files;
 pub mod geometry;
 pub mod grade;
 pub mod imageio;
-// Still to be documented item by item: others are editing these two modules now, and their
-// docs are best written with that work.
-#[allow(missing_docs)]
 pub mod lesson;
 pub mod material;
 pub mod mesh;
@@ -38,7 +35,6 @@ pub mod settings;
 pub mod sketch;
 pub mod summary;
 pub mod text;
-#[allow(missing_docs)]
 pub mod trace;
 pub mod tree;
 pub mod tree_text;

@@ -108,13 +108,18 @@ impl Default for TraceOptions {
 /// The kinds of rays of the Whitted algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RayKind {
+    /// From the eye through a pixel.
     Primary,
+    /// From a hit point towards a light, to find what blocks or filters it.
     Shadow,
+    /// The mirror direction at a hit with `kr != 0`.
     Reflected,
+    /// Snell's direction at a hit with `kt != 0`.
     Refracted,
 }
 
 impl RayKind {
+    /// The word the dumps and the stepper print.
     pub fn name(self) -> &'static str {
         match self {
             RayKind::Primary => "primary",
@@ -147,6 +152,7 @@ pub enum EndReason {
 }
 
 impl EndReason {
+    /// The words the dumps and the stepper print.
     pub fn name(self) -> &'static str {
         match self {
             EndReason::Miss => "miss",
@@ -164,9 +170,11 @@ impl EndReason {
 /// A ray about to be traced.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayStart {
+    /// What the ray is for.
     pub kind: RayKind,
     /// For shadow rays: the light's index.
     pub light: Option<usize>,
+    /// Bounces from the eye (0 for the primary ray; a shadow ray has its hit's depth).
     pub depth: u32,
     /// The point the ray was spawned from (the hit point, or the eye).
     pub origin: DVec3,
@@ -174,32 +182,41 @@ pub struct RayStart {
     pub offset_origin: Option<DVec3>,
     /// The `t_min` the ray was traced with.
     pub t_min: f64,
+    /// The unit direction.
     pub dir: DVec3,
 }
 
 /// A ray's closest hit, as the tracer sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HitRecord {
+    /// The closest intersection (object, t, point, normals, uv).
     pub hit: Hit,
     /// True when the ray leaves the object (d . N > 0): the normal was negated.
     pub leaving: bool,
     /// The shading normal after flipping to face the ray.
     pub normal: DVec3,
+    /// The material's values at the hit (textures looked up).
     pub material: Shading,
 }
 
 /// One light's contribution at a hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightTerm {
+    /// The light's index in the scene.
     pub light: usize,
     /// Unit direction to the light.
     pub l: DVec3,
+    /// `N . L`, the cosine of the light's incidence.
     pub n_dot_l: f64,
+    /// The Blinn-Phong half vector `normalize(L + V)`.
     pub h: DVec3,
+    /// `N . H`, raised to the shininess for the specular term.
     pub n_dot_h: f64,
     /// Distance to a point light.
     pub distance: Option<f64>,
+    /// `f_dist = min(1, 1 / (a + b d + c d^2))` (1 for a directional light).
     pub distance_attenuation: f64,
+    /// What the shadow ray let through: 1 unblocked, 0 blocked, the product of kt through glass.
     pub shadow_attenuation: DVec3,
     /// `kd max(N.L, 0)`.
     pub diffuse: DVec3,
@@ -215,16 +232,22 @@ pub struct LightTerm {
 /// One surface a shadow ray crossed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Crossing {
+    /// The object crossed.
     pub object: u32,
+    /// Where along the shadow ray.
     pub t: f64,
+    /// The crossing point.
     pub point: DVec3,
+    /// The object's transmission there, multiplied into the shadow attenuation.
     pub kt: DVec3,
 }
 
 /// The reflection step at a hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReflectStep {
+    /// The weight of the reflected ray's colour.
     pub kr: DVec3,
+    /// The mirror direction `R = d - 2 (d . N) N`.
     pub r: DVec3,
     /// With Fresnel on: the interface's reflectance `F`, so that `kr = kr_material + F kt`.
     pub fresnel: Option<f64>,
@@ -233,10 +256,15 @@ pub struct ReflectStep {
 /// The refraction step at a hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefractStep {
+    /// The weight of the refracted ray's colour.
     pub kt: DVec3,
+    /// The index of the side the ray comes from.
     pub n_i: f64,
+    /// The index of the side it goes to.
     pub n_t: f64,
+    /// `cos(theta_i) = -d . N`.
     pub cos_i: f64,
+    /// `sin^2(theta_t) = (n_i / n_t)^2 (1 - cos_i^2)`; above 1: total internal reflection.
     pub sin2_t: f64,
     /// `None` on total internal reflection.
     pub t: Option<DVec3>,
@@ -248,7 +276,9 @@ pub struct RefractStep {
 /// medium's `kt` to the power of the distance (see [`beer_attenuation`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Absorption {
+    /// The distance travelled inside.
     pub distance: f64,
+    /// `kt^distance` per channel.
     pub factor: DVec3,
 }
 
@@ -256,15 +286,23 @@ pub struct Absorption {
 pub trait Recorder {
     /// When false, the tracer skips building the event values altogether.
     const ENABLED: bool;
+    /// A ray is about to be traced.
     fn begin(&mut self, _ray: &RayStart) {}
+    /// It hit something.
     fn hit(&mut self, _hit: &HitRecord) {}
     /// The local terms: emissive `ke` and ambient `ka * I_a` (times kt when inside).
     fn local(&mut self, _emissive: DVec3, _ambient: DVec3) {}
+    /// A shadow ray crossed a transmissive surface.
     fn crossing(&mut self, _c: &Crossing) {}
+    /// One light's term at the hit.
     fn light(&mut self, _term: &LightTerm) {}
+    /// The reflected ray is about to be spawned.
     fn reflect(&mut self, _step: &ReflectStep) {}
+    /// The refraction step (with or without a refracted ray).
     fn refract(&mut self, _step: &RefractStep) {}
+    /// Beer's law dimmed the ray's colour.
     fn absorb(&mut self, _a: &Absorption) {}
+    /// The ray's colour and why its recursion ended.
     fn end(&mut self, _color: DVec3, _reason: EndReason) {}
     /// True once the recorder has kept all it may, or its trace was abandoned: the tracer then
     /// starts no further ray (the colour is no longer the pixel's, so the caller discards it).
@@ -286,19 +324,25 @@ impl Recorder for NoRecord {
 /// Rays cast, by kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RayCounts {
+    /// Eye rays.
     pub primary: u64,
+    /// Shadow rays.
     pub shadow: u64,
+    /// Reflected rays.
     pub reflected: u64,
+    /// Refracted rays.
     pub refracted: u64,
     /// Samples whose colour was NaN or infinite (replaced by black).
     pub non_finite: u64,
 }
 
 impl RayCounts {
+    /// Rays of every kind.
     pub fn total(&self) -> u64 {
         self.primary + self.shadow + self.reflected + self.refracted
     }
 
+    /// Adds another thread's counts.
     pub fn add(&mut self, o: &RayCounts) {
         self.primary += o.primary;
         self.shadow += o.shadow;
@@ -321,14 +365,20 @@ impl RayCounts {
 /// counts the intersection queries' work ([`crate::world::WorkCounts`], for `raystep cost`); the
 /// default [`NoCount`] compiles it away.
 pub struct Tracer<'w, R: Recorder, C: WorkCounter = NoCount> {
+    /// The scene and its acceleration structures.
     pub world: &'w World,
+    /// What is simulated.
     pub opts: TraceOptions,
+    /// Rays cast so far.
     pub counts: RayCounts,
+    /// Where the steps go.
     pub rec: R,
+    /// The intersection work counted so far.
     pub work: C,
 }
 
 impl<'w, R: Recorder> Tracer<'w, R> {
+    /// A tracer that counts no work.
     pub fn new(world: &'w World, opts: TraceOptions, rec: R) -> Self {
         Tracer::with_counter(world, opts, rec, NoCount)
     }

@@ -18,11 +18,13 @@ pub enum Claim {
     Tir(Option<String>),
     /// No refraction in the tree (or at the given node) is total internal reflection.
     NoTir(Option<String>),
-    /// The node's ray enters / leaves the object it hits.
+    /// The node's ray enters the object it hits.
     Entering(String),
+    /// The node's ray leaves the object it hits.
     Leaving(String),
-    /// A shadow ray is fully blocked / partly transmitted (0 < attenuation < 1 somewhere).
+    /// A shadow ray is fully blocked.
     Blocked(String),
+    /// A shadow ray is partly transmitted (0 < attenuation < 1 somewhere).
     Filtered(String),
     /// A shadow ray reaches its light unattenuated.
     Lit(String),
@@ -60,9 +62,13 @@ pub enum Claim {
 /// A comparison in a claim.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Cmp {
+    /// `<`
     Lt,
+    /// `<=`
     Le,
+    /// `>`
     Gt,
+    /// `>=`
     Ge,
 }
 
@@ -99,7 +105,9 @@ impl Cmp {
 /// Settings a visual claim compares: as written (`depth=1,shadows=off`, or `step`) and parsed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variant {
+    /// As written in the claim.
     pub text: String,
+    /// Parsed.
     pub settings: Settings,
 }
 
@@ -122,6 +130,7 @@ impl Variant {
 }
 
 impl Claim {
+    /// Reads a claim as lessons write it (`tir 0.T`, `value 0 t < 1e-6`, ...).
     pub fn parse(s: &str) -> Result<Claim, String> {
         let w: Vec<&str> = s.split_whitespace().collect();
         let id = |i: usize| {

@@ -62,20 +62,24 @@ impl Mistakes {
     pub const NONE: Mistakes = Mistakes(0);
 
     #[must_use]
+    /// These and `m`.
     pub fn with(self, m: Mistake) -> Mistakes {
         Mistakes(self.0 | m.bit())
     }
 
     #[must_use]
+    /// These but `m`.
     pub fn without(self, m: Mistake) -> Mistakes {
         Mistakes(self.0 & !m.bit())
     }
 
     #[inline]
+    /// Whether `m` is made.
     pub fn contains(self, m: Mistake) -> bool {
         self.0 & m.bit() != 0
     }
 
+    /// No mistake: the right algorithm.
     pub fn is_empty(self) -> bool {
         self.0 == 0
     }
