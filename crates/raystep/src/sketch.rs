@@ -252,6 +252,58 @@ pub fn outline(object: &Object, view: &Projector) -> Vec<DVec2> {
     convex_hull(pts)
 }
 
+/// Squares in one plane from which on they are drawn as one outline: a tiled surface (the
+/// built-in scene's floor is 320 squares) would otherwise fill a view with its grid and hide
+/// the spheres and rays on it. Fewer squares in a plane keep their own outlines.
+pub const TILED: usize = 16;
+
+/// Every object's outline ([`outline`]), but the squares of a tiled plane (at least [`TILED`] in
+/// one plane) as one: the hull of all of theirs.
+pub fn outlines(objects: &[Object], view: &Projector) -> Vec<Vec<DVec2>> {
+    let mut planes: std::collections::BTreeMap<[i64; 4], Vec<usize>> = Default::default();
+    for (i, o) in objects.iter().enumerate() {
+        if matches!(o.shape, Shape::Square) {
+            if let Some(key) = plane_key(o) {
+                planes.entry(key).or_default().push(i);
+            }
+        }
+    }
+    let mut merged = vec![false; objects.len()];
+    let mut out = Vec::new();
+    for tiles in planes.values().filter(|t| t.len() >= TILED) {
+        let pts = tiles
+            .iter()
+            .flat_map(|&i| outline(&objects[i], view))
+            .collect();
+        out.push(convex_hull(pts));
+        for &i in tiles {
+            merged[i] = true;
+        }
+    }
+    out.extend(
+        objects
+            .iter()
+            .zip(&merged)
+            .filter(|(_, m)| !**m)
+            .map(|(o, _)| outline(o, view)),
+    );
+    out
+}
+
+/// A square's plane in world space, rounded to a millionth so tiles of one floor agree: its
+/// unit normal (pointing the same way for both faces) and its distance from the origin.
+fn plane_key(square: &Object) -> Option<[i64; 4]> {
+    let m = square.transform.world_from_object;
+    let c = m.transform_point3(DVec3::ZERO);
+    let n = (m.transform_point3(DVec3::X) - c)
+        .cross(m.transform_point3(DVec3::Y) - c)
+        .try_normalize()?;
+    let first = [n.x, n.y, n.z].into_iter().find(|v| v.abs() > 1e-9)?;
+    let n = if first < 0.0 { -n } else { n };
+    let q = |v: f64| (v * 1e6).round() as i64;
+    Some([q(n.x), q(n.y), q(n.z), q(n.dot(c))])
+}
+
 /// How a drawn ray ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RayEnd {
@@ -546,6 +598,36 @@ mod tests {
         let (lo, hi) = extent(&top);
         let half_diag = 0.5 * 2f64.sqrt();
         assert!((hi.x - half_diag).abs() < 1e-12 && (lo.x + half_diag).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_tiled_floor_is_one_outline_and_a_few_squares_keep_theirs() {
+        // A 4x5 floor of unit tiles in the plane y = -1 (squares lie in their local xy plane:
+        // rotated to face up), and two squares in the plane z = 2.
+        let floor = |x: f64, z: f64| {
+            DMat4::from_translation(DVec3::new(x, -1.0, z))
+                * DMat4::from_rotation_x(-std::f64::consts::FRAC_PI_2)
+        };
+        let mut objects: Vec<Object> = (0..4)
+            .flat_map(|i| (0..5).map(move |k| (i, k)))
+            .map(|(i, k)| object(Shape::Square, floor(i as f64, k as f64)))
+            .collect();
+        let wall = |x: f64| DMat4::from_translation(DVec3::new(x, 0.0, 2.0));
+        objects.push(object(Shape::Square, wall(0.0)));
+        objects.push(object(Shape::Square, wall(3.0)));
+        objects.push(object(Shape::Sphere, DMat4::IDENTITY));
+        let top = Projector::new(Projection::Top, Camera::default());
+        let drawn = outlines(&objects, &top);
+        // One hull for the 20 tiles, the two wall squares and the sphere on their own.
+        assert_eq!(drawn.len(), 1 + 2 + 1);
+        // The top view draws (x, -z): x from -0.5 to 3.5, z from -0.5 to 4.5.
+        let (lo, hi) = extent(&drawn[0]);
+        assert!((lo - DVec2::new(-0.5, -4.5)).length() < 1e-9, "{lo:?}");
+        assert!((hi - DVec2::new(3.5, 0.5)).length() < 1e-9, "{hi:?}");
+        assert_eq!(drawn[0].len(), 4, "the floor's hull is its four corners");
+        // Below the threshold each tile is drawn.
+        let few: Vec<Object> = objects[..TILED - 1].to_vec();
+        assert_eq!(outlines(&few, &top).len(), TILED - 1);
     }
 
     #[test]

@@ -271,7 +271,7 @@ impl Admission {
 
     /// Connections open now.
     #[cfg(test)]
-    fn open(&self) -> usize {
+    pub fn open(&self) -> usize {
         self.lock().open
     }
 }

@@ -98,6 +98,9 @@ pub struct Running {
     pub addr: SocketAddr,
     pub shutdown: watch::Sender<bool>,
     pub seats: Seats,
+    /// The connections let in (the tests wait for closed ones to be given back).
+    #[cfg(test)]
+    pub admission: limits::Admission,
     /// The shared workers (the tests count their jobs).
     #[cfg(test)]
     pub pool: pool::Pool,
@@ -191,13 +194,15 @@ pub async fn start(p: Prepared) -> Result<Running> {
         shared,
         config,
         shutdown_rx,
-        admission,
+        admission.clone(),
         pool.clone(),
     ));
     Ok(Running {
         addr,
         shutdown,
         seats,
+        #[cfg(test)]
+        admission,
         #[cfg(test)]
         pool,
         done,

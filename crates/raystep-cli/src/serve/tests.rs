@@ -508,9 +508,11 @@ async fn one_address_cannot_hold_every_handshake_slot() {
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     assert!(again.is_some(), "a closed connection gives its place back");
-    // Once they are closed, a session from the same address is drawn as usual.
+    // Once they are closed (and the server has seen it), a session from the same address is
+    // drawn as usual.
     drop(held);
     drop(again);
+    assert!(eventually(|| s.running.admission.open() == 0).await);
     let mut t = Term::open(&s, student(), 80, 24).await;
     assert!(t.until(|sc| drawn_at(sc, 80, 24)).await);
 }

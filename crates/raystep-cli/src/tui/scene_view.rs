@@ -144,8 +144,8 @@ impl Widget for SceneView<'_> {
             .paint(|ctx| {
                 // Objects' outlines, then the camera, its image plane, the lights; the rays over
                 // them, the selected one last.
-                for o in &world.scene.objects {
-                    polygon(ctx, &sketch::outline(o, &view), outline_color);
+                for outline in sketch::outlines(&world.scene.objects, &view) {
+                    polygon(ctx, &outline, outline_color);
                 }
                 let frame_color = self.color(Color::Gray);
                 if let Some((a, b)) = view.frame() {
