@@ -155,28 +155,34 @@ impl PlanCache {
         }
     }
 
-    fn slot(&self, rgb: [u8; 3]) -> &AtomicU64 {
-        let key = u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]);
+    /// The colour and whether it is dithered, as 25 bits.
+    fn key(rgb: [u8; 3], dither: bool) -> u32 {
+        u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]) | u32::from(dither) << 24
+    }
+
+    fn slot(&self, key: u32) -> &AtomicU64 {
         // Fibonacci hashing: neighbouring colours land far apart.
         let h = key.wrapping_mul(0x9E37_79B9) >> (32 - PLAN_CACHE_BITS);
         &self.slots[h as usize]
     }
 
-    /// Bit 63 marks a filled slot; then the colour (bits 32..56) and the plan (a, b, k).
-    fn get(&self, rgb: [u8; 3]) -> Option<Plan> {
-        let w = self.slot(rgb).load(Ordering::Relaxed);
-        let key = u64::from(u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]));
-        (w >> 63 == 1 && (w >> 32) & 0xFF_FFFF == key).then_some(Plan {
+    /// Bit 63 marks a filled slot; then the key (bits 32..57) and the plan (a, b, k).
+    fn get(&self, key: u32) -> Option<Plan> {
+        let w = self.slot(key).load(Ordering::Relaxed);
+        (w >> 63 == 1 && (w >> 32) & 0x1FF_FFFF == u64::from(key)).then_some(Plan {
             a: w as u8,
             b: (w >> 8) as u8,
             k: (w >> 16) as u8,
         })
     }
 
-    fn put(&self, rgb: [u8; 3], p: Plan) {
-        let key = u64::from(u32::from_le_bytes([rgb[0], rgb[1], rgb[2], 0]));
-        let w = 1 << 63 | key << 32 | u64::from(p.k) << 16 | u64::from(p.b) << 8 | u64::from(p.a);
-        self.slot(rgb).store(w, Ordering::Relaxed);
+    fn put(&self, key: u32, p: Plan) {
+        let w = 1 << 63
+            | u64::from(key) << 32
+            | u64::from(p.k) << 16
+            | u64::from(p.b) << 8
+            | u64::from(p.a);
+        self.slot(key).store(w, Ordering::Relaxed);
     }
 }
 
@@ -317,12 +323,7 @@ impl Palette {
     /// two cube levels then shows the two nearest colours of about its lightness, not a
     /// light/dark checker of four.
     pub fn plan(&self, rgb: [u8; 3]) -> Plan {
-        if let Some(p) = self.plans.get(rgb) {
-            return p;
-        }
-        let p = self.search_plan(rgb);
-        self.plans.put(rgb, p);
-        p
+        self.plan_for(rgb, true)
     }
 
     /// [`Palette::plan`] without the cache.
@@ -381,14 +382,21 @@ impl Palette {
 }
 
 impl Palette {
-    /// [`Palette::plan`] with `dither`, else the nearest entry alone.
+    /// [`Palette::plan`] with `dither`, else the nearest entry alone; either looked up in the
+    /// palette's cache first.
     pub fn plan_for(&self, rgb: [u8; 3], dither: bool) -> Plan {
-        if dither {
-            self.plan(rgb)
+        let key = PlanCache::key(rgb, dither);
+        if let Some(p) = self.plans.get(key) {
+            return p;
+        }
+        let p = if dither {
+            self.search_plan(rgb)
         } else {
             let n = self.nearest(rgb);
             Plan { a: n, b: n, k: 0 }
-        }
+        };
+        self.plans.put(key, p);
+        p
     }
 }
 
@@ -516,7 +524,12 @@ mod tests {
         let c = [10, 20, 30];
         let other = (0..=255u8)
             .flat_map(|g| (0..=255u8).map(move |b| [200, g, b]))
-            .find(|&o| std::ptr::eq(pal.plans.slot(o), pal.plans.slot(c)))
+            .find(|&o| {
+                std::ptr::eq(
+                    pal.plans.slot(PlanCache::key(o, true)),
+                    pal.plans.slot(PlanCache::key(c, true)),
+                )
+            })
             .unwrap();
         assert_ne!(pal.search_plan(c), pal.search_plan(other));
         for _ in 0..2 {

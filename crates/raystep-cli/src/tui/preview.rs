@@ -116,8 +116,8 @@ impl ObjectIds {
         let mut ids = Vec::with_capacity((pw * ph) as usize);
         for py in 0..ph {
             for px in 0..pw {
-                let d = cam.direction(px as f64 / pw as f64, (ph - 1 - py) as f64 / ph as f64);
-                let ray = raystep::geometry::Ray::new(cam.eye, d);
+                let ray =
+                    raystep::geometry::Ray::new(cam.eye, cam.primary_direction(pw, ph, px, py));
                 ids.push(
                     world
                         .intersect(&ray, 0.0, f64::INFINITY)
@@ -200,24 +200,15 @@ impl Quantized {
         let (Some(fg_pal), Some(bg_pal)) = (theme.palette(false), theme.palette(true)) else {
             return Quantized { key, plans };
         };
-        // A colour's plan is the same wherever it is (only the pattern's phase depends on the
-        // place): found once per distinct colour, as a preview shown larger than rendered
-        // repeats each pixel and flat areas repeat colours.
-        let mut seen: std::collections::HashMap<[u8; 3], (Plan, Plan)> =
-            std::collections::HashMap::new();
+        // The palettes cache each colour's plan: a preview shown larger than rendered repeats
+        // each pixel, flat areas repeat colours, and the next frame or session repeats them all.
         for py in 0..key.ph {
             for px in 0..key.pw {
                 let rgb = view.pixel(px, py).unwrap_or([0; 3]);
-                let pair = *seen.entry(rgb).or_insert_with(|| {
-                    let fg = fg_pal.plan_for(rgb, theme.dither);
-                    let bg = if std::ptr::eq(fg_pal, bg_pal) {
-                        fg
-                    } else {
-                        bg_pal.plan_for(rgb, theme.dither)
-                    };
-                    (fg, bg)
-                });
-                plans.push(pair);
+                plans.push((
+                    fg_pal.plan_for(rgb, theme.dither),
+                    bg_pal.plan_for(rgb, theme.dither),
+                ));
             }
         }
         Quantized { key, plans }
