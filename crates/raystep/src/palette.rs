@@ -417,19 +417,68 @@ pub fn lit(luma: u8, x: u32, y: u32, dither: bool) -> bool {
     luma as f64 > threshold
 }
 
-/// The mono preview's shades, darkest first: the block elements' densities.
-pub const SHADES: [char; 5] = [' ', '░', '▒', '▓', '█'];
+/// The mono preview's glyphs with the ink each puts in a cell's quadrants (upper left, upper
+/// right, lower left, lower right), in quarters: the block elements draw an edge to half a cell,
+/// the shades draw flat tones. The first [`CONSOLE_GLYPHS`] are in the Linux console's font
+/// (code page 437); the quadrant blocks after them are not.
+pub const MONO_GLYPHS: [(char, [u8; 4]); 19] = [
+    (' ', [0, 0, 0, 0]),
+    ('█', [4, 4, 4, 4]),
+    ('▀', [4, 4, 0, 0]),
+    ('▄', [0, 0, 4, 4]),
+    ('▌', [4, 0, 4, 0]),
+    ('▐', [0, 4, 0, 4]),
+    ('░', [1, 1, 1, 1]),
+    ('▒', [2, 2, 2, 2]),
+    ('▓', [3, 3, 3, 3]),
+    ('▘', [4, 0, 0, 0]),
+    ('▝', [0, 4, 0, 0]),
+    ('▖', [0, 0, 4, 0]),
+    ('▗', [0, 0, 0, 4]),
+    ('▚', [4, 0, 0, 4]),
+    ('▞', [0, 4, 4, 0]),
+    ('▛', [4, 4, 4, 0]),
+    ('▜', [4, 4, 0, 4]),
+    ('▙', [4, 0, 4, 4]),
+    ('▟', [0, 4, 4, 4]),
+];
 
-/// The shade of a cell of brightness `luma` at `(x, y)`: ordered dithering between the two
-/// nearest shades, or the nearest one.
-pub fn shade(luma: u8, x: u32, y: u32, dither: bool) -> char {
-    let v = luma as f64 / 255.0 * (SHADES.len() - 1) as f64;
-    let k = if dither {
-        (v + bayer(x, y) + 0.5).floor()
+/// How many of [`MONO_GLYPHS`] the Linux console's font has.
+pub const CONSOLE_GLYPHS: usize = 9;
+
+/// The glyph whose ink is nearest (least squares) to a cell's four quadrant tones (0 black,
+/// 1 full ink, in [`MONO_GLYPHS`]' order), among the console's glyphs only or all of them.
+/// Ties go to the earlier, simpler glyph.
+pub fn mono_glyph(quads: [f32; 4], console_only: bool) -> char {
+    mono_glyph_weighted(quads, [1.0; 4], console_only)
+}
+
+/// [`mono_glyph`] with each quadrant's error weighted: a quadrant that must show (an outline)
+/// outweighs what shares its cell.
+pub fn mono_glyph_weighted(quads: [f32; 4], weights: [f32; 4], console_only: bool) -> char {
+    let n = if console_only {
+        CONSOLE_GLYPHS
     } else {
-        v.round()
+        MONO_GLYPHS.len()
     };
-    SHADES[(k.max(0.0) as usize).min(SHADES.len() - 1)]
+    let mut best = (f32::INFINITY, ' ');
+    for &(c, ink) in &MONO_GLYPHS[..n] {
+        let err: f32 = (0..4)
+            .map(|i| weights[i] * (quads[i] - ink[i] as f32 / 4.0).powi(2))
+            .sum();
+        if err < best.0 {
+            best = (err, c);
+        }
+    }
+    best.1
+}
+
+/// The ink of a mono glyph in its four quadrants (0 to 1), or `None` for another character.
+pub fn mono_ink(c: char) -> Option<[f32; 4]> {
+    MONO_GLYPHS
+        .iter()
+        .find(|g| g.0 == c)
+        .map(|g| g.1.map(|q| q as f32 / 4.0))
 }
 
 #[cfg(test)]
@@ -453,6 +502,45 @@ mod tests {
             (r.a - 0.224863).abs() < 1e-4 && (r.b - 0.125846).abs() < 1e-4,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn mono_glyphs_by_their_quadrants() {
+        // Ink per quadrant (upper left, upper right, lower left, lower right) as the Unicode
+        // names say (QUADRANT UPPER LEFT AND LOWER LEFT AND LOWER RIGHT is ▙, ...).
+        for (c, ink) in [
+            ('▀', [1.0, 1.0, 0.0, 0.0]),
+            ('▐', [0.0, 1.0, 0.0, 1.0]),
+            ('▚', [1.0, 0.0, 0.0, 1.0]),
+            ('▞', [0.0, 1.0, 1.0, 0.0]),
+            ('▛', [1.0, 1.0, 1.0, 0.0]),
+            ('▜', [1.0, 1.0, 0.0, 1.0]),
+            ('▙', [1.0, 0.0, 1.0, 1.0]),
+            ('▟', [0.0, 1.0, 1.0, 1.0]),
+            ('▗', [0.0, 0.0, 0.0, 1.0]),
+            ('▒', [0.5; 4]),
+        ] {
+            assert_eq!(mono_ink(c), Some(ink), "{c}");
+            assert_eq!(mono_glyph(ink, false), c, "{c}");
+        }
+        // A soft edge: the upper half a little grey, the lower dark -> the upper half block.
+        assert_eq!(mono_glyph([0.8, 0.9, 0.1, 0.0], false), '▀');
+        // Flat tones: the nearest shade.
+        assert_eq!(mono_glyph([0.3; 4], false), '░');
+        assert_eq!(mono_glyph([0.7; 4], false), '▓');
+        // A diagonal without quadrant glyphs (the console's font): errors ' ' 2, '█' 2, '▀' 2,
+        // '▒' 4 x 0.25 = 1 -> the medium shade.
+        assert_eq!(mono_glyph([1.0, 0.0, 0.0, 1.0], true), '▒');
+        // An outline's black lower half under a middle grey: unweighted the light shade (error
+        // 4 x 0.0625 against 2 x 0.25 for ' '), weighted 4 to 1 black.
+        assert_eq!(mono_glyph([0.5, 0.5, 0.0, 0.0], false), '░');
+        assert_eq!(
+            mono_glyph_weighted([0.5, 0.5, 0.0, 0.0], [1.0, 1.0, 4.0, 4.0], false),
+            ' '
+        );
+        let console: String = MONO_GLYPHS[..CONSOLE_GLYPHS].iter().map(|g| g.0).collect();
+        assert_eq!(console, " █▀▄▌▐░▒▓");
+        assert_eq!(mono_ink('x'), None);
     }
 
     #[test]

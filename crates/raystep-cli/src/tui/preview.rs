@@ -1,5 +1,6 @@
 //! The half-block preview: one terminal cell shows two pixels, `▀` with the upper pixel as
-//! foreground and the lower one as background; in mono, one character of a brightness ramp.
+//! foreground and the lower one as background; in mono, the block or shade glyph nearest to the
+//! cell's four quadrants of a picture rendered twice as fine each way.
 //!
 //! The preview is rendered at the pane's resolution (never above the chosen width), and the
 //! cursor lives in the coordinates of the chosen width, so this module owns the two mappings
@@ -93,24 +94,25 @@ pub struct PreviewView<'a> {
     pub objects: Option<&'a ObjectIds>,
 }
 
-/// Which object the eye's ray of each preview pixel hits first, at one preview size. In mono a
-/// mirror or glass sphere shows what it reflects or refracts at about its brightness, so by
-/// brightness alone it vanishes into its surroundings: its outline, where the object under
-/// neighbouring pixels changes, is what shows it is there.
+/// Which object the eye's ray of each pixel of the mono picture hits first. In mono a mirror or
+/// glass sphere shows what it reflects or refracts at about its brightness, so by brightness
+/// alone it vanishes into its surroundings: its outline, where the object under neighbouring
+/// pixels changes, is what shows it is there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectIds {
     pub pw: u32,
     pub ph: u32,
-    /// Per preview pixel, row by row: the object's index, or `u32::MAX` for none.
+    /// Per pixel, row by row: the object's index, or `u32::MAX` for none.
     pub ids: Vec<u32>,
-    /// Per object: whether its outline is drawn (every shape but the flat square: a floor of
-    /// squares would draw its whole grid).
+    /// Per object: whether its outline is drawn. Not a flat square's (a floor of squares would
+    /// draw its whole grid) nor a backdrop's, an object around the camera such as a sky sphere
+    /// (its outline is the horizon and every other object's silhouette a second time).
     pub outlined: Vec<bool>,
 }
 
 impl ObjectIds {
-    /// Casts the eye's ray of every preview pixel (the pixel's corner, as the course's image
-    /// pixels are cast) into `world`.
+    /// Casts the eye's ray of every pixel of a `pw x ph` picture (the pixel's corner, as the
+    /// course's image pixels are cast) into `world`.
     pub fn new(world: &raystep::world::World, pw: u32, ph: u32) -> ObjectIds {
         let cam = &world.scene.camera;
         let mut ids = Vec::with_capacity((pw * ph) as usize);
@@ -129,7 +131,16 @@ impl ObjectIds {
             .scene
             .objects
             .iter()
-            .map(|o| !matches!(o.shape, raystep::scene::Shape::Square))
+            .map(|o| {
+                use raystep::scene::Shape;
+                let eye = o.transform.point_to_object(cam.eye);
+                match o.shape {
+                    Shape::Square => false,
+                    Shape::Sphere => eye.length() >= 1.0,
+                    Shape::Box => eye.abs().max_element() >= 0.5,
+                    _ => true,
+                }
+            })
             .collect();
         ObjectIds {
             pw,
@@ -139,28 +150,31 @@ impl ObjectIds {
         }
     }
 
-    fn at(&self, px: u32, py: u32) -> Option<u32> {
-        (px < self.pw && py < self.ph).then(|| self.ids[(py * self.pw + px) as usize])
+    /// The object of quadrant `(qx, qy)` of a cell grid whose cells each cover 2x2 quadrants
+    /// and each quadrant one pixel across and two down.
+    pub fn quadrant(&self, qx: u32, qy: u32) -> Option<u32> {
+        (qx < self.pw && 2 * qy < self.ph).then(|| self.ids[(2 * qy * self.pw + qx) as usize])
     }
 
-    /// Whether preview cell `(col, row)` (pixels `2 row` and `2 row + 1`) lies on an outline: an
-    /// outlined object meets another object (or nothing) within the cell or at its right or
-    /// lower neighbour.
-    pub fn edge(&self, col: u32, row: u32) -> bool {
-        let drawn = |id: u32| self.outlined.get(id as usize).copied().unwrap_or(false);
-        let (y0, y1) = (2 * row, 2 * row + 1);
-        let Some(a) = self.at(col, y0) else {
+    /// Whether quadrant `(qx, qy)` lies on the inner edge of an outlined object: a neighbouring
+    /// quadrant (left, right, up, down) shows another object or nothing.
+    pub fn on_outline(&self, qx: u32, qy: u32) -> bool {
+        let Some(a) = self.quadrant(qx, qy) else {
             return false;
         };
+        if !self.outlined.get(a as usize).copied().unwrap_or(false) {
+            return false;
+        }
+        let (w, h) = (self.pw, self.ph.div_ceil(2));
         [
-            self.at(col, y1),
-            self.at(col + 1, y0),
-            self.at(col + 1, y1),
-            self.at(col, y1 + 1),
+            (qx.wrapping_sub(1), qy),
+            (qx + 1, qy),
+            (qx, qy.wrapping_sub(1)),
+            (qx, qy + 1),
         ]
         .into_iter()
-        .flatten()
-        .any(|b| b != a && (drawn(a) || drawn(b)))
+        .filter(|&(x, y)| x < w && y < h)
+        .any(|(x, y)| self.quadrant(x, y) != Some(a))
     }
 }
 
@@ -230,18 +244,134 @@ impl PreviewView<'_> {
         let sy = (py as u64 * img.height as u64 / self.ph as u64) as u32;
         Some(img.get(sx.min(img.width - 1), sy.min(img.height - 1)))
     }
+
+    /// Pixel `(sx, sy)` of the mono picture, twice as fine each way as the preview's pixels.
+    fn fine(&self, sx: u32, sy: u32) -> Option<u8> {
+        let img = self.image;
+        if sy >= 2 * self.ph || img.width == 0 || img.height == 0 {
+            return None;
+        }
+        let x = (sx as u64 * img.width as u64 / (2 * self.pw) as u64) as u32;
+        let y = (sy as u64 * img.height as u64 / (2 * self.ph) as u64) as u32;
+        Some(luma(img.get(x.min(img.width - 1), y.min(img.height - 1))))
+    }
+
+    /// Mono: each cell the glyph nearest to its four quadrants' tones, a quadrant being two of
+    /// the fine picture's pixels (one across, two down: a cell is about twice as tall as
+    /// wide). Tones come from the picture's own histogram; an outlined object's inner edge is
+    /// drawn black on what is lighter than the middle tone across it and full on the rest.
+    fn render_mono(&self, area: Rect, buf: &mut Buffer) {
+        let (qw, qh) = (2 * area.width as u32, 2 * area.height as u32);
+        let mut lumas = Vec::with_capacity((qw * qh) as usize);
+        let mut hist = [0u32; 256];
+        for qy in 0..qh {
+            for qx in 0..qw {
+                let l = match (self.fine(qx, 2 * qy), self.fine(qx, 2 * qy + 1)) {
+                    (Some(a), Some(b)) => Some(((a as u16 + b as u16) / 2) as u8),
+                    (a, b) => a.or(b),
+                };
+                if let Some(l) = l {
+                    hist[l as usize] += 1;
+                }
+                lumas.push(l);
+            }
+        }
+        let tones = mono_tones(&hist);
+        let base: Vec<f32> = lumas
+            .iter()
+            .map(|l| l.map_or(0.0, |l| tones[l as usize]))
+            .collect();
+        let mut tone = base;
+        let mut drawn = Vec::new();
+        let ids = self
+            .objects
+            .filter(|o| (o.pw, o.ph) == (2 * self.pw, 2 * self.ph));
+        if let Some(o) = ids {
+            // A full line inside the edge, a black one outside it: one of the two stands out
+            // on any background, and the ring reads as one closed curve.
+            let mut ring = Vec::new();
+            drawn = vec![false; tone.len()];
+            for qy in 0..qh {
+                for qx in 0..qw {
+                    if !o.on_outline(qx, qy) {
+                        continue;
+                    }
+                    ring.push((qx, qy));
+                    let me = o.quadrant(qx, qy);
+                    for (x, y) in [
+                        (qx.wrapping_sub(1), qy),
+                        (qx + 1, qy),
+                        (qx, qy.wrapping_sub(1)),
+                        (qx, qy + 1),
+                    ] {
+                        if x < qw && y < qh && o.quadrant(x, y) != me {
+                            tone[(y * qw + x) as usize] = 0.0;
+                            drawn[(y * qw + x) as usize] = true;
+                        }
+                    }
+                }
+            }
+            for (qx, qy) in ring {
+                tone[(qy * qw + qx) as usize] = 1.0;
+                drawn[(qy * qw + qx) as usize] = true;
+            }
+        }
+        for row in 0..area.height {
+            for col in 0..area.width {
+                let (qx, qy) = (2 * col as u32, 2 * row as u32);
+                if lumas[(qy * qw + qx) as usize].is_none() {
+                    continue;
+                }
+                let at = |dx: u32, dy: u32| ((qy + dy) * qw + qx + dx) as usize;
+                let quads = [at(0, 0), at(1, 0), at(0, 1), at(1, 1)];
+                let mut q = quads.map(|i| tone[i]);
+                // Off the outlines, block glyphs only for an edge between two objects that
+                // crosses the cell (a half or a corner); elsewhere the cell's mean tone as a
+                // shade. Detail within one object (a reflection, a texture) and objects smaller
+                // than a cell (a far floor's tiles) are noise at half a cell.
+                if let Some(o) = ids {
+                    let id = quads.map(|i| o.quadrant(i as u32 % qw, i as u32 / qw));
+                    if !quads.iter().any(|&i| drawn[i]) && !crosses(id) {
+                        q = [q.iter().sum::<f32>() / 4.0; 4];
+                    }
+                }
+                let w = quads.map(|i| {
+                    if drawn.get(i) == Some(&true) {
+                        4.0
+                    } else {
+                        1.0
+                    }
+                });
+                let glyph = palette::mono_glyph_weighted(q, w, self.theme.linux);
+                if let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) {
+                    cell.set_char(glyph);
+                }
+            }
+        }
+    }
 }
 
-/// The mono shade (an index into [`palette::SHADES`]) of each brightness 0..=255, given how many
-/// cells of the picture have each (`hist`): histogram equalisation, each shade taking an equal
-/// share of the picture by rank. A linear ramp from the darkest to the brightest cell put the
-/// sky, the mirror sphere's reflection of it and the glass sphere in the same one or two shades
-/// (a dark blob); by rank, brightnesses that cover much of the picture get shades of their own
-/// and the spheres' darker reflections separate from what they reflect.
-pub fn mono_levels(hist: &[u32; 256]) -> [u8; 256] {
+/// Whether a cell's four quadrants' objects (upper left, upper right, lower left, lower right)
+/// are two, parted by a straight edge through the cell: a half or a corner against the rest,
+/// not a diagonal checker.
+fn crosses(id: [Option<u32>; 4]) -> bool {
+    let a = id[0];
+    let Some(b) = id.iter().copied().find(|&x| x != a) else {
+        return false;
+    };
+    let diagonal = id[0] == id[3] && id[1] == id[2];
+    !diagonal && id.iter().all(|&x| x == a || x == b)
+}
+
+/// The tone (0 black to 1 full ink) of each brightness 0..=255 in a mono picture whose
+/// quadrants have each brightness `hist` times: histogram equalisation, each brightness at its
+/// middle rank. A linear ramp from the darkest to the brightest quadrant put the sky, the mirror
+/// sphere's reflection of it and the glass sphere in about one tone (a dark blob); by rank,
+/// brightnesses that cover much of the picture spread apart and the spheres' darker reflections
+/// separate from what they reflect.
+pub fn mono_tones(hist: &[u32; 256]) -> [f32; 256] {
     let total: u64 = hist.iter().map(|&n| n as u64).sum();
-    let top = (palette::SHADES.len() - 1) as f64;
-    let mut out = [0u8; 256];
+    let mut out = [0f32; 256];
     if total == 0 {
         return out;
     }
@@ -251,17 +381,14 @@ pub fn mono_levels(hist: &[u32; 256]) -> [u8; 256] {
     );
     let mut below = 0u64;
     for (l, &n) in hist.iter().enumerate() {
-        // The middle rank of this brightness among the picture's cells, in [0, 1]; the darkest
-        // brightness is black and the brightest white, whatever their share.
-        let rank = (below as f64 + n as f64 / 2.0) / total as f64;
-        let level = if l <= lo {
+        // The darkest brightness is black and the brightest full, whatever their share.
+        out[l] = if l <= lo {
             0.0
         } else if l >= hi {
-            top
+            1.0
         } else {
-            (rank * top).round()
+            ((below as f64 + n as f64 / 2.0) / total as f64) as f32
         };
-        out[l] = level as u8;
         below += n as u64;
     }
     out
@@ -276,21 +403,17 @@ fn average(a: [u8; 3], b: Option<[u8; 3]>) -> [u8; 3] {
 
 impl Widget for PreviewView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        // Mono: the shade of each brightness, from the picture's own histogram.
-        let levels = if self.theme.mode == ColorMode::Mono {
-            let mut hist = [0u32; 256];
-            for row in 0..area.height {
-                for col in 0..area.width {
-                    if let Some(u) = self.pixel(col as u32, 2 * row as u32) {
-                        let l = luma(average(u, self.pixel(col as u32, 2 * row as u32 + 1)));
-                        hist[l as usize] += 1;
-                    }
-                }
-            }
-            mono_levels(&hist)
+        if self.theme.mode == ColorMode::Mono {
+            self.render_mono(area, buf);
         } else {
-            [0; 256]
-        };
+            self.render_color(area, buf);
+        }
+        self.render_marks(area, buf);
+    }
+}
+
+impl PreviewView<'_> {
+    fn render_color(&self, area: Rect, buf: &mut Buffer) {
         for row in 0..area.height {
             for col in 0..area.width {
                 let (px, py) = (col as u32, 2 * row as u32);
@@ -303,28 +426,6 @@ impl Widget for PreviewView<'_> {
                 };
                 let th = self.theme;
                 match th.mode {
-                    ColorMode::Mono => {
-                        // Five shades a cell (the block elements' densities), not dithered:
-                        // flat regions with clear edges (a checkered floor reads as one).
-                        // Dithering, one bit a pixel or between shades, turned every mid-tone
-                        // into the same texture at 80x24.
-                        let l = luma(average(upper, lower));
-                        let level = levels[l as usize] as usize;
-                        let edge = self
-                            .objects
-                            .filter(|o| o.pw == self.pw && o.ph == self.ph)
-                            .is_some_and(|o| o.edge(px, row as u32));
-                        // An outline full (light), or black on what is lighter than the middle
-                        // shade: a sphere's darker reflections and the middle-grey sky then
-                        // both show a white ring.
-                        let full = palette::SHADES.len() - 1;
-                        let level = match edge {
-                            false => level,
-                            true if level > full / 2 => 0,
-                            true => full,
-                        };
-                        cell.set_char(palette::SHADES[level]);
-                    }
                     ColorMode::Truecolor => {
                         cell.set_char('▀');
                         cell.set_fg(Color::Rgb(upper[0], upper[1], upper[2]));
@@ -365,6 +466,9 @@ impl Widget for PreviewView<'_> {
                 }
             }
         }
+    }
+
+    fn render_marks(&self, area: Rect, buf: &mut Buffer) {
         for m in self.marks {
             let (col, row) = (m.px as u16, (m.py / 2) as u16);
             if col >= area.width || row >= area.height {

@@ -171,6 +171,23 @@ pub fn preview_image_rect(app: &App, p: &Panes) -> Option<(Rect, u32, u32)> {
     Some((preview::image_rect(inner, pw, ph), pw, ph))
 }
 
+/// The preview resolution to render for cells `area`: the pane's own, or twice as fine each way
+/// in mono, whose glyphs draw a cell's quadrants.
+fn wanted(app: &App, area: Rect) -> (u32, u32) {
+    let k = if app.theme.mode == ColorMode::Mono {
+        2
+    } else {
+        1
+    };
+    let cam = &app.world.scene.camera;
+    preview::fit(
+        cam,
+        area.width.saturating_mul(k),
+        area.height.saturating_mul(k),
+        app.width,
+    )
+}
+
 /// The first tree line shown: scrolled only as far as needed to keep the current step visible
 /// with two lines of what comes next below it.
 pub fn tree_offset(step: usize, n: usize, height: usize) -> usize {
@@ -236,8 +253,7 @@ pub fn draw(app: &App, area: Rect, buf: &mut Buffer) -> View {
     view.panes = Some(p);
     view.preview_image = preview_image_rect(app, &p);
     let pi = inner(p.preview);
-    view.wanted_preview = (pi.width > 0 && pi.height > 0)
-        .then(|| preview::fit(&app.world.scene.camera, pi.width, pi.height, app.width));
+    view.wanted_preview = (pi.width > 0 && pi.height > 0).then(|| wanted(app, pi));
     draw_preview(app, &p, buf);
     view.tree_rows = draw_tree(app, p.tree, buf);
     if let Some(r) = p.detail {
@@ -306,7 +322,7 @@ fn draw_present(app: &App, area: Rect, buf: &mut Buffer, view: &mut View) {
     let (pw, ph) = preview::fit(cam, pic.width, pic.height, u32::MAX);
     let rect = preview::image_rect(pic, pw, ph);
     view.preview_image = Some((rect, pw, ph));
-    view.wanted_preview = Some(preview::fit(cam, pic.width, pic.height, app.width));
+    view.wanted_preview = Some(wanted(app, pic));
     paint_preview(app, rect, pw, ph, buf);
     if app.prompt.is_some() {
         draw_status(app, line, buf);
@@ -416,8 +432,9 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
         }
     }
     let mut objects = app.preview.objects.borrow_mut();
-    if th.mode == ColorMode::Mono && objects.as_ref().is_none_or(|o| (o.pw, o.ph) != (pw, ph)) {
-        *objects = Some(preview::ObjectIds::new(&app.world, pw, ph));
+    let fine = (2 * pw, 2 * ph);
+    if th.mode == ColorMode::Mono && objects.as_ref().is_none_or(|o| (o.pw, o.ph) != fine) {
+        *objects = Some(preview::ObjectIds::new(&app.world, fine.0, fine.1));
     }
     PreviewView {
         image: &img.image,

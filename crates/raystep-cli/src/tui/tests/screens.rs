@@ -574,9 +574,11 @@ fn the_top_view_of_whitted_frames_the_camera_and_the_spheres_not_the_sky() {
 }
 
 #[test]
-fn mono_outlines_the_mirror_and_glass_spheres_against_the_sky_at_80x24() {
+fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
     // In mono the mirror sphere shows the sky and the floor it reflects at about their own
-    // brightness, and vanishes into them; its outline must show it.
+    // brightness, and vanishes into them; its outline must show it: a full line just inside
+    // its silhouette and a black one just outside, whatever lies there (sky, floor, the other
+    // sphere), all the way round.
     let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
     let mut a = App::new(
         world.clone(),
@@ -591,41 +593,52 @@ fn mono_outlines_the_mirror_and_glass_spheres_against_the_sky_at_80x24() {
     let s = screen(&a);
     let grid: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
     let (rect, pw, ph) = a.view.preview_image.unwrap();
-    let ids = preview::ObjectIds::new(&world, pw, ph);
-    let glyph =
-        |col: u32, row: u32| grid[(rect.y as u32 + row) as usize][(rect.x as u32 + col) as usize];
-    // The sky's own shade: the most common glyph of the top row.
-    let mut counts = std::collections::HashMap::new();
-    for col in 0..rect.width as u32 {
-        *counts.entry(glyph(col, 0)).or_insert(0) += 1;
-    }
-    let sky = *counts.iter().max_by_key(|e| *e.1).unwrap().0;
+    // The objects at the mono picture's resolution, twice as fine each way.
+    let ids = preview::ObjectIds::new(&world, 2 * pw, 2 * ph);
+    // The sky sphere around the camera is a backdrop, not outlined; the floor's squares neither.
+    assert_eq!(&ids.outlined[..4], &[false, true, true, false]);
+    let (qw, qh) = (2 * rect.width as u32, 2 * rect.height as u32);
+    // The ink of quadrant (qx, qy) as drawn, or None under a mark (X, R, ...).
+    let ink = |qx: u32, qy: u32| {
+        let c = grid[(rect.y as u32 + qy / 2) as usize][(rect.x as u32 + qx / 2) as usize];
+        raystep::palette::mono_ink(c).map(|q| q[(2 * (qy % 2) + qx % 2) as usize])
+    };
     for (object, name) in [(1u32, "mirror"), (2, "glass")] {
-        // Sky cells (both pixels sky) whose right or lower neighbour shows the sphere.
-        let (mut boundary, mut shown) = (0, 0);
-        for row in 0..rect.height as u32 {
-            for col in 0..rect.width as u32 {
-                let id = |x: u32, y: u32| ids.ids.get((y * pw + x) as usize).copied();
-                if id(col, 2 * row) != Some(0) || id(col, 2 * row + 1) != Some(0) {
+        // Each quadrant of the sphere with a neighbour of another object, by the side it faces.
+        let (mut edge, mut right) = ([0; 4], [0; 4]);
+        for qy in 0..qh {
+            for qx in 0..qw {
+                if ids.quadrant(qx, qy) != Some(object) {
                     continue;
                 }
-                let next = [
-                    id(col + 1, 2 * row),
-                    id(col + 1, 2 * row + 1),
-                    id(col, 2 * row + 2),
+                let sides = [
+                    (qx.wrapping_sub(1), qy),
+                    (qx + 1, qy),
+                    (qx, qy.wrapping_sub(1)),
+                    (qx, qy + 1),
                 ];
-                if col + 1 < pw && next.contains(&Some(object)) {
-                    boundary += 1;
-                    shown += usize::from(glyph(col, row) != sky);
+                for (side, (x, y)) in sides.into_iter().enumerate() {
+                    if x >= qw || y >= qh || ids.quadrant(x, y) == Some(object) {
+                        continue;
+                    }
+                    let (Some(inside), Some(outside)) = (ink(qx, qy), ink(x, y)) else {
+                        continue;
+                    };
+                    edge[side] += 1;
+                    // The other side's quadrant may be another sphere's own outline (full).
+                    let other_ring = ids.on_outline(x, y);
+                    right[side] += usize::from(inside == 1.0 && (outside == 0.0 || other_ring));
                 }
             }
         }
-        println!("{name}: {shown} of {boundary} boundary cells outlined (sky {sky:?})");
-        assert!(boundary >= 4, "{name}: {boundary}");
-        assert!(
-            shown * 10 >= boundary * 8,
-            "{name}: {shown} of {boundary}\n{s}"
-        );
+        println!("{name}: {right:?} of {edge:?} edge quadrants (left, right, top, bottom)");
+        for side in 0..4 {
+            assert!(edge[side] >= 3, "{name}: {edge:?}");
+            assert!(
+                right[side] * 10 >= edge[side] * 9,
+                "{name} side {side}: {right:?} of {edge:?}\n{s}"
+            );
+        }
     }
     insta::assert_snapshot!("whitted_mono_80x24", s);
 }

@@ -77,13 +77,14 @@ fn the_256_colour_palette_by_perceived_colour() {
 }
 
 #[test]
-fn mono_preview_is_a_dithered_shade_ramp() {
-    // A left-to-right gradient: shades grow darkest to brightest across (the image's range is
-    // stretched to the ramp), and every shade occurs.
-    let mut img = raystep::imageio::Rgb8Image::new(40, 8);
-    for y in 0..8 {
-        for x in 0..40 {
-            img.set(x, y, [(40 + x * 4) as u8; 3]);
+fn mono_preview_is_a_ramp_of_ink() {
+    // A left-to-right gradient, rendered twice as fine as the cells (the mono preview's
+    // resolution): the ink grows darkest to brightest across (the image's range is stretched
+    // to the ramp), and every shade occurs.
+    let mut img = raystep::imageio::Rgb8Image::new(80, 16);
+    for y in 0..16 {
+        for x in 0..80 {
+            img.set(x, y, [(40 + x * 2) as u8; 3]);
         }
     }
     let area = Rect::new(0, 0, 40, 4);
@@ -98,28 +99,86 @@ fn mono_preview_is_a_dithered_shade_ramp() {
         objects: None,
     }
     .render(area, &mut buf);
-    let level = |x: u16, y: u16| {
+    let ink = |x: u16, y: u16| {
         let c = buf[(x, y)].symbol().chars().next().unwrap();
-        raystep::palette::SHADES
-            .iter()
-            .position(|&s| s == c)
-            .unwrap()
+        let q = raystep::palette::mono_ink(c).unwrap_or_else(|| panic!("{c:?}"));
+        q.iter().sum::<f32>() / 4.0
     };
     let mean = |x0: u16| {
-        let mut sum = 0;
+        let mut sum = 0.0;
         for x in x0..x0 + 8 {
             for y in 0..4 {
-                sum += level(x, y);
+                sum += ink(x, y);
             }
         }
-        sum as f64 / 32.0
+        sum / 32.0
     };
-    assert!(mean(0) < 0.6, "{}", mean(0));
-    assert!(mean(32) > 3.4, "{}", mean(32));
+    assert!(mean(0) < 0.15, "{}", mean(0));
+    assert!(mean(32) > 0.85, "{}", mean(32));
     assert!(mean(0) < mean(8) && mean(8) < mean(16) && mean(16) < mean(24) && mean(24) < mean(32));
-    for s in raystep::palette::SHADES {
+    for s in ['░', '▒', '▓', '█'] {
         assert!(buffer_text(&buf).contains(s), "{s:?}");
     }
+}
+
+/// A mono preview of `tones` (one grey per fine pixel, `pw x ph` cells' worth: twice as fine
+/// each way) with the objects `ids` at the same fine resolution, none outlined.
+fn mono_with_objects(tones: &[u8], ids: Vec<u32>, cols: u16, rows: u16) -> Buffer {
+    let (fw, fh) = (2 * cols as u32, 4 * rows as u32);
+    let mut img = raystep::imageio::Rgb8Image::new(fw, fh);
+    for y in 0..fh {
+        for x in 0..fw {
+            let l = tones[(y * fw + x) as usize];
+            img.set(x, y, [l; 3]);
+        }
+    }
+    let objects = preview::ObjectIds {
+        pw: fw,
+        ph: fh,
+        outlined: vec![false; 1 + *ids.iter().max().unwrap() as usize],
+        ids,
+    };
+    let area = Rect::new(0, 0, cols, rows);
+    let mut buf = Buffer::empty(area);
+    preview::PreviewView {
+        image: &img,
+        pw: cols as u32,
+        ph: 2 * rows as u32,
+        theme: Theme::new(ColorMode::Mono),
+        marks: &[],
+        colors: None,
+        objects: Some(&objects),
+    }
+    .render(area, &mut buf);
+    buf
+}
+
+#[test]
+fn mono_draws_edges_between_objects_and_shades_detail() {
+    // Left: two objects, dark and light, meeting half-way through column 2 (fine x = 5):
+    // that cell draws the edge as a right half block and the cells beside it are flat.
+    // Right (columns 4-7): one fine pixel tiles of two objects in a checker, dark and light,
+    // as a far floor's tiles are: no edge crosses a cell, so each is the medium shade.
+    let (cols, rows) = (8u16, 2u16);
+    let fw = 2 * cols as u32;
+    let (mut tones, mut ids) = (Vec::new(), Vec::new());
+    for y in 0..4 * rows as u32 {
+        for x in 0..fw {
+            let (id, light) = if x < 8 {
+                (u32::from(x >= 5), x >= 5)
+            } else {
+                let t = (x + y / 2) % 2 == 1;
+                (2 + u32::from(t), t)
+            };
+            ids.push(id);
+            tones.push(if light { 230 } else { 20 });
+        }
+    }
+    let buf = mono_with_objects(&tones, ids, cols, rows);
+    let row: String = (0..cols)
+        .map(|x| buf[(x, 0)].symbol().to_string())
+        .collect();
+    assert_eq!(row, "  ▐█▒▒▒▒", "{row:?}");
 }
 
 #[test]
@@ -556,20 +615,20 @@ fn a_plan_is_the_nearest_entry_where_that_is_close_and_a_mix_that_is_closer_othe
 }
 
 #[test]
-fn mono_shades_separate_what_covers_much_of_the_picture() {
+fn mono_tones_separate_what_covers_much_of_the_picture() {
     // Half the picture one brightness (a sky), a tenth a little darker (its reflection in a
-    // mirror sphere), the rest from dark to light: the two get different shades, and the
-    // darkest and lightest cells black and full.
+    // mirror sphere), the rest from dark to light: the two get tones a shade apart (a quarter
+    // of the ramp; a linear ramp puts them 0.06 apart), the darkest black, the lightest full.
     let mut hist = [0u32; 256];
     hist[110] = 500;
     hist[96] = 100;
     for l in (0..=250).step_by(10) {
         hist[l] += 15;
     }
-    let levels = preview::mono_levels(&hist);
-    assert_ne!(levels[110], levels[96], "{:?}", &levels[90..120]);
-    assert_eq!(levels[0], 0);
-    assert_eq!(levels[250] as usize, raystep::palette::SHADES.len() - 1);
+    let tones = preview::mono_tones(&hist);
+    assert!(tones[110] - tones[96] >= 0.25, "{:?}", &tones[90..120]);
+    assert_eq!(tones[0], 0.0);
+    assert_eq!(tones[250], 1.0);
     // Monotonic.
-    assert!(levels.windows(2).all(|w| w[0] <= w[1]));
+    assert!(tones.windows(2).all(|w| w[0] <= w[1]));
 }
