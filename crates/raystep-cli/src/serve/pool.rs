@@ -61,7 +61,7 @@ struct State {
 
 struct Slot {
     out: UnboundedSender<Msg>,
-    preview: Option<(u64, RenderSettings)>,
+    preview: Option<(u64, RenderSettings, bool)>,
     trace: Option<TraceRequest>,
     preview_cancel: Arc<AtomicBool>,
     trace_cancel: Arc<AtomicBool>,
@@ -165,18 +165,14 @@ impl Pool {
                     id,
                     generation,
                     settings,
+                    objects,
                     cancel,
                 } => {
                     let Some(r) = render_cancellable(&world, &settings, None, Some(&cancel)) else {
                         // Given up for a newer request, already waiting its turn.
                         continue;
                     };
-                    let image = PreviewImage {
-                        settings,
-                        image: r.image,
-                        counts: r.counts,
-                        elapsed: r.elapsed,
-                    };
+                    let image = PreviewImage::new(&world, settings, r, objects);
                     let mut s = self.lock();
                     s.previews_rendered += 1;
                     s.cache.push_front(image.clone());
@@ -221,6 +217,7 @@ enum Job {
         id: u64,
         generation: u64,
         settings: RenderSettings,
+        objects: bool,
         cancel: Arc<AtomicBool>,
     },
     Trace {
@@ -241,10 +238,13 @@ impl State {
                     let Some(slot) = self.sessions.get_mut(&id) else {
                         continue;
                     };
-                    let Some((generation, settings)) = slot.preview.take() else {
+                    let Some((generation, settings, objects)) = slot.preview.take() else {
                         continue;
                     };
-                    if let Some(hit) = self.cache.iter().find(|c| c.settings == settings) {
+                    let fits = |c: &&PreviewImage| {
+                        c.settings == settings && (c.objects.is_some() || !objects)
+                    };
+                    if let Some(hit) = self.cache.iter().find(fits) {
                         let _ = slot.out.send(Msg::RenderFinished {
                             generation,
                             image: hit.clone(),
@@ -256,6 +256,7 @@ impl State {
                         id,
                         generation,
                         settings,
+                        objects,
                         cancel: slot.preview_cancel.clone(),
                     });
                 }
@@ -290,14 +291,15 @@ impl State {
 }
 
 impl Client {
-    /// Asks for a preview; the session's preview in progress, if any, gives up.
-    pub fn render(&self, generation: u64, settings: RenderSettings) {
+    /// Asks for a preview (with `objects`, which object each pixel shows); the session's
+    /// preview in progress, if any, gives up.
+    pub fn render(&self, generation: u64, settings: RenderSettings, objects: bool) {
         let mut s = self.pool.lock();
         let Some(slot) = s.sessions.get_mut(&self.id) else {
             return;
         };
         let queued = slot.preview.is_some();
-        slot.preview = Some((generation, settings));
+        slot.preview = Some((generation, settings, objects));
         slot.preview_cancel.store(true, Ordering::Relaxed);
         if !queued {
             s.preview_turns.push_back(self.id);
@@ -398,17 +400,33 @@ mod tests {
         let a = pool.join(tx1);
         let b = pool.join(tx2);
         let s = settings(&w, 40, 2);
-        a.render(1, s);
+        a.render(1, s, false);
         let got = rx1.blocking_recv().unwrap();
         assert!(matches!(got, Msg::RenderFinished { generation: 1, .. }));
-        b.render(7, s);
+        b.render(7, s, false);
         let got = rx2.blocking_recv().unwrap();
         let Msg::RenderFinished { generation, image } = got else {
             panic!("not a preview")
         };
         assert_eq!(generation, 7);
         assert_eq!(image.settings, s);
+        assert!(image.objects.is_none());
         assert_eq!(pool.done().0, 1);
+        // A mono session needs the objects too: the cached image without them does not do.
+        b.render(8, s, true);
+        let Msg::RenderFinished { image, .. } = rx2.blocking_recv().unwrap() else {
+            panic!("not a preview")
+        };
+        let ids = image.objects.expect("objects");
+        assert_eq!((ids.pw, ids.ph), (s.width, s.height));
+        assert_eq!(pool.done().0, 2);
+        // And the image with them does for a colour session.
+        a.render(2, s, false);
+        assert!(matches!(
+            rx1.blocking_recv().unwrap(),
+            Msg::RenderFinished { generation: 2, .. }
+        ));
+        assert_eq!(pool.done().0, 2);
         drop((a, b));
         pool.close();
     }

@@ -398,7 +398,8 @@ impl Session {
                 Effect::Render {
                     generation,
                     settings,
-                } => self.client.render(generation, settings),
+                    objects,
+                } => self.client.render(generation, settings, objects),
                 Effect::Export { .. } => {
                     self.app.message = Some(EXPORT_OFF.into());
                 }

@@ -23,7 +23,7 @@ use super::keys::{self, Action};
 use super::preview::{self, PreviewImage};
 use super::scene_view::Framing;
 use super::strings;
-use super::theme::Theme;
+use super::theme::{ColorMode, Theme};
 use super::view::View;
 
 /// The largest max depth the toggles go to (as the command line allows).
@@ -137,10 +137,12 @@ impl Msg {
 /// Work the event loop does on behalf of [`update`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum Effect {
-    /// Render the preview; a result whose generation is not the latest is ignored.
+    /// Render the preview, and with `objects` find which object each pixel shows; a result
+    /// whose generation is not the latest is ignored.
     Render {
         generation: u64,
         settings: RenderSettings,
+        objects: bool,
     },
     /// Write the tree's text dump (if any; written out on the worker, as a large tree takes a
     /// while), a full-resolution PNG, and a copy of it with `pixel` marked.
@@ -212,9 +214,6 @@ pub struct PreviewState {
     pub image_id: u64,
     /// The palette colours of the image at the size last drawn (filled by the draw).
     pub quantized: std::cell::RefCell<Option<preview::Quantized>>,
-    /// Which object each preview pixel shows, at the size last drawn in mono (filled by the
-    /// draw): the mono preview outlines objects with it.
-    pub objects: std::cell::RefCell<Option<preview::ObjectIds>>,
 }
 
 /// The stepper's whole state.
@@ -459,6 +458,7 @@ impl App {
         self.effects.push(Effect::Render {
             generation: self.preview.generation,
             settings,
+            objects: self.theme.mode == ColorMode::Mono,
         });
     }
 

@@ -28,6 +28,31 @@ pub struct PreviewImage {
     pub image: Rgb8Image,
     pub counts: RayCounts,
     pub elapsed: Duration,
+    /// Which object each pixel shows, when asked for (mono outlines objects with it); cast on
+    /// the worker with the render, so that no frame waits for it.
+    pub objects: Option<std::sync::Arc<ObjectIds>>,
+}
+
+impl PreviewImage {
+    /// A finished render of `world`, with which object each pixel shows when `objects`.
+    pub fn new(
+        world: &raystep::world::World,
+        settings: RenderSettings,
+        r: raystep::render::Render,
+        objects: bool,
+    ) -> PreviewImage {
+        let objects = objects.then(|| {
+            let ids = ObjectIds::new(world, settings.width, settings.height);
+            std::sync::Arc::new(ids)
+        });
+        PreviewImage {
+            settings,
+            image: r.image,
+            counts: r.counts,
+            elapsed: r.elapsed,
+            objects,
+        }
+    }
 }
 
 /// The preview resolution `(width, height)` in pixels that fits `cols x rows` cells (two pixels a
@@ -90,7 +115,7 @@ pub struct PreviewView<'a> {
     /// The terminal colours of the preview pixels, computed before ([`Quantized`]); without
     /// them each frame quantizes again.
     pub colors: Option<&'a Quantized>,
-    /// Which object each preview pixel shows (mono outlines them; see [`ObjectIds`]).
+    /// Which object each pixel of the image shows (mono outlines them; see [`ObjectIds`]).
     pub objects: Option<&'a ObjectIds>,
 }
 
@@ -150,32 +175,67 @@ impl ObjectIds {
         }
     }
 
-    /// The object of quadrant `(qx, qy)` of a cell grid whose cells each cover 2x2 quadrants
-    /// and each quadrant one pixel across and two down.
-    pub fn quadrant(&self, qx: u32, qy: u32) -> Option<u32> {
-        (qx < self.pw && 2 * qy < self.ph).then(|| self.ids[(2 * qy * self.pw + qx) as usize])
+    /// The objects of the quadrants of a `qw x qh` quadrant grid (two a cell each way) over a
+    /// preview of `pw x ph` pixels: quadrant `(qx, qy)` is pixel `(qx, 2 qy)` of the picture
+    /// twice as fine each way, sampled from these ids as the mono picture samples its image.
+    pub fn quadrants(&self, pw: u32, ph: u32, qw: u32, qh: u32) -> Quadrants<'_> {
+        let mut ids = Vec::with_capacity((qw * qh) as usize);
+        for qy in 0..qh {
+            for qx in 0..qw {
+                let x = (qx as u64 * self.pw as u64 / (2 * pw) as u64) as u32;
+                let y = (2 * qy as u64 * self.ph as u64 / (2 * ph) as u64) as u32;
+                let id = (x < self.pw && y < self.ph).then(|| self.ids[(y * self.pw + x) as usize]);
+                ids.push(id.unwrap_or(u32::MAX));
+            }
+        }
+        Quadrants {
+            qw,
+            qh,
+            ids,
+            outlined: &self.outlined,
+        }
+    }
+}
+
+/// Which object each quadrant of the mono preview's cells shows ([`ObjectIds::quadrants`]).
+#[derive(Debug)]
+pub struct Quadrants<'a> {
+    pub qw: u32,
+    pub qh: u32,
+    /// Per quadrant, row by row: the object's index, or `u32::MAX` for none.
+    pub ids: Vec<u32>,
+    outlined: &'a [bool],
+}
+
+impl Quadrants<'_> {
+    /// The object of quadrant `(qx, qy)`, `None` off the grid.
+    pub fn id(&self, qx: u32, qy: u32) -> Option<u32> {
+        (qx < self.qw && qy < self.qh).then(|| self.ids[(qy * self.qw + qx) as usize])
     }
 
     /// Whether quadrant `(qx, qy)` lies on the inner edge of an outlined object: a neighbouring
     /// quadrant (left, right, up, down) shows another object or nothing.
     pub fn on_outline(&self, qx: u32, qy: u32) -> bool {
-        let Some(a) = self.quadrant(qx, qy) else {
+        let Some(a) = self.id(qx, qy) else {
             return false;
         };
         if !self.outlined.get(a as usize).copied().unwrap_or(false) {
             return false;
         }
-        let (w, h) = (self.pw, self.ph.div_ceil(2));
-        [
-            (qx.wrapping_sub(1), qy),
-            (qx + 1, qy),
-            (qx, qy.wrapping_sub(1)),
-            (qx, qy + 1),
-        ]
-        .into_iter()
-        .filter(|&(x, y)| x < w && y < h)
-        .any(|(x, y)| self.quadrant(x, y) != Some(a))
+        neighbours(qx, qy, self.qw, self.qh).any(|(x, y)| self.id(x, y) != Some(a))
     }
+}
+
+/// The quadrants left, right, above and below `(qx, qy)` on a `qw x qh` grid.
+fn neighbours(qx: u32, qy: u32, qw: u32, qh: u32) -> impl Iterator<Item = (u32, u32)> {
+    [
+        (qx.wrapping_sub(1), qy),
+        (qx + 1, qy),
+        (qx, qy.wrapping_sub(1)),
+        (qx, qy + 1),
+    ]
+    .into_iter()
+    .filter(move |&(x, y)| x < qw && y < qh)
 }
 
 /// The palette colours of a whole preview at one display size: quantizing (four palette
@@ -283,10 +343,8 @@ impl PreviewView<'_> {
             .collect();
         let mut tone = base;
         let mut drawn = Vec::new();
-        let ids = self
-            .objects
-            .filter(|o| (o.pw, o.ph) == (2 * self.pw, 2 * self.ph));
-        if let Some(o) = ids {
+        let ids = self.objects.map(|o| o.quadrants(self.pw, self.ph, qw, qh));
+        if let Some(o) = &ids {
             // A full line inside the edge, a black one outside it: one of the two stands out
             // on any background, and the ring reads as one closed curve.
             let mut ring = Vec::new();
@@ -297,14 +355,9 @@ impl PreviewView<'_> {
                         continue;
                     }
                     ring.push((qx, qy));
-                    let me = o.quadrant(qx, qy);
-                    for (x, y) in [
-                        (qx.wrapping_sub(1), qy),
-                        (qx + 1, qy),
-                        (qx, qy.wrapping_sub(1)),
-                        (qx, qy + 1),
-                    ] {
-                        if x < qw && y < qh && o.quadrant(x, y) != me {
+                    let me = o.id(qx, qy);
+                    for (x, y) in neighbours(qx, qy, qw, qh) {
+                        if o.id(x, y) != me {
                             tone[(y * qw + x) as usize] = 0.0;
                             drawn[(y * qw + x) as usize] = true;
                         }
@@ -329,8 +382,8 @@ impl PreviewView<'_> {
                 // crosses the cell (a half or a corner); elsewhere the cell's mean tone as a
                 // shade. Detail within one object (a reflection, a texture) and objects smaller
                 // than a cell (a far floor's tiles) are noise at half a cell.
-                if let Some(o) = ids {
-                    let id = quads.map(|i| o.quadrant(i as u32 % qw, i as u32 / qw));
+                if let Some(o) = &ids {
+                    let id = quads.map(|i| o.id(i as u32 % qw, i as u32 / qw));
                     if !quads.iter().any(|&i| drawn[i]) && !crosses(id) {
                         q = [q.iter().sum::<f32>() / 4.0; 4];
                     }

@@ -431,11 +431,12 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
             *cache = Some(Quantized::new(key, &img.image, th));
         }
     }
-    let mut objects = app.preview.objects.borrow_mut();
-    let fine = (2 * pw, 2 * ph);
-    if th.mode == ColorMode::Mono && objects.as_ref().is_none_or(|o| (o.pw, o.ph) != fine) {
-        *objects = Some(preview::ObjectIds::new(&app.world, fine.0, fine.1));
-    }
+    // The render's own objects, pixel for pixel (a render from before a switch to mono has
+    // none: the mono picture then goes without outlines until the next one).
+    let objects = img
+        .objects
+        .as_deref()
+        .filter(|o| (o.pw, o.ph) == (img.image.width, img.image.height));
     PreviewView {
         image: &img.image,
         pw,
@@ -443,7 +444,7 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
         theme: th,
         marks: &marks,
         colors: cache.as_ref().filter(|q| q.key.pw == pw && q.key.ph == ph),
-        objects: objects.as_ref().filter(|_| th.mode == ColorMode::Mono),
+        objects: objects.filter(|_| th.mode == ColorMode::Mono),
     }
     .render(rect, buf);
 }

@@ -51,7 +51,7 @@ impl Outbox {
 
 /// The threads and their channels.
 pub struct Worker {
-    previews: Option<Sender<(u64, RenderSettings)>>,
+    previews: Option<Sender<(u64, RenderSettings, bool)>>,
     traces: Option<Sender<TraceRequest>>,
     exports: Option<Sender<Export>>,
     pub done: Receiver<Msg>,
@@ -125,9 +125,10 @@ impl Worker {
             Effect::Render {
                 generation,
                 settings,
+                objects,
             } => {
                 if let Some(tx) = &self.previews {
-                    let _ = tx.send((generation, settings));
+                    let _ = tx.send((generation, settings, objects));
                 }
                 // Raised after the send, so that a render giving up finds the newer job queued.
                 self.preview_cancel.store(true, Ordering::Relaxed);
@@ -204,7 +205,7 @@ fn newest<T>(jobs: &Receiver<T>, pending: Option<T>, cancel: &AtomicBool) -> Opt
 
 fn previews_lane(
     world: &World,
-    jobs: &Receiver<(u64, RenderSettings)>,
+    jobs: &Receiver<(u64, RenderSettings, bool)>,
     out: &Outbox,
     progress: &AtomicU64,
     cancel: &AtomicBool,
@@ -212,21 +213,16 @@ fn previews_lane(
     // Kept across a cancelled attempt: if no newer request was queued after all, it is rendered
     // again.
     let mut pending = None;
-    while let Some((generation, settings)) = newest(jobs, pending.take(), cancel) {
+    while let Some((generation, settings, objects)) = newest(jobs, pending.take(), cancel) {
         progress.store(0, Ordering::Relaxed);
         match render_cancellable(world, &settings, Some(progress), Some(cancel)) {
             Some(r) => {
-                let image = PreviewImage {
-                    settings,
-                    image: r.image,
-                    counts: r.counts,
-                    elapsed: r.elapsed,
-                };
+                let image = PreviewImage::new(world, settings, r, objects);
                 if !out.send(Msg::RenderFinished { generation, image }) {
                     return;
                 }
             }
-            None => pending = Some((generation, settings)),
+            None => pending = Some((generation, settings, objects)),
         }
     }
 }

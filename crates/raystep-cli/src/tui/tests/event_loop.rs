@@ -62,10 +62,12 @@ fn a_newer_preview_cancels_the_stale_one_and_nothing_is_lost() {
     w.submit(Effect::Render {
         generation: 1,
         settings: settings(1200),
+        objects: false,
     });
     w.submit(Effect::Render {
         generation: 2,
         settings: settings(30),
+        objects: false,
     });
     w.submit(Effect::Export {
         txt: None,
@@ -206,6 +208,7 @@ fn the_worker_refuses_an_exploding_tree_and_a_newer_preview_cancels_an_endless_o
     w.submit(Effect::Render {
         generation: 1,
         settings: at(40, 40),
+        objects: false,
     });
     w.trace(TraceRequest {
         generation: 1,
@@ -218,6 +221,7 @@ fn the_worker_refuses_an_exploding_tree_and_a_newer_preview_cancels_an_endless_o
     w.submit(Effect::Render {
         generation: 2,
         settings: at(20, 3),
+        objects: false,
     });
     let (mut rendered, mut refused) = (false, false);
     while !(rendered && refused) {
@@ -289,7 +293,7 @@ fn a_newer_tree_request_replaces_the_one_being_traced() {
 fn measure_keypress_to_frame_at_200x60() {
     use std::time::Instant;
     let world = Arc::new(World::new(raystep::builtin::whitted().unwrap()));
-    for mode in [ColorMode::Truecolor, ColorMode::Ansi256] {
+    for mode in [ColorMode::Truecolor, ColorMode::Ansi256, ColorMode::Mono] {
         let mut a = App::new(
             world.clone(),
             "whitted".into(),

@@ -101,14 +101,13 @@ fn settle(app: &mut App) -> Vec<Effect> {
         if let Effect::Render {
             generation,
             settings,
+            objects,
         } = e
         {
             let r = render(&app.world, settings, None);
             let image = PreviewImage {
-                settings: *settings,
-                image: r.image,
-                counts: r.counts,
                 elapsed: Duration::ZERO,
+                ..PreviewImage::new(&app.world, *settings, r, *objects)
             };
             update(
                 app,

@@ -574,7 +574,15 @@ fn the_top_view_of_whitted_frames_the_camera_and_the_spheres_not_the_sky() {
 }
 
 #[test]
-fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
+fn mono_outlines_the_mirror_and_glass_spheres_at_80x24_and_120x40() {
+    for (w, h) in [(80, 24), (120, 40)] {
+        let s = mono_outlined_screen(w, h);
+        insta::assert_snapshot!(format!("whitted_mono_{w}x{h}"), s);
+    }
+}
+
+/// The whitted scene in mono at `w x h`, after checking its spheres' outlines.
+fn mono_outlined_screen(w: u16, h: u16) -> String {
     // In mono the mirror sphere shows the sky and the floor it reflects at about their own
     // brightness, and vanishes into them; its outline must show it: a full line just inside
     // its silhouette and a black one just outside, whatever lies there (sky, floor, the other
@@ -588,16 +596,23 @@ fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
         Theme::new(ColorMode::Mono),
         None,
     );
-    update(&mut a, Msg::Resize(80, 24));
+    update(&mut a, Msg::Resize(w, h));
     settle(&mut a);
     let s = screen(&a);
     let grid: Vec<Vec<char>> = s.lines().map(|l| l.chars().collect()).collect();
     let (rect, pw, ph) = a.view.preview_image.unwrap();
-    // The objects at the mono picture's resolution, twice as fine each way.
-    let ids = preview::ObjectIds::new(&world, 2 * pw, 2 * ph);
+    // The objects the render found, on the cells' quadrants: cast for the mono picture, which
+    // is rendered twice as fine each way.
+    let img = a.preview.image.as_ref().unwrap();
+    assert_eq!(img.image.width, 2 * pw);
+    let objects = img
+        .objects
+        .as_deref()
+        .expect("a mono render finds its objects");
     // The sky sphere around the camera is a backdrop, not outlined; the floor's squares neither.
-    assert_eq!(&ids.outlined[..4], &[false, true, true, false]);
+    assert_eq!(&objects.outlined[..4], &[false, true, true, false]);
     let (qw, qh) = (2 * rect.width as u32, 2 * rect.height as u32);
+    let ids = objects.quadrants(pw, ph, qw, qh);
     // The ink of quadrant (qx, qy) as drawn, or None under a mark (X, R, ...).
     let ink = |qx: u32, qy: u32| {
         let c = grid[(rect.y as u32 + qy / 2) as usize][(rect.x as u32 + qx / 2) as usize];
@@ -608,7 +623,7 @@ fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
         let (mut edge, mut right) = ([0; 4], [0; 4]);
         for qy in 0..qh {
             for qx in 0..qw {
-                if ids.quadrant(qx, qy) != Some(object) {
+                if ids.id(qx, qy) != Some(object) {
                     continue;
                 }
                 let sides = [
@@ -618,7 +633,7 @@ fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
                     (qx, qy + 1),
                 ];
                 for (side, (x, y)) in sides.into_iter().enumerate() {
-                    if x >= qw || y >= qh || ids.quadrant(x, y) == Some(object) {
+                    if x >= qw || y >= qh || ids.id(x, y) == Some(object) {
                         continue;
                     }
                     let (Some(inside), Some(outside)) = (ink(qx, qy), ink(x, y)) else {
@@ -631,7 +646,7 @@ fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
                 }
             }
         }
-        println!("{name}: {right:?} of {edge:?} edge quadrants (left, right, top, bottom)");
+        println!("{w}x{h} {name}: {right:?} of {edge:?} edge quadrants (left, right, top, bottom)");
         for side in 0..4 {
             assert!(edge[side] >= 3, "{name}: {edge:?}");
             assert!(
@@ -640,5 +655,5 @@ fn mono_outlines_the_mirror_and_glass_spheres_at_80x24() {
             );
         }
     }
-    insta::assert_snapshot!("whitted_mono_80x24", s);
+    s
 }

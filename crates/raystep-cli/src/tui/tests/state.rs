@@ -155,6 +155,7 @@ fn toggles_change_the_options_and_request_a_render() {
                 opts: a.opts,
                 ..preview_settings(&a)
             },
+            objects: false,
         };
         assert_eq!(effects, vec![want], "key {k}");
         // The traced pixel follows the options.
@@ -301,6 +302,7 @@ fn stale_renders_are_ignored() {
         Effect::Render {
             generation: g1,
             settings: s1,
+            ..
         },
         Effect::Render { generation: g2, .. },
     ) = (&first[0], &second[0])
@@ -315,6 +317,7 @@ fn stale_renders_are_ignored() {
         image: r.image,
         counts: r.counts,
         elapsed: Duration::from_secs(9),
+        objects: None,
     };
     assert!(!update(
         &mut a,

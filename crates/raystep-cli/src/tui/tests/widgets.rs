@@ -243,8 +243,8 @@ fn preview_widget_draws_half_blocks_with_upper_fg_lower_bg() {
     .render(area, &mut mono);
     assert_eq!(
         buffer_text(&mono),
-        "X \n █\n",
-        "white on black stretched: the full shade"
+        "X \n ▀\n",
+        "white on black stretched: full ink; the odd last row an upper half, as in colour"
     );
 }
 
