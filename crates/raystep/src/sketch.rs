@@ -457,9 +457,15 @@ pub fn framed_points(anchors: &[DVec3], segments: &[RaySegment], eye: DVec3) -> 
     out
 }
 
-/// The bounds `(min, max)` of `points` in a view, with a margin; in the camera view the image
-/// frame too.
+/// The bounds `(min, max)` of `points` in a view, with a margin. In the camera view the image
+/// frame, and of the points only those within twice its size: the camera's view is the
+/// picture with the rays over it, and a light off to one side would shrink the picture into a
+/// corner (what lies beyond runs to the edge).
 pub fn fit(points: &[DVec3], view: &Projector) -> (DVec2, DVec2) {
+    let near_frame = |q: DVec2| {
+        view.frame()
+            .is_none_or(|(_, h)| q.x.abs() <= 2.0 * h.x && q.y.abs() <= 2.0 * h.y)
+    };
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     let mut add = |p: DVec2| {
@@ -469,7 +475,7 @@ pub fn fit(points: &[DVec3], view: &Projector) -> (DVec2, DVec2) {
         }
     };
     for p in points {
-        if let Some(q) = view.point(*p) {
+        if let Some(q) = view.point(*p).filter(|&q| near_frame(q)) {
             add(q);
         }
     }
@@ -688,6 +694,31 @@ mod tests {
         // the point past it.
         assert_eq!(pts.len(), 5, "{pts:?}");
         assert!(pts.contains(&(sky * 1.1)), "{pts:?}");
+    }
+
+    #[test]
+    fn the_camera_view_frames_the_picture_not_a_light_off_to_the_side() {
+        let cam = Camera::default(); // at the origin looking down -z
+        let v = Projector::new(Projection::Camera, cam);
+        let (_, h) = v.frame().unwrap();
+        // A hit inside the frame, one just outside it, and a light far to the right (at x 10
+        // over depth 1: ten image-plane units).
+        let inside = DVec3::new(0.1, 0.1, -2.0);
+        let beside = DVec3::new(1.5 * h.x * 2.0, 0.0, -2.0);
+        let light = DVec3::new(10.0, 0.0, -1.0);
+        let (lo, hi) = fit(&[inside, beside, light], &v);
+        assert!(
+            hi.x >= 1.5 * h.x,
+            "the point beside the frame is framed: {hi}"
+        );
+        assert!(hi.x < 2.0 * h.x * 1.2, "the light is not: {hi}");
+        assert!(
+            lo.x <= -h.x && lo.y <= -h.y && hi.y >= h.y,
+            "the frame is: {lo} {hi}"
+        );
+        // Other views frame everything.
+        let (_, hi) = fit(&[inside, light], &Projector::new(Projection::Front, cam));
+        assert!(hi.x > 10.0, "{hi}");
     }
 
     #[test]
