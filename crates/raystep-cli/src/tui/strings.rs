@@ -117,6 +117,8 @@ pub fn export_failed(e: &str) -> String {
 }
 
 pub const LESSON: &str = "Lesson";
+/// On the compact lesson pane's border: the node pane a step names is a Tab away.
+pub const LESSON_TAB: &str = " Tab: node pane ";
 pub const LESSON_FIRST: &str = "this is the lesson's first step";
 pub const LESSON_LAST: &str = "this is the lesson's last step";
 pub const NO_QUESTION: &str = "this step asks no question";

@@ -1095,6 +1095,9 @@ fn draw_lesson(app: &App, r: Rect, compact: bool, buf: &mut Buffer) -> (usize, u
     let shown = inner_r.height as usize;
     let scroll = ls.scroll.min(total.saturating_sub(shown) as u16);
     let mut b = block(app, title);
+    if compact {
+        b = b.title_bottom(Line::from(strings::LESSON_TAB).left_aligned());
+    }
     if total > shown {
         b = b.title_bottom(
             Line::from(format!(" {}/{} PgDn/PgUp ", scroll as usize + 1, total)).right_aligned(),

@@ -81,7 +81,16 @@ fn snapshot_lesson_80x24() {
         s.contains("Lesson · step 2/4") && s.contains("N/P lesson"),
         "{s}"
     );
+    // The node pane the text names is not on screen: the border says where it is, and Tab
+    // shows it.
+    assert!(
+        s.contains(crate::tui::strings::LESSON_TAB) && !s.contains("┌ Node"),
+        "{s}"
+    );
     insta::assert_snapshot!(s);
+    press(&mut a, KeyCode::Tab);
+    let tabbed = screen(&a);
+    assert!(tabbed.contains("┌ Node"), "{tabbed}");
 }
 
 #[test]
@@ -95,6 +104,10 @@ fn snapshot_lesson_120x40() {
     assert!(
         s.contains("Lesson · step 4/4") && s.contains("(W: the right"),
         "{s}"
+    );
+    assert!(
+        !s.contains(crate::tui::strings::LESSON_TAB),
+        "the node pane is shown: {s}"
     );
     insta::assert_snapshot!(s);
 }
