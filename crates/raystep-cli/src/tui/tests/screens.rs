@@ -390,19 +390,32 @@ fn the_preview_fills_a_big_terminals_pane_in_both_directions() {
 }
 
 #[test]
-fn snapshot_prompts_80x24() {
-    let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (80, 24));
-    type_keys(&mut a, "g12,x\n");
-    let s = screen(&a);
-    assert!(
-        s.contains("go to pixel x,y: 12,x█  type the pixel as x,y"),
-        "bad input says why: {s}"
-    );
-    insta::assert_snapshot!("prompt_pixel_bad_80x24", s);
-    press(&mut a, KeyCode::Esc);
-    assert!(a.prompt.is_none() && !a.quit, "Esc cancels");
-    type_keys(&mut a, "e");
-    insta::assert_snapshot!("prompt_export_80x24", screen(&a));
+fn snapshot_prompts_80x24_and_120x40() {
+    for (w, h) in [(80, 24), (120, 40)] {
+        let mut a = app_with(ColorMode::Truecolor, Some(GLASS), (w, h));
+        type_keys(&mut a, "g12,x\n");
+        let s = screen(&a);
+        assert!(
+            s.contains("go to pixel x,y: 12,x█  type the pixel as x,y"),
+            "bad input says why: {s}"
+        );
+        insta::assert_snapshot!(format!("prompt_pixel_bad_{w}x{h}"), s);
+        press(&mut a, KeyCode::Esc);
+        assert!(a.prompt.is_none() && !a.quit, "Esc cancels");
+        type_keys(&mut a, "e");
+        let s = screen(&a);
+        assert!(s.contains("export into directory: ."), "{s}");
+        insta::assert_snapshot!(format!("prompt_export_{w}x{h}"), s);
+        press(&mut a, KeyCode::Esc);
+        // In the presentation the prompt takes the summary line.
+        type_keys(&mut a, "zg3");
+        let s = screen(&a);
+        let last = s.lines().last().unwrap();
+        assert!(
+            a.present && last.starts_with(" go to pixel x,y: 3█"),
+            "{last:?}"
+        );
+    }
 }
 
 #[test]
