@@ -406,17 +406,6 @@ pub fn quantize(palette: &Palette, rgb: [u8; 3], x: u32, y: u32, dither: bool) -
     palette.plan_for(rgb, dither).at(x, y)
 }
 
-/// Whether pixel `(x, y)` of brightness `luma` (0..=255) is lit in a one-bit picture: ordered
-/// dithering against the Bayer matrix, or a plain threshold at the middle.
-pub fn lit(luma: u8, x: u32, y: u32, dither: bool) -> bool {
-    let threshold = if dither {
-        (bayer(x, y) + 0.5) * 255.0
-    } else {
-        127.5
-    };
-    luma as f64 > threshold
-}
-
 /// The mono preview's glyphs with the ink each puts in a cell's quadrants (upper left, upper
 /// right, lower left, lower right), in quarters: the block elements draw an edge to half a cell,
 /// the shades draw flat tones. The first [`CONSOLE_GLYPHS`] are in the Linux console's font
@@ -532,12 +521,11 @@ mod tests {
         // '▒' 4 x 0.25 = 1 -> the medium shade.
         assert_eq!(mono_glyph([1.0, 0.0, 0.0, 1.0], true), '▒');
         // An outline's black lower half under a middle grey: unweighted the light shade (error
-        // 4 x 0.0625 against 2 x 0.25 for ' '), weighted 4 to 1 black.
+        // 4 x 0.0625 against 2 x 0.25 for ' '), weighted 4 to 1 a glyph with no ink below (' '
+        // and '▀' tie at 0.5).
         assert_eq!(mono_glyph([0.5, 0.5, 0.0, 0.0], false), '░');
-        assert_eq!(
-            mono_glyph_weighted([0.5, 0.5, 0.0, 0.0], [1.0, 1.0, 4.0, 4.0], false),
-            ' '
-        );
+        let g = mono_glyph_weighted([0.5, 0.5, 0.0, 0.0], [1.0, 1.0, 4.0, 4.0], false);
+        assert_eq!(mono_ink(g).unwrap()[2..], [0.0, 0.0], "{g}");
         let console: String = MONO_GLYPHS[..CONSOLE_GLYPHS].iter().map(|g| g.0).collect();
         assert_eq!(console, " █▀▄▌▐░▒▓");
         assert_eq!(mono_ink('x'), None);
@@ -641,22 +629,30 @@ mod tests {
     }
 
     #[test]
-    fn bayer_offsets_average_to_zero_and_lit_follows_brightness() {
-        let mut sum = 0.0;
+    fn bayer_offsets_average_to_zero_and_take_sixteen_levels() {
+        let mut offsets = Vec::new();
         for y in 0..4 {
             for x in 0..4 {
-                sum += bayer(x, y);
+                offsets.push(bayer(x, y));
             }
         }
-        assert!(sum.abs() < 1e-12);
-        let count = |l: u8| {
-            (0..4)
-                .flat_map(|y| (0..4).map(move |x| (x, y)))
-                .filter(|&(x, y)| lit(l, x, y, true))
-                .count()
-        };
-        assert_eq!(count(0), 0);
-        assert_eq!(count(255), 16);
-        assert_eq!(count(128), 8);
+        assert!(offsets.iter().sum::<f64>().abs() < 1e-12);
+        // Sixteen distinct thresholds a sixteenth apart, in (-0.5, 0.5).
+        offsets.sort_by(f64::total_cmp);
+        for (k, o) in offsets.iter().enumerate() {
+            assert!(
+                (o - ((k as f64 + 0.5) / 16.0 - 0.5)).abs() < 1e-12,
+                "{offsets:?}"
+            );
+        }
+        // Dispersed: each aligned 2x2 block has one threshold in each quarter of the range.
+        for (bx, by) in [(0, 0), (2, 0), (0, 2), (2, 2)] {
+            let mut quarters: Vec<i32> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .iter()
+                .map(|&(dx, dy)| ((bayer(bx + dx, by + dy) + 0.5) * 4.0).floor() as i32)
+                .collect();
+            quarters.sort();
+            assert_eq!(quarters, [0, 1, 2, 3], "block at {bx},{by}");
+        }
     }
 }

@@ -168,13 +168,19 @@ impl Pool {
                     objects,
                     cancel,
                 } => {
-                    let Some(r) = render_cancellable(&world, &settings, None, Some(&cancel)) else {
+                    let image = render_cancellable(&world, &settings, None, Some(&cancel))
+                        .and_then(|r| {
+                            PreviewImage::new(&world, settings, r, objects, Some(&cancel))
+                        });
+                    let Some(image) = image else {
                         // Given up for a newer request, already waiting its turn.
                         continue;
                     };
-                    let image = PreviewImage::new(&world, settings, r, objects);
                     let mut s = self.lock();
                     s.previews_rendered += 1;
+                    // One image a setting: one without objects is no use once one with them is
+                    // rendered (it is rendered only when none cached would do).
+                    s.cache.retain(|c| c.settings != image.settings);
                     s.cache.push_front(image.clone());
                     s.cache.truncate(CACHE);
                     if let Some(slot) = s.sessions.get(&id) {

@@ -6,6 +6,8 @@
 //! cursor lives in the coordinates of the chosen width, so this module owns the two mappings
 //! between them.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use ratatui::buffer::Buffer;
@@ -30,28 +32,35 @@ pub struct PreviewImage {
     pub elapsed: Duration,
     /// Which object each pixel shows, when asked for (mono outlines objects with it); cast on
     /// the worker with the render, so that no frame waits for it.
-    pub objects: Option<std::sync::Arc<ObjectIds>>,
+    pub objects: Option<Arc<ObjectIds>>,
 }
 
 impl PreviewImage {
-    /// A finished render of `world`, with which object each pixel shows when `objects`.
+    /// A finished render of `world`, with which object each pixel shows when `objects`; `None`
+    /// once `cancel` is set (a newer request made it stale while the objects were cast).
     pub fn new(
         world: &raystep::world::World,
         settings: RenderSettings,
         r: raystep::render::Render,
         objects: bool,
-    ) -> PreviewImage {
-        let objects = objects.then(|| {
-            let ids = ObjectIds::new(world, settings.width, settings.height);
-            std::sync::Arc::new(ids)
-        });
-        PreviewImage {
+        cancel: Option<&AtomicBool>,
+    ) -> Option<PreviewImage> {
+        let objects = match objects {
+            true => Some(Arc::new(ObjectIds::new(
+                world,
+                settings.width,
+                settings.height,
+                cancel,
+            )?)),
+            false => None,
+        };
+        Some(PreviewImage {
             settings,
             image: r.image,
             counts: r.counts,
             elapsed: r.elapsed,
             objects,
-        }
+        })
     }
 }
 
@@ -137,11 +146,19 @@ pub struct ObjectIds {
 
 impl ObjectIds {
     /// Casts the eye's ray of every pixel of a `pw x ph` picture (the pixel's corner, as the
-    /// course's image pixels are cast) into `world`.
-    pub fn new(world: &raystep::world::World, pw: u32, ph: u32) -> ObjectIds {
+    /// course's image pixels are cast) into `world`; `None` once `cancel` is set (read each row).
+    pub fn new(
+        world: &raystep::world::World,
+        pw: u32,
+        ph: u32,
+        cancel: Option<&AtomicBool>,
+    ) -> Option<ObjectIds> {
         let cam = &world.scene.camera;
         let mut ids = Vec::with_capacity((pw * ph) as usize);
         for py in 0..ph {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return None;
+            }
             for px in 0..pw {
                 let ray =
                     raystep::geometry::Ray::new(cam.eye, cam.primary_direction(pw, ph, px, py));
@@ -167,25 +184,26 @@ impl ObjectIds {
                 }
             })
             .collect();
-        ObjectIds {
+        Some(ObjectIds {
             pw,
             ph,
             ids,
             outlined,
-        }
+        })
     }
 
     /// The objects of the quadrants of a `qw x qh` quadrant grid (two a cell each way) over a
-    /// preview of `pw x ph` pixels: quadrant `(qx, qy)` is pixel `(qx, 2 qy)` of the picture
-    /// twice as fine each way, sampled from these ids as the mono picture samples its image.
+    /// preview of `pw x ph` pixels, sampled from these ids as the mono picture samples its
+    /// image: quadrant `(qx, qy)` covers pixels `(qx, 2 qy)` and `(qx, 2 qy + 1)` of the picture
+    /// twice as fine each way. A quadrant below the picture (the lower half of an odd last row)
+    /// has none.
     pub fn quadrants(&self, pw: u32, ph: u32, qw: u32, qh: u32) -> Quadrants<'_> {
         let mut ids = Vec::with_capacity((qw * qh) as usize);
         for qy in 0..qh {
             for qx in 0..qw {
-                let x = (qx as u64 * self.pw as u64 / (2 * pw) as u64) as u32;
-                let y = (2 * qy as u64 * self.ph as u64 / (2 * ph) as u64) as u32;
-                let id = (x < self.pw && y < self.ph).then(|| self.ids[(y * self.pw + x) as usize]);
-                ids.push(id.unwrap_or(u32::MAX));
+                let (x, y) = (nearest(qx, 2 * pw, self.pw), nearest(qy, ph, self.ph));
+                let inside = qx < 2 * pw && qy < ph && x < self.pw && y < self.ph;
+                ids.push(inside.then(|| self.ids[(y * self.pw + x) as usize]));
             }
         }
         Quadrants {
@@ -202,28 +220,45 @@ impl ObjectIds {
 pub struct Quadrants<'a> {
     pub qw: u32,
     pub qh: u32,
-    /// Per quadrant, row by row: the object's index, or `u32::MAX` for none.
-    pub ids: Vec<u32>,
+    /// Per quadrant, row by row: the object's index (`u32::MAX` where the ray hit nothing), or
+    /// `None` below the picture.
+    pub ids: Vec<Option<u32>>,
     outlined: &'a [bool],
 }
 
 impl Quadrants<'_> {
-    /// The object of quadrant `(qx, qy)`, `None` off the grid.
+    /// The object of quadrant `(qx, qy)`; `None` off the grid or below the picture.
     pub fn id(&self, qx: u32, qy: u32) -> Option<u32> {
-        (qx < self.qw && qy < self.qh).then(|| self.ids[(qy * self.qw + qx) as usize])
+        if qx < self.qw && qy < self.qh {
+            self.ids[(qy * self.qw + qx) as usize]
+        } else {
+            None
+        }
     }
 
     /// Whether quadrant `(qx, qy)` lies on the inner edge of an outlined object: a neighbouring
-    /// quadrant (left, right, up, down) shows another object or nothing.
+    /// quadrant of the picture (left, right, up, down) shows another object or nothing. The
+    /// picture's own edges are no outline.
     pub fn on_outline(&self, qx: u32, qy: u32) -> bool {
         let Some(a) = self.id(qx, qy) else {
             return false;
         };
-        if !self.outlined.get(a as usize).copied().unwrap_or(false) {
-            return false;
-        }
-        neighbours(qx, qy, self.qw, self.qh).any(|(x, y)| self.id(x, y) != Some(a))
+        self.outlined.get(a as usize).copied().unwrap_or(false) && self.edge(qx, qy)
     }
+
+    /// Whether a neighbouring quadrant of the picture shows something other than `(qx, qy)`.
+    fn edge(&self, qx: u32, qy: u32) -> bool {
+        let a = self.id(qx, qy);
+        neighbours(qx, qy, self.qw, self.qh)
+            .filter_map(|(x, y)| self.id(x, y))
+            .any(|b| Some(b) != a)
+    }
+}
+
+/// Index `i` of `n` evenly spaced samples mapped to the nearest-below index of `size`: how a
+/// preview shown larger or smaller than rendered picks its pixels.
+fn nearest(i: u32, n: u32, size: u32) -> u32 {
+    (i as u64 * size as u64 / n.max(1) as u64) as u32
 }
 
 /// The quadrants left, right, above and below `(qx, qy)` on a `qw x qh` grid.
@@ -300,8 +335,10 @@ impl PreviewView<'_> {
         if py >= self.ph || img.width == 0 || img.height == 0 {
             return None;
         }
-        let sx = (px as u64 * img.width as u64 / self.pw as u64) as u32;
-        let sy = (py as u64 * img.height as u64 / self.ph as u64) as u32;
+        let (sx, sy) = (
+            nearest(px, self.pw, img.width),
+            nearest(py, self.ph, img.height),
+        );
         Some(img.get(sx.min(img.width - 1), sy.min(img.height - 1)))
     }
 
@@ -311,17 +348,20 @@ impl PreviewView<'_> {
         if sy >= 2 * self.ph || img.width == 0 || img.height == 0 {
             return None;
         }
-        let x = (sx as u64 * img.width as u64 / (2 * self.pw) as u64) as u32;
-        let y = (sy as u64 * img.height as u64 / (2 * self.ph) as u64) as u32;
+        let (x, y) = (
+            nearest(sx, 2 * self.pw, img.width),
+            nearest(sy, 2 * self.ph, img.height),
+        );
         Some(luma(img.get(x.min(img.width - 1), y.min(img.height - 1))))
     }
 
     /// Mono: each cell the glyph nearest to its four quadrants' tones, a quadrant being two of
     /// the fine picture's pixels (one across, two down: a cell is about twice as tall as
     /// wide). Tones come from the picture's own histogram; an outlined object's inner edge is
-    /// drawn black on what is lighter than the middle tone across it and full on the rest.
+    /// drawn full and the quadrants just outside it black.
     fn render_mono(&self, area: Rect, buf: &mut Buffer) {
         let (qw, qh) = (2 * area.width as u32, 2 * area.height as u32);
+        // Per quadrant its brightness, `None` below the picture (an odd last row's lower half).
         let mut lumas = Vec::with_capacity((qw * qh) as usize);
         let mut hist = [0u32; 256];
         for qy in 0..qh {
@@ -337,64 +377,58 @@ impl PreviewView<'_> {
             }
         }
         let tones = mono_tones(&hist);
-        let base: Vec<f32> = lumas
+        let mut tone: Vec<f32> = lumas
             .iter()
             .map(|l| l.map_or(0.0, |l| tones[l as usize]))
             .collect();
-        let mut tone = base;
-        let mut drawn = Vec::new();
+        // The quadrants an outline sets, which the glyph must show.
+        let mut drawn = vec![false; tone.len()];
         let ids = self.objects.map(|o| o.quadrants(self.pw, self.ph, qw, qh));
         if let Some(o) = &ids {
             // A full line inside the edge, a black one outside it: one of the two stands out
             // on any background, and the ring reads as one closed curve.
             let mut ring = Vec::new();
-            drawn = vec![false; tone.len()];
             for qy in 0..qh {
                 for qx in 0..qw {
                     if !o.on_outline(qx, qy) {
                         continue;
                     }
-                    ring.push((qx, qy));
+                    ring.push((qy * qw + qx) as usize);
                     let me = o.id(qx, qy);
                     for (x, y) in neighbours(qx, qy, qw, qh) {
-                        if o.id(x, y) != me {
+                        if o.id(x, y).is_some_and(|b| Some(b) != me) {
                             tone[(y * qw + x) as usize] = 0.0;
                             drawn[(y * qw + x) as usize] = true;
                         }
                     }
                 }
             }
-            for (qx, qy) in ring {
-                tone[(qy * qw + qx) as usize] = 1.0;
-                drawn[(qy * qw + qx) as usize] = true;
+            for i in ring {
+                tone[i] = 1.0;
+                drawn[i] = true;
             }
         }
         for row in 0..area.height {
             for col in 0..area.width {
                 let (qx, qy) = (2 * col as u32, 2 * row as u32);
-                if lumas[(qy * qw + qx) as usize].is_none() {
-                    continue;
-                }
                 let at = |dx: u32, dy: u32| ((qy + dy) * qw + qx + dx) as usize;
                 let quads = [at(0, 0), at(1, 0), at(0, 1), at(1, 1)];
+                if lumas[quads[0]].is_none() {
+                    continue;
+                }
                 let mut q = quads.map(|i| tone[i]);
                 // Off the outlines, block glyphs only for an edge between two objects that
-                // crosses the cell (a half or a corner); elsewhere the cell's mean tone as a
-                // shade. Detail within one object (a reflection, a texture) and objects smaller
-                // than a cell (a far floor's tiles) are noise at half a cell.
+                // crosses the cell (a half or a corner) or the picture's end in an odd last
+                // row; elsewhere the cell's mean tone as a shade. Detail within one object (a
+                // reflection, a texture) and objects smaller than a cell (a far floor's tiles)
+                // are noise at half a cell.
                 if let Some(o) = &ids {
-                    let id = quads.map(|i| o.id(i as u32 % qw, i as u32 / qw));
-                    if !quads.iter().any(|&i| drawn[i]) && !crosses(id) {
+                    let whole = quads.iter().all(|&i| lumas[i].is_some() && !drawn[i]);
+                    if whole && !crosses(quads.map(|i| o.ids[i])) {
                         q = [q.iter().sum::<f32>() / 4.0; 4];
                     }
                 }
-                let w = quads.map(|i| {
-                    if drawn.get(i) == Some(&true) {
-                        4.0
-                    } else {
-                        1.0
-                    }
-                });
+                let w = quads.map(|i| if drawn[i] { OUTLINE_WEIGHT } else { 1.0 });
                 let glyph = palette::mono_glyph_weighted(q, w, self.theme.linux);
                 if let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) {
                     cell.set_char(glyph);
@@ -403,6 +437,10 @@ impl PreviewView<'_> {
         }
     }
 }
+
+/// How much more an outline's quadrant counts than the rest of its cell when its glyph is
+/// chosen: a cell half middle grey and half outline draws the outline, not a shade.
+const OUTLINE_WEIGHT: f32 = 4.0;
 
 /// Whether a cell's four quadrants' objects (upper left, upper right, lower left, lower right)
 /// are two, parted by a straight edge through the cell: a half or a corner against the rest,

@@ -431,8 +431,8 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
             *cache = Some(Quantized::new(key, &img.image, th));
         }
     }
-    // The render's own objects, pixel for pixel (a render from before a switch to mono has
-    // none: the mono picture then goes without outlines until the next one).
+    // The render's own objects, pixel for pixel: there exactly when it was asked for them (the
+    // colour mode is fixed for a session, mono asks).
     let objects = img
         .objects
         .as_deref()

@@ -215,9 +215,10 @@ fn previews_lane(
     let mut pending = None;
     while let Some((generation, settings, objects)) = newest(jobs, pending.take(), cancel) {
         progress.store(0, Ordering::Relaxed);
-        match render_cancellable(world, &settings, Some(progress), Some(cancel)) {
-            Some(r) => {
-                let image = PreviewImage::new(world, settings, r, objects);
+        let image = render_cancellable(world, &settings, Some(progress), Some(cancel))
+            .and_then(|r| PreviewImage::new(world, settings, r, objects, Some(cancel)));
+        match image {
+            Some(image) => {
                 if !out.send(Msg::RenderFinished { generation, image }) {
                     return;
                 }

@@ -107,7 +107,7 @@ fn settle(app: &mut App) -> Vec<Effect> {
             let r = render(&app.world, settings, None);
             let image = PreviewImage {
                 elapsed: Duration::ZERO,
-                ..PreviewImage::new(&app.world, *settings, r, *objects)
+                ..PreviewImage::new(&app.world, *settings, r, *objects, None).unwrap()
             };
             update(
                 app,

@@ -666,7 +666,8 @@ fn mono_outlined_screen(w: u16, h: u16) -> String {
                         continue;
                     };
                     edge[side] += 1;
-                    // The other side's quadrant may be another sphere's own outline (full).
+                    // Where the two spheres touch, the quadrant across is the other one's own
+                    // outline, full: the black line gives way to it, the edge still shows.
                     let other_ring = ids.on_outline(x, y);
                     right[side] += usize::from(inside == 1.0 && (outside == 0.0 || other_ring));
                 }

@@ -121,8 +121,9 @@ fn mono_preview_is_a_ramp_of_ink() {
     }
 }
 
-/// A mono preview of `tones` (one grey per fine pixel, `pw x ph` cells' worth: twice as fine
-/// each way) with the objects `ids` at the same fine resolution, none outlined.
+/// A mono preview of `cols x rows` cells from `tones` (one grey per fine pixel: two across and
+/// four down a cell, twice as fine each way as the preview) with the objects `ids` at the same
+/// fine resolution, none outlined.
 fn mono_with_objects(tones: &[u8], ids: Vec<u32>, cols: u16, rows: u16) -> Buffer {
     let (fw, fh) = (2 * cols as u32, 4 * rows as u32);
     let mut img = raystep::imageio::Rgb8Image::new(fw, fh);
@@ -611,6 +612,46 @@ fn a_plan_is_the_nearest_entry_where_that_is_close_and_a_mix_that_is_closer_othe
                 }
             }
         }
+    }
+}
+
+#[test]
+fn object_ids_give_up_once_cancelled() {
+    // Cast on the preview worker after the render: a newer request stops them too.
+    let w = world();
+    let cancel = std::sync::atomic::AtomicBool::new(true);
+    assert!(preview::ObjectIds::new(&w, 8, 6, Some(&cancel)).is_none());
+    let ids = preview::ObjectIds::new(&w, 8, 6, None).unwrap();
+    assert_eq!((ids.pw, ids.ph, ids.ids.len()), (8, 6, 48));
+    assert_eq!(ids.outlined.len(), w.scene.objects.len());
+}
+
+#[test]
+fn mono_outlines_stop_at_the_pictures_end_in_an_odd_last_row() {
+    // One outlined object over the whole of a black picture: no outline anywhere, also where
+    // an odd height leaves the last row's lower half below the picture.
+    for ph in [3u32, 4] {
+        let (cols, rows) = (4u16, 2u16);
+        let img = raystep::imageio::Rgb8Image::new(2 * cols as u32, 2 * ph);
+        let objects = preview::ObjectIds {
+            pw: img.width,
+            ph: img.height,
+            ids: vec![0; (img.width * img.height) as usize],
+            outlined: vec![true],
+        };
+        let area = Rect::new(0, 0, cols, rows);
+        let mut buf = Buffer::empty(area);
+        preview::PreviewView {
+            image: &img,
+            pw: cols as u32,
+            ph,
+            theme: Theme::new(ColorMode::Mono),
+            marks: &[],
+            colors: None,
+            objects: Some(&objects),
+        }
+        .render(area, &mut buf);
+        assert_eq!(buffer_text(&buf), "    \n    \n", "ph {ph}");
     }
 }
 
