@@ -273,14 +273,16 @@ fn neighbours(qx: u32, qy: u32, qw: u32, qh: u32) -> impl Iterator<Item = (u32, 
     .filter(move |&(x, y)| x < qw && y < qh)
 }
 
-/// The palette colours of a whole preview at one display size: quantizing (four palette
-/// searches a pixel with dithering) is done once per image and size, not once per frame, so a
-/// cursor move costs only the cells that change.
+/// The palette colours of a whole preview at one display size, or in mono its glyphs:
+/// quantizing (four palette searches a pixel with dithering) or fitting glyphs is done once per
+/// image and size, not once per frame, so a cursor move costs only the cells that change.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantized {
     pub key: QuantKey,
     /// Per preview pixel, row by row: its plan as a foreground, as a background.
     pub plans: Vec<(Plan, Plan)>,
+    /// Mono: per cell of the preview's `pw x ceil(ph / 2)`, row by row, its glyph.
+    pub glyphs: Vec<Option<char>>,
 }
 
 /// What a [`Quantized`] was computed for.
@@ -295,7 +297,13 @@ pub struct QuantKey {
 }
 
 impl Quantized {
-    pub fn new(key: QuantKey, image: &Rgb8Image, theme: Theme) -> Quantized {
+    /// The colours (or mono glyphs, with `objects` outlined) of `image` shown at `key`'s size.
+    pub fn new(
+        key: QuantKey,
+        image: &Rgb8Image,
+        theme: Theme,
+        objects: Option<&ObjectIds>,
+    ) -> Quantized {
         let view = PreviewView {
             image,
             pw: key.pw,
@@ -303,11 +311,20 @@ impl Quantized {
             theme,
             marks: &[],
             colors: None,
-            objects: None,
+            objects,
         };
         let mut plans = Vec::with_capacity((key.pw * key.ph) as usize);
+        if theme.mode == ColorMode::Mono {
+            let (cols, rows) = (key.pw, key.ph.div_ceil(2));
+            let glyphs = view.mono_glyphs(cols, rows);
+            return Quantized { key, plans, glyphs };
+        }
         let (Some(fg_pal), Some(bg_pal)) = (theme.palette(false), theme.palette(true)) else {
-            return Quantized { key, plans };
+            return Quantized {
+                key,
+                plans,
+                glyphs: Vec::new(),
+            };
         };
         // The palettes cache each colour's plan: a preview shown larger than rendered repeats
         // each pixel, flat areas repeat colours, and the next frame or session repeats them all.
@@ -320,7 +337,11 @@ impl Quantized {
                 ));
             }
         }
-        Quantized { key, plans }
+        Quantized {
+            key,
+            plans,
+            glyphs: Vec::new(),
+        }
     }
 
     fn get(&self, px: u32, py: u32, bg: bool) -> Option<Plan> {
@@ -360,7 +381,32 @@ impl PreviewView<'_> {
     /// wide). Tones come from the picture's own histogram; an outlined object's inner edge is
     /// drawn full and the quadrants just outside it black.
     fn render_mono(&self, area: Rect, buf: &mut Buffer) {
-        let (qw, qh) = (2 * area.width as u32, 2 * area.height as u32);
+        let (cols, rows) = (area.width as u32, area.height as u32);
+        let computed;
+        let glyphs = match self
+            .colors
+            .filter(|q| q.glyphs.len() == (cols * rows) as usize)
+        {
+            Some(q) => &q.glyphs,
+            None => {
+                computed = self.mono_glyphs(cols, rows);
+                &computed
+            }
+        };
+        for row in 0..area.height {
+            for col in 0..area.width {
+                let glyph = glyphs[(row as u32 * cols + col as u32) as usize];
+                if let (Some(g), Some(cell)) = (glyph, buf.cell_mut((area.x + col, area.y + row))) {
+                    cell.set_char(g);
+                }
+            }
+        }
+    }
+
+    /// The mono glyphs of `cols x rows` cells ([`Self::render_mono`]), row by row; `None` for
+    /// a cell below the picture.
+    fn mono_glyphs(&self, cols: u32, rows: u32) -> Vec<Option<char>> {
+        let (qw, qh) = (2 * cols, 2 * rows);
         // Per quadrant its brightness, `None` below the picture (an odd last row's lower half).
         let mut lumas = Vec::with_capacity((qw * qh) as usize);
         let mut hist = [0u32; 256];
@@ -408,12 +454,14 @@ impl PreviewView<'_> {
                 drawn[i] = true;
             }
         }
-        for row in 0..area.height {
-            for col in 0..area.width {
-                let (qx, qy) = (2 * col as u32, 2 * row as u32);
+        let mut glyphs = Vec::with_capacity((cols * rows) as usize);
+        for row in 0..rows {
+            for col in 0..cols {
+                let (qx, qy) = (2 * col, 2 * row);
                 let at = |dx: u32, dy: u32| ((qy + dy) * qw + qx + dx) as usize;
                 let quads = [at(0, 0), at(1, 0), at(0, 1), at(1, 1)];
                 if lumas[quads[0]].is_none() {
+                    glyphs.push(None);
                     continue;
                 }
                 let mut q = quads.map(|i| tone[i]);
@@ -429,12 +477,10 @@ impl PreviewView<'_> {
                     }
                 }
                 let w = quads.map(|i| if drawn[i] { OUTLINE_WEIGHT } else { 1.0 });
-                let glyph = palette::mono_glyph_weighted(q, w, self.theme.linux);
-                if let Some(cell) = buf.cell_mut((area.x + col, area.y + row)) {
-                    cell.set_char(glyph);
-                }
+                glyphs.push(Some(palette::mono_glyph_weighted(q, w, self.theme.linux)));
             }
         }
+        glyphs
     }
 }
 

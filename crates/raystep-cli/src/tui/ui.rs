@@ -417,8 +417,15 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
     let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
     marks.push(Mark { px, py, glyph: 'X' });
     let th = app.theme;
+    // The render's own objects, pixel for pixel: there exactly when it was asked for them (the
+    // colour mode is fixed for a session, mono asks).
+    let objects = img
+        .objects
+        .as_deref()
+        .filter(|o| (o.pw, o.ph) == (img.image.width, img.image.height))
+        .filter(|_| th.mode == ColorMode::Mono);
     let mut cache = app.preview.quantized.borrow_mut();
-    if th.mode != ColorMode::Mono && th.mode != ColorMode::Truecolor {
+    if th.mode != ColorMode::Truecolor {
         let key = QuantKey {
             image: app.preview.image_id,
             pw,
@@ -428,15 +435,9 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
             linux: th.linux,
         };
         if cache.as_ref().is_none_or(|q| q.key != key) {
-            *cache = Some(Quantized::new(key, &img.image, th));
+            *cache = Some(Quantized::new(key, &img.image, th, objects));
         }
     }
-    // The render's own objects, pixel for pixel: there exactly when it was asked for them (the
-    // colour mode is fixed for a session, mono asks).
-    let objects = img
-        .objects
-        .as_deref()
-        .filter(|o| (o.pw, o.ph) == (img.image.width, img.image.height));
     PreviewView {
         image: &img.image,
         pw,
@@ -444,7 +445,7 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
         theme: th,
         marks: &marks,
         colors: cache.as_ref().filter(|q| q.key.pw == pw && q.key.ph == ph),
-        objects: objects.filter(|_| th.mode == ColorMode::Mono),
+        objects,
     }
     .render(rect, buf);
 }

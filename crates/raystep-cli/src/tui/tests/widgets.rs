@@ -616,6 +616,52 @@ fn a_plan_is_the_nearest_entry_where_that_is_close_and_a_mix_that_is_closer_othe
 }
 
 #[test]
+fn mono_glyphs_cached_once_per_image_draw_what_a_fresh_fit_draws() {
+    // The whitted scene at 38x15 cells (odd preview height 29: a last half row), rendered twice
+    // as fine with its objects: the cached glyphs and the frame's own fit give one picture.
+    let w = World::new(raystep::builtin::whitted().unwrap());
+    let (pw, ph) = preview::fit(&w.scene.camera, 38, 15, 300);
+    assert_eq!(ph % 2, 1, "{pw}x{ph}");
+    let settings = RenderSettings::for_width(&w, 2 * pw, TraceOptions::default());
+    let img =
+        preview::PreviewImage::new(&w, settings, render(&w, &settings, None), true, None).unwrap();
+    let theme = Theme::new(ColorMode::Mono);
+    let key = preview::QuantKey {
+        image: 1,
+        pw,
+        ph,
+        mode: ColorMode::Mono,
+        dither: true,
+        linux: false,
+    };
+    let objects = img.objects.as_deref();
+    let cached = preview::Quantized::new(key, &img.image, theme, objects);
+    let area = preview::image_rect(Rect::new(0, 0, 38, 15), pw, ph);
+    assert_eq!(cached.glyphs.len(), (area.width * area.height) as usize);
+    let draw = |colors: Option<&preview::Quantized>| {
+        let mut buf = Buffer::empty(area);
+        preview::PreviewView {
+            image: &img.image,
+            pw,
+            ph,
+            theme,
+            marks: &[],
+            colors,
+            objects,
+        }
+        .render(area, &mut buf);
+        buffer_text(&buf)
+    };
+    let fresh = draw(None);
+    assert_eq!(draw(Some(&cached)), fresh);
+    // The outlines are in it: quadrant glyphs, not shades alone.
+    assert!(
+        fresh.contains(['▘', '▝', '▖', '▗', '▛', '▜', '▙', '▟']),
+        "{fresh}"
+    );
+}
+
+#[test]
 fn object_ids_give_up_once_cancelled() {
     // Cast on the preview worker after the render: a newer request stops them too.
     let w = world();
