@@ -34,6 +34,17 @@ impl Lab {
     pub fn delta_e(self, o: Lab) -> f64 {
         100.0 * self.dist2(o).sqrt()
     }
+
+    /// Chroma: the distance from the grey of the same lightness.
+    pub fn chroma(self) -> f64 {
+        self.a.hypot(self.b)
+    }
+
+    /// How far this colour's hue turns from `o`'s, in degrees (0 to 180).
+    pub fn hue_turn(self, o: Lab) -> f64 {
+        let d = (self.b.atan2(self.a) - o.b.atan2(o.a)).to_degrees().abs() % 360.0;
+        d.min(360.0 - d)
+    }
 }
 
 /// sRGB byte to linear light.
@@ -288,6 +299,26 @@ pub fn visibility(a: Lab, b: Lab) -> f64 {
     100.0 * ((a.l - b.l).abs() + CHROMA_VISIBILITY * (a.a - b.a).hypot(a.b - b.b))
 }
 
+/// How far (degrees of OKLab hue) a pattern's entry may turn from a coloured pixel's hue, or
+/// further where the nearest entry alone turns further or is grey (a dark brown's nearest is a
+/// grey; a grey and a dark red mixed keep more of its hue). Hue names are narrow where it
+/// matters: a yellow between two cube levels is nearest a mix of an orange and a yellow-green,
+/// each 25 degrees away, and the checker of the two reads as green specks on the floor, not as
+/// yellow; the sky's two blues, 17 degrees away, read as blue.
+pub const HUE_BAND: f64 = 20.0;
+
+/// OKLab chroma (x 100) below which a colour has no hue worth keeping: a grey's mix may take
+/// any two entries.
+pub const HUELESS_BELOW: f64 = 4.0;
+
+/// Whether entry `e` keeps within `band` degrees of colour `c`'s hue: either is nearly grey or
+/// their hues are close.
+fn keeps_hue(c: Lab, e: Lab, band: f64) -> bool {
+    100.0 * c.chroma() < HUELESS_BELOW
+        || 100.0 * e.chroma() < HUELESS_BELOW
+        || e.hue_turn(c) <= band
+}
+
 /// The 2x2 ordered-dither matrix: the order in which the four pixels of a block take the second
 /// entry of a [`Plan`] (one, then the diagonal, then three).
 const ORDER2: [[u8; 2]; 2] = [[0, 2], [3, 1]];
@@ -319,9 +350,9 @@ impl Palette {
     /// The plan for `rgb`: the nearest entry alone, or a mix of two of the entries nearest to it
     /// (one, two or three of four pixels the second) whose mean, in linear light as the eye
     /// averages neighbouring dots, is closer to the colour by more than the pattern's price
-    /// ([`PATTERN_PRICE`] times its [`visibility`]). Two entries, not four: a flat sky between
-    /// two cube levels then shows the two nearest colours of about its lightness, not a
-    /// light/dark checker of four.
+    /// ([`PATTERN_PRICE`] times its [`visibility`]), both keeping to the colour's hue
+    /// ([`HUE_BAND`]). Two entries, not four: a flat sky between two cube levels then shows the
+    /// two nearest colours of about its lightness, not a light/dark checker of four.
     pub fn plan(&self, rgb: [u8; 3]) -> Plan {
         self.plan_for(rgb, true)
     }
@@ -352,8 +383,21 @@ impl Palette {
         if best.0 <= NO_DITHER_BELOW {
             return flat;
         }
+        let nearest = self.labs[first];
+        // A nearest entry that is grey has lost the hue already: any mix keeps more of it.
+        let band = if 100.0 * nearest.chroma() < HUELESS_BELOW {
+            180.0
+        } else {
+            nearest.hue_turn(lab).max(HUE_BAND)
+        };
         for (i, &(_, a)) in near.iter().enumerate() {
+            if !keeps_hue(lab, self.labs[a], band) {
+                continue;
+            }
             for &(_, b) in &near[i + 1..] {
+                if !keeps_hue(lab, self.labs[b], band) {
+                    continue;
+                }
                 let price = PATTERN_PRICE * visibility(self.labs[a], self.labs[b]);
                 if price >= best.0 {
                     continue;
@@ -612,6 +656,84 @@ mod tests {
             assert_eq!(pal.plan(c), pal.search_plan(c));
             assert_eq!(pal.plan(other), pal.search_plan(other));
         }
+    }
+
+    #[test]
+    fn a_pattern_keeps_to_the_hue_of_a_coloured_pixel() {
+        // The whitted floor's yellow lies between cube levels; its nearest mix of all was an
+        // orange (255,175,0) and a yellow-green (175,215,95), 25 degrees of hue either side,
+        // which showed as green specks on the floor (it is now shown flat, 215,175,0).
+        let pal = Palette::xterm256();
+        let yellow = [216, 193, 33];
+        let p = pal.plan(yellow);
+        for e in [p.a, p.b] {
+            assert!(![214, 149].contains(&e), "{p:?}");
+        }
+        // Over a lattice: each entry of a mix lies within the band of a coloured pixel's hue, or
+        // within the nearest entry's turn if that is wider (hue angles computed here from
+        // OKLab's a and b), or one of the two is nearly grey.
+        let hue = |l: Lab| l.b.atan2(l.a).to_degrees();
+        let turn = |q: Lab, c: Lab| {
+            let t = (hue(q) - hue(c)).rem_euclid(360.0);
+            t.min(360.0 - t)
+        };
+        let grey = |q: Lab| 100.0 * q.a.hypot(q.b) < HUELESS_BELOW;
+        let mut mixes = 0;
+        for r in (0..=255u8).step_by(17) {
+            for g in (0..=255u8).step_by(17) {
+                for b in (0..=255u8).step_by(17) {
+                    let c = oklab([r, g, b]);
+                    let p = pal.plan([r, g, b]);
+                    if p.k == 0 || grey(c) {
+                        continue;
+                    }
+                    mixes += 1;
+                    let n = oklab(xterm256(nearest([r, g, b])));
+                    if grey(n) {
+                        continue;
+                    }
+                    let band = turn(n, c).max(HUE_BAND);
+                    for e in [p.a, p.b] {
+                        let q = oklab(xterm256(e));
+                        assert!(
+                            grey(q) || turn(q, c) <= band + 1e-9,
+                            "{:?}: {p:?} turns {:.1} degrees",
+                            [r, g, b],
+                            turn(q, c)
+                        );
+                    }
+                }
+            }
+        }
+        assert!(mixes > 500, "{mixes}");
+        // Where the nearest entry alone turns further than the band, the mix may turn as far:
+        // a dark teal-green (0,102,68) lies between the cube's (0,95,0) and (0,95,95), and its
+        // nearest entry turns 33 degrees.
+        let p = pal.plan([0, 102, 68]);
+        let mut mix = [p.a, p.b];
+        mix.sort();
+        assert!(p.k > 0 && mix == [22, 23], "{p:?}");
+        // A dark brown's nearest entry is a grey, which has lost its hue already: a mix with
+        // the cube's dark red (95,0,0) keeps some of it, however far that turns.
+        let brown = [60, 35, 0];
+        assert!(grey(oklab(xterm256(nearest(brown)))));
+        let p = pal.plan(brown);
+        assert!(p.k > 0 && [p.a, p.b].contains(&52), "{p:?}");
+    }
+
+    #[test]
+    fn hue_turns_go_the_short_way_round() {
+        let at = |deg: f64| {
+            let r = deg.to_radians();
+            Lab {
+                l: 0.5,
+                a: 0.1 * r.cos(),
+                b: 0.1 * r.sin(),
+            }
+        };
+        assert!((at(170.0).hue_turn(at(-170.0)) - 20.0).abs() < 1e-9);
+        assert!((at(10.0).hue_turn(at(100.0)) - 90.0).abs() < 1e-9);
+        assert!((at(-90.0).hue_turn(at(90.0)) - 180.0).abs() < 1e-9);
     }
 
     #[test]
