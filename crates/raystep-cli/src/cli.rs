@@ -21,12 +21,16 @@ use raystep::world::World;
 
 /// raystep: render, inspect and step through Whitted ray tracing of SBT-raytracer `.ray` scenes.
 ///
-/// Without a subcommand, opens the terminal stepper on the built-in Whitted scene.
+/// Without a subcommand, opens the terminal stepper (on the built-in Whitted scene unless given
+/// one): `raystep [SCENE] [OPTIONS]` is `raystep step [SCENE] [OPTIONS]`.
 #[derive(Parser, Debug)]
 #[command(name = "raystep", version, about, long_about = None)]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    #[command(flatten)]
+    step: StepArgs,
 }
 
 #[derive(Subcommand, Debug)]
@@ -109,19 +113,6 @@ struct StepArgs {
     trace: TraceArgs,
     #[command(flatten)]
     display: DisplayArgs,
-}
-
-impl StepArgs {
-    /// What `raystep` without a command opens: `raystep step` with every option at clap's default
-    /// (parsed from an empty command line, so the defaults are written once, in the attributes).
-    fn defaults() -> StepArgs {
-        #[derive(Parser)]
-        struct Bare {
-            #[command(flatten)]
-            step: StepArgs,
-        }
-        Bare::parse_from(["raystep"]).step
-    }
 }
 
 /// How the stepper shows things (`step` and `lesson`).
@@ -295,6 +286,60 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
 
 /// clap's message for a bad command line on one line, as every other error here: the error and
 /// the arguments it lists, then its tip and usage in parentheses (`--help` still prints help).
+/// A first word that looks like neither an option, a file nor a scene name (`raystep rendr`)
+/// but is no command either: without this the stepper would take it for its scene and report a
+/// missing file. With the command it is probably a misspelling of, if one is close.
+fn misspelt_command(first: &str) -> Option<String> {
+    use clap::CommandFactory;
+    let looks_like_a_path = first.contains(['.', '/', '\\']) || first.starts_with('@');
+    if first.is_empty() || first.starts_with('-') || looks_like_a_path || Path::new(first).exists()
+    {
+        return None;
+    }
+    let cmd = Cli::command();
+    let names: Vec<&str> = cmd
+        .get_subcommands()
+        .filter(|c| !c.is_hide_set())
+        .map(|c| c.get_name())
+        .chain(["help"])
+        .collect();
+    if cmd.get_subcommands().any(|c| c.get_name() == first) || names.contains(&first) {
+        return None;
+    }
+    let close = names
+        .iter()
+        .map(|n| (edit_distance(first, n), *n))
+        .filter(|&(d, _)| d <= 2)
+        .min();
+    Some(match close {
+        Some((_, n)) => format!(
+            "error: '{first}' is neither a command nor a scene file (a similar command exists: '{n}'; see raystep --help)"
+        ),
+        None => format!(
+            "error: '{first}' is neither a command ({}) nor a scene file (see raystep --help)",
+            names.join(", ")
+        ),
+    })
+}
+
+/// Levenshtein distance between two words (insertions, deletions, substitutions).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diag + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            diag = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
 fn one_line(rendered: &str) -> String {
     let lines: Vec<&str> = rendered
         .lines()
@@ -320,6 +365,10 @@ fn one_line(rendered: &str) -> String {
 }
 
 pub fn run() -> Result<ExitCode> {
+    if let Some(msg) = misspelt_command(&std::env::args().nth(1).unwrap_or_default()) {
+        eprintln!("{msg}");
+        return Ok(ExitCode::from(2));
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
@@ -330,7 +379,7 @@ pub fn run() -> Result<ExitCode> {
         Err(e) => e.exit(),
     };
     match cli.command {
-        None => cmd_step(StepArgs::defaults()),
+        None => cmd_step(cli.step),
         Some(Command::Step(a)) => cmd_step(a),
         Some(Command::Lesson {
             name,
@@ -669,11 +718,17 @@ fn cmd_serve(a: ServeCmd) -> Result<ExitCode> {
 mod tests {
     use super::*;
 
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("raystep").chain(args.iter().copied()))
+    }
+
     /// `raystep` alone opens what `raystep step` opens with no option: the course's setting
     /// (300 pixels wide, depth 3, the course epsilon, no teaching switch), in colour if it can.
     #[test]
     fn raystep_alone_is_step_with_clap_defaults() {
-        let a = StepArgs::defaults();
+        let cli = parse(&[]).unwrap();
+        assert!(cli.command.is_none());
+        let a = cli.step;
         assert!(a.scene.is_none() && a.pixel.is_none());
         let t = &a.trace;
         assert_eq!((t.width, t.depth, t.threshold), (300, 3, 0.0));
@@ -684,5 +739,48 @@ mod tests {
         assert_eq!(d.color, crate::tui::ColorChoice::Auto);
         assert_eq!(d.dither, OnOff::On);
         assert_eq!(d.export_dir, Path::new("."));
+    }
+
+    /// The stepper's options work without `step`, as a class types them (`raystep --color 256`),
+    /// and do not leak into the other commands.
+    #[test]
+    fn step_options_without_the_subcommand() {
+        let cli = parse(&["scene.ray", "--color", "256", "--pixel", "3,4", "-r", "5"]).unwrap();
+        assert!(cli.command.is_none());
+        assert_eq!(cli.step.scene.as_deref(), Some("scene.ray"));
+        assert_eq!(cli.step.pixel, Some((3, 4)));
+        assert_eq!(cli.step.trace.depth, 5);
+        assert_eq!(cli.step.display.color, crate::tui::ColorChoice::Ansi256);
+        assert!(matches!(
+            parse(&["render", "a.ray", "b.png"]).unwrap().command,
+            Some(Command::Render(_))
+        ));
+        assert!(parse(&["render", "a.ray", "b.png", "--color", "256"]).is_err());
+        assert!(parse(&["--color", "256", "render", "a.ray", "b.png"]).is_err());
+    }
+
+    #[test]
+    fn a_misspelt_command_is_named_as_such() {
+        let msg = misspelt_command("rendr").unwrap();
+        assert!(msg.contains("similar command exists: 'render'"), "{msg}");
+        let msg = misspelt_command("bench").unwrap();
+        assert!(msg.contains("neither a command (render, check,"), "{msg}");
+        assert!(!msg.contains('\n') && !msg.contains("__"), "{msg}");
+        // Commands, options, scene names and existing files are left to the parser.
+        for ok in [
+            "render",
+            "help",
+            "--color",
+            "@whitted",
+            "x.ray",
+            "dir/x",
+            "Cargo.toml",
+            "",
+        ] {
+            assert_eq!(misspelt_command(ok), None, "{ok}");
+        }
+        assert_eq!(edit_distance("rendr", "render"), 1);
+        assert_eq!(edit_distance("tree", "tree-diff"), 5);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

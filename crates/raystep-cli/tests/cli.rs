@@ -287,7 +287,7 @@ fn bench_is_not_a_command_of_the_user_binary() {
     // The harness is `cargo run --release -p raystep-bench`: it compiles C and runs processes.
     let o = run(&["bench", "--no-povray"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("unrecognized subcommand 'bench'"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'bench' is neither a command"));
 }
 
 #[test]
@@ -553,7 +553,7 @@ fn bad_command_lines_get_one_line_errors() {
             &["render", "--nope", "x.ray", "o.png"][..],
             "use '-- --nope'",
         ),
-        (&["rendr"][..], "a similar subcommand exists: 'render'"),
+        (&["rendr"][..], "a similar command exists: 'render'"),
         (
             &["render"][..],
             "required arguments were not provided: <SCENE> <OUT>",
