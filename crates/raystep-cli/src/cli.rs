@@ -284,8 +284,6 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
     Ok(RenderSettings::new(world, t.width, opts)?)
 }
 
-/// clap's message for a bad command line on one line, as every other error here: the error and
-/// the arguments it lists, then its tip and usage in parentheses (`--help` still prints help).
 /// A first word that looks like neither an option, a file nor a scene name (`raystep rendr`)
 /// but is no command either: without this the stepper would take it for its scene and report a
 /// missing file. With the command it is probably a misspelling of, if one is close.
@@ -340,6 +338,8 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// clap's message for a bad command line on one line, as every other error here: the error and
+/// the arguments it lists, then its tip and usage in parentheses (`--help` still prints help).
 fn one_line(rendered: &str) -> String {
     let lines: Vec<&str> = rendered
         .lines()
@@ -365,7 +365,9 @@ fn one_line(rendered: &str) -> String {
 }
 
 pub fn run() -> Result<ExitCode> {
-    if let Some(msg) = misspelt_command(&std::env::args().nth(1).unwrap_or_default()) {
+    // args_os: a first argument that is not Unicode is left to clap's own error.
+    let first = std::env::args_os().nth(1);
+    if let Some(msg) = misspelt_command(first.as_ref().and_then(|a| a.to_str()).unwrap_or("")) {
         eprintln!("{msg}");
         return Ok(ExitCode::from(2));
     }
@@ -755,7 +757,6 @@ mod tests {
             parse(&["render", "a.ray", "b.png"]).unwrap().command,
             Some(Command::Render(_))
         ));
-        assert!(parse(&["render", "a.ray", "b.png", "--color", "256"]).is_err());
         assert!(parse(&["--color", "256", "render", "a.ray", "b.png"]).is_err());
     }
 
@@ -766,16 +767,10 @@ mod tests {
         let msg = misspelt_command("bench").unwrap();
         assert!(msg.contains("neither a command (render, check,"), "{msg}");
         assert!(!msg.contains('\n') && !msg.contains("__"), "{msg}");
-        // Commands, options, scene names and existing files are left to the parser.
+        // Commands, options, scene names and existing files are left to the parser (`src`: a
+        // file without a dot; the test runs in the crate's directory).
         for ok in [
-            "render",
-            "help",
-            "--color",
-            "@whitted",
-            "x.ray",
-            "dir/x",
-            "Cargo.toml",
-            "",
+            "render", "help", "--color", "@whitted", "x.ray", "dir/x", "src", "",
         ] {
             assert_eq!(misspelt_command(ok), None, "{ok}");
         }

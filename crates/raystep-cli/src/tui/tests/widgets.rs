@@ -654,11 +654,10 @@ fn mono_glyphs_cached_once_per_image_draw_what_a_fresh_fit_draws() {
     };
     let fresh = draw(None);
     assert_eq!(draw(Some(&cached)), fresh);
-    // The outlines are in it: quadrant glyphs, not shades alone.
-    assert!(
-        fresh.contains(['▘', '▝', '▖', '▗', '▛', '▜', '▙', '▟']),
-        "{fresh}"
-    );
+    // The objects shape the picture (outlines, shades between edges): a cache fitted without
+    // them would draw another one.
+    let blind = preview::Quantized::new(key, &img.image, theme, None);
+    assert_ne!(blind.glyphs, cached.glyphs);
 }
 
 #[test]
