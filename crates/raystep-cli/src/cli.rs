@@ -286,7 +286,7 @@ fn settings(world: &World, t: &TraceArgs) -> Result<RenderSettings> {
 
 /// A first word that looks like neither an option, a file nor a scene name (`raystep rendr`)
 /// but is no command either: without this the stepper would take it for its scene and report a
-/// missing file. With the command it is probably a misspelling of, if one is close.
+/// missing file. The message names the command it is probably a misspelling of, if one is close.
 fn misspelt_command(first: &str) -> Option<String> {
     use clap::CommandFactory;
     let looks_like_a_path = first.contains(['.', '/', '\\']) || first.starts_with('@');
@@ -304,13 +304,8 @@ fn misspelt_command(first: &str) -> Option<String> {
     if cmd.get_subcommands().any(|c| c.get_name() == first) || names.contains(&first) {
         return None;
     }
-    let close = names
-        .iter()
-        .map(|n| (edit_distance(first, n), *n))
-        .filter(|&(d, _)| d <= 2)
-        .min();
-    Some(match close {
-        Some((_, n)) => format!(
+    Some(match raystep::parse::keywords::suggest(first, &names) {
+        Some(n) => format!(
             "error: '{first}' is neither a command nor a scene file (a similar command exists: '{n}'; see raystep --help)"
         ),
         None => format!(
@@ -318,24 +313,6 @@ fn misspelt_command(first: &str) -> Option<String> {
             names.join(", ")
         ),
     })
-}
-
-/// Levenshtein distance between two words (insertions, deletions, substitutions).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diag = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let next = (diag + usize::from(ca != cb))
-                .min(row[j] + 1)
-                .min(row[j + 1] + 1);
-            diag = row[j + 1];
-            row[j + 1] = next;
-        }
-    }
-    row[b.len()]
 }
 
 /// clap's message for a bad command line on one line, as every other error here: the error and
@@ -774,8 +751,5 @@ mod tests {
         ] {
             assert_eq!(misspelt_command(ok), None, "{ok}");
         }
-        assert_eq!(edit_distance("rendr", "render"), 1);
-        assert_eq!(edit_distance("tree", "tree-diff"), 5);
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

@@ -311,12 +311,9 @@ pub const HUE_BAND: f64 = 20.0;
 /// any two entries.
 pub const HUELESS_BELOW: f64 = 4.0;
 
-/// Whether entry `e` keeps within `band` degrees of colour `c`'s hue: either is nearly grey or
-/// their hues are close.
-fn keeps_hue(c: Lab, e: Lab, band: f64) -> bool {
+/// Whether `c` is too near grey to have a hue worth keeping ([`HUELESS_BELOW`]).
+fn hueless(c: Lab) -> bool {
     100.0 * c.chroma() < HUELESS_BELOW
-        || 100.0 * e.chroma() < HUELESS_BELOW
-        || e.hue_turn(c) <= band
 }
 
 /// The 2x2 ordered-dither matrix: the order in which the four pixels of a block take the second
@@ -383,21 +380,20 @@ impl Palette {
         if best.0 <= NO_DITHER_BELOW {
             return flat;
         }
+        // The candidates that keep to the colour's hue. A nearest entry that is grey has lost
+        // the hue already: any mix keeps more of it.
         let nearest = self.labs[first];
-        // A nearest entry that is grey has lost the hue already: any mix keeps more of it.
-        let band = if 100.0 * nearest.chroma() < HUELESS_BELOW {
+        let band = if hueless(nearest) {
             180.0
         } else {
             nearest.hue_turn(lab).max(HUE_BAND)
         };
+        near.retain(|&(_, e)| {
+            let e = self.labs[e];
+            hueless(lab) || hueless(e) || e.hue_turn(lab) <= band
+        });
         for (i, &(_, a)) in near.iter().enumerate() {
-            if !keeps_hue(lab, self.labs[a], band) {
-                continue;
-            }
             for &(_, b) in &near[i + 1..] {
-                if !keeps_hue(lab, self.labs[b], band) {
-                    continue;
-                }
                 let price = PATTERN_PRICE * visibility(self.labs[a], self.labs[b]);
                 if price >= best.0 {
                     continue;

@@ -462,10 +462,9 @@ pub fn framed_points(anchors: &[DVec3], segments: &[RaySegment], eye: DVec3) -> 
 /// picture with the rays over it, and a light off to one side would shrink the picture into a
 /// corner (what lies beyond runs to the edge).
 pub fn fit(points: &[DVec3], view: &Projector) -> (DVec2, DVec2) {
-    let near_frame = |q: DVec2| {
-        view.frame()
-            .is_none_or(|(_, h)| q.x.abs() <= 2.0 * h.x && q.y.abs() <= 2.0 * h.y)
-    };
+    let frame = view.frame();
+    let near_frame =
+        |q: DVec2| frame.is_none_or(|(_, h)| q.x.abs() <= 2.0 * h.x && q.y.abs() <= 2.0 * h.y);
     let mut lo = DVec2::splat(f64::INFINITY);
     let mut hi = DVec2::splat(f64::NEG_INFINITY);
     let mut add = |p: DVec2| {
@@ -479,7 +478,7 @@ pub fn fit(points: &[DVec3], view: &Projector) -> (DVec2, DVec2) {
             add(q);
         }
     }
-    if let Some((a, b)) = view.frame() {
+    if let Some((a, b)) = frame {
         add(a);
         add(b);
     }

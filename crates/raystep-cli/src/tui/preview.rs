@@ -313,19 +313,22 @@ impl Quantized {
             colors: None,
             objects,
         };
-        let mut plans = Vec::with_capacity((key.pw * key.ph) as usize);
         if theme.mode == ColorMode::Mono {
-            let (cols, rows) = (key.pw, key.ph.div_ceil(2));
-            let glyphs = view.mono_glyphs(cols, rows);
-            return Quantized { key, plans, glyphs };
+            let glyphs = view.mono_glyphs(key.pw, key.ph.div_ceil(2));
+            return Quantized {
+                key,
+                plans: Vec::new(),
+                glyphs,
+            };
         }
         let (Some(fg_pal), Some(bg_pal)) = (theme.palette(false), theme.palette(true)) else {
             return Quantized {
                 key,
-                plans,
+                plans: Vec::new(),
                 glyphs: Vec::new(),
             };
         };
+        let mut plans = Vec::with_capacity((key.pw * key.ph) as usize);
         // The palettes cache each colour's plan: a preview shown larger than rendered repeats
         // each pixel, flat areas repeat colours, and the next frame or session repeats them all.
         for py in 0..key.ph {
@@ -351,29 +354,24 @@ impl Quantized {
 }
 
 impl PreviewView<'_> {
+    /// Preview pixel `(px, py)` of `pw x ph`; `None` below the picture.
     fn pixel(&self, px: u32, py: u32) -> Option<[u8; 3]> {
-        let img = self.image;
-        if py >= self.ph || img.width == 0 || img.height == 0 {
-            return None;
-        }
-        let (sx, sy) = (
-            nearest(px, self.pw, img.width),
-            nearest(py, self.ph, img.height),
-        );
-        Some(img.get(sx.min(img.width - 1), sy.min(img.height - 1)))
+        self.sample(px, py, self.pw, self.ph)
     }
 
     /// Pixel `(sx, sy)` of the mono picture, twice as fine each way as the preview's pixels.
     fn fine(&self, sx: u32, sy: u32) -> Option<u8> {
+        self.sample(sx, sy, 2 * self.pw, 2 * self.ph).map(luma)
+    }
+
+    /// Pixel `(x, y)` of the image shown at `w x h` pixels; `None` below the picture.
+    fn sample(&self, x: u32, y: u32, w: u32, h: u32) -> Option<[u8; 3]> {
         let img = self.image;
-        if sy >= 2 * self.ph || img.width == 0 || img.height == 0 {
+        if y >= h || img.width == 0 || img.height == 0 {
             return None;
         }
-        let (x, y) = (
-            nearest(sx, 2 * self.pw, img.width),
-            nearest(sy, 2 * self.ph, img.height),
-        );
-        Some(luma(img.get(x.min(img.width - 1), y.min(img.height - 1))))
+        let (sx, sy) = (nearest(x, w, img.width), nearest(y, h, img.height));
+        Some(img.get(sx.min(img.width - 1), sy.min(img.height - 1)))
     }
 
     /// Mono: each cell the glyph nearest to its four quadrants' tones, a quadrant being two of

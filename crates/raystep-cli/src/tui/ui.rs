@@ -417,13 +417,9 @@ fn paint_preview(app: &App, rect: Rect, pw: u32, ph: u32, buf: &mut Buffer) {
     let (px, py) = preview::to_preview(app.cursor.0, app.cursor.1, app.width, app.height, pw, ph);
     marks.push(Mark { px, py, glyph: 'X' });
     let th = app.theme;
-    // The render's own objects, pixel for pixel: there exactly when it was asked for them (the
-    // colour mode is fixed for a session, mono asks).
-    let objects = img
-        .objects
-        .as_deref()
-        .filter(|o| (o.pw, o.ph) == (img.image.width, img.image.height))
-        .filter(|_| th.mode == ColorMode::Mono);
+    // The render's own objects, pixel for pixel (cast with it; mono asks for them, the colour
+    // modes do not draw them).
+    let objects = img.objects.as_deref();
     let mut cache = app.preview.quantized.borrow_mut();
     if th.mode != ColorMode::Truecolor {
         let key = QuantKey {
